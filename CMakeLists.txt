@@ -1,0 +1,51 @@
+cmake_minimum_required(VERSION 3.25)
+project(vte VERSION 0.1.0 LANGUAGES C CXX)
+
+# Variational Trajectory Encoding: trainer, gRPC server and client.
+# Every dependency comes from Debian bookworm (scripts/install-deps.sh).
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "" FORCE)
+endif()
+set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g1 -DNDEBUG")
+
+option(VTE_USE_CCACHE "compile through ccache when it is installed" ON)
+if(VTE_USE_CCACHE)
+  find_program(CCACHE_PROGRAM ccache)
+  if(CCACHE_PROGRAM)
+    set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+    set(CMAKE_C_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+  endif()
+endif()
+
+find_package(Threads REQUIRED)
+find_package(Torch REQUIRED)
+find_package(mujoco REQUIRED)
+find_package(Protobuf CONFIG QUIET)
+if(NOT Protobuf_FOUND)
+  find_package(Protobuf REQUIRED)
+endif()
+find_package(gRPC CONFIG REQUIRED)
+find_package(absl CONFIG REQUIRED)
+find_package(prometheus-cpp CONFIG REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(GTest CONFIG REQUIRED)
+
+# Warnings on for our code only (torch's own headers are system headers).
+set(VTE_WARNINGS -Wall -Wextra)
+
+include(CTest)
+enable_testing()
+
+add_subdirectory(proto)
+add_subdirectory(vte)
+add_subdirectory(trainer)
+add_subdirectory(server)
+add_subdirectory(client)
+if(BUILD_TESTING)
+  add_subdirectory(tests)
+endif()
+add_subdirectory(bench)

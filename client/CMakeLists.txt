@@ -1,0 +1,1 @@
+# vte-client: filled in by the serving issue.

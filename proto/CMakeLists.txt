@@ -1,0 +1,12 @@
+# All .proto files build once into vte_proto, which every program links.
+set(VTE_PROTOS
+  vte/v1/sac_config.proto
+)
+add_library(vte_proto STATIC)
+target_sources(vte_proto PRIVATE ${VTE_PROTOS})
+target_include_directories(vte_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+target_link_libraries(vte_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
+
+protobuf_generate(TARGET vte_proto LANGUAGE cpp
+  IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}
+  PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR})

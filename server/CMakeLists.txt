@@ -1,0 +1,1 @@
+# vte-server: filled in by the serving issue.

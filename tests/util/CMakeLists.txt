@@ -1,0 +1,1 @@
+vte_add_test(cli_test SOURCES cli_test.cc LIBS vte_util LABELS unit)

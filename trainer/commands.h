@@ -1,0 +1,17 @@
+// The vte-trainer subcommands; each takes the arguments after its name and
+// returns the process exit code.
+#ifndef VTE_TRAINER_COMMANDS_H_
+#define VTE_TRAINER_COMMANDS_H_
+
+#include <string>
+#include <vector>
+
+namespace vte::trainer {
+
+using Args = std::vector<std::string>;
+
+int EnvInfo(const Args& args);
+
+}  // namespace vte::trainer
+
+#endif  // VTE_TRAINER_COMMANDS_H_

@@ -1,0 +1,65 @@
+// vte-trainer env-info.
+#include <iostream>
+
+#include "absl/strings/str_format.h"
+#include "trainer/commands.h"
+#include "vte/env/tasks.h"
+#include "vte/util/cli.h"
+#include "vte/util/random.h"
+
+namespace vte::trainer {
+
+int EnvInfo(const Args& args) {
+  int64_t seed = 0;
+  int steps = 1000;
+  FlagSet flags;
+  flags.Int("seed", &seed, "episode seed (reset noise and random actions)");
+  flags.Int("steps", &steps, "maximum steps of the random-policy episode");
+  std::vector<std::string> positional;
+  if (int rc = ParseCommandFlags("vte-trainer env-info", "<env> [flags]", args, flags,
+                                 &positional);
+      rc >= 0) {
+    return rc;
+  }
+  if (positional.size() != 1) {
+    std::cerr << "vte-trainer env-info: expected one environment id, e.g. Hopper-v4\n";
+    return 2;
+  }
+  auto env = MakeEnv(positional[0]);
+  if (!env.ok()) {
+    std::cerr << "vte-trainer env-info: " << env.status().message() << "\n";
+    return 2;
+  }
+  const EnvSpec& spec = (*env)->spec();
+  const mjModel& m = (*env)->model();
+  absl::PrintF("%s: obs_dim %d, act_dim %d, dt %.3f s, time limit %d steps\n",
+               spec.id, spec.obs_dim, spec.act_dim, spec.dt, spec.max_episode_steps);
+  absl::PrintF("  model: nq %d, nv %d, nu %d, timestep %.4f, total mass %.3f kg\n",
+               m.nq, m.nv, m.nu, m.opt.timestep, mj_getTotalmass(&m));
+
+  Rng rng(static_cast<uint64_t>(seed) ^ 0x5eedULL);
+  (*env)->Reset(static_cast<uint64_t>(seed));
+  std::vector<double> action(spec.act_dim);
+  double ret = 0.0;
+  int t = 0;
+  bool terminated = false;
+  for (; t < steps; ++t) {
+    for (double& a : action) a = rng.Uniform(-1.0, 1.0);
+    auto r = (*env)->Step(action);
+    if (!r.ok()) {
+      std::cerr << "vte-trainer env-info: " << r.status().message() << "\n";
+      return 1;
+    }
+    ret += r->reward;
+    if (r->terminated || r->truncated) {
+      terminated = r->terminated;
+      ++t;
+      break;
+    }
+  }
+  absl::PrintF("  random policy (seed %d): return %.2f over %d steps (%s)\n", seed, ret,
+               t, terminated ? "terminated" : "not terminated");
+  return 0;
+}
+
+}  // namespace vte::trainer

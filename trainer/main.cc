@@ -1,0 +1,13 @@
+// vte-trainer: offline training of the SAC data policies, the skill extractor,
+// VTE, the downstream heads and the conditional policy, and the tools around
+// them (datasets, evaluation, reports).
+#include "trainer/commands.h"
+#include "vte/util/cli.h"
+
+int main(int argc, char** argv) {
+  vte::CommandLineApp app("vte-trainer",
+                          "train and evaluate trajectory-embedding models");
+  app.AddCommand("env-info", "print an environment's dimensions and a random episode",
+                 vte::trainer::EnvInfo);
+  return app.Run(argc, argv);
+}

@@ -1,0 +1,57 @@
+# The core library, one target per subsystem. Only the nn-based subsystems see
+# libtorch, and they share one precompiled header for it (compiling
+# <torch/torch.h> costs ~14 s and 1.1 GB per file otherwise).
+
+add_library(vte_util STATIC
+  util/cli.cc
+  util/file_util.cc
+  util/progress.cc
+  util/csv_writer.cc
+)
+target_include_directories(vte_util PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vte_util PUBLIC absl::status absl::statusor absl::strings
+                      absl::str_format absl::span absl::time vte_proto)
+target_compile_options(vte_util PRIVATE ${VTE_WARNINGS})
+
+# env: MuJoCo tasks; the MJCF files are compiled into the library.
+set(VTE_ASSETS
+  ${CMAKE_CURRENT_SOURCE_DIR}/env/assets/hopper.xml
+  ${CMAKE_CURRENT_SOURCE_DIR}/env/assets/walker2d.xml
+  ${CMAKE_CURRENT_SOURCE_DIR}/env/assets/half_cheetah.xml
+)
+set(VTE_ASSETS_CC ${CMAKE_CURRENT_BINARY_DIR}/embedded_assets.cc)
+add_custom_command(
+  OUTPUT ${VTE_ASSETS_CC}
+  COMMAND ${CMAKE_COMMAND} "-DASSETS=${VTE_ASSETS}" -DOUTPUT=${VTE_ASSETS_CC}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/env/embed_assets.cmake
+  DEPENDS ${VTE_ASSETS} ${CMAKE_CURRENT_SOURCE_DIR}/env/embed_assets.cmake
+  COMMENT "Embedding MJCF models"
+  VERBATIM)
+add_library(vte_env STATIC
+  env/mujoco_model.cc
+  env/locomotion_env.cc
+  env/hopper.cc
+  env/walker2d.cc
+  env/half_cheetah.cc
+  env/tasks.cc
+  env/vector_env.cc
+  ${VTE_ASSETS_CC}
+)
+target_link_libraries(vte_env PUBLIC vte_util mujoco::mujoco)
+target_compile_options(vte_env PRIVATE ${VTE_WARNINGS})
+
+# data: HDF5 trajectory datasets.
+include(data/CMakeLists.txt OPTIONAL)
+
+# The torch precompiled header, built once and reused by every torch target.
+add_library(vte_torch_pch STATIC util/torch_pch.cc)
+target_link_libraries(vte_torch_pch PUBLIC ${TORCH_LIBRARIES})
+target_precompile_headers(vte_torch_pch PRIVATE <torch/torch.h>)
+
+# nn: libtorch models and RL algorithms (rl/ and models/).
+set(VTE_NN_SOURCES
+)
+add_library(vte_nn STATIC ${VTE_NN_SOURCES} util/torch_pch.cc)
+target_link_libraries(vte_nn PUBLIC vte_env vte_data vte_util ${TORCH_LIBRARIES})
+target_compile_options(vte_nn PRIVATE ${VTE_WARNINGS})
+target_precompile_headers(vte_nn REUSE_FROM vte_torch_pch)

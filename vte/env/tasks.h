@@ -1,0 +1,36 @@
+// The three shipped tasks and the registry that makes them by id.
+#ifndef VTE_ENV_TASKS_H_
+#define VTE_ENV_TASKS_H_
+
+#include <memory>
+#include <string>
+#include "absl/strings/string_view.h"
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "vte/env/env.h"
+#include "vte/env/locomotion_env.h"
+
+namespace vte {
+
+// Gymnasium v4 task definitions (see hopper.cc, walker2d.cc, half_cheetah.cc).
+LocomotionTask HopperTask();
+LocomotionTask Walker2dTask();
+LocomotionTask HalfCheetahTask();
+
+// The canonical ids: "Hopper-v4", "Walker2d-v4", "HalfCheetah-v4".
+std::vector<std::string> EnvIds();
+
+// Maps an id or a short alias ("hopper", "walker2d", "halfcheetah",
+// case-insensitive) to the canonical id, or InvalidArgument listing the ids.
+absl::StatusOr<std::string> CanonicalEnvId(absl::string_view name);
+
+// The task for an id or alias.
+absl::StatusOr<LocomotionTask> TaskFor(absl::string_view name);
+
+// A new environment instance (sharing the compiled model per process).
+absl::StatusOr<std::unique_ptr<LocomotionEnv>> MakeEnv(absl::string_view name);
+
+}  // namespace vte
+
+#endif  // VTE_ENV_TASKS_H_
