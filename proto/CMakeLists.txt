@@ -1,6 +1,7 @@
 # All .proto files build once into vte_proto, which every program links.
 set(VTE_PROTOS
   vte/v1/sac_config.proto
+  vte/v1/checkpoint.proto
 )
 add_library(vte_proto STATIC)
 target_sources(vte_proto PRIVATE ${VTE_PROTOS})

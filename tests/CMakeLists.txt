@@ -22,5 +22,7 @@ endfunction()
 # user's clone, where those tests skip with a message.
 get_filename_component(VTE_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" ABSOLUTE)
 
+add_subdirectory(data)
 add_subdirectory(env)
 add_subdirectory(util)
+add_subdirectory(rl)

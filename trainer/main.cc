@@ -9,5 +9,7 @@ int main(int argc, char** argv) {
                           "train and evaluate trajectory-embedding models");
   app.AddCommand("env-info", "print an environment's dimensions and a random episode",
                  vte::trainer::EnvInfo);
+  app.AddCommand("sac", "train a Soft Actor-Critic data policy (resumable)",
+                 vte::trainer::Sac);
   return app.Run(argc, argv);
 }

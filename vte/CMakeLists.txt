@@ -7,6 +7,7 @@ add_library(vte_util STATIC
   util/file_util.cc
   util/progress.cc
   util/csv_writer.cc
+  util/plot.cc
 )
 target_include_directories(vte_util PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vte_util PUBLIC absl::status absl::statusor absl::strings
@@ -45,13 +46,23 @@ include(data/CMakeLists.txt OPTIONAL)
 
 # The torch precompiled header, built once and reused by every torch target.
 add_library(vte_torch_pch STATIC util/torch_pch.cc)
-target_link_libraries(vte_torch_pch PUBLIC ${TORCH_LIBRARIES})
+# Same usage requirements as the targets that reuse it (a PCH is only used
+# when the defines and flags match, e.g. -pthread).
+target_link_libraries(vte_torch_pch PUBLIC vte_env vte_util ${TORCH_LIBRARIES} Threads::Threads)
 target_precompile_headers(vte_torch_pch PRIVATE <torch/torch.h>)
 
 # nn: libtorch models and RL algorithms (rl/ and models/).
 set(VTE_NN_SOURCES
+  util/compute_threads.cc
+  rl/mlp.cc
+  rl/squashed_gaussian_actor.cc
+  rl/twin_critic.cc
+  rl/replay_buffer.cc
+  rl/sac.cc
+  rl/sac_training.cc
+  rl/policy_evaluation.cc
 )
-add_library(vte_nn STATIC ${VTE_NN_SOURCES} util/torch_pch.cc)
-target_link_libraries(vte_nn PUBLIC vte_env vte_data vte_util ${TORCH_LIBRARIES})
+add_library(vte_nn STATIC ${VTE_NN_SOURCES})
+target_link_libraries(vte_nn PUBLIC vte_env vte_util ${TORCH_LIBRARIES} ${CMAKE_DL_LIBS})
 target_compile_options(vte_nn PRIVATE ${VTE_WARNINGS})
 target_precompile_headers(vte_nn REUSE_FROM vte_torch_pch)

@@ -110,6 +110,47 @@ absl::Status LocomotionEnv::SetState(absl::Span<const double> qpos,
   return absl::OkStatus();
 }
 
+LocomotionEnv::SimState LocomotionEnv::GetSimState() const {
+  const mjModel* m = model_.get();
+  const mjData* d = data_.get();
+  SimState s;
+  s.qpos.assign(d->qpos, d->qpos + m->nq);
+  s.qvel.assign(d->qvel, d->qvel + m->nv);
+  s.act.assign(d->act, d->act + m->na);
+  s.qacc_warmstart.assign(d->qacc_warmstart, d->qacc_warmstart + m->nv);
+  s.ctrl.assign(d->ctrl, d->ctrl + m->nu);
+  s.time = d->time;
+  s.elapsed_steps = elapsed_steps_;
+  s.episode_open = episode_open_;
+  s.rng = rng_.state();
+  return s;
+}
+
+absl::Status LocomotionEnv::SetSimState(const SimState& s) {
+  const mjModel* m = model_.get();
+  if (static_cast<int>(s.qpos.size()) != m->nq || static_cast<int>(s.qvel.size()) != m->nv ||
+      static_cast<int>(s.act.size()) != m->na ||
+      static_cast<int>(s.qacc_warmstart.size()) != m->nv ||
+      static_cast<int>(s.ctrl.size()) != m->nu) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(task_.spec.id, ": simulation state has the wrong sizes"));
+  }
+  mjData* d = data_.get();
+  mj_resetData(m, d);
+  std::copy(s.qpos.begin(), s.qpos.end(), d->qpos);
+  std::copy(s.qvel.begin(), s.qvel.end(), d->qvel);
+  std::copy(s.act.begin(), s.act.end(), d->act);
+  std::copy(s.qacc_warmstart.begin(), s.qacc_warmstart.end(), d->qacc_warmstart);
+  std::copy(s.ctrl.begin(), s.ctrl.end(), d->ctrl);
+  d->time = s.time;
+  mj_forward(m, d);
+  elapsed_steps_ = s.elapsed_steps;
+  episode_open_ = s.episode_open;
+  rng_.set_state(s.rng);
+  WriteObservation();
+  return absl::OkStatus();
+}
+
 void LocomotionEnv::WriteObservation() {
   const mjModel* m = model_.get();
   const mjData* d = data_.get();

@@ -57,6 +57,20 @@ class LocomotionEnv final : public Env {
   // Writes qpos/qvel directly (then mj_forward), e.g. to test termination.
   absl::Status SetState(absl::Span<const double> qpos,
                         absl::Span<const double> qvel);
+  // The full dynamic state, to continue an episode bit-exactly elsewhere
+  // (training checkpoints). MuJoCo 2.2 has no mj_getState, so we keep the
+  // fields that mj_step reads: time, qpos, qvel, act, ctrl and the solver's
+  // warm start.
+  struct SimState {
+    std::vector<double> qpos, qvel, act, qacc_warmstart, ctrl;
+    double time = 0.0;
+    int elapsed_steps = 0;
+    bool episode_open = false;
+    Rng::State rng{};
+  };
+  SimState GetSimState() const;
+  absl::Status SetSimState(const SimState& s);
+
   // Number of MuJoCo warnings (instabilities, contact overflows) so far.
   int physics_warnings() const { return physics_warnings_; }
 

@@ -2,6 +2,7 @@
 #ifndef VTE_UTIL_FILE_UTIL_H_
 #define VTE_UTIL_FILE_UTIL_H_
 
+#include <cstdint>
 #include <string>
 #include "absl/strings/string_view.h"
 
@@ -31,6 +32,9 @@ absl::Status CommitTemporaryFile(const std::string& temporary_path,
 absl::Status MakeDirectories(const std::string& path);
 
 bool FileExists(const std::string& path);
+
+// FNV-1a 64-bit digest, to detect torn or corrupted files.
+uint64_t Fnv1a64(absl::string_view bytes);
 
 }  // namespace vte
 

@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Trains (or resumes) the SAC data policy of one environment in the
+# background-friendly way: one torch + one OpenBLAS thread, state kept in
+# $VTE_RUNS (default ~/vte-runs) outside the work tree, resumed from the newest
+# complete checkpoint after any interruption.
+#   scripts/train-sac.sh hopper [extra vte-trainer flags]
+set -euo pipefail
+env_name=${1:?usage: train-sac.sh <hopper|walker2d|halfcheetah> [flags]}
+shift
+here=$(cd "$(dirname "$0")/.." && pwd)
+runs=${VTE_RUNS:-$HOME/vte-runs}
+build=${BUILD_DIR:-$here/build}
+mkdir -p "$runs/bin"
+# run a private copy so rebuilding the work tree never touches a running job
+cp "$build/trainer/vte-trainer" "$runs/bin/vte-trainer-sac-$env_name"
+export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1
+exec "$runs/bin/vte-trainer-sac-$env_name" sac --config "$here/configs/sac_$env_name.pbtxt" \
+  --out "$runs/sac_$env_name" --resume "$@"

@@ -1,0 +1,46 @@
+// vte-trainer sac: train a SAC data policy.
+#include <iostream>
+
+#include "trainer/commands.h"
+#include "vte/rl/sac_training.h"
+#include "vte/util/cli.h"
+
+namespace vte::trainer {
+
+int Sac(const Args& args) {
+  std::string config_path, out_dir;
+  bool resume = false;
+  int64_t stop_after = -1, total_steps = 0;
+  FlagSet flags;
+  flags.String("config", &config_path, "SacConfig text proto (configs/sac_<env>.pbtxt)");
+  flags.String("out", &out_dir, "output folder (checkpoints, actors, eval.csv, curves)");
+  flags.Bool("resume", &resume, "continue from the newest complete checkpoint in --out");
+  flags.Int("stop_after", &stop_after, "stop after this many steps in this process (-1: run to the end)");
+  flags.Int("total_steps", &total_steps, "override the config's total_steps (0: keep)");
+  if (int rc = ParseCommandFlags("vte-trainer sac", "--config FILE --out DIR [--resume]",
+                                 args, flags);
+      rc >= 0) {
+    return rc;
+  }
+  if (config_path.empty() || out_dir.empty()) {
+    std::cerr << "vte-trainer sac: --config and --out are required\n";
+    return 2;
+  }
+  auto config = ReadSacConfig(config_path);
+  if (!config.ok()) {
+    std::cerr << "vte-trainer sac: " << config.status().message() << "\n";
+    return 2;
+  }
+  if (total_steps > 0) config->set_total_steps(total_steps);
+  SacRunOptions options;
+  options.out_dir = out_dir;
+  options.resume = resume;
+  options.stop_after_steps = stop_after;
+  if (auto s = TrainSac(*config, options); !s.ok()) {
+    std::cerr << "vte-trainer sac: " << s.message() << "\n";
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace vte::trainer

@@ -1,0 +1,196 @@
+#include "vte/rl/sac.h"
+
+#include "absl/strings/str_cat.h"
+#include "vte/rl/mlp.h"
+#include "vte/util/file_util.h"
+
+namespace vte {
+
+SacHyper SacHyper::FromConfig(const vte::v1::SacConfig& c) {
+  SacHyper h;
+  h.hidden_width = c.hidden_width();
+  h.hidden_layers = c.hidden_layers();
+  h.actor_lr = c.actor_lr();
+  h.critic_lr = c.critic_lr();
+  h.alpha_lr = c.alpha_lr();
+  h.gamma = c.gamma();
+  h.tau = c.tau();
+  h.policy_frequency = std::max(1, c.policy_frequency());
+  h.autotune_alpha = c.autotune_alpha();
+  h.init_alpha = c.init_alpha();
+  h.target_entropy_scale = c.target_entropy_scale();
+  return h;
+}
+
+Sac::Sac(int obs_dim, int act_dim, const SacHyper& hyper)
+    : hyper_(hyper),
+      target_entropy_(-hyper.target_entropy_scale * act_dim),
+      actor_(obs_dim, act_dim, Hidden(hyper.hidden_layers, hyper.hidden_width)),
+      critic_(obs_dim, act_dim, Hidden(hyper.hidden_layers, hyper.hidden_width)),
+      critic_target_(obs_dim, act_dim, Hidden(hyper.hidden_layers, hyper.hidden_width)) {
+  HardUpdate(*critic_target_, *critic_);
+  for (auto& p : critic_target_->parameters()) p.set_requires_grad(false);
+  log_alpha_ = torch::full({1}, std::log(hyper.init_alpha)).set_requires_grad(true);
+  actor_params_ = actor_->parameters();
+  critic_params_ = critic_->parameters();
+  actor_opt_ = std::make_unique<torch::optim::Adam>(
+      actor_params_, torch::optim::AdamOptions(hyper.actor_lr));
+  critic_opt_ = std::make_unique<torch::optim::Adam>(
+      critic_params_, torch::optim::AdamOptions(hyper.critic_lr));
+  alpha_opt_ = std::make_unique<torch::optim::Adam>(
+      std::vector<torch::Tensor>{log_alpha_}, torch::optim::AdamOptions(hyper.alpha_lr));
+}
+
+double Sac::alpha() const { return log_alpha_.exp().item<double>(); }
+
+SacUpdateMetrics Sac::Update(const ReplayBatch& b, at::Generator& gen) {
+  SacUpdateMetrics m;
+  const double alpha = std::exp(log_alpha_.item<double>());
+
+  // ALGO: soft Bellman target, y = r + gamma (1 - d) (min Q'(x', a') - alpha log pi(a'|x'))
+  torch::Tensor target;
+  {
+    torch::NoGradGuard no_grad;
+    auto next = actor_->forward(b.next_obs, gen);
+    auto next_q = critic_target_->MinQ(b.next_obs, next.action) - alpha * next.log_prob;
+    target = b.rewards + hyper_.gamma * (1.0 - b.terminated) * next_q;
+  }
+
+  // ALGO: both critics regress on the target (one batched forward)
+  auto q = critic_->forward(b.obs, b.actions);  // [2, B, 1]
+  auto critic_loss = (q - target.unsqueeze(0)).pow(2).mean({1, 2}).sum();
+  critic_opt_->zero_grad();
+  critic_loss.backward();
+  critic_opt_->step();
+  m.critic_loss = critic_loss.item<double>();
+  m.q_mean = q.mean().item<double>();
+
+  // ALGO: delayed policy updates: minimise E[alpha log pi - min Q]
+  if (updates_ % hyper_.policy_frequency == 0) {
+    for (int k = 0; k < hyper_.policy_frequency; ++k) {
+      const double a = std::exp(log_alpha_.item<double>());
+      auto pi = actor_->forward(b.obs, gen);
+      auto q_pi = critic_->MinQ(b.obs, pi.action);
+      auto actor_loss = (a * pi.log_prob - q_pi).mean();
+      // gradients for the actor only: the critic's weight gradients are
+      // never formed (autograd::grad prunes them)
+      auto grads = torch::autograd::grad({actor_loss}, actor_params_);
+      for (size_t i = 0; i < actor_params_.size(); ++i) {
+        actor_params_[i].mutable_grad() = grads[i];
+      }
+      actor_opt_->step();
+      m.actor_loss = actor_loss.item<double>();
+      auto log_pi = pi.log_prob.detach();
+      m.entropy = -log_pi.mean().item<double>();
+
+      // ALGO: temperature toward the target entropy
+      if (hyper_.autotune_alpha) {
+        auto alpha_loss = (-log_alpha_.exp() * (log_pi + target_entropy_)).mean();
+        alpha_opt_->zero_grad();
+        alpha_loss.backward();
+        alpha_opt_->step();
+      }
+    }
+  }
+
+  PolyakUpdate(*critic_target_, *critic_, hyper_.tau);
+  ++updates_;
+  m.alpha = std::exp(log_alpha_.item<double>());
+  return m;
+}
+
+torch::Tensor Sac::Act(const torch::Tensor& obs, bool deterministic, at::Generator& gen) {
+  torch::NoGradGuard no_grad;
+  if (deterministic) return actor_->Deterministic(obs);
+  return actor_->forward(obs, gen).action;
+}
+
+absl::Status Sac::Save(const std::string& path) const {
+  try {
+    torch::serialize::OutputArchive archive;
+    torch::serialize::OutputArchive a, c, ct, ao, co, alo;
+    actor_->save(a);
+    critic_->save(c);
+    critic_target_->save(ct);
+    actor_opt_->save(ao);
+    critic_opt_->save(co);
+    alpha_opt_->save(alo);
+    archive.write("actor", a);
+    archive.write("critic", c);
+    archive.write("critic_target", ct);
+    archive.write("actor_opt", ao);
+    archive.write("critic_opt", co);
+    archive.write("alpha_opt", alo);
+    archive.write("log_alpha", log_alpha_.detach());
+    archive.write("updates", torch::tensor({updates_}, torch::kInt64));
+    archive.save_to(path);
+  } catch (const c10::Error& e) {
+    return absl::UnavailableError(absl::StrCat("cannot save SAC state to ", path, ": ",
+                                               e.what_without_backtrace()));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status Sac::Load(const std::string& path) {
+  try {
+    torch::serialize::InputArchive archive;
+    archive.load_from(path);
+    torch::serialize::InputArchive a, c, ct, ao, co, alo;
+    archive.read("actor", a);
+    archive.read("critic", c);
+    archive.read("critic_target", ct);
+    archive.read("actor_opt", ao);
+    archive.read("critic_opt", co);
+    archive.read("alpha_opt", alo);
+    actor_->load(a);
+    critic_->load(c);
+    critic_target_->load(ct);
+    actor_opt_->load(ao);
+    critic_opt_->load(co);
+    alpha_opt_->load(alo);
+    torch::Tensor la, up;
+    archive.read("log_alpha", la);
+    archive.read("updates", up);
+    {
+      torch::NoGradGuard no_grad;
+      log_alpha_.copy_(la);
+    }
+    updates_ = up.item<int64_t>();
+  } catch (const c10::Error& e) {
+    return absl::DataLossError(absl::StrCat("cannot load SAC state from ", path, ": ",
+                                            e.what_without_backtrace()));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status SaveActor(SquashedGaussianActor& actor, const std::string& path) {
+  const std::string tmp = TemporaryPathFor(path);
+  try {
+    torch::serialize::OutputArchive archive;
+    actor->save(archive);
+    archive.save_to(tmp);
+  } catch (const c10::Error& e) {
+    return absl::UnavailableError(
+        absl::StrCat("cannot save actor to ", path, ": ", e.what_without_backtrace()));
+  }
+  return CommitTemporaryFile(tmp, path);
+}
+
+absl::StatusOr<SquashedGaussianActor> LoadActor(const std::string& path, int64_t in_dim,
+                                                int64_t act_dim, int hidden_layers,
+                                                int64_t hidden_width) {
+  SquashedGaussianActor actor(in_dim, act_dim, Hidden(hidden_layers, hidden_width));
+  try {
+    torch::serialize::InputArchive archive;
+    archive.load_from(path);
+    actor->load(archive);
+  } catch (const c10::Error& e) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "cannot load actor ", path, " (expected in ", in_dim, ", act ", act_dim, ", ",
+        hidden_layers, " x ", hidden_width, "): ", e.what_without_backtrace()));
+  }
+  actor->eval();
+  return actor;
+}
+
+}  // namespace vte

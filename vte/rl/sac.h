@@ -1,0 +1,85 @@
+// Soft Actor-Critic (Haarnoja et al. 2018, with automatic entropy tuning):
+// the networks and one gradient update, in the paper's terms. The training
+// loop around it lives in sac_training.h.
+#ifndef VTE_RL_SAC_H_
+#define VTE_RL_SAC_H_
+
+#include <torch/torch.h>
+
+#include <string>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "vte/rl/replay_buffer.h"
+#include "vte/rl/squashed_gaussian_actor.h"
+#include "vte/rl/twin_critic.h"
+#include "vte/v1/sac_config.pb.h"
+
+namespace vte {
+
+struct SacUpdateMetrics {
+  double critic_loss = 0.0;
+  double actor_loss = 0.0;  // of the last actor update (0 if none ran)
+  double alpha = 0.0;
+  double entropy = 0.0;  // -mean log pi of the last actor update
+  double q_mean = 0.0;
+};
+
+// The hyper-parameters of the update, read from a SacConfig.
+struct SacHyper {
+  int64_t hidden_width = 256;
+  int hidden_layers = 2;
+  double actor_lr = 3e-4, critic_lr = 3e-4, alpha_lr = 3e-4;
+  double gamma = 0.99, tau = 0.005;
+  int policy_frequency = 1;
+  bool autotune_alpha = true;
+  double init_alpha = 1.0;
+  double target_entropy_scale = 1.0;
+  static SacHyper FromConfig(const vte::v1::SacConfig& c);
+};
+
+class Sac {
+ public:
+  Sac(int obs_dim, int act_dim, const SacHyper& hyper);
+
+  // One critic update on `batch`; every `policy_frequency`-th call also runs
+  // `policy_frequency` actor (and temperature) updates. Then Polyak-averages
+  // the target critics.
+  SacUpdateMetrics Update(const ReplayBatch& batch, at::Generator& gen);
+
+  // Actions for a batch of observations: sampled (exploration, collection)
+  // or the tanh of the mean (evaluation).
+  torch::Tensor Act(const torch::Tensor& obs, bool deterministic, at::Generator& gen);
+
+  double alpha() const;
+  double target_entropy() const { return target_entropy_; }
+  int64_t updates() const { return updates_; }
+  SquashedGaussianActor& actor() { return actor_; }
+  TwinCritic& critic() { return critic_; }
+
+  // Everything needed to continue training bit-exactly: networks, target
+  // networks, optimiser moments, log alpha, update counter.
+  absl::Status Save(const std::string& path) const;
+  absl::Status Load(const std::string& path);
+
+ private:
+  SacHyper hyper_;
+  double target_entropy_;
+  SquashedGaussianActor actor_;
+  TwinCritic critic_;
+  TwinCritic critic_target_;
+  torch::Tensor log_alpha_;
+  std::unique_ptr<torch::optim::Adam> actor_opt_, critic_opt_, alpha_opt_;
+  std::vector<torch::Tensor> actor_params_, critic_params_;
+  int64_t updates_ = 0;
+};
+
+// Saves / loads only the actor (the shipped policy checkpoints).
+absl::Status SaveActor(SquashedGaussianActor& actor, const std::string& path);
+absl::StatusOr<SquashedGaussianActor> LoadActor(const std::string& path, int64_t in_dim,
+                                                int64_t act_dim, int hidden_layers,
+                                                int64_t hidden_width);
+
+}  // namespace vte
+
+#endif  // VTE_RL_SAC_H_

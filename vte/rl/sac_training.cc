@@ -1,0 +1,367 @@
+#include "vte/rl/sac_training.h"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <filesystem>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/time/clock.h"
+#include "vte/env/tasks.h"
+#include "vte/rl/policy_evaluation.h"
+#include "vte/rl/sac.h"
+#include "vte/util/compute_threads.h"
+#include "vte/util/csv_writer.h"
+#include "vte/util/file_util.h"
+#include "vte/util/plot.h"
+#include "vte/util/progress.h"
+#include "vte/util/proto_text.h"
+#include "vte/util/status_macros.h"
+#include "vte/v1/checkpoint.pb.h"
+
+namespace vte {
+namespace {
+
+namespace fs = std::filesystem;
+using vte::v1::SacConfig;
+using vte::v1::TrainingCheckpoint;
+
+constexpr uint64_t kEvalSeedBase = 1'000'000'000ULL;
+const std::vector<std::string> kEvalColumns = {
+    "step",        "wall_seconds",    "eval_return_mean", "eval_return_std",
+    "eval_length", "sample_return_mean", "sample_return_std", "alpha",
+    "critic_loss", "actor_loss",      "entropy",          "train_return_last",
+    "updates_per_second"};
+
+std::string StepName(const char* prefix, int64_t step, const char* suffix = "") {
+  return absl::StrFormat("%s-%010d%s", prefix, step, suffix);
+}
+
+void ToProto(const Rng::State& s, vte::v1::RngState* p) {
+  p->clear_words();
+  for (uint64_t w : s.s) p->add_words(w);
+  p->set_has_spare_normal(s.has_spare_normal);
+  p->set_spare_normal(s.spare_normal);
+}
+
+Rng::State FromProto(const vte::v1::RngState& p) {
+  Rng::State s{};
+  for (int i = 0; i < 4 && i < p.words_size(); ++i) s.s[i] = p.words(i);
+  s.has_spare_normal = p.has_spare_normal();
+  s.spare_normal = p.spare_normal();
+  return s;
+}
+
+void ToProto(const LocomotionEnv::SimState& s, vte::v1::EnvState* p) {
+  *p->mutable_qpos() = {s.qpos.begin(), s.qpos.end()};
+  *p->mutable_qvel() = {s.qvel.begin(), s.qvel.end()};
+  *p->mutable_act() = {s.act.begin(), s.act.end()};
+  *p->mutable_qacc_warmstart() = {s.qacc_warmstart.begin(), s.qacc_warmstart.end()};
+  *p->mutable_ctrl() = {s.ctrl.begin(), s.ctrl.end()};
+  p->set_time(s.time);
+  p->set_elapsed_steps(s.elapsed_steps);
+  p->set_episode_open(s.episode_open);
+  ToProto(s.rng, p->mutable_rng());
+}
+
+LocomotionEnv::SimState FromProto(const vte::v1::EnvState& p) {
+  LocomotionEnv::SimState s;
+  s.qpos.assign(p.qpos().begin(), p.qpos().end());
+  s.qvel.assign(p.qvel().begin(), p.qvel().end());
+  s.act.assign(p.act().begin(), p.act().end());
+  s.qacc_warmstart.assign(p.qacc_warmstart().begin(), p.qacc_warmstart().end());
+  s.ctrl.assign(p.ctrl().begin(), p.ctrl().end());
+  s.time = p.time();
+  s.elapsed_steps = p.elapsed_steps();
+  s.episode_open = p.episode_open();
+  s.rng = FromProto(p.rng());
+  return s;
+}
+
+std::string GeneratorState(at::Generator& gen) {
+  auto t = gen.get_state();
+  return std::string(reinterpret_cast<const char*>(t.data_ptr<uint8_t>()), t.numel());
+}
+
+void SetGeneratorState(at::Generator& gen, const std::string& bytes) {
+  auto t = torch::empty({static_cast<int64_t>(bytes.size())}, torch::kUInt8);
+  std::memcpy(t.data_ptr<uint8_t>(), bytes.data(), bytes.size());
+  gen.set_state(t);
+}
+
+absl::Status AddDigest(const std::string& dir, const std::string& name,
+                       TrainingCheckpoint* ckpt) {
+  VTE_ASSIGN_OR_RETURN(std::string bytes, ReadFile(dir + "/" + name));
+  auto* d = ckpt->add_files();
+  d->set_name(name);
+  d->set_size(static_cast<int64_t>(bytes.size()));
+  d->set_fnv1a64(Fnv1a64(bytes));
+  return absl::OkStatus();
+}
+
+absl::Status VerifyCheckpoint(const std::string& dir, TrainingCheckpoint* out) {
+  VTE_ASSIGN_OR_RETURN(*out, ReadTextProto<TrainingCheckpoint>(dir + "/state.pbtxt"));
+  if (out->files_size() == 0) {
+    return absl::DataLossError(absl::StrCat(dir, ": no file digests"));
+  }
+  for (const auto& f : out->files()) {
+    VTE_ASSIGN_OR_RETURN(std::string bytes, ReadFile(dir + "/" + f.name()));
+    if (static_cast<int64_t>(bytes.size()) != f.size() || Fnv1a64(bytes) != f.fnv1a64()) {
+      return absl::DataLossError(absl::StrCat(dir, "/", f.name(), " does not match its digest"));
+    }
+  }
+  return absl::OkStatus();
+}
+
+std::vector<std::string> CheckpointDirsNewestFirst(const std::string& out_dir) {
+  std::vector<std::string> dirs;
+  const fs::path root = fs::path(out_dir) / "checkpoints";
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(root, ec)) {
+    const std::string name = e.path().filename().string();
+    if (e.is_directory() && name.rfind("ckpt-", 0) == 0 &&
+        name.find(".tmp") == std::string::npos) {
+      dirs.push_back(e.path().string());
+    }
+  }
+  std::sort(dirs.rbegin(), dirs.rend());
+  return dirs;
+}
+
+void WriteLearningCurve(const std::string& out_dir, const std::string& env_id) {
+  auto table = CsvWriter::Read(out_dir + "/eval.csv");
+  if (!table.ok() || table->rows.empty()) return;
+  Series det{"deterministic (10 episodes)", {}, {}, {}};
+  Series sam{"sampled actions (5 episodes)", {}, {}, {}};
+  const int s = table->Column("step"), m = table->Column("eval_return_mean"),
+            sd = table->Column("eval_return_std"), sm = table->Column("sample_return_mean");
+  for (const auto& row : table->rows) {
+    det.x.push_back(row[s]);
+    det.y.push_back(row[m]);
+    det.y_err.push_back(row[sd]);
+    sam.x.push_back(row[s]);
+    sam.y.push_back(row[sm]);
+  }
+  ChartOptions opt;
+  opt.title = absl::StrCat("SAC on ", env_id, ": evaluation return");
+  opt.x_label = "environment steps";
+  opt.y_label = "return";
+  WriteSvg(out_dir + "/learning_curve.svg", LinePlotSvg({det, sam}, opt)).IgnoreError();
+}
+
+}  // namespace
+
+absl::Status ValidateSacConfig(const SacConfig& c) {
+  auto bad = [](const char* field, const std::string& why) {
+    return absl::InvalidArgumentError(absl::StrCat("SacConfig.", field, " ", why));
+  };
+  if (auto id = CanonicalEnvId(c.env()); !id.ok()) return bad("env", std::string(id.status().message()));
+  if (c.total_steps() <= 0) return bad("total_steps", "must be positive");
+  if (c.learning_starts() < 0) return bad("learning_starts", "must be >= 0");
+  if (c.hidden_width() <= 0) return bad("hidden_width", "must be positive");
+  if (c.hidden_layers() <= 0) return bad("hidden_layers", "must be positive");
+  if (c.batch_size() <= 0) return bad("batch_size", "must be positive");
+  if (!(c.actor_lr() > 0) || !(c.critic_lr() > 0)) return bad("actor_lr/critic_lr", "must be positive");
+  if (c.autotune_alpha() && !(c.alpha_lr() > 0)) return bad("alpha_lr", "must be positive with autotune_alpha");
+  if (!(c.gamma() > 0 && c.gamma() < 1)) return bad("gamma", "must be in (0, 1)");
+  if (!(c.tau() > 0 && c.tau() <= 1)) return bad("tau", "must be in (0, 1]");
+  if (c.buffer_capacity() <= 0) return bad("buffer_capacity", "must be positive");
+  if (!(c.updates_per_step() > 0)) return bad("updates_per_step", "must be positive");
+  if (c.policy_frequency() < 0) return bad("policy_frequency", "must be >= 0");
+  if (!(c.init_alpha() > 0)) return bad("init_alpha", "must be positive");
+  if (c.eval_every() <= 0) return bad("eval_every", "must be positive");
+  if (c.eval_episodes() <= 0) return bad("eval_episodes", "must be positive");
+  if (c.checkpoint_every() <= 0) return bad("checkpoint_every", "must be positive");
+  if (c.keep_checkpoints() <= 0) return bad("keep_checkpoints", "must be positive");
+  if (c.torch_threads() < 0) return bad("torch_threads", "must be >= 0");
+  return absl::OkStatus();
+}
+
+absl::StatusOr<SacConfig> ReadSacConfig(const std::string& path) {
+  VTE_ASSIGN_OR_RETURN(SacConfig c, ReadTextProto<SacConfig>(path));
+  if (auto s = ValidateSacConfig(c); !s.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat(path, ": ", s.message()));
+  }
+  return c;
+}
+
+absl::StatusOr<std::string> LatestValidCheckpoint(const std::string& out_dir) {
+  for (const std::string& dir : CheckpointDirsNewestFirst(out_dir)) {
+    TrainingCheckpoint ckpt;
+    if (auto s = VerifyCheckpoint(dir, &ckpt); s.ok()) return dir;
+    else
+      std::fprintf(stderr, "skipping torn checkpoint: %s\n", std::string(s.message()).c_str());
+  }
+  return absl::NotFoundError(absl::StrCat("no complete checkpoint under ", out_dir));
+}
+
+absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
+  VTE_RETURN_IF_ERROR(ValidateSacConfig(config));
+  SetComputeThreads(config.torch_threads() > 0 ? config.torch_threads() : 1);
+  const std::string& out = options.out_dir;
+  VTE_RETURN_IF_ERROR(MakeDirectories(out + "/actors"));
+  VTE_RETURN_IF_ERROR(MakeDirectories(out + "/checkpoints"));
+
+  VTE_ASSIGN_OR_RETURN(std::unique_ptr<LocomotionEnv> env, MakeEnv(config.env()));
+  const EnvSpec spec = env->spec();
+  const int obs_dim = spec.obs_dim, act_dim = spec.act_dim;
+
+  torch::manual_seed(config.seed());  // network initialisation
+  Sac sac(obs_dim, act_dim, SacHyper::FromConfig(config));
+  ReplayBuffer buffer(config.buffer_capacity(), obs_dim, act_dim);
+  Rng rng(config.seed() ^ 0x5AC0'5AC0'5AC0'5AC0ULL);
+  at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(config.seed() + 1);
+
+  int64_t step = 0, episodes = 0, episode_length = 0;
+  double episode_return = 0, last_eval = std::nan(""), last_train = std::nan("");
+  double wall_before = 0;
+
+  // bookkeeping: resume or start
+  auto latest = LatestValidCheckpoint(out);
+  if (latest.ok() && !options.resume) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        out, " already holds checkpoints; pass --resume to continue, or use a new --out"));
+  }
+  if (latest.ok()) {
+    TrainingCheckpoint ckpt;
+    VTE_RETURN_IF_ERROR(VerifyCheckpoint(*latest, &ckpt));
+    VTE_RETURN_IF_ERROR(sac.Load(*latest + "/agent.pt"));
+    VTE_RETURN_IF_ERROR(buffer.Load(*latest + "/replay.bin"));
+    VTE_RETURN_IF_ERROR(env->SetSimState(FromProto(ckpt.env())));
+    rng.set_state(FromProto(ckpt.rng()));
+    SetGeneratorState(gen, ckpt.torch_generator());
+    step = ckpt.step();
+    episodes = ckpt.episodes();
+    episode_return = ckpt.episode_return();
+    episode_length = ckpt.episode_length();
+    last_eval = ckpt.last_eval_return();
+    last_train = ckpt.last_train_return();
+    wall_before = ckpt.wall_seconds();
+    VTE_RETURN_IF_ERROR(CsvWriter::TruncateAfter(out + "/eval.csv", static_cast<double>(step)));
+    std::fprintf(stderr, "resuming %s from step %lld (%s)\n", spec.id.c_str(),
+                 static_cast<long long>(step), latest->c_str());
+  } else {
+    env->Reset(config.seed());
+    std::string text;
+    google::protobuf::TextFormat::PrintToString(config, &text);
+    VTE_RETURN_IF_ERROR(WriteFileAtomically(out + "/config.pbtxt", text));
+  }
+  VTE_ASSIGN_OR_RETURN(auto csv, CsvWriter::Open(out + "/eval.csv", kEvalColumns));
+
+  const int64_t stop_at = options.stop_after_steps >= 0
+                              ? std::min<int64_t>(config.total_steps(), step + options.stop_after_steps)
+                              : config.total_steps();
+  ProgressLine progress(absl::StrCat("sac ", spec.id), config.total_steps(), step);
+  const absl::Time started = absl::Now();
+  int64_t updates_at_start = sac.updates();
+  SacUpdateMetrics last_metrics;
+
+  std::vector<double> action(act_dim);
+  std::vector<float> obs_f(obs_dim), act_f(act_dim), next_f(obs_dim);
+  torch::Tensor obs_t = torch::empty({1, obs_dim});
+
+  while (step < stop_at) {
+    // ALGO: act (uniform random before learning starts, then sampled from pi)
+    auto obs = env->observation();
+    for (int i = 0; i < obs_dim; ++i) obs_f[i] = static_cast<float>(obs[i]);
+    if (step < config.learning_starts()) {
+      for (double& a : action) a = rng.Uniform(-1.0, 1.0);
+    } else {
+      std::memcpy(obs_t.data_ptr<float>(), obs_f.data(), obs_dim * sizeof(float));
+      auto a = sac.Act(obs_t, /*deterministic=*/false, gen);
+      const float* ap = a.data_ptr<float>();
+      for (int i = 0; i < act_dim; ++i) action[i] = ap[i];
+    }
+    VTE_ASSIGN_OR_RETURN(StepResult r, env->Step(action));
+    auto next = env->observation();
+    for (int i = 0; i < obs_dim; ++i) next_f[i] = static_cast<float>(next[i]);
+    for (int i = 0; i < act_dim; ++i) act_f[i] = static_cast<float>(action[i]);
+    // ALGO: truncation bootstraps, termination does not
+    buffer.Add(obs_f, act_f, static_cast<float>(r.reward), next_f, r.terminated);
+    episode_return += r.reward;
+    ++episode_length;
+    ++step;
+    if (r.terminated || r.truncated) {
+      last_train = episode_return;
+      ++episodes;
+      episode_return = 0;
+      episode_length = 0;
+      env->Reset();
+    }
+
+    // ALGO: updates_per_step gradient updates per environment step
+    if (step > config.learning_starts()) {
+      const auto due = static_cast<int64_t>(
+          std::floor((step - config.learning_starts()) * config.updates_per_step()));
+      while (sac.updates() < due) {
+        last_metrics = sac.Update(buffer.Sample(config.batch_size(), rng), gen);
+      }
+    }
+
+    // bookkeeping: evaluation, actor snapshot, log, plot
+    const double wall = wall_before + absl::ToDoubleSeconds(absl::Now() - started);
+    if (step % config.eval_every() == 0) {
+      auto det = RunEpisodes(spec.id, config.eval_episodes(), kEvalSeedBase,
+                             [&](const torch::Tensor& o) { return sac.Act(o, true, gen); });
+      if (!det.ok()) return det.status();
+      // sampled-action returns (what collection sees), with their own generator
+      at::Generator eval_gen = at::make_generator<at::CPUGeneratorImpl>(config.seed() + step);
+      auto sam = RunEpisodes(spec.id, 5, kEvalSeedBase + 100,
+                             [&](const torch::Tensor& o) { return sac.Act(o, false, eval_gen); });
+      if (!sam.ok()) return sam.status();
+      last_eval = det->mean_return();
+      const double secs = absl::ToDoubleSeconds(absl::Now() - started);
+      VTE_RETURN_IF_ERROR(csv->Append(
+          {static_cast<double>(step), wall, det->mean_return(), det->std_return(),
+           det->mean_length(), sam->mean_return(), sam->std_return(), sac.alpha(),
+           last_metrics.critic_loss, last_metrics.actor_loss, last_metrics.entropy,
+           last_train, secs > 0 ? (sac.updates() - updates_at_start) / secs : 0.0}));
+      if (config.save_eval_actors()) {
+        VTE_RETURN_IF_ERROR(
+            SaveActor(sac.actor(), out + "/actors/" + StepName("actor", step, ".pt")));
+      }
+      WriteLearningCurve(out, spec.id);
+    }
+
+    // bookkeeping: atomic checkpoint (a .tmp folder renamed when complete)
+    if (step % config.checkpoint_every() == 0 || step == config.total_steps()) {
+      const std::string final_dir = out + "/checkpoints/" + StepName("ckpt", step);
+      const std::string tmp_dir = final_dir + ".tmp";
+      std::error_code ec;
+      fs::remove_all(tmp_dir, ec);
+      VTE_RETURN_IF_ERROR(MakeDirectories(tmp_dir));
+      VTE_RETURN_IF_ERROR(sac.Save(tmp_dir + "/agent.pt"));
+      VTE_RETURN_IF_ERROR(buffer.Save(tmp_dir + "/replay.bin"));
+      TrainingCheckpoint ckpt;
+      ckpt.set_step(step);
+      ckpt.set_episodes(episodes);
+      ToProto(rng.state(), ckpt.mutable_rng());
+      ckpt.set_torch_generator(GeneratorState(gen));
+      ToProto(env->GetSimState(), ckpt.mutable_env());
+      ckpt.set_episode_return(episode_return);
+      ckpt.set_episode_length(episode_length);
+      ckpt.set_last_eval_return(last_eval);
+      ckpt.set_last_train_return(last_train);
+      ckpt.set_wall_seconds(wall);
+      VTE_RETURN_IF_ERROR(AddDigest(tmp_dir, "agent.pt", &ckpt));
+      VTE_RETURN_IF_ERROR(AddDigest(tmp_dir, "replay.bin", &ckpt));
+      google::protobuf::TextFormat::PrintToString(config, ckpt.mutable_config_text());
+      VTE_RETURN_IF_ERROR(WriteTextProto(tmp_dir + "/state.pbtxt", ckpt));
+      fs::remove_all(final_dir, ec);
+      VTE_RETURN_IF_ERROR(CommitTemporaryFile(tmp_dir, final_dir));
+      auto dirs = CheckpointDirsNewestFirst(out);
+      for (size_t i = config.keep_checkpoints(); i < dirs.size(); ++i) fs::remove_all(dirs[i], ec);
+    }
+
+    if (options.progress) {
+      progress.Update(step, absl::StrFormat("eval %.1f | train ep %.1f | alpha %.3g | %lld eps",
+                                            last_eval, last_train, last_metrics.alpha,
+                                            static_cast<long long>(episodes)));
+    }
+  }
+  if (options.progress) progress.Finish(absl::StrFormat("eval %.1f", last_eval));
+  return absl::OkStatus();
+}
+
+}  // namespace vte
