@@ -1,0 +1,10 @@
+#!/usr/bin/env bash
+# Configures and builds vte (Release with debug info) into $BUILD_DIR
+# (default ./build), installing the Debian dependencies first if missing.
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+build=${BUILD_DIR:-$here/build}
+"$here/scripts/install-deps.sh"
+jobs=${VTE_BUILD_JOBS:-$(nproc)}
+cmake -S "$here" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
+cmake --build "$build" -j "$jobs"
