@@ -1,9 +1,10 @@
 add_executable(vte-trainer
   main.cc
   env_commands.cc
+  dataset_commands.cc
   sac_commands.cc
 
 )
 target_include_directories(vte-trainer PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(vte-trainer PRIVATE vte_nn vte_env vte_util)
+target_link_libraries(vte-trainer PRIVATE vte_nn vte_env vte_data vte_util)
 target_compile_options(vte-trainer PRIVATE ${VTE_WARNINGS})

@@ -11,6 +11,7 @@ namespace vte::trainer {
 using Args = std::vector<std::string>;
 
 int EnvInfo(const Args& args);
+int DatasetInfo(const Args& args);
 int Sac(const Args& args);
 
 }  // namespace vte::trainer

@@ -7,8 +7,11 @@
 int main(int argc, char** argv) {
   vte::CommandLineApp app("vte-trainer",
                           "train and evaluate trajectory-embedding models");
-  app.AddCommand("env-info", "print an environment's dimensions and a random episode",
+  app.AddCommand("env-info",
+                 "print an environment's dimensions and a random episode",
                  vte::trainer::EnvInfo);
+  app.AddCommand("dataset-info", "summarise a trajectory dataset per level",
+                 vte::trainer::DatasetInfo);
   app.AddCommand("sac", "train a Soft Actor-Critic data policy (resumable)",
                  vte::trainer::Sac);
   return app.Run(argc, argv);
