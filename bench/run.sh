@@ -1,0 +1,92 @@
+#!/usr/bin/env bash
+# Builds and runs the benchmarks, printing each one's figures.
+#
+#   bench/run.sh              # every benchmark
+#   bench/run.sh --only NAME  # one benchmark (see --list)
+#   BUILD_DIR=build-rel JOBS=1 bench/run.sh
+#
+# BUILD_DIR (default: build, relative to the repository root) is configured
+# with the project's default flags if it has no CMakeCache.txt yet. JOBS is
+# the build parallelism (default: nproc).
+#
+# To add a benchmark, add one `run_bench <target> [args...]` line to main().
+set -euo pipefail
+
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+BUILD_DIR="${BUILD_DIR:-build}"
+[[ "${BUILD_DIR}" == /* ]] || BUILD_DIR="${ROOT}/${BUILD_DIR}"
+JOBS="${JOBS:-$(nproc)}"
+
+ONLY=""
+LIST=0
+MATCHED=0
+NAMES=()
+
+usage() { sed -n '2,12s/^# \{0,1\}//p' "${BASH_SOURCE[0]}"; }
+
+# run_bench TARGET [ARGS...]: builds the CMake target TARGET (an executable in
+# bench/) and runs it with ARGS, unless --only names another benchmark.
+run_bench() {
+  local name="$1"
+  shift
+  NAMES+=("${name}")
+  if ((LIST)); then
+    echo "${name}"
+    return 0
+  fi
+  if [[ -n "${ONLY}" && "${ONLY}" != "${name}" ]]; then
+    return 0
+  fi
+  MATCHED=$((MATCHED + 1))
+  cmake --build "${BUILD_DIR}" --target "${name}" --parallel "${JOBS}" >&2
+  echo "## ${name}"
+  echo
+  echo "\$ ${name} $*"
+  echo
+  "${BUILD_DIR}/bench/${name}" "$@"
+  echo
+}
+
+main() {
+  while (($#)); do
+    case "$1" in
+      --only)
+        [[ $# -ge 2 ]] || { echo "run.sh: --only needs a NAME" >&2; exit 2; }
+        ONLY="$2"
+        shift 2
+        ;;
+      --only=*)
+        ONLY="${1#--only=}"
+        shift
+        ;;
+      --list)
+        LIST=1
+        shift
+        ;;
+      -h | --help)
+        usage
+        exit 0
+        ;;
+      *)
+        echo "run.sh: unknown argument '$1' (try --help)" >&2
+        exit 2
+        ;;
+    esac
+  done
+
+  if ((!LIST)) && [[ ! -f "${BUILD_DIR}/CMakeCache.txt" ]]; then
+    cmake -S "${ROOT}" -B "${BUILD_DIR}" -G Ninja >&2
+  fi
+
+  # --- the benchmarks, one line each -----------------------------------------
+  run_bench env_bench --steps=20000 --reps=5 --seed=1
+  run_bench sac_bench
+  # ---------------------------------------------------------------------------
+
+  if ((!LIST)) && [[ -n "${ONLY}" && ${MATCHED} -eq 0 ]]; then
+    echo "run.sh: no benchmark named '${ONLY}'; known: ${NAMES[*]}" >&2
+    exit 2
+  fi
+}
+
+main "$@"
