@@ -5,3 +5,10 @@ add_executable(env_bench env_bench.cc)
 target_include_directories(env_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(env_bench PRIVATE vte_env vte_util)
 target_compile_options(env_bench PRIVATE ${VTE_WARNINGS})
+
+# love_bench: seconds per epoch of the LOVE skill extractor for a config.
+add_executable(love_bench love_bench.cc)
+target_include_directories(love_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(love_bench PRIVATE vte_nn)
+target_compile_options(love_bench PRIVATE ${VTE_WARNINGS})
+target_precompile_headers(love_bench REUSE_FROM vte_torch_pch)

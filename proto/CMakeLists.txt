@@ -2,6 +2,8 @@
 set(VTE_PROTOS
   vte/v1/sac_config.proto
   vte/v1/checkpoint.proto
+  vte/v1/model_config.proto
+  vte/v1/model_manifest.proto
 )
 add_library(vte_proto STATIC)
 target_sources(vte_proto PRIVATE ${VTE_PROTOS})

@@ -13,6 +13,7 @@ using Args = std::vector<std::string>;
 int EnvInfo(const Args& args);
 int DatasetInfo(const Args& args);
 int Sac(const Args& args);
+int Love(const Args& args);
 
 }  // namespace vte::trainer
 

@@ -14,5 +14,7 @@ int main(int argc, char** argv) {
                  vte::trainer::DatasetInfo);
   app.AddCommand("sac", "train a Soft Actor-Critic data policy (resumable)",
                  vte::trainer::Sac);
+  app.AddCommand("love", "train the LOVE skill extractor (resumable)",
+                 vte::trainer::Love);
   return app.Run(argc, argv);
 }

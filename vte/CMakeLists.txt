@@ -44,6 +44,11 @@ target_compile_options(vte_env PRIVATE ${VTE_WARNINGS})
 # data: HDF5 trajectory datasets.
 include(data/CMakeLists.txt OPTIONAL)
 
+# math: torch-free numerics (K-Means, Hungarian assignment).
+add_library(vte_math STATIC models/clustering.cc)
+target_link_libraries(vte_math PUBLIC vte_util)
+target_compile_options(vte_math PRIVATE ${VTE_WARNINGS})
+
 # The torch precompiled header, built once and reused by every torch target.
 add_library(vte_torch_pch STATIC util/torch_pch.cc)
 # Same usage requirements as the targets that reuse it (a PCH is only used
@@ -61,8 +66,12 @@ set(VTE_NN_SOURCES
   rl/sac.cc
   rl/sac_training.cc
   rl/policy_evaluation.cc
+  models/trajectory_batch.cc
+  models/love.cc
+  models/love_training.cc
 )
 add_library(vte_nn STATIC ${VTE_NN_SOURCES})
 target_link_libraries(vte_nn PUBLIC vte_env vte_util ${TORCH_LIBRARIES} ${CMAKE_DL_LIBS})
 target_compile_options(vte_nn PRIVATE ${VTE_WARNINGS})
 target_precompile_headers(vte_nn REUSE_FROM vte_torch_pch)
+target_link_libraries(vte_nn PUBLIC vte_math vte_data)
