@@ -69,6 +69,11 @@ set(VTE_NN_SOURCES
   models/trajectory_batch.cc
   models/love.cc
   models/love_training.cc
+  models/transformer.cc
+  models/vte.cc
+  models/vte_training.cc
+  models/heads.cc
+  models/heads_training.cc
 )
 add_library(vte_nn STATIC ${VTE_NN_SOURCES})
 target_link_libraries(vte_nn PUBLIC vte_env vte_util ${TORCH_LIBRARIES} ${CMAKE_DL_LIBS})

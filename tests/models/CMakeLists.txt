@@ -3,3 +3,7 @@ vte_add_test(trajectory_batch_test SOURCES trajectory_batch_test.cc LIBS vte_nn 
 vte_add_test(love_test SOURCES love_test.cc LIBS vte_nn LABELS unit TIMEOUT 300)
 target_precompile_headers(trajectory_batch_test REUSE_FROM vte_torch_pch)
 target_precompile_headers(love_test REUSE_FROM vte_torch_pch)
+vte_add_test(vte_test SOURCES vte_test.cc LIBS vte_nn LABELS unit TIMEOUT 300)
+vte_add_test(heads_test SOURCES heads_test.cc LIBS vte_nn LABELS unit TIMEOUT 300)
+target_precompile_headers(vte_test REUSE_FROM vte_torch_pch)
+target_precompile_headers(heads_test REUSE_FROM vte_torch_pch)
