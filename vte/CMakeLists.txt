@@ -44,6 +44,9 @@ target_compile_options(vte_env PRIVATE ${VTE_WARNINGS})
 # data: HDF5 trajectory datasets.
 include(data/CMakeLists.txt OPTIONAL)
 
+# serving: the model server (torch-free).
+include(serving/CMakeLists.txt)
+
 # math: torch-free numerics (K-Means, Hungarian assignment).
 add_library(vte_math STATIC models/clustering.cc)
 target_link_libraries(vte_math PUBLIC vte_util)

@@ -1,0 +1,291 @@
+// The model repository with real (tiny, torch-backed) bundles on disk:
+// version policies, hot swap, in-flight versions, refused versions, bad
+// configs, polling.
+#include "vte/serving/model_repository.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <prometheus/text_serializer.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "absl/strings/str_cat.h"
+#include "absl/synchronization/notification.h"
+#include "absl/time/clock.h"
+#include "tests/serving/status_matchers.h"
+#include "tests/serving/test_bundle.h"
+#include "vte/util/file_util.h"
+
+namespace vte::serving {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+using ::vte::testing::IsOk;
+using ::vte::testing::LoadTestBundle;
+using ::vte::testing::PublishTestBundle;
+using ::vte::testing::SpecFor;
+using ::vte::testing::StatusIs;
+using Kind = ModelRepository::Change::Kind;
+
+class ModelRepositoryTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    root_ = ::testing::TempDir() + "/repo_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    fs::remove_all(root_);
+    fs::create_directories(root_);
+  }
+
+  void WriteConfig(const std::string& text) {
+    ASSERT_TRUE(WriteFileAtomically(root_ + "/models.pbtxt", text).ok());
+  }
+  void Publish(const std::string& model, int64_t version) {
+    ASSERT_THAT(PublishTestBundle(root_ + "/" + model, SpecFor(model, version)),
+                IsOk());
+  }
+  // Flips bytes in the middle of a version's weight file.
+  void Corrupt(const std::string& model, int64_t version) {
+    const std::string path =
+        absl::StrCat(root_, "/", model, "/", version, "/weights.pt");
+    std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(static_cast<std::streamoff>(fs::file_size(path) / 2));
+    f.write("garbage!", 8);
+  }
+  absl::StatusOr<std::unique_ptr<ModelRepository>> Create(
+      absl::Duration poll = absl::ZeroDuration()) {
+    return ModelRepository::Create({root_, poll, &LoadTestBundle, &metrics_});
+  }
+  std::string Scrape() {
+    return prometheus::TextSerializer().Serialize(
+        metrics_.registry()->Collect());
+  }
+
+  std::string root_;
+  ServingMetrics metrics_;
+};
+
+TEST_F(ModelRepositoryTest, LatestPolicyServesTheHighestVersion) {
+  WriteConfig("models { name: \"hopper\" }\n");
+  Publish("hopper", 1);
+  Publish("hopper", 2);
+  fs::create_directories(root_ + "/hopper/3.tmp");  // being written: ignored
+  auto repo = Create();
+  ASSERT_THAT(repo, IsOk());
+  auto latest = (*repo)->Get("hopper", 0);
+  ASSERT_THAT(latest, IsOk());
+  EXPECT_EQ(latest->version, 2);
+  EXPECT_EQ(latest->bundle->manifest().version(), 2);
+  EXPECT_THAT(
+      (*repo)->Get("hopper", 1),
+      StatusIs(absl::StatusCode::kNotFound,
+               "model_spec.version: model 'hopper' has no available version 1 "
+               "(available: 2)"));
+  EXPECT_THAT(
+      (*repo)->Get("walker", 0),
+      StatusIs(
+          absl::StatusCode::kNotFound,
+          "model_spec.name: model 'walker' is not served (serving: hopper)"));
+  auto list = (*repo)->List();
+  ASSERT_EQ(list.size(), 1u);
+  EXPECT_EQ(list[0].latest_version, 2);
+  EXPECT_EQ(list[0].env_id, "Hopper-v4");
+  EXPECT_THAT(Scrape(),
+              HasSubstr("vte_model_versions_loaded{model=\"hopper\"} 1"));
+}
+
+TEST_F(ModelRepositoryTest, AllPolicyServesEveryVersion) {
+  WriteConfig("models { name: \"walker2d\" version_policy: \"all\" }\n");
+  Publish("walker2d", 1);
+  Publish("walker2d", 5);
+  auto repo = Create();
+  ASSERT_THAT(repo, IsOk());
+  EXPECT_THAT((*repo)->AvailableVersions("walker2d"),
+              ::testing::ElementsAre(1, 5));
+  EXPECT_EQ((*repo)->Get("walker2d", 1)->version, 1);
+  EXPECT_EQ((*repo)->Get("walker2d", 0)->version, 5);
+}
+
+TEST_F(ModelRepositoryTest, NewVersionSwapsInWhileHeldVersionFinishes) {
+  WriteConfig("models { name: \"hopper\" }\n");
+  Publish("hopper", 1);
+  auto repo = Create();
+  ASSERT_THAT(repo, IsOk());
+  auto held = (*repo)->Get("hopper", 0);
+  ASSERT_THAT(held, IsOk());
+  std::weak_ptr<const Bundle> watch = held->bundle;
+
+  Publish("hopper", 2);
+  auto changes = (*repo)->Reload();
+  ASSERT_THAT(changes, IsOk());
+  ASSERT_EQ(changes->size(), 2u);
+  EXPECT_EQ((*changes)[0].kind, Kind::kLoaded);
+  EXPECT_EQ((*changes)[0].version, 2);
+  EXPECT_EQ((*changes)[1].kind, Kind::kUnloaded);
+  EXPECT_EQ((*changes)[1].version, 1);
+  EXPECT_EQ((*repo)->Get("hopper", 0)->version, 2);
+
+  // the request that holds version 1 still runs on it
+  std::vector<float> obs(11 * 2, 0.1f), act(3 * 2, 0.2f), mu, logvar;
+  TrajectoryInput t{obs, act, 2};
+  EXPECT_THAT(held->bundle->Embed({&t, 1}, &mu, &logvar), IsOk());
+  EXPECT_EQ(mu.size(), 4u);
+  EXPECT_FALSE(watch.expired());
+  held = absl::NotFoundError("released");  // the last request lets go
+  EXPECT_TRUE(watch.expired());
+}
+
+TEST_F(ModelRepositoryTest, BrokenVersionIsRefusedAndThePreviousKeepsServing) {
+  WriteConfig("models { name: \"hopper\" }\n");
+  Publish("hopper", 1);
+  auto repo = Create();
+  ASSERT_THAT(repo, IsOk());
+  Publish("hopper", 2);
+  Corrupt("hopper", 2);
+  auto changes = (*repo)->Reload();
+  ASSERT_THAT(changes, IsOk());
+  ASSERT_EQ(changes->size(), 1u);
+  EXPECT_EQ((*changes)[0].kind, Kind::kFailed);
+  EXPECT_THAT((*changes)[0].error, HasSubstr("digest"));
+  EXPECT_EQ((*repo)->Get("hopper", 0)->version, 1);
+  EXPECT_THAT(Scrape(),
+              HasSubstr("vte_model_load_failures_total{model=\"hopper\"} 1"));
+  auto list = (*repo)->List();
+  ASSERT_EQ(list[0].versions.size(), 2u);
+  EXPECT_FALSE(list[0].versions[1].available);
+  EXPECT_THAT(list[0].versions[1].error, HasSubstr("digest"));
+
+  // not retried while the folder is unchanged
+  changes = (*repo)->Reload();
+  ASSERT_THAT(changes, IsOk());
+  EXPECT_TRUE(changes->empty());
+  EXPECT_THAT(Scrape(),
+              HasSubstr("vte_model_load_failures_total{model=\"hopper\"} 1"));
+
+  // repaired in place: retried and swapped in
+  fs::remove_all(root_ + "/hopper/2");
+  Publish("hopper", 2);
+  changes = (*repo)->Reload();
+  ASSERT_THAT(changes, IsOk());
+  ASSERT_EQ(changes->size(), 2u);
+  EXPECT_EQ((*changes)[0].kind, Kind::kLoaded);
+  EXPECT_EQ((*repo)->Get("hopper", 0)->version, 2);
+}
+
+TEST_F(ModelRepositoryTest, BrokenLatestAtStartFallsBackToTheNextVersion) {
+  WriteConfig("models { name: \"hopper\" }\n");
+  Publish("hopper", 1);
+  Publish("hopper", 2);
+  ASSERT_TRUE(
+      WriteFileAtomically(root_ + "/hopper/2/manifest.pbtxt", "obs_dim: \"x\"")
+          .ok());
+  auto repo = Create();
+  ASSERT_THAT(repo, IsOk());
+  EXPECT_EQ((*repo)->Get("hopper", 0)->version, 1);
+}
+
+TEST_F(ModelRepositoryTest, ManifestOfAnotherModelIsRefused) {
+  WriteConfig("models { name: \"hopper\" }\n");
+  ASSERT_THAT(PublishTestBundle(root_ + "/hopper", SpecFor("walker2d", 1)),
+              IsOk());
+  auto repo = Create();
+  ASSERT_THAT(repo, IsOk());
+  EXPECT_THAT((*repo)->Get("hopper", 0), StatusIs(absl::StatusCode::kNotFound,
+                                                  "has no available version"));
+  auto list = (*repo)->List();
+  ASSERT_EQ(list[0].versions.size(), 1u);
+  EXPECT_THAT(
+      list[0].versions[0].error,
+      HasSubstr("manifest.name 'walker2d' does not match the model 'hopper'"));
+}
+
+TEST_F(ModelRepositoryTest, BadConfigFailsCreateAndIsIgnoredLater) {
+  WriteConfig("models { name: \"hopper\" polcy: \"latest\" }\n");
+  EXPECT_THAT(Create(),
+              StatusIs(absl::StatusCode::kInvalidArgument, "models.pbtxt:1:"));
+  WriteConfig("models { name: \"hopper\" version_policy: \"newest\" }\n");
+  EXPECT_THAT(Create(), StatusIs(absl::StatusCode::kInvalidArgument,
+                                 "models[0].version_policy: 'newest'"));
+  WriteConfig("models { name: \"a b\" }\n");
+  EXPECT_THAT(Create(),
+              StatusIs(absl::StatusCode::kInvalidArgument, "models[0].name"));
+  WriteConfig("models { name: \"hopper\" }\nmodels { name: \"hopper\" }\n");
+  EXPECT_THAT(Create(),
+              StatusIs(absl::StatusCode::kInvalidArgument, "appears twice"));
+
+  WriteConfig("models { name: \"hopper\" }\n");
+  Publish("hopper", 1);
+  auto repo = Create();
+  ASSERT_THAT(repo, IsOk());
+  WriteConfig("models { name: ");
+  EXPECT_THAT((*repo)->Reload(),
+              StatusIs(absl::StatusCode::kFailedPrecondition,
+                       "previous configuration keeps serving"));
+  EXPECT_EQ((*repo)->Get("hopper", 0)->version, 1);
+}
+
+TEST_F(ModelRepositoryTest, ModelsAddedAndRemovedWithTheConfig) {
+  WriteConfig("models { name: \"hopper\" }\n");
+  Publish("hopper", 1);
+  Publish("halfcheetah", 3);
+  auto repo = Create();
+  ASSERT_THAT(repo, IsOk());
+  EXPECT_FALSE((*repo)->HasModel("halfcheetah"));
+  WriteConfig("models { name: \"halfcheetah\" base_path: \"halfcheetah\" }\n");
+  auto changes = (*repo)->Reload();
+  ASSERT_THAT(changes, IsOk());
+  ASSERT_EQ(changes->size(), 2u);
+  EXPECT_EQ((*changes)[0].model, "halfcheetah");
+  EXPECT_EQ((*changes)[0].kind, Kind::kLoaded);
+  EXPECT_EQ((*changes)[1].model, "hopper");
+  EXPECT_EQ((*changes)[1].kind, Kind::kUnloaded);
+  EXPECT_EQ((*repo)->Get("halfcheetah", 0)->version, 3);
+  EXPECT_FALSE((*repo)->HasModel("hopper"));
+}
+
+TEST_F(ModelRepositoryTest, PollingPicksUpANewVersionAndReloadAsyncAnswers) {
+  WriteConfig("models { name: \"hopper\" }\n");
+  Publish("hopper", 1);
+  auto repo = Create(absl::Milliseconds(50));
+  ASSERT_THAT(repo, IsOk());
+  Publish("hopper", 2);
+  absl::Time until = absl::Now() + absl::Seconds(20);
+  while ((*repo)->Get("hopper", 0)->version != 2 && absl::Now() < until) {
+    absl::SleepFor(absl::Milliseconds(10));
+  }
+  EXPECT_EQ((*repo)->Get("hopper", 0)->version, 2);
+
+  Publish("hopper", 3);
+  absl::Notification done;
+  (*repo)->ReloadAsync(
+      [&](absl::StatusOr<std::vector<ModelRepository::Change>> c) {
+        EXPECT_THAT(c, IsOk());
+        done.Notify();
+      });
+  ASSERT_TRUE(done.WaitForNotificationWithTimeout(absl::Seconds(20)));
+  EXPECT_EQ((*repo)->Get("hopper", 0)->version, 3);
+  (*repo)->Stop();
+  absl::Notification refused;
+  (*repo)->ReloadAsync(
+      [&](absl::StatusOr<std::vector<ModelRepository::Change>> c) {
+        EXPECT_THAT(c, StatusIs(absl::StatusCode::kUnavailable, "stopped"));
+        refused.Notify();
+      });
+  EXPECT_TRUE(refused.HasBeenNotified());
+}
+
+TEST(ValidateBundleTest, AcceptsTheTestBundleAndRefusesAWrongVersion) {
+  const std::string dir = ::testing::TempDir() + "/validate_bundle/7";
+  fs::remove_all(dir);
+  ASSERT_THAT(vte::testing::WriteTestBundle(dir, SpecFor("hopper", 7)), IsOk());
+  auto b = LoadTestBundle(dir);
+  ASSERT_THAT(b, IsOk());
+  EXPECT_THAT(ValidateBundle(**b, "hopper", 7), IsOk());
+  EXPECT_THAT(ValidateBundle(**b, "hopper", 8),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       "manifest.version 7 does not match the folder 8"));
+}
+
+}  // namespace
+}  // namespace vte::serving

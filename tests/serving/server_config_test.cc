@@ -1,0 +1,108 @@
+// Server configuration: defaults, validation naming the field, files.
+#include "vte/serving/server_config.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <string>
+
+#include "tests/serving/status_matchers.h"
+#include "vte/util/file_util.h"
+
+namespace vte::serving {
+namespace {
+
+using ::vte::testing::IsOk;
+using ::vte::testing::StatusIs;
+
+TEST(ServerConfigTest, DefaultsFillEveryUnsetField) {
+  v1::ServerConfig c = WithDefaults({});
+  EXPECT_EQ(c.listen_address(), "0.0.0.0:8500");
+  EXPECT_EQ(c.metrics_address(), "0.0.0.0:8501");
+  EXPECT_EQ(c.model_repository(), "models");
+  EXPECT_EQ(c.poll_interval_seconds(), 1.0);
+  EXPECT_EQ(c.worker_threads(), 2);
+  EXPECT_EQ(c.torch_threads_per_worker(), 1);
+  EXPECT_FALSE(c.batching().enabled());
+  EXPECT_EQ(c.batching().max_batch_size(), 64);
+  EXPECT_EQ(c.batching().max_queue_delay_micros(), 0);
+  EXPECT_EQ(c.limits().max_message_bytes(), 64 << 20);
+  EXPECT_EQ(c.limits().max_steps_per_trajectory(), 1000);
+  EXPECT_EQ(c.limits().queue_size(), 256);
+  EXPECT_EQ(c.shutdown_grace_seconds(), 10.0);
+  EXPECT_THAT(ValidateServerConfig(c), IsOk());
+}
+
+TEST(ServerConfigTest, ExplicitZeroPollIntervalAndGraceAreKept) {
+  v1::ServerConfig c;
+  c.set_poll_interval_seconds(0);
+  c.set_shutdown_grace_seconds(0);
+  c = WithDefaults(c);
+  EXPECT_EQ(c.poll_interval_seconds(), 0.0);
+  EXPECT_EQ(c.shutdown_grace_seconds(), 0.0);
+}
+
+TEST(ServerConfigTest, BadFieldsAreNamed) {
+  v1::ServerConfig c = WithDefaults({});
+  c.mutable_limits()->set_queue_size(-1);
+  EXPECT_THAT(
+      ValidateServerConfig(c),
+      StatusIs(absl::StatusCode::kInvalidArgument, "limits.queue_size: -1"));
+  c = WithDefaults({});
+  c.set_listen_address("8500");
+  EXPECT_THAT(
+      ValidateServerConfig(c),
+      StatusIs(absl::StatusCode::kInvalidArgument, "listen_address: '8500'"));
+  c = WithDefaults({});
+  c.set_poll_interval_seconds(-2);
+  EXPECT_THAT(
+      ValidateServerConfig(c),
+      StatusIs(absl::StatusCode::kInvalidArgument, "poll_interval_seconds"));
+  c = WithDefaults({});
+  c.set_metrics_address("none");
+  EXPECT_THAT(ValidateServerConfig(c), IsOk());
+}
+
+TEST(ServerConfigTest, LoadNamesFileAndLine) {
+  const std::string dir = ::testing::TempDir();
+  const std::string good = dir + "/server_good.pbtxt";
+  ASSERT_TRUE(WriteFileAtomically(good,
+                                  "listen_address: \"127.0.0.1:0\"\n"
+                                  "batching { enabled: true }\n")
+                  .ok());
+  auto c = LoadServerConfig(good);
+  ASSERT_THAT(c, IsOk());
+  EXPECT_EQ(c->listen_address(), "127.0.0.1:0");
+  EXPECT_TRUE(c->batching().enabled());
+  EXPECT_EQ(c->batching().max_batch_size(), 64);
+
+  const std::string typo = dir + "/server_typo.pbtxt";
+  ASSERT_TRUE(
+      WriteFileAtomically(typo, "worker_threads: 2\nworker_thread: 3\n").ok());
+  EXPECT_THAT(
+      LoadServerConfig(typo),
+      StatusIs(absl::StatusCode::kInvalidArgument, "server_typo.pbtxt:2:"));
+
+  const std::string bad = dir + "/server_bad.pbtxt";
+  ASSERT_TRUE(
+      WriteFileAtomically(bad, "limits { max_steps_per_trajectory: -5 }\n")
+          .ok());
+  EXPECT_THAT(
+      LoadServerConfig(bad),
+      StatusIs(absl::StatusCode::kInvalidArgument,
+               "server_bad.pbtxt: limits.max_steps_per_trajectory: -5"));
+  EXPECT_FALSE(LoadServerConfig(dir + "/missing.pbtxt").ok());
+}
+
+TEST(ServerConfigTest, ShippedConfigLoads) {
+  const char* src = VTE_SOURCE_ROOT;
+  auto c = LoadServerConfig(std::string(src) + "/deploy/server.pbtxt");
+  ASSERT_THAT(c, IsOk());
+  EXPECT_EQ(c->listen_address(), "0.0.0.0:8500");
+  EXPECT_EQ(c->metrics_address(), "0.0.0.0:8501");
+  EXPECT_EQ(c->model_repository(), "models");
+}
+
+}  // namespace
+}  // namespace vte::serving

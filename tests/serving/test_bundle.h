@@ -1,0 +1,58 @@
+// A small but real torch-backed Bundle for the serving tests, until trained
+// bundles load through vte::Bundle::Load: four Linear layers on disk
+// (weights.pt, digest-checked) behind the Bundle interface.
+//   Embed:          [mu, logvar] = Linear(mean_t concat(x_t, a_t))
+//   Classify:       softmax(Linear(e))
+//   PredictReturn:  500 + 100 * Linear(e)
+//   Act:            tanh(Linear(concat(x, e)) [+ 0.5 * N(0, 1) when sampled,
+//                   from a generator seeded with the call's seed])
+// Every method may sleep `delay_ms` first, which makes a slow model for the
+// drain, deadline and queue tests.
+#ifndef VTE_TESTS_SERVING_TEST_BUNDLE_H_
+#define VTE_TESTS_SERVING_TEST_BUNDLE_H_
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "vte/models/bundle.h"
+
+namespace vte::testing {
+
+struct TestBundleSpec {
+  std::string name = "hopper";
+  int64_t version = 1;
+  std::string env_id = "Hopper-v4";
+  int obs_dim = 11;
+  int act_dim = 3;
+  int embedding_dim = 4;
+  std::vector<std::string> level_names = {"low", "medium", "expert"};
+  uint64_t seed = 1;  // of the weights
+  int delay_ms =
+      0;  // slept at the start of Embed, Classify, PredictReturn, Act
+  bool with_policy = true;  // false: Act answers FailedPrecondition
+};
+
+// The spec for one of the three environments, by short name
+// ("hopper", "walker2d", "halfcheetah").
+TestBundleSpec SpecFor(const std::string& name, int64_t version = 1);
+
+// Writes manifest.pbtxt and weights.pt into `dir` (created).
+absl::Status WriteTestBundle(const std::string& dir,
+                             const TestBundleSpec& spec);
+
+// Writes <base>/<version>.tmp then renames it to <base>/<version>, so that
+// a polling repository sees the version whole or not at all.
+absl::Status PublishTestBundle(const std::string& base,
+                               const TestBundleSpec& spec);
+
+// Loads what WriteTestBundle wrote; refuses a bad manifest, a missing or
+// corrupted weight file (digest) and weights of the wrong shapes.
+absl::StatusOr<std::unique_ptr<Bundle>> LoadTestBundle(const std::string& dir);
+
+}  // namespace vte::testing
+
+#endif  // VTE_TESTS_SERVING_TEST_BUNDLE_H_

@@ -1,0 +1,68 @@
+// A loaded model bundle (one version of one model): the encoder (LOVE + VTE,
+// VTE-MLP, skill pooling or GCPC), the downstream heads and the policy that
+// answers Act, behind a torch-free interface so that the serving layer
+// compiles without libtorch headers.
+//
+// Thread safety: every const method may be called concurrently from many
+// threads (the modules are in eval mode and run under InferenceMode).
+#ifndef VTE_MODELS_BUNDLE_H_
+#define VTE_MODELS_BUNDLE_H_
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "absl/types/span.h"
+#include "vte/v1/model_manifest.pb.h"
+
+namespace vte {
+
+// A trajectory for inference: row-major steps x obs_dim and steps x act_dim.
+struct TrajectoryInput {
+  absl::Span<const float> obs;
+  absl::Span<const float> act;
+  int64_t steps = 0;
+};
+
+class Bundle {
+ public:
+  virtual ~Bundle() = default;
+
+  // Loads models/<name>/<version>/: parses manifest.pbtxt, checks every
+  // weight file against its digest and the manifest's dimensions against the
+  // weights. Errors name the file and the field that is wrong.
+  static absl::StatusOr<std::unique_ptr<Bundle>> Load(const std::string& version_dir);
+
+  virtual const vte::v1::ModelManifest& manifest() const = 0;
+
+  // Posterior mean and log-variance per trajectory, N x embedding_dim each,
+  // in the model's raw (not z-scored) embedding space. Inputs are assumed
+  // validated (dims, finite, 0 < steps); returns InvalidArgument otherwise.
+  virtual absl::Status Embed(absl::Span<const TrajectoryInput> trajs,
+                             std::vector<float>* mu, std::vector<float>* logvar) const = 0;
+
+  // Level probabilities, N x level_names.size(), from raw embeddings.
+  virtual absl::Status Classify(absl::Span<const float> embeddings,
+                                std::vector<float>* probabilities) const = 0;
+
+  // Predicted return per embedding.
+  virtual absl::Status PredictReturn(absl::Span<const float> embeddings,
+                                     std::vector<float>* returns) const = 0;
+
+  // Actions for N states, each with its raw embedding: N x act_dim in
+  // [-1, 1]. Sampled actions use `seed` (same seed, same actions).
+  virtual absl::Status Act(absl::Span<const float> states,
+                           absl::Span<const float> embeddings, bool deterministic,
+                           uint64_t seed, std::vector<float>* actions) const = 0;
+
+  // Runs every method once on synthetic inputs (first-request latency is
+  // paid here, off the request path).
+  virtual absl::Status WarmUp() const = 0;
+};
+
+}  // namespace vte
+
+#endif  // VTE_MODELS_BUNDLE_H_

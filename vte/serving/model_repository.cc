@@ -1,0 +1,513 @@
+#include "vte/serving/model_repository.h"
+
+#include <algorithm>
+#include <cmath>
+#include <exception>
+#include <filesystem>
+#include <set>
+#include <utility>
+
+#include "absl/strings/ascii.h"
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "absl/time/clock.h"
+#include "vte/serving/log.h"
+#include "vte/util/file_util.h"
+#include "vte/util/proto_text.h"
+
+namespace vte::serving {
+namespace {
+
+namespace fs = std::filesystem;
+
+bool IsValidModelName(absl::string_view name) {
+  if (name.empty() || name.size() > 128) return false;
+  for (char c : name) {
+    if (!absl::ascii_isalnum(static_cast<unsigned char>(c)) && c != '_' &&
+        c != '-' && c != '.') {
+      return false;
+    }
+  }
+  return name != "." && name != "..";
+}
+
+// Numeric version folders under `base`, ascending; others are ignored.
+std::vector<std::pair<int64_t, std::string>> VersionFolders(
+    const std::string& base, std::string* error) {
+  std::vector<std::pair<int64_t, std::string>> out;
+  std::error_code ec;
+  fs::directory_iterator it(base, ec);
+  if (ec) {
+    *error = absl::StrCat(base, ": ", ec.message());
+    return out;
+  }
+  for (const fs::directory_entry& e : it) {
+    std::string name = e.path().filename().string();
+    if (name.empty() || name.size() > 18 ||
+        !std::all_of(name.begin(), name.end(), [](char c) {
+          return absl::ascii_isdigit(static_cast<unsigned char>(c));
+        })) {
+      continue;
+    }
+    std::error_code dir_ec;
+    if (!e.is_directory(dir_ec)) continue;
+    int64_t v = 0;
+    if (!absl::SimpleAtoi(name, &v) || v < 1) continue;
+    out.emplace_back(v, e.path().string());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// Names, sizes and modification times of a folder's entries: a refused
+// version is retried once this changes.
+std::string Fingerprint(const std::string& dir) {
+  std::vector<std::string> parts;
+  std::error_code ec;
+  for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
+    std::error_code e1, e2;
+    auto size = e.is_regular_file(e1) ? e.file_size(e1) : 0;
+    auto mtime = e.last_write_time(e2).time_since_epoch().count();
+    parts.push_back(
+        absl::StrCat(e.path().filename().string(), ":", size, ":", mtime));
+  }
+  std::sort(parts.begin(), parts.end());
+  return absl::StrJoin(parts, ";");
+}
+
+bool AllFinite(const std::vector<float>& v) {
+  return std::all_of(v.begin(), v.end(),
+                     [](float x) { return std::isfinite(x); });
+}
+
+absl::Status CheckOutput(absl::string_view method, const std::vector<float>& v,
+                         size_t expected) {
+  if (v.size() != expected) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        method, " answered ", v.size(), " values, expected ", expected));
+  }
+  if (!AllFinite(v)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(method, " answered non-finite values"));
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::Status ValidateBundle(const Bundle& bundle, absl::string_view model,
+                            int64_t version) {
+  const v1::ModelManifest& m = bundle.manifest();
+  if (!m.name().empty() && m.name() != model) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("manifest.name '", m.name(),
+                     "' does not match the model '", model, "'"));
+  }
+  if (m.version() != 0 && m.version() != version) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("manifest.version ", m.version(),
+                     " does not match the folder ", version));
+  }
+  if (m.obs_dim() < 1) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("manifest.obs_dim: ", m.obs_dim()));
+  }
+  if (m.act_dim() < 1) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("manifest.act_dim: ", m.act_dim()));
+  }
+  if (m.embedding_dim() < 1) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("manifest.embedding_dim: ", m.embedding_dim()));
+  }
+  if (m.level_names().empty()) {
+    return absl::InvalidArgumentError("manifest.level_names: empty");
+  }
+  if (auto s = bundle.WarmUp(); !s.ok()) {
+    return absl::Status(s.code(), absl::StrCat("WarmUp: ", s.message()));
+  }
+
+  // every method once, on synthetic inputs
+  const int64_t steps = 4;
+  std::vector<float> obs(steps * m.obs_dim(), 0.0f),
+      act(steps * m.act_dim(), 0.0f);
+  TrajectoryInput traj{obs, act, steps};
+  std::vector<float> mu, logvar;
+  if (auto s = bundle.Embed({&traj, 1}, &mu, &logvar); !s.ok()) {
+    return absl::Status(s.code(), absl::StrCat("Embed: ", s.message()));
+  }
+  const size_t dim = m.embedding_dim();
+  if (auto s = CheckOutput("Embed (mean)", mu, dim); !s.ok()) return s;
+  if (auto s = CheckOutput("Embed (log-variance)", logvar, dim); !s.ok())
+    return s;
+
+  std::vector<float> probs;
+  if (auto s = bundle.Classify(mu, &probs); !s.ok()) {
+    return absl::Status(s.code(), absl::StrCat("Classify: ", s.message()));
+  }
+  if (auto s = CheckOutput("Classify", probs, m.level_names_size()); !s.ok())
+    return s;
+  double sum = 0.0;
+  for (float p : probs) sum += p;
+  if (std::abs(sum - 1.0) > 1e-3) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("Classify: probabilities sum to ", sum, ", not 1"));
+  }
+
+  std::vector<float> returns;
+  if (auto s = bundle.PredictReturn(mu, &returns); !s.ok()) {
+    return absl::Status(s.code(), absl::StrCat("PredictReturn: ", s.message()));
+  }
+  if (auto s = CheckOutput("PredictReturn", returns, 1); !s.ok()) return s;
+
+  std::vector<float> state(m.obs_dim(), 0.0f), actions;
+  absl::Status acted =
+      bundle.Act(state, mu, /*deterministic=*/true, 0, &actions);
+  if (acted.code() == absl::StatusCode::kFailedPrecondition)
+    return absl::OkStatus();
+  if (!acted.ok()) {
+    return absl::Status(acted.code(), absl::StrCat("Act: ", acted.message()));
+  }
+  if (auto s = CheckOutput("Act", actions, m.act_dim()); !s.ok()) return s;
+  for (float a : actions) {
+    if (a < -1.0f || a > 1.0f) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("Act: action ", a, " outside [-1, 1]"));
+    }
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::unique_ptr<ModelRepository>> ModelRepository::Create(
+    Options options) {
+  if (!options.loader)
+    return absl::InvalidArgumentError("ModelRepository: no loader");
+  if (options.poll_interval < absl::ZeroDuration()) {
+    return absl::InvalidArgumentError(
+        "ModelRepository: negative poll interval");
+  }
+  auto repo = std::make_unique<ModelRepository>(Key(), std::move(options));
+  {
+    std::lock_guard<std::mutex> lock(repo->reload_mu_);
+    auto changes = repo->ReloadLocked(/*initial=*/true);
+    if (!changes.ok()) return changes.status();
+  }
+  repo->thread_ = std::thread([r = repo.get()] { r->ThreadMain(); });
+  return repo;
+}
+
+ModelRepository::ModelRepository(Key, Options options)
+    : options_(std::move(options)), snapshot_(std::make_shared<Snapshot>()) {}
+
+ModelRepository::~ModelRepository() { Stop(); }
+
+void ModelRepository::Stop() {
+  std::deque<std::function<void(absl::StatusOr<std::vector<Change>>)>> orphans;
+  {
+    std::lock_guard<std::mutex> lock(thread_mu_);
+    if (stopping_ && !thread_.joinable()) return;
+    stopping_ = true;
+  }
+  thread_cv_.notify_all();
+  if (thread_.joinable()) thread_.join();
+  {
+    std::lock_guard<std::mutex> lock(thread_mu_);
+    orphans.swap(pending_);
+  }
+  for (auto& done : orphans)
+    done(absl::UnavailableError("the model repository stopped"));
+}
+
+std::shared_ptr<const ModelRepository::Snapshot> ModelRepository::snapshot()
+    const {
+  std::lock_guard<std::mutex> lock(snapshot_mu_);
+  return snapshot_;
+}
+
+absl::StatusOr<ServableRef> ModelRepository::Get(absl::string_view name,
+                                                 int64_t version) const {
+  std::shared_ptr<const Snapshot> snap = snapshot();
+  auto it = snap->models.find(name);
+  if (it == snap->models.end()) {
+    std::vector<std::string> names;
+    for (const auto& [n, e] : snap->models) names.push_back(n);
+    return absl::NotFoundError(absl::StrCat(
+        "model_spec.name: model '", name,
+        "' is not served (serving: ", absl::StrJoin(names, ", "), ")"));
+  }
+  const ModelEntry& entry = it->second;
+  std::vector<int64_t> available;
+  for (const auto& [v, b] : entry.available) available.push_back(v);
+  if (version == 0) {
+    if (entry.available.empty()) {
+      return absl::NotFoundError(absl::StrCat("model_spec.name: model '", name,
+                                              "' has no available version"));
+    }
+    return ServableRef{entry.available.rbegin()->second,
+                       entry.available.rbegin()->first};
+  }
+  auto v = entry.available.find(version);
+  if (v == entry.available.end()) {
+    return absl::NotFoundError(absl::StrCat(
+        "model_spec.version: model '", name, "' has no available version ",
+        version, " (available: ", absl::StrJoin(available, ", "), ")"));
+  }
+  return ServableRef{v->second, version};
+}
+
+std::vector<int64_t> ModelRepository::AvailableVersions(
+    absl::string_view name) const {
+  std::shared_ptr<const Snapshot> snap = snapshot();
+  std::vector<int64_t> out;
+  auto it = snap->models.find(name);
+  if (it == snap->models.end()) return out;
+  for (const auto& [v, b] : it->second.available) out.push_back(v);
+  return out;
+}
+
+bool ModelRepository::HasModel(absl::string_view name) const {
+  std::shared_ptr<const Snapshot> snap = snapshot();
+  return snap->models.find(name) != snap->models.end();
+}
+
+std::vector<ModelRepository::ModelState> ModelRepository::List() const {
+  std::shared_ptr<const Snapshot> snap = snapshot();
+  std::vector<ModelState> out;
+  for (const auto& [name, entry] : snap->models) {
+    ModelState m;
+    m.name = name;
+    std::map<int64_t, VersionState> versions;
+    for (const auto& [v, b] : entry.available) versions[v] = {v, true, ""};
+    for (const auto& [v, f] : entry.failed) versions[v] = {v, false, f.error};
+    for (auto& [v, s] : versions) m.versions.push_back(std::move(s));
+    if (!entry.available.empty()) {
+      m.latest_version = entry.available.rbegin()->first;
+      m.env_id = entry.available.rbegin()->second->manifest().env_id();
+    }
+    out.push_back(std::move(m));
+  }
+  return out;
+}
+
+absl::StatusOr<std::vector<ModelRepository::Change>> ModelRepository::Reload() {
+  std::lock_guard<std::mutex> lock(reload_mu_);
+  return ReloadLocked(/*initial=*/false);
+}
+
+void ModelRepository::ReloadAsync(
+    std::function<void(absl::StatusOr<std::vector<Change>>)> done) {
+  {
+    std::lock_guard<std::mutex> lock(thread_mu_);
+    if (!stopping_) {
+      pending_.push_back(std::move(done));
+      thread_cv_.notify_all();
+      return;
+    }
+  }
+  done(absl::UnavailableError("the model repository stopped"));
+}
+
+void ModelRepository::ThreadMain() {
+  const bool polling = options_.poll_interval > absl::ZeroDuration();
+  auto next_poll = std::chrono::steady_clock::now() +
+                   absl::ToChronoNanoseconds(options_.poll_interval);
+  while (true) {
+    std::deque<std::function<void(absl::StatusOr<std::vector<Change>>)>>
+        waiting;
+    {
+      std::unique_lock<std::mutex> lock(thread_mu_);
+      auto wake = [&] { return stopping_ || !pending_.empty(); };
+      if (polling) {
+        thread_cv_.wait_until(lock, next_poll, wake);
+      } else {
+        thread_cv_.wait(lock, wake);
+      }
+      if (stopping_) return;
+      waiting.swap(pending_);
+    }
+    absl::StatusOr<std::vector<Change>> result = Reload();
+    for (auto& done : waiting) done(result);
+    if (polling) {
+      next_poll = std::chrono::steady_clock::now() +
+                  absl::ToChronoNanoseconds(options_.poll_interval);
+    }
+  }
+}
+
+absl::StatusOr<std::shared_ptr<const Bundle>> ModelRepository::LoadAndValidate(
+    const std::string& model, int64_t version, const std::string& dir) const {
+  try {
+    auto loaded = options_.loader(dir);
+    if (!loaded.ok()) return loaded.status();
+    if (*loaded == nullptr)
+      return absl::InternalError("the loader returned no bundle");
+    if (auto s = ValidateBundle(**loaded, model, version); !s.ok()) return s;
+    // freed wherever its last user lets go; say so in the log
+    return std::shared_ptr<const Bundle>(
+        loaded->release(), [model, version](const Bundle* bundle) {
+          std::unique_ptr<const Bundle> owned(bundle);
+          owned.reset();
+          Log(LogLevel::kInfo, "model_version_freed",
+              {{"model", model}, {"version", version}});
+        });
+  } catch (const std::exception& e) {
+    return absl::InternalError(
+        absl::StrCat("exception while loading: ", e.what()));
+  }
+}
+
+absl::StatusOr<std::vector<ModelRepository::Change>>
+ModelRepository::ReloadLocked(bool initial) {
+  const std::string config_path =
+      (fs::path(options_.root) / "models.pbtxt").string();
+  auto config = ReadTextProto<v1::ModelRepositoryConfig>(config_path);
+  absl::Status config_status = config.status();
+  if (config_status.ok()) {
+    std::set<std::string> seen;
+    for (int i = 0; i < config->models_size() && config_status.ok(); ++i) {
+      const auto& m = config->models(i);
+      if (!IsValidModelName(m.name())) {
+        config_status = absl::InvalidArgumentError(absl::StrCat(
+            config_path, ": models[", i, "].name: '", m.name(),
+            "' is not a model name (letters, digits, '_', '-', '.')"));
+      } else if (!seen.insert(m.name()).second) {
+        config_status = absl::InvalidArgumentError(
+            absl::StrCat(config_path, ": models[", i, "].name: '", m.name(),
+                         "' appears twice"));
+      } else if (!m.version_policy().empty() &&
+                 m.version_policy() != "latest" &&
+                 m.version_policy() != "all") {
+        config_status = absl::InvalidArgumentError(absl::StrCat(
+            config_path, ": models[", i, "].version_policy: '",
+            m.version_policy(), "', expected \"latest\" or \"all\""));
+      }
+    }
+  }
+  if (!config_status.ok()) {
+    if (initial) return config_status;
+    Log(LogLevel::kError, "model_config_rejected",
+        {{"path", config_path}, {"error", config_status.message()}});
+    return absl::FailedPreconditionError(
+        absl::StrCat(config_status.message(),
+                     " (the previous configuration keeps serving)"));
+  }
+
+  std::shared_ptr<const Snapshot> prev = snapshot();
+  auto next = std::make_shared<Snapshot>();
+  std::vector<Change> changes;
+
+  for (const auto& m : config->models()) {
+    if (options_.metrics) options_.metrics->AddModel(m.name());
+    ModelEntry entry;
+    entry.name = m.name();
+    fs::path base =
+        m.base_path().empty() ? fs::path(m.name()) : fs::path(m.base_path());
+    if (base.is_relative()) base = fs::path(options_.root) / base;
+    entry.base_path = base.lexically_normal().string();
+    entry.serve_all = m.version_policy() == "all";
+    const ModelEntry* old = nullptr;
+    if (auto it = prev->models.find(m.name()); it != prev->models.end())
+      old = &it->second;
+
+    std::string list_error;
+    auto folders = VersionFolders(entry.base_path, &list_error);
+    if (!list_error.empty()) {
+      Log(LogLevel::kWarning, "model_folder_unreadable",
+          {{"model", m.name()}, {"error", list_error}});
+    }
+    if (!entry.serve_all) std::reverse(folders.begin(), folders.end());
+    for (const auto& [version, dir] : folders) {
+      if (old != nullptr) {
+        if (auto it = old->available.find(version);
+            it != old->available.end()) {
+          entry.available.emplace(version, it->second);
+          if (!entry.serve_all) break;
+          continue;
+        }
+      }
+      std::string fingerprint = Fingerprint(dir);
+      if (old != nullptr) {
+        if (auto it = old->failed.find(version);
+            it != old->failed.end() && it->second.fingerprint == fingerprint) {
+          entry.failed.emplace(version, it->second);
+          continue;
+        }
+      }
+      absl::Time start = absl::Now();
+      auto bundle = LoadAndValidate(m.name(), version, dir);
+      if (bundle.ok()) {
+        entry.available.emplace(version, *std::move(bundle));
+        changes.push_back({m.name(), version, Change::Kind::kLoaded, ""});
+        if (options_.metrics) options_.metrics->CountLoad(m.name());
+        Log(LogLevel::kInfo, "model_version_loaded",
+            {{"model", m.name()},
+             {"version", version},
+             {"path", dir},
+             {"ms", absl::ToInt64Milliseconds(absl::Now() - start)}});
+        if (!entry.serve_all) break;
+      } else {
+        std::string error(bundle.status().message());
+        entry.failed.emplace(version, FailedVersion{fingerprint, error});
+        changes.push_back({m.name(), version, Change::Kind::kFailed, error});
+        if (options_.metrics) options_.metrics->CountLoadFailure(m.name());
+        Log(LogLevel::kError, "model_version_refused",
+            {{"model", m.name()},
+             {"version", version},
+             {"path", dir},
+             {"code", StatusCodeName(bundle.status().code())},
+             {"error", error}});
+      }
+    }
+    // failures of folders that are gone are forgotten; of folders below the
+    // served latest version are kept for ListModels
+    if (old != nullptr) {
+      for (const auto& [version, bundle] : old->available) {
+        if (!entry.available.count(version)) {
+          changes.push_back({m.name(), version, Change::Kind::kUnloaded, ""});
+          Log(LogLevel::kInfo, "model_version_unloaded",
+              {{"model", m.name()},
+               {"version", version},
+               {"in_use", bundle.use_count() - 1}});
+        }
+      }
+      for (const auto& [version, failed] : old->failed) {
+        if (entry.failed.count(version) || entry.available.count(version))
+          continue;
+        bool still_there =
+            std::any_of(folders.begin(), folders.end(),
+                        [v = version](const auto& f) { return f.first == v; });
+        if (still_there) entry.failed.emplace(version, failed);
+      }
+    }
+    if (entry.available.empty() &&
+        (initial || (old && !old->available.empty()))) {
+      Log(LogLevel::kWarning, "model_unavailable",
+          {{"model", m.name()}, {"path", entry.base_path}});
+    }
+    next->models.emplace(m.name(), std::move(entry));
+  }
+  for (const auto& [name, old] : prev->models) {
+    if (next->models.find(name) != next->models.end()) continue;
+    for (const auto& [version, bundle] : old.available) {
+      changes.push_back({name, version, Change::Kind::kUnloaded, ""});
+      Log(LogLevel::kInfo, "model_version_unloaded",
+          {{"model", name},
+           {"version", version},
+           {"reason", "removed from models.pbtxt"}});
+    }
+    if (options_.metrics) options_.metrics->SetLoadedVersions(name, 0);
+  }
+  if (options_.metrics) {
+    for (const auto& [name, entry] : next->models) {
+      options_.metrics->SetLoadedVersions(name, entry.available.size());
+    }
+  }
+  {
+    std::lock_guard<std::mutex> lock(snapshot_mu_);
+    snapshot_ = std::move(next);
+  }
+  return changes;
+}
+
+}  // namespace vte::serving

@@ -1,0 +1,54 @@
+// Checks of request messages against the answering model's manifest and the
+// server's limits, done before any tensor is built. Every error names the
+// field (`trajectories[3].observations: 32 values, expected steps (3) x
+// obs_dim (11) = 33`) and carries the code the API promises:
+//   INVALID_ARGUMENT    wrong sizes or dims, NaN or infinity, no steps, no
+//                       input, a negative version
+//   RESOURCE_EXHAUSTED  over a server limit (steps per trajectory,
+//                       trajectories, states or total steps per call)
+// On success the views point into the request, which must outlive them.
+#ifndef VTE_SERVING_REQUEST_VALIDATION_H_
+#define VTE_SERVING_REQUEST_VALIDATION_H_
+
+#include <cstdint>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/strings/string_view.h"
+#include "absl/types/span.h"
+#include "google/protobuf/repeated_field.h"
+#include "vte/models/bundle.h"
+#include "vte/v1/model_manifest.pb.h"
+#include "vte/v1/server_config.pb.h"
+#include "vte/v1/vte_service.pb.h"
+
+namespace vte::serving {
+
+// model_spec present with a name, version >= 0.
+absl::Status ValidateModelSpec(const v1::ModelSpec& spec);
+
+// `field` prefixes the messages ("trajectories", "trajectories.trajectories").
+absl::Status ValidateTrajectories(
+    const google::protobuf::RepeatedPtrField<v1::Trajectory>& trajectories,
+    const v1::ModelManifest& manifest, const v1::ServerLimits& limits,
+    absl::string_view field, std::vector<TrajectoryInput>* views);
+
+// The embeddings of a Classify / PredictReturn request.
+absl::Status ValidateEmbeddings(const v1::EmbeddingList& embeddings,
+                                const v1::ModelManifest& manifest,
+                                const v1::ServerLimits& limits,
+                                absl::string_view field);
+
+// An Act request; `*broadcast` is set when one embedding conditions every
+// state.
+absl::Status ValidateActRequest(const v1::ActRequest& request,
+                                const v1::ModelManifest& manifest,
+                                const v1::ServerLimits& limits,
+                                bool* broadcast);
+
+// The index of the first non-finite value in `values`, or -1.
+int64_t FirstNonFinite(absl::Span<const float> values);
+
+}  // namespace vte::serving
+
+#endif  // VTE_SERVING_REQUEST_VALIDATION_H_

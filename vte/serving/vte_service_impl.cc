@@ -1,0 +1,579 @@
+#include "vte/serving/vte_service_impl.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <exception>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "absl/time/clock.h"
+#include "vte/serving/grpc_status.h"
+#include "vte/serving/request_validation.h"
+
+namespace vte::serving {
+namespace {
+
+// Batch kinds (InferencePool::BatchKey::kind).
+constexpr int kEmbedKind = 1;
+constexpr int kActDeterministicKind = 2;
+
+// A bundle method call; an exception escaping a bundle is a server bug.
+template <typename F>
+absl::Status CallBundle(absl::string_view method, F&& f) {
+  try {
+    return f();
+  } catch (const std::exception& e) {
+    return absl::InternalError(absl::StrCat(method, ": ", e.what()));
+  }
+}
+
+void FillSpec(const std::string& name, int64_t version, v1::ModelSpec* spec) {
+  spec->set_name(name);
+  spec->set_version(version);
+}
+
+template <typename T>
+void CopyInto(const float* src, int64_t n,
+              google::protobuf::RepeatedField<T>* dst) {
+  dst->Resize(static_cast<int>(n), T());
+  std::copy(src, src + n, dst->mutable_data());
+}
+
+// A call whose work runs on the inference pool.
+class PoolTask : public InferencePool::Task {
+ public:
+  PoolTask(std::unique_ptr<VteServiceImpl::Call> call, ServableRef servable)
+      : call_(std::move(call)), servable_(std::move(servable)) {}
+
+  absl::Time deadline() const override {
+    auto d = call_->context()->deadline();
+    if (d == std::chrono::system_clock::time_point::max())
+      return absl::InfiniteFuture();
+    return absl::FromChrono(d);
+  }
+  bool cancelled() const override { return call_->context()->IsCancelled(); }
+  void Drop(const absl::Status& status) override { call_->Finish(status); }
+
+ protected:
+  const Bundle& bundle() const { return *servable_.bundle; }
+  const v1::ServerLimits& limits() const {
+    return call_->service().config().limits();
+  }
+  void RecordInference(Rpc rpc, int64_t rows, int64_t calls,
+                       absl::Time start) const {
+    if (ServingMetrics* m = call_->service().metrics()) {
+      m->RecordInference(rpc, rows, calls, absl::Now() - start);
+    }
+  }
+  const v1::ModelManifest& manifest() const {
+    return servable_.bundle->manifest();
+  }
+  int64_t version() const { return servable_.version; }
+  void Finish(const absl::Status& status) { call_->Finish(status); }
+
+  std::unique_ptr<VteServiceImpl::Call> call_;
+  ServableRef servable_;
+};
+
+class EmbedTask final : public PoolTask {
+ public:
+  EmbedTask(std::unique_ptr<VteServiceImpl::Call> call, ServableRef servable,
+            const v1::EmbedRequest* request, v1::EmbedResponse* response)
+      : PoolTask(std::move(call), std::move(servable)),
+        request_(request),
+        response_(response) {}
+
+  InferencePool::BatchKey batch_key() const override {
+    return {servable_.bundle.get(), kEmbedKind};
+  }
+  int64_t batch_rows() const override { return request_->trajectories_size(); }
+
+  void Run(absl::Span<InferencePool::Task* const> batch) override {
+    // validate each call; run the valid ones as one forward pass
+    std::vector<EmbedTask*> valid;
+    std::vector<TrajectoryInput> all;
+    for (InferencePool::Task* t : batch) {
+      auto* task = static_cast<EmbedTask*>(t);
+      absl::Status s =
+          ValidateTrajectories(task->request_->trajectories(), manifest(),
+                               limits(), "trajectories", &task->views_);
+      if (!s.ok()) {
+        task->Finish(s);
+        continue;
+      }
+      valid.push_back(task);
+      all.insert(all.end(), task->views_.begin(), task->views_.end());
+    }
+    if (valid.empty()) return;
+    std::vector<float> mu, logvar;
+    absl::Time start = absl::Now();
+    absl::Status s =
+        CallBundle("Embed", [&] { return bundle().Embed(all, &mu, &logvar); });
+    RecordInference(Rpc::kEmbed, all.size(), valid.size(), start);
+    const int64_t dim = manifest().embedding_dim();
+    if (s.ok() && (static_cast<int64_t>(mu.size()) !=
+                       static_cast<int64_t>(all.size()) * dim ||
+                   logvar.size() != mu.size())) {
+      s = absl::InternalError(
+          "Embed: the model answered the wrong number of values");
+    }
+    int64_t row = 0;
+    for (EmbedTask* task : valid) {
+      if (!s.ok()) {
+        task->Finish(s);
+        continue;
+      }
+      v1::EmbedResponse* r = task->response_;
+      FillSpec(task->request_->model_spec().name(), version(),
+               r->mutable_model_spec());
+      r->set_embedding_dim(dim);
+      r->mutable_embeddings()->Reserve(task->views_.size());
+      for (size_t i = 0; i < task->views_.size(); ++i, ++row) {
+        v1::Embedding* e = r->add_embeddings();
+        CopyInto(mu.data() + row * dim, dim, e->mutable_mean());
+        CopyInto(logvar.data() + row * dim, dim, e->mutable_log_variance());
+      }
+      task->Finish(absl::OkStatus());
+    }
+  }
+
+ private:
+  const v1::EmbedRequest* request_;
+  v1::EmbedResponse* response_;
+  std::vector<TrajectoryInput> views_;
+};
+
+// Classify and PredictReturn: from trajectories (embedded first) or
+// embeddings. Not batched.
+template <typename Request, typename Response>
+class HeadTask final : public PoolTask {
+ public:
+  HeadTask(std::unique_ptr<VteServiceImpl::Call> call, ServableRef servable,
+           const Request* request, Response* response)
+      : PoolTask(std::move(call), std::move(servable)),
+        request_(request),
+        response_(response) {}
+
+  void Run(absl::Span<InferencePool::Task* const>) override {
+    const Rpc rpc = call_->rpc();
+    absl::Span<const float> embeddings;
+    std::vector<float> mu, logvar;
+    int64_t rows = 0;
+    absl::Time start = absl::Now();
+    switch (request_->input_case()) {
+      case Request::kTrajectories: {
+        std::vector<TrajectoryInput> views;
+        absl::Status s = ValidateTrajectories(
+            request_->trajectories().trajectories(), manifest(), limits(),
+            "trajectories.trajectories", &views);
+        if (s.ok())
+          s = CallBundle("Embed",
+                         [&] { return bundle().Embed(views, &mu, &logvar); });
+        if (s.ok() && static_cast<int64_t>(mu.size()) !=
+                          static_cast<int64_t>(views.size()) *
+                              manifest().embedding_dim()) {
+          s = absl::InternalError(
+              "Embed: the model answered the wrong number of values");
+        }
+        if (!s.ok()) return Finish(s);
+        embeddings = mu;
+        rows = views.size();
+        break;
+      }
+      case Request::kEmbeddings: {
+        const v1::EmbeddingList& e = request_->embeddings();
+        if (auto s = ValidateEmbeddings(e, manifest(), limits(), "embeddings");
+            !s.ok()) {
+          return Finish(s);
+        }
+        embeddings =
+            absl::Span<const float>(e.values().data(), e.values_size());
+        rows = e.count();
+        break;
+      }
+      default:
+        return Finish(absl::InvalidArgumentError(
+            "input: set one of trajectories or embeddings"));
+    }
+    FillSpec(request_->model_spec().name(), version(),
+             response_->mutable_model_spec());
+    std::vector<float> out;
+    if constexpr (std::is_same_v<Response, v1::ClassifyResponse>) {
+      absl::Status s = CallBundle(
+          "Classify", [&] { return bundle().Classify(embeddings, &out); });
+      RecordInference(rpc, rows, 1, start);
+      const int levels = manifest().level_names_size();
+      if (s.ok() && static_cast<int64_t>(out.size()) != rows * levels) {
+        s = absl::InternalError(
+            "Classify: the model answered the wrong number of values");
+      }
+      if (!s.ok()) return Finish(s);
+      *response_->mutable_level_names() = manifest().level_names();
+      response_->mutable_classifications()->Reserve(rows);
+      for (int64_t i = 0; i < rows; ++i) {
+        const float* p = out.data() + i * levels;
+        int best = static_cast<int>(std::max_element(p, p + levels) - p);
+        v1::Classification* c = response_->add_classifications();
+        c->set_level(best);
+        c->set_level_name(manifest().level_names(best));
+        CopyInto(p, levels, c->mutable_probabilities());
+      }
+    } else {
+      absl::Status s = CallBundle("PredictReturn", [&] {
+        return bundle().PredictReturn(embeddings, &out);
+      });
+      RecordInference(rpc, rows, 1, start);
+      if (s.ok() && static_cast<int64_t>(out.size()) != rows) {
+        s = absl::InternalError(
+            "PredictReturn: the model answered the wrong number of values");
+      }
+      if (!s.ok()) return Finish(s);
+      CopyInto(out.data(), rows, response_->mutable_returns());
+    }
+    Finish(absl::OkStatus());
+  }
+
+ private:
+  const Request* request_;
+  Response* response_;
+};
+
+class ActTask final : public PoolTask {
+ public:
+  ActTask(std::unique_ptr<VteServiceImpl::Call> call, ServableRef servable,
+          const v1::ActRequest* request, v1::ActResponse* response)
+      : PoolTask(std::move(call), std::move(servable)),
+        request_(request),
+        response_(response) {}
+
+  // sampled calls keep their own seed, so only deterministic ones merge
+  InferencePool::BatchKey batch_key() const override {
+    if (request_->sample()) return {};
+    return {servable_.bundle.get(), kActDeterministicKind};
+  }
+  int64_t batch_rows() const override {
+    return std::max(1, request_->num_states());
+  }
+
+  void Run(absl::Span<InferencePool::Task* const> batch) override {
+    std::vector<ActTask*> valid;
+    int64_t rows = 0;
+    bool contiguous = batch.size() == 1;
+    for (InferencePool::Task* t : batch) {
+      auto* task = static_cast<ActTask*>(t);
+      absl::Status s = ValidateActRequest(*task->request_, manifest(), limits(),
+                                          &task->broadcast_);
+      if (!s.ok()) {
+        task->Finish(s);
+        continue;
+      }
+      contiguous &= !task->broadcast_;
+      valid.push_back(task);
+      rows += task->request_->num_states();
+    }
+    if (valid.empty()) return;
+
+    // inputs: the request's own arrays when possible, else gathered
+    const int64_t obs_dim = manifest().obs_dim(),
+                  dim = manifest().embedding_dim();
+    const int64_t act_dim = manifest().act_dim();
+    thread_local std::vector<float> states, embeddings, actions;
+    absl::Span<const float> states_in, embeddings_in;
+    if (contiguous) {
+      const v1::ActRequest& r = *valid.front()->request_;
+      states_in = absl::Span<const float>(r.states().data(), r.states_size());
+      embeddings_in =
+          absl::Span<const float>(r.embeddings().data(), r.embeddings_size());
+    } else {
+      states.clear();
+      embeddings.clear();
+      states.reserve(rows * obs_dim);
+      embeddings.reserve(rows * dim);
+      for (ActTask* task : valid) {
+        const v1::ActRequest& r = *task->request_;
+        states.insert(states.end(), r.states().begin(), r.states().end());
+        if (task->broadcast_) {
+          for (int i = 0; i < r.num_states(); ++i) {
+            embeddings.insert(embeddings.end(), r.embeddings().begin(),
+                              r.embeddings().end());
+          }
+        } else {
+          embeddings.insert(embeddings.end(), r.embeddings().begin(),
+                            r.embeddings().end());
+        }
+      }
+      states_in = states;
+      embeddings_in = embeddings;
+    }
+    const v1::ActRequest& first = *valid.front()->request_;
+    absl::Time start = absl::Now();
+    absl::Status s = CallBundle("Act", [&] {
+      return bundle().Act(states_in, embeddings_in, !first.sample(),
+                          first.seed(), &actions);
+    });
+    RecordInference(Rpc::kAct, rows, valid.size(), start);
+    if (s.ok() && static_cast<int64_t>(actions.size()) != rows * act_dim) {
+      s = absl::InternalError(
+          "Act: the model answered the wrong number of values");
+    }
+    int64_t row = 0;
+    for (ActTask* task : valid) {
+      if (!s.ok()) {
+        task->Finish(s);
+        continue;
+      }
+      v1::ActResponse* r = task->response_;
+      FillSpec(task->request_->model_spec().name(), version(),
+               r->mutable_model_spec());
+      r->set_act_dim(act_dim);
+      const int64_t n = task->request_->num_states();
+      CopyInto(actions.data() + row * act_dim, n * act_dim,
+               r->mutable_actions());
+      row += n;
+      task->Finish(absl::OkStatus());
+    }
+  }
+
+ private:
+  const v1::ActRequest* request_;
+  v1::ActResponse* response_;
+  bool broadcast_ = false;
+};
+
+v1::ReloadModelsResponse::Change::Kind ToProto(
+    ModelRepository::Change::Kind kind) {
+  switch (kind) {
+    case ModelRepository::Change::Kind::kLoaded:
+      return v1::ReloadModelsResponse::Change::LOADED;
+    case ModelRepository::Change::Kind::kUnloaded:
+      return v1::ReloadModelsResponse::Change::UNLOADED;
+    case ModelRepository::Change::Kind::kFailed:
+      return v1::ReloadModelsResponse::Change::FAILED;
+  }
+  return v1::ReloadModelsResponse::Change::KIND_UNSPECIFIED;
+}
+
+}  // namespace
+
+VteServiceImpl::Call::Call(const VteServiceImpl* service, Rpc rpc,
+                           grpc::CallbackServerContext* context)
+    : service_(service),
+      rpc_(rpc),
+      context_(context),
+      reactor_(context->DefaultReactor()),
+      start_(absl::Now()) {
+  std::lock_guard<std::mutex> lock(service_->in_flight_mu_);
+  ++service_->in_flight_;
+}
+
+void VteServiceImpl::Call::Finish(const absl::Status& status) {
+  if (ServingMetrics* m = service_->metrics()) {
+    m->RecordRequest(rpc_, model_, status.code(), absl::Now() - start_);
+  }
+  if (!status.ok()) {
+    int64_t suppressed = 0;
+    if (service_->error_log_limiter_.Allow(&suppressed)) {
+      const bool server_fault = status.code() == absl::StatusCode::kInternal ||
+                                status.code() == absl::StatusCode::kUnknown ||
+                                status.code() == absl::StatusCode::kDataLoss;
+      Log(server_fault ? LogLevel::kError : LogLevel::kWarning,
+          "request_failed",
+          {{"method", RpcName(rpc_)},
+           {"model", model_},
+           {"code", StatusCodeName(status.code())},
+           {"error", status.message()},
+           {"peer", context_->peer()},
+           {"suppressed", suppressed}});
+    }
+  }
+  reactor_->Finish(ToGrpcStatus(status));
+  std::lock_guard<std::mutex> lock(service_->in_flight_mu_);
+  if (--service_->in_flight_ == 0) service_->idle_.notify_all();
+}
+
+void VteServiceImpl::StartDraining() { draining_ = true; }
+
+bool VteServiceImpl::WaitIdle(absl::Time deadline) const {
+  std::unique_lock<std::mutex> lock(in_flight_mu_);
+  return idle_.wait_until(lock, absl::ToChronoTime(deadline),
+                          [&] { return in_flight_ == 0; });
+}
+
+int64_t VteServiceImpl::in_flight() const {
+  std::lock_guard<std::mutex> lock(in_flight_mu_);
+  return in_flight_;
+}
+
+bool VteServiceImpl::Admit(Call& call) const {
+  if (!draining_) return true;
+  call.Finish(absl::UnavailableError(
+      "the server is draining (shutting down); retry elsewhere"));
+  return false;
+}
+
+VteServiceImpl::VteServiceImpl(Options options)
+    : options_(std::move(options)),
+      error_log_limiter_(options_.config.error_logs_per_second()) {}
+
+bool VteServiceImpl::Resolve(Call& call, const v1::ModelSpec& spec,
+                             ServableRef* servable) const {
+  call.set_model(spec.name());
+  if (!Admit(call)) return false;
+  if (auto s = ValidateModelSpec(spec); !s.ok()) {
+    call.Finish(s);
+    return false;
+  }
+  auto found = options_.repository->Get(spec.name(), spec.version());
+  if (!found.ok()) {
+    call.Finish(found.status());
+    return false;
+  }
+  *servable = *std::move(found);
+  return true;
+}
+
+grpc::ServerUnaryReactor* VteServiceImpl::Embed(
+    grpc::CallbackServerContext* context, const v1::EmbedRequest* request,
+    v1::EmbedResponse* response) {
+  auto call = std::make_unique<Call>(this, Rpc::kEmbed, context);
+  grpc::ServerUnaryReactor* reactor = call->reactor();
+  ServableRef servable;
+  if (Resolve(*call, request->model_spec(), &servable)) {
+    options_.pool
+        ->Submit(std::make_unique<EmbedTask>(
+            std::move(call), std::move(servable), request, response))
+        .IgnoreError();  // a refused call was finished with the reason
+  }
+  return reactor;
+}
+
+grpc::ServerUnaryReactor* VteServiceImpl::Classify(
+    grpc::CallbackServerContext* context, const v1::ClassifyRequest* request,
+    v1::ClassifyResponse* response) {
+  auto call = std::make_unique<Call>(this, Rpc::kClassify, context);
+  grpc::ServerUnaryReactor* reactor = call->reactor();
+  ServableRef servable;
+  if (Resolve(*call, request->model_spec(), &servable)) {
+    options_.pool
+        ->Submit(std::make_unique<
+                 HeadTask<v1::ClassifyRequest, v1::ClassifyResponse>>(
+            std::move(call), std::move(servable), request, response))
+        .IgnoreError();  // a refused call was finished with the reason
+  }
+  return reactor;
+}
+
+grpc::ServerUnaryReactor* VteServiceImpl::PredictReturn(
+    grpc::CallbackServerContext* context,
+    const v1::PredictReturnRequest* request,
+    v1::PredictReturnResponse* response) {
+  auto call = std::make_unique<Call>(this, Rpc::kPredictReturn, context);
+  grpc::ServerUnaryReactor* reactor = call->reactor();
+  ServableRef servable;
+  if (Resolve(*call, request->model_spec(), &servable)) {
+    options_.pool
+        ->Submit(std::make_unique<
+                 HeadTask<v1::PredictReturnRequest, v1::PredictReturnResponse>>(
+            std::move(call), std::move(servable), request, response))
+        .IgnoreError();  // a refused call was finished with the reason
+  }
+  return reactor;
+}
+
+grpc::ServerUnaryReactor* VteServiceImpl::Act(
+    grpc::CallbackServerContext* context, const v1::ActRequest* request,
+    v1::ActResponse* response) {
+  auto call = std::make_unique<Call>(this, Rpc::kAct, context);
+  grpc::ServerUnaryReactor* reactor = call->reactor();
+  ServableRef servable;
+  if (Resolve(*call, request->model_spec(), &servable)) {
+    options_.pool
+        ->Submit(std::make_unique<ActTask>(std::move(call), std::move(servable),
+                                           request, response))
+        .IgnoreError();  // a refused call was finished with the reason
+  }
+  return reactor;
+}
+
+grpc::ServerUnaryReactor* VteServiceImpl::ListModels(
+    grpc::CallbackServerContext* context, const v1::ListModelsRequest*,
+    v1::ListModelsResponse* response) {
+  Call call(this, Rpc::kListModels, context);
+  grpc::ServerUnaryReactor* reactor = call.reactor();
+  if (!Admit(call)) return reactor;
+  for (const ModelRepository::ModelState& m : options_.repository->List()) {
+    v1::ModelSummary* s = response->add_models();
+    s->set_name(m.name);
+    s->set_env_id(m.env_id);
+    s->set_latest_version(m.latest_version);
+    for (const ModelRepository::VersionState& v : m.versions) {
+      v1::ModelVersionStatus* vs = s->add_versions();
+      vs->set_version(v.version);
+      vs->set_state(v.available ? v1::ModelVersionStatus::AVAILABLE
+                                : v1::ModelVersionStatus::FAILED);
+      vs->set_error(v.error);
+    }
+  }
+  call.Finish(absl::OkStatus());
+  return reactor;
+}
+
+grpc::ServerUnaryReactor* VteServiceImpl::GetModelMetadata(
+    grpc::CallbackServerContext* context,
+    const v1::GetModelMetadataRequest* request,
+    v1::GetModelMetadataResponse* response) {
+  Call call(this, Rpc::kGetModelMetadata, context);
+  grpc::ServerUnaryReactor* reactor = call.reactor();
+  ServableRef servable;
+  if (!Resolve(call, request->model_spec(), &servable)) return reactor;
+  const v1::ModelManifest& m = servable.bundle->manifest();
+  FillSpec(request->model_spec().name(), servable.version,
+           response->mutable_model_spec());
+  response->set_env_id(m.env_id());
+  response->set_obs_dim(m.obs_dim());
+  response->set_act_dim(m.act_dim());
+  response->set_embedding_dim(m.embedding_dim());
+  *response->mutable_level_names() = m.level_names();
+  for (int64_t v :
+       options_.repository->AvailableVersions(request->model_spec().name())) {
+    response->add_loaded_versions(v);
+  }
+  *response->mutable_manifest() = m;
+  const v1::ServerLimits& l = options_.config.limits();
+  v1::ServingLimits* out = response->mutable_limits();
+  out->set_max_steps_per_trajectory(l.max_steps_per_trajectory());
+  out->set_max_trajectories_per_call(l.max_trajectories_per_call());
+  out->set_max_states_per_call(l.max_states_per_call());
+  out->set_max_total_steps_per_call(l.max_total_steps_per_call());
+  out->set_max_message_bytes(l.max_message_bytes());
+  call.Finish(absl::OkStatus());
+  return reactor;
+}
+
+grpc::ServerUnaryReactor* VteServiceImpl::ReloadModels(
+    grpc::CallbackServerContext* context, const v1::ReloadModelsRequest*,
+    v1::ReloadModelsResponse* response) {
+  auto call = std::make_shared<Call>(this, Rpc::kReloadModels, context);
+  grpc::ServerUnaryReactor* reactor = call->reactor();
+  if (!Admit(*call)) return reactor;
+  // loading takes seconds: answer from the repository thread
+  options_.repository->ReloadAsync(
+      [call,
+       response](absl::StatusOr<std::vector<ModelRepository::Change>> changes) {
+        if (!changes.ok()) return call->Finish(changes.status());
+        for (const ModelRepository::Change& c : *changes) {
+          v1::ReloadModelsResponse::Change* out = response->add_changes();
+          out->set_model(c.model);
+          out->set_version(c.version);
+          out->set_kind(ToProto(c.kind));
+          out->set_error(c.error);
+        }
+        call->Finish(absl::OkStatus());
+      });
+  return reactor;
+}
+
+}  // namespace vte::serving
