@@ -46,6 +46,8 @@ include(data/CMakeLists.txt OPTIONAL)
 
 # serving: the model server (torch-free).
 include(serving/CMakeLists.txt)
+# client: the vte-client library.
+include(client/CMakeLists.txt)
 
 # math: torch-free numerics (K-Means, Hungarian assignment).
 add_library(vte_math STATIC models/clustering.cc)

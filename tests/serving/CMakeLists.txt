@@ -15,3 +15,23 @@ vte_add_test(serving_test
 target_compile_definitions(serving_test PRIVATE VTE_SOURCE_ROOT="${PROJECT_SOURCE_DIR}")
 vte_add_test(model_repository_test SOURCES model_repository_test.cc
   LIBS vte_serving vte_test_bundle LABELS unit)
+
+# The real vte-server program over test bundles, for the end-to-end tests.
+add_executable(vte-server-test test_server_main.cc)
+target_include_directories(vte-server-test PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(vte-server-test PRIVATE vte_serving vte_test_bundle ${TORCH_LIBRARIES})
+target_compile_options(vte-server-test PRIVATE ${VTE_WARNINGS})
+target_precompile_headers(vte-server-test REUSE_FROM vte_torch_pch)
+
+# Real server processes on loopback ports, real clients (C++, the
+# vte-client binary, Python).
+vte_add_test(serving_integration_test
+  SOURCES server_process.cc server_end_to_end_test.cc server_lifecycle_test.cc
+          client_end_to_end_test.cc
+  LIBS vte_client vte_test_bundle vte_data vte_env vte_util
+  LABELS integration TIMEOUT 600)
+target_compile_definitions(serving_integration_test PRIVATE
+  VTE_TEST_SERVER_BINARY="$<TARGET_FILE:vte-server-test>"
+  VTE_CLIENT_BINARY="$<TARGET_FILE:vte-client>"
+  VTE_SOURCE_ROOT="${PROJECT_SOURCE_DIR}")
+add_dependencies(serving_integration_test vte-server-test vte-client)

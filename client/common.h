@@ -1,0 +1,53 @@
+// Helpers shared by the vte-client commands.
+#ifndef VTE_CLIENT_COMMON_H_
+#define VTE_CLIENT_COMMON_H_
+
+#include <cstdint>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "vte/client/vte_client.h"
+#include "vte/data/trajectory_dataset.h"
+#include "vte/util/cli.h"
+
+namespace vte::client_cli {
+
+// --server and --timeout, common to every command.
+struct ServerFlags {
+  std::string server = "localhost:8500";
+  double timeout_seconds = 30.0;
+  void Register(FlagSet& flags);
+  client::VteClient Connect() const;
+};
+
+// Prints "vte-client <command>: <status>" to stderr and returns 1.
+int Fail(const std::string& command, const absl::Status& status);
+
+// "<path>:<episode>" -> (path, episode).
+absl::Status ParseDemo(const std::string& spec, std::string* path,
+                       int* episode);
+
+// Episode i of `ds` as a request trajectory.
+void FillTrajectory(const TrajectoryDataset& ds, int episode,
+                    v1::Trajectory* t);
+
+// The episodes to process: split "all" | "train" | "heldout", then the
+// shard (index i of count: every count-th episode from i).
+absl::StatusOr<std::vector<int>> SelectEpisodes(const TrajectoryDataset& ds,
+                                                const std::string& split,
+                                                int shard_index,
+                                                int shard_count);
+
+// Splits `episodes` into calls of at most `batch` trajectories that keep
+// within the server's limits (trajectories, total steps, message bytes).
+std::vector<std::vector<int>> PlanCalls(const TrajectoryDataset& ds,
+                                        const std::vector<int>& episodes,
+                                        int batch,
+                                        const v1::ServingLimits& limits);
+
+}  // namespace vte::client_cli
+
+#endif  // VTE_CLIENT_COMMON_H_

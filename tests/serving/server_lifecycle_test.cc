@@ -1,0 +1,306 @@
+// vte-server's life under traffic: hot reload, a broken new version,
+// SIGTERM with calls in flight, deadlines, load shedding, dynamic batching.
+#include <signal.h>
+
+#include <atomic>
+#include <map>
+#include <mutex>
+#include <thread>
+
+#include "absl/synchronization/notification.h"
+#include "absl/time/clock.h"
+#include "tests/serving/end_to_end_fixture.h"
+
+namespace vte::testing {
+namespace {
+
+using ::testing::HasSubstr;
+using Code = absl::StatusCode;
+
+class ServerLifecycleTest : public EndToEndTest {};
+
+v1::ActRequest HopperAct(int states = 1) {
+  v1::ActRequest r;
+  r.mutable_model_spec()->set_name("hopper");
+  r.set_num_states(states);
+  for (int i = 0; i < 11 * states; ++i) r.add_states(0.01f * i);
+  for (int i = 0; i < 4; ++i) r.add_embeddings(0.3f);
+  return r;
+}
+
+// Several threads calling Act until stopped; every answer is recorded.
+class ActLoad {
+ public:
+  ActLoad(const client::VteClient& client, int threads) {
+    for (int t = 0; t < threads; ++t) {
+      threads_.emplace_back([this, &client] {
+        v1::ActRequest r = HopperAct();
+        while (!stop_) {
+          auto a = client.Act(r);
+          std::lock_guard<std::mutex> lock(mu_);
+          if (a.ok()) {
+            ++versions_[a->model_spec().version()];
+          } else {
+            errors_.push_back(a.status());
+          }
+        }
+      });
+    }
+  }
+  void Stop() {
+    stop_ = true;
+    for (auto& t : threads_) t.join();
+    threads_.clear();
+  }
+  ~ActLoad() {
+    if (!threads_.empty()) Stop();
+  }
+  std::map<int64_t, int> versions() {
+    std::lock_guard<std::mutex> lock(mu_);
+    return versions_;
+  }
+  std::vector<absl::Status> errors() {
+    std::lock_guard<std::mutex> lock(mu_);
+    return errors_;
+  }
+
+ private:
+  std::atomic<bool> stop_{false};
+  std::vector<std::thread> threads_;
+  std::mutex mu_;
+  std::map<int64_t, int> versions_;
+  std::vector<absl::Status> errors_;
+};
+
+void WaitForVersion(const client::VteClient& c, int64_t version) {
+  absl::Time until = absl::Now() + absl::Seconds(30);
+  while (absl::Now() < until) {
+    auto m = c.GetModelMetadata("hopper");
+    if (m.ok() && m->model_spec().version() == version) return;
+    absl::SleepFor(absl::Milliseconds(20));
+  }
+  FAIL() << "version " << version << " never became latest";
+}
+
+TEST_F(ServerLifecycleTest, HotReloadUnderLoadLosesNoRequest) {
+  WriteRepository({SpecFor("hopper", 1)});
+  StartServer("poll_interval_seconds: 0.05\n");
+  ActLoad load(*client_, 4);
+  absl::SleepFor(absl::Milliseconds(300));
+  // a polled pick-up and an explicit ReloadModels, both under load
+  ASSERT_THAT(PublishTestBundle(repo_ + "/hopper", SpecFor("hopper", 2)),
+              IsOk());
+  WaitForVersion(*client_, 2);
+  absl::SleepFor(absl::Milliseconds(300));
+  ASSERT_THAT(PublishTestBundle(repo_ + "/hopper", SpecFor("hopper", 3)),
+              IsOk());
+  auto reloaded = client_->ReloadModels();
+  ASSERT_THAT(reloaded, IsOk());
+  WaitForVersion(*client_, 3);
+  absl::SleepFor(absl::Milliseconds(300));
+  load.Stop();
+
+  EXPECT_THAT(load.errors(), ::testing::IsEmpty());
+  auto versions = load.versions();
+  EXPECT_GT(versions[1], 0);
+  EXPECT_GT(versions[2], 0);
+  EXPECT_GT(versions[3], 0);
+  int total = 0;
+  for (auto& [v, n] : versions) total += n;
+  EXPECT_GT(total, 100);
+  // the old versions were unloaded once their last requests finished
+  const std::string log = server_->Log();
+  EXPECT_THAT(log,
+              HasSubstr("event=model_version_unloaded model=hopper version=1"));
+  EXPECT_THAT(log,
+              HasSubstr("event=model_version_freed model=hopper version=1"));
+  EXPECT_THAT(log,
+              HasSubstr("event=model_version_freed model=hopper version=2"));
+}
+
+TEST_F(ServerLifecycleTest, BrokenVersionIsRefusedAndTheOldOneKeepsServing) {
+  WriteRepository({SpecFor("hopper", 1)});
+  StartServer();
+  // version 2 arrives with a weight file that does not match its digest
+  ASSERT_THAT(PublishTestBundle(repo_ + "/hopper", SpecFor("hopper", 2)),
+              IsOk());
+  ASSERT_THAT(WriteFileAtomically(repo_ + "/hopper/2/weights.pt", "not torch"),
+              IsOk());
+  auto reloaded = client_->ReloadModels();
+  ASSERT_THAT(reloaded, IsOk());
+  ASSERT_EQ(reloaded->changes_size(), 1);
+  EXPECT_EQ(reloaded->changes(0).version(), 2);
+  EXPECT_EQ(reloaded->changes(0).kind(),
+            v1::ReloadModelsResponse::Change::FAILED);
+  EXPECT_THAT(reloaded->changes(0).error(), HasSubstr("digest"));
+
+  auto acted = client_->Act(HopperAct());
+  ASSERT_THAT(acted, IsOk());
+  EXPECT_EQ(acted->model_spec().version(), 1);
+  auto list = client_->ListModels();
+  ASSERT_THAT(list, IsOk());
+  ASSERT_EQ(list->models(0).versions_size(), 2);
+  EXPECT_EQ(list->models(0).versions(1).state(),
+            v1::ModelVersionStatus::FAILED);
+  EXPECT_THAT(list->models(0).versions(1).error(), HasSubstr("digest"));
+  EXPECT_EQ(list->models(0).latest_version(), 1);
+  auto metrics = HttpGet(server_->metrics_port(), "/metrics");
+  ASSERT_THAT(metrics, IsOk());
+  EXPECT_THAT(*metrics,
+              HasSubstr("vte_model_load_failures_total{model=\"hopper\"} 1"));
+  EXPECT_THAT(server_->Log(),
+              HasSubstr("event=model_version_refused model=hopper version=2"));
+
+  // the vte-client reload command reports nothing new, exit 0
+  CommandResult r =
+      RunCommand({ClientBinary(), "reload", "--server", server_->address()});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("no changes"));
+}
+
+TEST_F(ServerLifecycleTest, SigtermCompletesCallsInFlightThenExitsZero) {
+  TestBundleSpec slow = SpecFor("hopper", 1);
+  slow.delay_ms = 300;
+  WriteRepository({slow});
+  StartServer(
+      "poll_interval_seconds: 0\nworker_threads: 2\n"
+      "drain_notice_seconds: 0.5\nshutdown_grace_seconds: 10\n");
+  // four slow calls: two run, two wait in the queue
+  std::vector<std::thread> callers;
+  std::mutex mu;
+  std::vector<absl::Status> results;
+  for (int i = 0; i < 4; ++i) {
+    callers.emplace_back([&] {
+      auto a = client_->Act(HopperAct());
+      std::lock_guard<std::mutex> lock(mu);
+      results.push_back(a.status());
+    });
+  }
+  absl::SleepFor(absl::Milliseconds(150));
+  const absl::Time signalled = absl::Now();
+  server_->Signal(SIGTERM);
+  // during the notice the server still answers, but health says NOT_SERVING
+  absl::SleepFor(absl::Milliseconds(100));
+  client::VteClient probe(client::MakeChannel(server_->address()),
+                          absl::Seconds(2));
+  EXPECT_THAT(probe.Health("vte.v1.VteService"),
+              IsOkAndHolds(grpc::health::v1::HealthCheckResponse::NOT_SERVING));
+  for (auto& t : callers) t.join();
+  EXPECT_EQ(server_->Wait(absl::Seconds(20)), 0);
+  EXPECT_LT(absl::Now() - signalled, absl::Seconds(5));
+  ASSERT_EQ(results.size(), 4u);
+  for (const absl::Status& s : results) EXPECT_THAT(s, IsOk());
+  const std::string log = server_->Log();
+  EXPECT_THAT(log, HasSubstr("event=signal_received signal=SIGTERM"));
+  EXPECT_THAT(log, HasSubstr("event=server_draining"));
+  EXPECT_THAT(log, HasSubstr("event=server_stopped"));
+  // and it no longer accepts calls
+  EXPECT_FALSE(probe.Act(HopperAct()).ok());
+}
+
+TEST_F(ServerLifecycleTest, ExpiredDeadlinesAndAFullQueueAreAnsweredNotHung) {
+  TestBundleSpec slow = SpecFor("hopper", 1);
+  slow.delay_ms = 200;
+  WriteRepository({slow});
+  StartServer(
+      "poll_interval_seconds: 0\nworker_threads: 1\nlimits { queue_size: 2 "
+      "}\n");
+  std::vector<std::thread> callers;
+  std::mutex mu;
+  std::map<Code, int> codes;
+  // the worker is busy with one call and two more fill the queue; calls
+  // beyond that are shed at once
+  for (int i = 0; i < 8; ++i) {
+    callers.emplace_back([&] {
+      auto a = client_->Act(HopperAct());
+      std::lock_guard<std::mutex> lock(mu);
+      ++codes[a.status().code()];
+    });
+    absl::SleepFor(absl::Milliseconds(10));
+  }
+  for (auto& t : callers) t.join();
+  EXPECT_GE(codes[Code::kOk], 3);
+  EXPECT_GE(codes[Code::kResourceExhausted], 1);
+  EXPECT_EQ(codes[Code::kOk] + codes[Code::kResourceExhausted], 8);
+
+  // a call whose deadline passes while it waits is dropped with
+  // DEADLINE_EXCEEDED
+  std::thread busy([&] { EXPECT_THAT(client_->Act(HopperAct()), IsOk()); });
+  absl::SleepFor(absl::Milliseconds(50));
+  client::VteClient impatient(client::MakeChannel(server_->address()),
+                              absl::Milliseconds(100));
+  const absl::Time start = absl::Now();
+  EXPECT_THAT(impatient.Act(HopperAct()),
+              StatusIs(Code::kDeadlineExceeded, ""));
+  EXPECT_LT(absl::Now() - start, absl::Milliseconds(1000));
+  busy.join();
+  absl::SleepFor(
+      absl::Milliseconds(300));  // the server drops it when a worker frees up
+  auto metrics = HttpGet(server_->metrics_port(), "/metrics");
+  ASSERT_THAT(metrics, IsOk());
+  EXPECT_THAT(
+      *metrics,
+      HasSubstr("code=\"RESOURCE_EXHAUSTED\",method=\"Act\",model=\"hopper\""));
+  EXPECT_THAT(
+      *metrics,
+      HasSubstr("code=\"DEADLINE_EXCEEDED\",method=\"Act\",model=\"hopper\""));
+}
+
+TEST_F(ServerLifecycleTest, DynamicBatchingMergesCallsAndAnswersEachCorrectly) {
+  TestBundleSpec spec = SpecFor("hopper", 1);
+  spec.delay_ms = 5;  // keeps the single worker behind, so calls queue up
+  WriteRepository({spec});
+  StartServer(
+      "poll_interval_seconds: 0\nworker_threads: 1\n"
+      "batching { enabled: true max_batch_size: 16 }\n");
+  std::unique_ptr<Bundle> local = InProcess("hopper", 1);
+  ASSERT_NE(local, nullptr);
+  std::vector<std::thread> callers;
+  std::atomic<int> ok{0}, wrong{0};
+  for (int t = 0; t < 12; ++t) {
+    callers.emplace_back([&, t] {
+      for (int i = 0; i < 10; ++i) {
+        // every call has its own states, some several; one embedding each
+        v1::ActRequest r = HopperAct(1 + (t + i) % 3);
+        for (int k = 0; k < r.states_size(); ++k)
+          r.set_states(k, 0.001f * (t * 100 + i + k));
+        auto a = client_->Act(r);
+        if (!a.ok()) {
+          ++wrong;
+          continue;
+        }
+        std::vector<float> states(r.states().begin(), r.states().end()), emb,
+            expected;
+        for (int s = 0; s < r.num_states(); ++s) {
+          emb.insert(emb.end(), r.embeddings().begin(), r.embeddings().end());
+        }
+        EXPECT_THAT(local->Act(states, emb, true, 0, &expected), IsOk());
+        if (::testing::Matches(FloatsNear(expected))(a->actions())) {
+          ++ok;
+        } else {
+          ++wrong;
+        }
+      }
+    });
+  }
+  for (auto& t : callers) t.join();
+  EXPECT_EQ(ok.load(), 120);
+  EXPECT_EQ(wrong.load(), 0);
+  auto metrics = HttpGet(server_->metrics_port(), "/metrics");
+  ASSERT_THAT(metrics, IsOk());
+  // 120 calls in fewer forward passes
+  auto value = [&](const std::string& series) {
+    size_t at = metrics->find(series + " ");
+    EXPECT_NE(at, std::string::npos) << series;
+    return at == std::string::npos
+               ? 0.0
+               : std::stod(metrics->substr(at + series.size() + 1));
+  };
+  const double passes = value("vte_batch_calls_count{method=\"Act\"}");
+  const double calls = value("vte_batch_calls_sum{method=\"Act\"}");
+  EXPECT_EQ(calls, 120);
+  EXPECT_LT(passes, 80) << "calls were not merged";
+}
+
+}  // namespace
+}  // namespace vte::testing
