@@ -5,6 +5,7 @@
 //
 //   love_bench --config configs/pipeline_hopper.pbtxt [--steps 20] [--short
 //   0.3]
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -89,24 +90,34 @@ int main(int argc, char** argv) {
   options.progress = false;
   config->mutable_love()->set_eval_every(1 << 30);  // time training steps only
   config->mutable_love()->set_checkpoint_every(1 << 30);
+  auto cpu_seconds = [] {
+    rusage u;
+    getrusage(RUSAGE_SELF, &u);
+    return u.ru_utime.tv_sec + u.ru_stime.tv_sec +
+           1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+  };
+  const double cpu_before = cpu_seconds();
   auto r = vte::TrainLove(ds, *config, options);
+  const double cpu = cpu_seconds() - cpu_before;
   std::error_code ec;
   std::filesystem::remove_all(out, ec);
   if (!r.ok()) {
     std::cerr << r.status().message() << "\n";
     return 1;
   }
+  // wall time suffers from other jobs on the machine; CPU time does less
+  const double cpu_per_epoch = cpu / std::max<int64_t>(1, r->steps) *
+                               static_cast<double>(r->steps_per_epoch);
   std::printf(
-      "%s: T <= %lld after stride %d, hidden %d, batch %d: %.1f s per epoch "
-      "(%lld steps "
-      "per epoch of %d trajectories), %.0f min for %d epochs\n",
+      "%s: T <= %lld after stride %d, hidden %d, batch %d, %lld steps per "
+      "epoch of %d trajectories: %.1f s wall / %.1f s CPU per epoch, %.0f min "
+      "CPU for %d epochs\n",
       spec.id.c_str(),
       static_cast<long long>(
           vte::PreprocessedLength(1000, config->preprocessing())),
       config->preprocessing().time_stride(), config->love().hidden(),
-      config->love().batch_size(), r->seconds_per_epoch,
-      static_cast<long long>(r->steps_per_epoch), r->train_trajectories,
-      r->seconds_per_epoch * config->love().epochs() / 60.0,
-      config->love().epochs());
+      config->love().batch_size(), static_cast<long long>(r->steps_per_epoch),
+      r->train_trajectories, r->seconds_per_epoch, cpu_per_epoch,
+      cpu_per_epoch * config->love().epochs() / 60.0, config->love().epochs());
   return 0;
 }

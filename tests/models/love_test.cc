@@ -6,15 +6,18 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <limits>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "vte/data/trajectory_dataset.h"
 #include "vte/models/love_training.h"
 #include "vte/util/compute_threads.h"
 #include "vte/util/csv_writer.h"
 #include "vte/util/file_util.h"
+#include "vte/util/proto_text.h"
 #include "vte/util/random.h"
 
 namespace vte {
@@ -376,6 +379,20 @@ TEST_F(LoveTest, SaveLoadAndRerunGiveIdenticalOutputs) {
   EXPECT_NE(wrong.status().message().find("shape"), std::string::npos)
       << wrong.status();
   EXPECT_FALSE(LoadLove(dir + "/missing.pt", kObs, kAct, SmallConfig()).ok());
+}
+
+TEST(LoveTrainingTest, ShippedPipelineConfigsAreValid) {
+  const char* root = std::getenv("VTE_SOURCE_DIR");
+  if (root == nullptr) GTEST_SKIP() << "VTE_SOURCE_DIR is not set";
+  for (const char* env : {"hopper", "walker2d", "halfcheetah"}) {
+    const std::string path =
+        absl::StrCat(root, "/configs/pipeline_", env, ".pbtxt");
+    auto c = ReadTextProto<vte::v1::PipelineConfig>(path);
+    ASSERT_TRUE(c.ok()) << c.status();
+    EXPECT_TRUE(ValidateLoveStage(*c).ok())
+        << path << ": " << ValidateLoveStage(*c);
+    EXPECT_EQ(c->torch_threads(), 1) << path;
+  }
 }
 
 TEST(LoveTrainingTest, SplitsOnHeldOutDemonstrationsOrASeededFraction) {

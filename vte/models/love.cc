@@ -11,7 +11,6 @@ namespace vte {
 namespace {
 
 namespace F = torch::nn::functional;
-namespace rnn = torch::nn::utils::rnn;
 using torch::indexing::Slice;
 
 // logit of probability 0.999: a "near certain" read or copy
@@ -64,6 +63,21 @@ std::vector<int64_t> Lengths(const TrajectoryBatch& b) {
   auto l = b.lengths.to(torch::kInt64).contiguous();
   return std::vector<int64_t>(l.data_ptr<int64_t>(),
                               l.data_ptr<int64_t>() + l.numel());
+}
+
+// [B, T] int64 time indices that reverse each row within its length
+// (t -> len - 1 - t on valid steps) and leave padding in place.
+torch::Tensor ReverseWithinLength(const std::vector<int64_t>& lengths,
+                                  int64_t steps) {
+  auto index = torch::arange(steps, torch::kInt64)
+                   .repeat({static_cast<int64_t>(lengths.size()), 1});
+  auto acc = index.accessor<int64_t, 2>();
+  for (size_t b = 0; b < lengths.size(); ++b) {
+    for (int64_t t = 0; t < std::min(lengths[b], steps); ++t) {
+      acc[b][t] = lengths[b] - 1 - t;
+    }
+  }
+  return index;
 }
 
 // [B, T, 1] bool: the first and the last valid step of each row.
@@ -265,16 +279,25 @@ LoveImpl::Encoded LoveImpl::Encode(const TrajectoryBatch& b, bool batch_stats) {
   x = boundary_out_(F::pad(x, F::PadFuncOptions({2, 0})));
   e.boundary_logits = x.transpose(1, 2);  // [B, T, 2]
 
-  // skill posterior: packed bidirectional GRU over combine(a_t, x_t), so the
-  // backward direction starts at each row's own last valid step
-  auto lengths = b.lengths.to(torch::kInt64).clamp_min(1);
-  auto packed =
-      rnn::pack_padded_sequence(combined, lengths, /*batch_first=*/true,
-                                /*enforce_sorted=*/false);
-  auto gru_out = std::get<0>(skill_gru_->forward_with_packed_input(packed));
-  auto seq = std::get<0>(
-      rnn::pad_packed_sequence(gru_out, /*batch_first=*/true, 0.0, steps));
-  auto fwd = seq.narrow(-1, 0, h), bwd = seq.narrow(-1, h, h);
+  // skill posterior: the bidirectional GRU over combine(a_t, x_t), each
+  // direction one fused call; the backward one runs on every row reversed
+  // within its length, so it starts at the row's own last valid step. (The
+  // same result as a packed sequence, whose CPU backward in libtorch 1.13 is
+  // ~30x slower than the fused padded one.)
+  const torch::Tensor reverse = ReverseWithinLength(Lengths(b), steps);
+  auto flip = [&](const torch::Tensor& x) {
+    return x.gather(1, reverse.unsqueeze(-1).expand_as(x));
+  };
+  const std::vector<torch::Tensor> w = skill_gru_->all_weights();
+  auto h0 = torch::zeros({1, b.batch(), h});
+  auto fwd = std::get<0>(torch::gru(combined, h0, {w[0], w[1], w[2], w[3]},
+                                    /*has_biases=*/true, /*num_layers=*/1,
+                                    /*dropout=*/0.0, /*train=*/false,
+                                    /*bidirectional=*/false,
+                                    /*batch_first=*/true));
+  auto bwd =
+      flip(std::get<0>(torch::gru(flip(combined), h0, {w[4], w[5], w[6], w[7]},
+                                  true, 1, 0.0, false, false, true)));
   e.skill_embedding = skill_feat_->forward(
       torch::cat({ShiftRight(fwd), bwd}, -1));  // [B, T, H]
 
@@ -380,10 +403,12 @@ LoveImpl::Pass LoveImpl::Run(const TrajectoryBatch& b,
   std::vector<torch::Tensor> abstract_steps;
   abstract_steps.reserve(steps);
   auto abstract = torch::zeros({batch, h});
-  auto read3 = read.unsqueeze(-1), copy3 = copy.unsqueeze(-1);
+  // (unbind, not select per step: select's backward writes a full-size
+  // zero tensor for every step, O(T^2) memory traffic)
+  const std::vector<torch::Tensor> read_z = (read.unsqueeze(-1) * z).unbind(1);
+  const std::vector<torch::Tensor> copy_t = copy.unsqueeze(-1).unbind(1);
   for (int64_t t = 0; t < steps; ++t) {
-    abstract =
-        read3.select(1, t) * z.select(1, t) + copy3.select(1, t) * abstract;
+    abstract = read_z[t] + copy_t[t] * abstract;
     abstract_steps.push_back(abstract);
   }
   auto abstract_feat = abstract_feat_(torch::stack(abstract_steps, 1));

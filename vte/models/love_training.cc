@@ -667,6 +667,16 @@ absl::StatusOr<LoveTrainingResult> TrainLove(const TrajectoryDataset& data,
                                       loss.segments, temperature, last_eval));
     }
   }
+  // bookkeeping: the partial log window of an early stop
+  if (stopped && acc_steps > 0) {
+    std::vector<double> row(kTrainColumns.size());
+    row[0] = static_cast<double>(step);
+    row[1] = static_cast<double>(step) / steps_per_epoch;
+    row[2] = wall_before + absl::ToDoubleSeconds(absl::Now() - started);
+    for (size_t i = 3; i + 1 < row.size(); ++i) row[i] = acc[i] / acc_steps;
+    row.back() = 0.0;
+    VTE_RETURN_IF_ERROR(train_csv->Append(row));
+  }
   if (options.progress) {
     progress.Finish(absl::StrFormat("best %.4f at step %lld%s", best,
                                     static_cast<long long>(best_step),
