@@ -6,6 +6,13 @@ target_include_directories(env_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(env_bench PRIVATE vte_env vte_util)
 target_compile_options(env_bench PRIVATE ${VTE_WARNINGS})
 
+# sac_bench: SAC updates/s and FLOP rate against a plain matmul.
+add_executable(sac_bench sac_bench.cc)
+target_include_directories(sac_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(sac_bench PRIVATE vte_rl)
+target_compile_options(sac_bench PRIVATE ${VTE_WARNINGS})
+target_precompile_headers(sac_bench REUSE_FROM vte_torch_pch)
+
 # love_bench: seconds per epoch of the LOVE skill extractor for a config.
 add_executable(love_bench love_bench.cc)
 target_include_directories(love_bench PRIVATE ${PROJECT_SOURCE_DIR})

@@ -13,6 +13,11 @@ build=${BUILD_DIR:-$here/build}
 mkdir -p "$runs/bin"
 # run a private copy so rebuilding the work tree never touches a running job
 cp "$build/trainer/vte-trainer" "$runs/bin/vte-trainer-sac-$env_name"
+# a committed milestone (networks without the replay buffer) lets a fresh
+# machine continue where the last session stopped
+warm=()
+milestone="$here/models/sac_milestones/$env_name"
+[ -f "$milestone/state.pbtxt" ] && warm=(--warm_start "$milestone")
 export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1
 exec "$runs/bin/vte-trainer-sac-$env_name" sac --config "$here/configs/sac_$env_name.pbtxt" \
-  --out "$runs/sac_$env_name" --resume "$@"
+  --out "$runs/sac_$env_name" --resume "${warm[@]}" "$@"

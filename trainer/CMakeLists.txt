@@ -3,6 +3,7 @@ add_executable(vte-trainer
   env_commands.cc
   dataset_commands.cc
   sac_commands.cc
+  collect_commands.cc
   love_commands.cc
 
 )

@@ -16,13 +16,14 @@ int EnvInfo(const Args& args) {
   flags.Int("seed", &seed, "episode seed (reset noise and random actions)");
   flags.Int("steps", &steps, "maximum steps of the random-policy episode");
   std::vector<std::string> positional;
-  if (int rc = ParseCommandFlags("vte-trainer env-info", "<env> [flags]", args, flags,
-                                 &positional);
+  if (int rc = ParseCommandFlags("vte-trainer env-info", "<env> [flags]", args,
+                                 flags, &positional);
       rc >= 0) {
     return rc;
   }
   if (positional.size() != 1) {
-    std::cerr << "vte-trainer env-info: expected one environment id, e.g. Hopper-v4\n";
+    std::cerr << "vte-trainer env-info: expected one environment id, e.g. "
+                 "Hopper-v4\n";
     return 2;
   }
   auto env = MakeEnv(positional[0]);
@@ -33,9 +34,11 @@ int EnvInfo(const Args& args) {
   const EnvSpec& spec = (*env)->spec();
   const mjModel& m = (*env)->model();
   absl::PrintF("%s: obs_dim %d, act_dim %d, dt %.3f s, time limit %d steps\n",
-               spec.id, spec.obs_dim, spec.act_dim, spec.dt, spec.max_episode_steps);
-  absl::PrintF("  model: nq %d, nv %d, nu %d, timestep %.4f, total mass %.3f kg\n",
-               m.nq, m.nv, m.nu, m.opt.timestep, mj_getTotalmass(&m));
+               spec.id, spec.obs_dim, spec.act_dim, spec.dt,
+               spec.max_episode_steps);
+  absl::PrintF(
+      "  model: nq %d, nv %d, nu %d, timestep %.4f, total mass %.3f kg\n", m.nq,
+      m.nv, m.nu, m.opt.timestep, mj_getTotalmass(&m));
 
   Rng rng(static_cast<uint64_t>(seed) ^ 0x5eedULL);
   (*env)->Reset(static_cast<uint64_t>(seed));
@@ -57,8 +60,8 @@ int EnvInfo(const Args& args) {
       break;
     }
   }
-  absl::PrintF("  random policy (seed %d): return %.2f over %d steps (%s)\n", seed, ret,
-               t, terminated ? "terminated" : "not terminated");
+  absl::PrintF("  random policy (seed %d): return %.2f over %d steps (%s)\n",
+               seed, ret, t, terminated ? "terminated" : "not terminated");
   return 0;
 }
 

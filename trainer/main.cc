@@ -14,6 +14,11 @@ int main(int argc, char** argv) {
                  vte::trainer::DatasetInfo);
   app.AddCommand("sac", "train a Soft Actor-Critic data policy (resumable)",
                  vte::trainer::Sac);
+  app.AddCommand("pick-levels",
+                 "choose low/medium/expert actors from a SAC run",
+                 vte::trainer::PickLevels);
+  app.AddCommand("collect", "roll out the level policies into an HDF5 dataset",
+                 vte::trainer::Collect);
   app.AddCommand("love", "train the LOVE skill extractor (resumable)",
                  vte::trainer::Love);
   return app.Run(argc, argv);

@@ -8,17 +8,25 @@
 namespace vte::trainer {
 
 int Sac(const Args& args) {
-  std::string config_path, out_dir;
+  std::string config_path, out_dir, warm_start;
   bool resume = false;
   int64_t stop_after = -1, total_steps = 0;
   FlagSet flags;
-  flags.String("config", &config_path, "SacConfig text proto (configs/sac_<env>.pbtxt)");
-  flags.String("out", &out_dir, "output folder (checkpoints, actors, eval.csv, curves)");
-  flags.Bool("resume", &resume, "continue from the newest complete checkpoint in --out");
-  flags.Int("stop_after", &stop_after, "stop after this many steps in this process (-1: run to the end)");
-  flags.Int("total_steps", &total_steps, "override the config's total_steps (0: keep)");
-  if (int rc = ParseCommandFlags("vte-trainer sac", "--config FILE --out DIR [--resume]",
-                                 args, flags);
+  flags.String("config", &config_path,
+               "SacConfig text proto (configs/sac_<env>.pbtxt)");
+  flags.String("out", &out_dir,
+               "output folder (checkpoints, actors, eval.csv, curves)");
+  flags.Bool("resume", &resume,
+             "continue from the newest complete checkpoint in --out");
+  flags.Int("stop_after", &stop_after,
+            "stop after this many steps in this process (-1: run to the end)");
+  flags.String(
+      "warm_start", &warm_start,
+      "milestone folder to continue from when --out has no checkpoint");
+  flags.Int("total_steps", &total_steps,
+            "override the config's total_steps (0: keep)");
+  if (int rc = ParseCommandFlags(
+          "vte-trainer sac", "--config FILE --out DIR [--resume]", args, flags);
       rc >= 0) {
     return rc;
   }
@@ -36,6 +44,7 @@ int Sac(const Args& args) {
   options.out_dir = out_dir;
   options.resume = resume;
   options.stop_after_steps = stop_after;
+  options.warm_start_dir = warm_start;
   if (auto s = TrainSac(*config, options); !s.ok()) {
     std::cerr << "vte-trainer sac: " << s.message() << "\n";
     return 1;

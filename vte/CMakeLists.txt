@@ -2,7 +2,18 @@
 # libtorch, and they share one precompiled header for it (compiling
 # <torch/torch.h> costs ~14 s and 1.1 GB per file otherwise).
 
+# Provenance: the commit the binaries were configured from.
+execute_process(COMMAND git describe --always --dirty
+                WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                OUTPUT_VARIABLE VTE_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE
+                ERROR_QUIET)
+if(NOT VTE_GIT_COMMIT)
+  set(VTE_GIT_COMMIT unknown)
+endif()
+configure_file(util/build_info.cc.in ${CMAKE_CURRENT_BINARY_DIR}/build_info.cc @ONLY)
+
 add_library(vte_util STATIC
+  ${CMAKE_CURRENT_BINARY_DIR}/build_info.cc
   util/cli.cc
   util/file_util.cc
   util/progress.cc
@@ -61,8 +72,9 @@ add_library(vte_torch_pch STATIC util/torch_pch.cc)
 target_link_libraries(vte_torch_pch PUBLIC vte_env vte_util ${TORCH_LIBRARIES} Threads::Threads)
 target_precompile_headers(vte_torch_pch PRIVATE <torch/torch.h>)
 
-# nn: libtorch models and RL algorithms (rl/ and models/).
-set(VTE_NN_SOURCES
+# rl: SAC, data collection and the shared RL pieces (MLP, actor, critics,
+# replay buffer).
+add_library(vte_rl STATIC
   util/compute_threads.cc
   rl/mlp.cc
   rl/squashed_gaussian_actor.cc
@@ -71,6 +83,14 @@ set(VTE_NN_SOURCES
   rl/sac.cc
   rl/sac_training.cc
   rl/policy_evaluation.cc
+  rl/collection.cc
+)
+target_link_libraries(vte_rl PUBLIC vte_env vte_data vte_util ${TORCH_LIBRARIES} ${CMAKE_DL_LIBS})
+target_compile_options(vte_rl PRIVATE ${VTE_WARNINGS})
+target_precompile_headers(vte_rl REUSE_FROM vte_torch_pch)
+
+# nn: the libtorch representation models (models/): LOVE, VTE, heads, bundle.
+set(VTE_NN_SOURCES
   models/trajectory_batch.cc
   models/love.cc
   models/love_training.cc
@@ -81,7 +101,7 @@ set(VTE_NN_SOURCES
   models/heads_training.cc
 )
 add_library(vte_nn STATIC ${VTE_NN_SOURCES})
-target_link_libraries(vte_nn PUBLIC vte_env vte_util ${TORCH_LIBRARIES} ${CMAKE_DL_LIBS})
+target_link_libraries(vte_nn PUBLIC vte_rl vte_env vte_data vte_util ${TORCH_LIBRARIES} ${CMAKE_DL_LIBS})
 target_compile_options(vte_nn PRIVATE ${VTE_WARNINGS})
 target_precompile_headers(vte_nn REUSE_FROM vte_torch_pch)
-target_link_libraries(vte_nn PUBLIC vte_math vte_data)
+target_link_libraries(vte_nn PUBLIC vte_math)

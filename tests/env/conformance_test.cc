@@ -1,10 +1,10 @@
 // Our shipped MJCF files against the Gymnasium v4 reference models in
 // ../shared/reference/mujoco-v4: same compiled model, same trajectory.
-#include <cstdlib>
-#include <string>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <string>
 
 #include "tests/env/mujoco_fixture.h"
 #include "vte/env/mujoco_model.h"
@@ -28,7 +28,8 @@ struct Case {
 class ConformanceTest : public testing::MujocoTest,
                         public ::testing::WithParamInterface<Case> {};
 
-void ExpectArraysEqual(const mjtNum* a, const mjtNum* b, int n, const char* what) {
+void ExpectArraysEqual(const mjtNum* a, const mjtNum* b, int n,
+                       const char* what) {
   for (int i = 0; i < n; ++i) EXPECT_EQ(a[i], b[i]) << what << "[" << i << "]";
 }
 
@@ -58,16 +59,20 @@ TEST_P(ConformanceTest, CompiledModelAndTrajectoryMatchReference) {
   EXPECT_EQ(a->opt.timestep, b->opt.timestep);
   EXPECT_EQ(a->opt.integrator, b->opt.integrator);
   ExpectArraysEqual(a->body_mass, b->body_mass, a->nbody, "body_mass");
-  ExpectArraysEqual(a->body_inertia, b->body_inertia, 3 * a->nbody, "body_inertia");
+  ExpectArraysEqual(a->body_inertia, b->body_inertia, 3 * a->nbody,
+                    "body_inertia");
   ExpectArraysEqual(a->body_pos, b->body_pos, 3 * a->nbody, "body_pos");
   ExpectArraysEqual(a->jnt_range, b->jnt_range, 2 * a->njnt, "jnt_range");
   ExpectArraysEqual(a->dof_damping, b->dof_damping, a->nv, "dof_damping");
   ExpectArraysEqual(a->dof_armature, b->dof_armature, a->nv, "dof_armature");
-  ExpectArraysEqual(a->jnt_stiffness, b->jnt_stiffness, a->njnt, "jnt_stiffness");
-  ExpectArraysEqual(a->actuator_gear, b->actuator_gear, 6 * a->nu, "actuator_gear");
+  ExpectArraysEqual(a->jnt_stiffness, b->jnt_stiffness, a->njnt,
+                    "jnt_stiffness");
+  ExpectArraysEqual(a->actuator_gear, b->actuator_gear, 6 * a->nu,
+                    "actuator_gear");
   ExpectArraysEqual(a->actuator_ctrlrange, b->actuator_ctrlrange, 2 * a->nu,
                     "actuator_ctrlrange");
-  ExpectArraysEqual(a->geom_friction, b->geom_friction, 3 * a->ngeom, "geom_friction");
+  ExpectArraysEqual(a->geom_friction, b->geom_friction, 3 * a->ngeom,
+                    "geom_friction");
   ExpectArraysEqual(a->geom_size, b->geom_size, 3 * a->ngeom, "geom_size");
   ExpectArraysEqual(a->qpos0, b->qpos0, a->nq, "qpos0");
 
@@ -84,8 +89,10 @@ TEST_P(ConformanceTest, CompiledModelAndTrajectoryMatchReference) {
       mj_step(b, db.get());
     }
   }
-  for (int i = 0; i < a->nq; ++i) ASSERT_EQ(da->qpos[i], db->qpos[i]) << "qpos " << i;
-  for (int i = 0; i < a->nv; ++i) ASSERT_EQ(da->qvel[i], db->qvel[i]) << "qvel " << i;
+  for (int i = 0; i < a->nq; ++i)
+    ASSERT_EQ(da->qpos[i], db->qpos[i]) << "qpos " << i;
+  for (int i = 0; i < a->nv; ++i)
+    ASSERT_EQ(da->qvel[i], db->qvel[i]) << "qvel " << i;
   // and the bodies actually moved
   EXPECT_NE(da->qpos[0], a->qpos0[0]);
 }
@@ -93,7 +100,8 @@ TEST_P(ConformanceTest, CompiledModelAndTrajectoryMatchReference) {
 INSTANTIATE_TEST_SUITE_P(AllEnvs, ConformanceTest,
                          ::testing::Values(Case{"Hopper-v4", "hopper.xml"},
                                            Case{"Walker2d-v4", "walker2d.xml"},
-                                           Case{"HalfCheetah-v4", "half_cheetah.xml"}),
+                                           Case{"HalfCheetah-v4",
+                                                "half_cheetah.xml"}),
                          [](const auto& info) {
                            std::string n = info.param.env;
                            return n.substr(0, n.find('-'));

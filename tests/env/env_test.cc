@@ -1,11 +1,11 @@
 // Gymnasium v4 semantics of the three tasks, checked against values computed
 // here by hand from the raw MuJoCo state.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <limits>
 #include <vector>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 #include "tests/env/mujoco_fixture.h"
 #include "vte/env/tasks.h"
@@ -66,7 +66,8 @@ void ExpectRewardMatchesHandComputation(const char* id, int frame_skip,
     const double dt = m.opt.timestep * frame_skip;
     double sq = 0;
     for (double x : a) sq += x * x;
-    const double expected = (copy->qpos[0] - x0) / dt + healthy - ctrl_weight * sq;
+    const double expected =
+        (copy->qpos[0] - x0) / dt + healthy - ctrl_weight * sq;
 
     auto r = env->Step(a);
     ASSERT_TRUE(r.ok()) << r.status();
@@ -117,7 +118,8 @@ TEST_F(EnvTest, ResetNoiseStaysInItsRange) {
     for (int i = 0; i < m.nq; ++i) {
       EXPECT_LE(std::abs(env->data().qpos[i] - m.qpos0[i]), 5e-3);
     }
-    for (int i = 0; i < m.nv; ++i) EXPECT_LE(std::abs(env->data().qvel[i]), 5e-3);
+    for (int i = 0; i < m.nv; ++i)
+      EXPECT_LE(std::abs(env->data().qvel[i]), 5e-3);
   }
   auto cheetah = Make("halfcheetah");
   const mjModel& cm = cheetah->model();
@@ -198,7 +200,8 @@ TEST_F(EnvTest, HalfCheetahNeverTerminatesAndTruncatesAtTheTimeLimit) {
     EXPECT_EQ(r->truncated, t == 1000) << t;
   }
   EXPECT_EQ(env->elapsed_steps(), 1000);
-  EXPECT_EQ(env->Step(a).status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_EQ(env->Step(a).status().code(),
+            absl::StatusCode::kFailedPrecondition);
 }
 
 std::vector<double> Episode(LocomotionEnv& env, uint64_t seed, int steps) {
@@ -210,7 +213,8 @@ std::vector<double> Episode(LocomotionEnv& env, uint64_t seed, int steps) {
     for (double& x : a) x = rng.Uniform(-1.0, 1.0);
     auto r = env.Step(a);
     if (!r.ok()) break;
-    trace.insert(trace.end(), env.observation().begin(), env.observation().end());
+    trace.insert(trace.end(), env.observation().begin(),
+                 env.observation().end());
     trace.push_back(r->reward);
     if (r->terminated || r->truncated) break;
   }
@@ -232,28 +236,33 @@ TEST_F(EnvTest, SameSeedIsBitIdenticalDifferentSeedsDiffer) {
 TEST_F(EnvTest, ResetWithoutSeedContinuesTheGenerator) {
   auto env = Make("hopper");
   env->Reset(9);
-  std::vector<double> first(env->observation().begin(), env->observation().end());
+  std::vector<double> first(env->observation().begin(),
+                            env->observation().end());
   env->Reset();
-  std::vector<double> second(env->observation().begin(), env->observation().end());
+  std::vector<double> second(env->observation().begin(),
+                             env->observation().end());
   EXPECT_NE(first, second);
   env->Reset(9);
-  EXPECT_EQ(first, std::vector<double>(env->observation().begin(), env->observation().end()));
+  EXPECT_EQ(first, std::vector<double>(env->observation().begin(),
+                                       env->observation().end()));
 }
 
 TEST_F(EnvTest, BadActionsAreRefusedAndLeaveTheStateAlone) {
   auto env = Make("hopper");
   env->Reset(1);
-  const std::vector<double> before(env->observation().begin(), env->observation().end());
+  const std::vector<double> before(env->observation().begin(),
+                                   env->observation().end());
   auto wrong_size = env->Step(std::vector<double>(2, 0.0));
   EXPECT_EQ(wrong_size.status().code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_THAT(wrong_size.status().message(), ::testing::HasSubstr("expected 3"));
+  EXPECT_THAT(wrong_size.status().message(),
+              ::testing::HasSubstr("expected 3"));
   auto nan = env->Step({0.0, std::numeric_limits<double>::quiet_NaN(), 0.0});
   EXPECT_EQ(nan.status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_THAT(nan.status().message(), ::testing::HasSubstr("action[1]"));
   auto inf = env->Step({std::numeric_limits<double>::infinity(), 0.0, 0.0});
   EXPECT_EQ(inf.status().code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_EQ(before,
-            std::vector<double>(env->observation().begin(), env->observation().end()));
+  EXPECT_EQ(before, std::vector<double>(env->observation().begin(),
+                                        env->observation().end()));
   EXPECT_EQ(env->elapsed_steps(), 0);
   EXPECT_TRUE(env->Step({0.0, 0.0, 0.0}).ok());
 }

@@ -11,7 +11,9 @@ class MujocoTest : public ::testing::Test {
  protected:
   void SetUp() override {
     previous_warning_ = mju_user_warning;
-    mju_user_warning = [](const char* msg) { ADD_FAILURE() << "MuJoCo warning: " << msg; };
+    mju_user_warning = [](const char* msg) {
+      ADD_FAILURE() << "MuJoCo warning: " << msg;
+    };
   }
   void TearDown() override { mju_user_warning = previous_warning_; }
 

@@ -1,4 +1,6 @@
-vte_add_test(sac_test SOURCES sac_test.cc LIBS vte_nn LABELS unit TIMEOUT 600)
-vte_add_test(sac_learning_test SOURCES sac_learning_test.cc LIBS vte_nn LABELS slow TIMEOUT 900)
+vte_add_test(sac_test SOURCES sac_test.cc LIBS vte_rl LABELS unit TIMEOUT 600)
+vte_add_test(sac_learning_test SOURCES sac_learning_test.cc LIBS vte_rl LABELS slow TIMEOUT 900)
 target_precompile_headers(sac_test REUSE_FROM vte_torch_pch)
 target_precompile_headers(sac_learning_test REUSE_FROM vte_torch_pch)
+vte_add_test(collection_test SOURCES collection_test.cc LIBS vte_rl LABELS unit)
+target_precompile_headers(collection_test REUSE_FROM vte_torch_pch)

@@ -43,21 +43,27 @@ TEST_P(SacLearningTest, ShortRunBeatsTheRandomPolicy) {
   c.set_checkpoint_every(GetParam().steps);
   c.set_keep_checkpoints(1);
   c.set_torch_threads(1);
-  const std::string dir = ::testing::TempDir() + "/sac_learning_" + std::string(GetParam().env);
+  const std::string dir =
+      ::testing::TempDir() + "/sac_learning_" + std::string(GetParam().env);
   std::filesystem::remove_all(dir);
-  ASSERT_TRUE(TrainSac(c, {dir, false, -1, false}).ok());
+  SacRunOptions options;
+  options.out_dir = dir;
+  options.progress = false;
+  ASSERT_TRUE(TrainSac(c, options).ok());
 
   torch::manual_seed(5);
-  auto random = RunEpisodes(GetParam().env, 5, 1'000'000'000ULL, [&](const torch::Tensor& o) {
-    return torch::rand({o.size(0), c.env() == "hopper" ? 3 : 6}) * 2 - 1;
-  });
+  auto random = RunEpisodes(
+      GetParam().env, 5, 1'000'000'000ULL, [&](const torch::Tensor& o) {
+        return torch::rand({o.size(0), c.env() == "hopper" ? 3 : 6}) * 2 - 1;
+      });
   ASSERT_TRUE(random.ok());
   auto log = CsvWriter::Read(dir + "/eval.csv");
   ASSERT_TRUE(log.ok());
   const int col = log->Column("eval_return_mean");
   const double untrained = log->rows.front()[col];  // at learning_starts
   const double trained = log->rows.back()[col];
-  EXPECT_GT(trained, random->mean_return() + 50) << "random " << random->mean_return();
+  EXPECT_GT(trained, random->mean_return() + 50)
+      << "random " << random->mean_return();
   // HalfCheetah's untrained actor already earns ~0 by standing still, and
   // 5000 steps are too few to run; Hopper and Walker2d must also beat it.
   if (c.env() != "halfcheetah") {
@@ -66,9 +72,12 @@ TEST_P(SacLearningTest, ShortRunBeatsTheRandomPolicy) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AllEnvs, SacLearningTest,
-                         ::testing::Values(Case{"hopper", 5000}, Case{"walker2d", 5000},
+                         ::testing::Values(Case{"hopper", 5000},
+                                           Case{"walker2d", 5000},
                                            Case{"halfcheetah", 5000}),
-                         [](const auto& info) { return std::string(info.param.env); });
+                         [](const auto& info) {
+                           return std::string(info.param.env);
+                         });
 
 }  // namespace
 }  // namespace vte

@@ -2,11 +2,11 @@
 // checkpoints, and short real training runs.
 #include "vte/rl/sac.h"
 
-#include <filesystem>
-#include <fstream>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
 
 #include "vte/rl/sac_training.h"
 #include "vte/util/csv_writer.h"
@@ -46,13 +46,23 @@ vte::v1::SacConfig SmallConfig(const std::string& env, int64_t total) {
   return c;
 }
 
+SacRunOptions Options(const std::string& dir, bool resume, int64_t stop_after) {
+  SacRunOptions o;
+  o.out_dir = dir;
+  o.resume = resume;
+  o.stop_after_steps = stop_after;
+  o.progress = false;
+  return o;
+}
+
 std::string FreshDir(const std::string& name) {
   const std::string d = ::testing::TempDir() + "/sac_test_" + name;
   fs::remove_all(d);
   return d;
 }
 
-std::vector<torch::Tensor> ActorParams(const std::string& ckpt_dir, int obs, int act) {
+std::vector<torch::Tensor> ActorParams(const std::string& ckpt_dir, int obs,
+                                       int act) {
   SacHyper h;
   h.hidden_width = 32;
   Sac sac(obs, act, h);
@@ -81,7 +91,8 @@ TEST(SacTest, UpdateIsFiniteWhenEveryTransitionTerminates) {
     EXPECT_TRUE(std::isfinite(m.actor_loss));
     EXPECT_TRUE(std::isfinite(m.alpha));
   }
-  for (auto& p : sac.actor()->parameters()) EXPECT_TRUE(torch::isfinite(p).all().item<bool>());
+  for (auto& p : sac.actor()->parameters())
+    EXPECT_TRUE(torch::isfinite(p).all().item<bool>());
 }
 
 TEST(SacTest, TerminalTransitionsDoNotBootstrap) {
@@ -139,42 +150,45 @@ TEST(SacTest, ResumedRunEndsWithTheSameWeightsAsAnUninterruptedOne) {
   const auto config = SmallConfig("hopper", 1200);
   const std::string a = FreshDir("straight");
   const std::string b = FreshDir("interrupted");
-  SacRunOptions oa{a, false, -1, false};
+  SacRunOptions oa = Options(a, false, -1);
   ASSERT_TRUE(TrainSac(config, oa).ok());
   // b: stopped after 600 steps (as if killed right after the checkpoint)...
-  SacRunOptions ob{b, false, 600, false};
+  SacRunOptions ob = Options(b, false, 600);
   ASSERT_TRUE(TrainSac(config, ob).ok());
   // ...a new run without --resume refuses to overwrite it...
   EXPECT_EQ(TrainSac(config, ob).code(), absl::StatusCode::kFailedPrecondition);
   // ...and --resume continues to the end
-  SacRunOptions resume{b, true, -1, false};
+  SacRunOptions resume = Options(b, true, -1);
   ASSERT_TRUE(TrainSac(config, resume).ok());
 
   const std::string ckpt = "/checkpoints/ckpt-0000001200";
   auto pa = ActorParams(a + ckpt, 11, 3);
   auto pb = ActorParams(b + ckpt, 11, 3);
   ASSERT_EQ(pa.size(), pb.size());
-  for (size_t i = 0; i < pa.size(); ++i) EXPECT_TRUE(torch::equal(pa[i], pb[i])) << i;
+  for (size_t i = 0; i < pa.size(); ++i)
+    EXPECT_TRUE(torch::equal(pa[i], pb[i])) << i;
   // the evaluation logs agree too
   auto ta = CsvWriter::Read(a + "/eval.csv");
   auto tb = CsvWriter::Read(b + "/eval.csv");
   ASSERT_TRUE(ta.ok() && tb.ok());
   ASSERT_EQ(ta->rows.size(), tb->rows.size());
   const int col = ta->Column("eval_return_mean");
-  for (size_t i = 0; i < ta->rows.size(); ++i) EXPECT_EQ(ta->rows[i][col], tb->rows[i][col]);
+  for (size_t i = 0; i < ta->rows.size(); ++i)
+    EXPECT_EQ(ta->rows[i][col], tb->rows[i][col]);
 }
 
 TEST(SacTest, TornCheckpointIsDetectedAndThePreviousOneUsed) {
   const auto config = SmallConfig("hopper", 1200);
   const std::string d = FreshDir("torn");
-  SacRunOptions o{d, false, 900, false};
+  SacRunOptions o = Options(d, false, 900);
   ASSERT_TRUE(TrainSac(config, o).ok());
   auto latest = LatestValidCheckpoint(d);
   ASSERT_TRUE(latest.ok());
   EXPECT_THAT(*latest, ::testing::EndsWith("ckpt-0000000900"));
   // flip bytes in the newest checkpoint's replay buffer
   {
-    std::fstream f(*latest + "/replay.bin", std::ios::in | std::ios::out | std::ios::binary);
+    std::fstream f(*latest + "/replay.bin",
+                   std::ios::in | std::ios::out | std::ios::binary);
     f.seekp(100);
     f.write("garbage!", 8);
   }
@@ -183,11 +197,50 @@ TEST(SacTest, TornCheckpointIsDetectedAndThePreviousOneUsed) {
   EXPECT_THAT(*latest, ::testing::EndsWith("ckpt-0000000600"));
   // an unfinished .tmp folder is never picked
   fs::create_directories(d + "/checkpoints/ckpt-0000001500.tmp");
-  EXPECT_THAT(*LatestValidCheckpoint(d), ::testing::EndsWith("ckpt-0000000600"));
+  EXPECT_THAT(*LatestValidCheckpoint(d),
+              ::testing::EndsWith("ckpt-0000000600"));
   // and resuming works from it
-  SacRunOptions resume{d, true, -1, false};
+  SacRunOptions resume = Options(d, true, -1);
   EXPECT_TRUE(TrainSac(config, resume).ok());
-  EXPECT_THAT(*LatestValidCheckpoint(d), ::testing::EndsWith("ckpt-0000001200"));
+  EXPECT_THAT(*LatestValidCheckpoint(d),
+              ::testing::EndsWith("ckpt-0000001200"));
+}
+
+}  // namespace
+}  // namespace vte
+
+namespace vte {
+namespace {
+
+TEST(SacTest, WarmStartFromAMilestoneContinuesTheStepCounter) {
+  const auto config = SmallConfig("hopper", 1200);
+  const std::string a = FreshDir("milestone_src");
+  SacRunOptions o = Options(a, false, 600);
+  ASSERT_TRUE(TrainSac(config, o).ok());
+  ASSERT_TRUE(std::filesystem::exists(a + "/milestone/agent.pt"));
+  EXPECT_FALSE(std::filesystem::exists(a + "/milestone/replay.bin"));
+  // a fresh machine: a new output folder, only the milestone
+  const std::string b = FreshDir("milestone_dst");
+  SacRunOptions w = Options(b, true, -1);
+  w.warm_start_dir = a + "/milestone";
+  ASSERT_TRUE(TrainSac(config, w).ok());
+  EXPECT_THAT(*LatestValidCheckpoint(b),
+              ::testing::EndsWith("ckpt-0000001200"));
+  // updates paused while the buffer refilled (learning_starts steps), then ran
+  SacHyper h;
+  h.hidden_width = 32;
+  Sac sac(11, 3, h);
+  ASSERT_TRUE(sac.Load(b + "/checkpoints/ckpt-0000001200/agent.pt").ok());
+  EXPECT_EQ(sac.updates(), (600 - 200) + (1200 - 600 - 200));
+  // a torn milestone is refused
+  {
+    std::ofstream f(a + "/milestone/agent.pt", std::ios::app);
+    f << "x";
+  }
+  const std::string c = FreshDir("milestone_torn");
+  SacRunOptions t = Options(c, true, -1);
+  t.warm_start_dir = a + "/milestone";
+  EXPECT_EQ(TrainSac(config, t).code(), absl::StatusCode::kDataLoss);
 }
 
 }  // namespace

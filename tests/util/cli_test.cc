@@ -19,7 +19,8 @@ TEST(FlagSetTest, ParsesTypedFlagsInBothSpellings) {
   f.Double("rate", &x, "");
   f.Bool("verbose", &b, "");
   std::vector<std::string> pos;
-  ASSERT_TRUE(f.Parse({"--name=xyz", "--count", "42", "pos1", "--rate=2.5", "--verbose"},
+  ASSERT_TRUE(f.Parse({"--name=xyz", "--count", "42", "pos1", "--rate=2.5",
+                       "--verbose"},
                       &pos)
                   .ok());
   EXPECT_EQ(s, "xyz");

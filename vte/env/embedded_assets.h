@@ -4,7 +4,6 @@
 #define VTE_ENV_EMBEDDED_ASSETS_H_
 
 #include "absl/strings/string_view.h"
-
 #include "absl/types/span.h"
 
 namespace vte {

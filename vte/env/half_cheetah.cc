@@ -5,7 +5,10 @@ namespace vte {
 
 LocomotionTask HalfCheetahTask() {
   LocomotionTask t;
-  t.spec = {.id = "HalfCheetah-v4", .obs_dim = 17, .act_dim = 6, .dt = 0.05,
+  t.spec = {.id = "HalfCheetah-v4",
+            .obs_dim = 17,
+            .act_dim = 6,
+            .dt = 0.05,
             .max_episode_steps = 1000};
   t.model_file = "half_cheetah.xml";
   t.frame_skip = 5;

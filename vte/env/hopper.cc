@@ -23,7 +23,10 @@ bool HopperIsHealthy(const mjModel& m, const mjData& d) {
 
 LocomotionTask HopperTask() {
   LocomotionTask t;
-  t.spec = {.id = "Hopper-v4", .obs_dim = 11, .act_dim = 3, .dt = 0.008,
+  t.spec = {.id = "Hopper-v4",
+            .obs_dim = 11,
+            .act_dim = 3,
+            .dt = 0.008,
             .max_episode_steps = 1000};
   t.model_file = "hopper.xml";
   t.frame_skip = 4;

@@ -36,7 +36,8 @@ void LocomotionEnv::Reset(std::optional<uint64_t> seed) {
   mj_resetData(m, d);
   const double scale = task_.reset_noise_scale;
   // the initial state is qpos0 (what mj_resetData set) and zero velocity
-  for (int i = 0; i < m->nq; ++i) d->qpos[i] = m->qpos0[i] + rng_.Uniform(-scale, scale);
+  for (int i = 0; i < m->nq; ++i)
+    d->qpos[i] = m->qpos0[i] + rng_.Uniform(-scale, scale);
   for (int i = 0; i < m->nv; ++i) {
     d->qvel[i] = task_.reset_noise == LocomotionTask::ResetNoise::kUniform
                      ? rng_.Uniform(-scale, scale)
@@ -49,7 +50,8 @@ void LocomotionEnv::Reset(std::optional<uint64_t> seed) {
   WriteObservation();
 }
 
-absl::StatusOr<StepResult> LocomotionEnv::Step(absl::Span<const double> action) {
+absl::StatusOr<StepResult> LocomotionEnv::Step(
+    absl::Span<const double> action) {
   if (!episode_open_) {
     return absl::FailedPreconditionError(absl::StrCat(
         task_.spec.id, ": Step called ",
@@ -70,7 +72,8 @@ absl::StatusOr<StepResult> LocomotionEnv::Step(absl::Span<const double> action) 
   const mjModel* m = model_.get();
   mjData* d = data_.get();
   const double x_before = d->qpos[0];
-  // MuJoCo clamps ctrl to the actuators' ctrlrange; the cost uses the raw action
+  // MuJoCo clamps ctrl to the actuators' ctrlrange; the cost uses the raw
+  // action
   std::copy(action.begin(), action.end(), d->ctrl);
   const int warnings_before = CountWarnings();
   for (int i = 0; i < task_.frame_skip; ++i) mj_step(m, d);
@@ -128,7 +131,8 @@ LocomotionEnv::SimState LocomotionEnv::GetSimState() const {
 
 absl::Status LocomotionEnv::SetSimState(const SimState& s) {
   const mjModel* m = model_.get();
-  if (static_cast<int>(s.qpos.size()) != m->nq || static_cast<int>(s.qvel.size()) != m->nv ||
+  if (static_cast<int>(s.qpos.size()) != m->nq ||
+      static_cast<int>(s.qvel.size()) != m->nv ||
       static_cast<int>(s.act.size()) != m->na ||
       static_cast<int>(s.qacc_warmstart.size()) != m->nv ||
       static_cast<int>(s.ctrl.size()) != m->nu) {
@@ -140,7 +144,8 @@ absl::Status LocomotionEnv::SetSimState(const SimState& s) {
   std::copy(s.qpos.begin(), s.qpos.end(), d->qpos);
   std::copy(s.qvel.begin(), s.qvel.end(), d->qvel);
   std::copy(s.act.begin(), s.act.end(), d->act);
-  std::copy(s.qacc_warmstart.begin(), s.qacc_warmstart.end(), d->qacc_warmstart);
+  std::copy(s.qacc_warmstart.begin(), s.qacc_warmstart.end(),
+            d->qacc_warmstart);
   std::copy(s.ctrl.begin(), s.ctrl.end(), d->ctrl);
   d->time = s.time;
   mj_forward(m, d);

@@ -29,15 +29,18 @@ absl::StatusOr<absl::string_view> EmbeddedModelXml(absl::string_view name) {
   for (const EmbeddedAsset& asset : EmbeddedAssets()) {
     if (asset.name == name) return asset.contents;
   }
-  return absl::NotFoundError(absl::StrCat("no shipped model named '", name, "'"));
+  return absl::NotFoundError(
+      absl::StrCat("no shipped model named '", name, "'"));
 }
 
 absl::StatusOr<MjModelPtr> LoadModelFromXml(absl::string_view name,
                                             absl::string_view xml) {
   ScopedVfs vfs;
   const std::string file(name);
-  if (mj_makeEmptyFileVFS(vfs.get(), file.c_str(), static_cast<int>(xml.size())) != 0) {
-    return absl::InternalError(absl::StrCat("cannot create virtual file ", file));
+  if (mj_makeEmptyFileVFS(vfs.get(), file.c_str(),
+                          static_cast<int>(xml.size())) != 0) {
+    return absl::InternalError(
+        absl::StrCat("cannot create virtual file ", file));
   }
   const int index = mj_findFileVFS(vfs.get(), file.c_str());
   std::memcpy(vfs.get()->filedata[index], xml.data(), xml.size());

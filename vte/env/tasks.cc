@@ -17,10 +17,11 @@ absl::StatusOr<std::string> CanonicalEnvId(absl::string_view name) {
     const std::string alias = id_lower.substr(0, id_lower.find('-'));
     if (lower == id_lower || lower == alias) return id;
   }
-  if (lower == "half_cheetah" || lower == "cheetah") return std::string("HalfCheetah-v4");
+  if (lower == "half_cheetah" || lower == "cheetah")
+    return std::string("HalfCheetah-v4");
   return absl::InvalidArgumentError(absl::StrCat(
-      "unknown environment '", name, "'; known: ", absl::StrJoin(EnvIds(), ", "),
-      " (or hopper, walker2d, halfcheetah)"));
+      "unknown environment '", name, "'; known: ",
+      absl::StrJoin(EnvIds(), ", "), " (or hopper, walker2d, halfcheetah)"));
 }
 
 absl::StatusOr<LocomotionTask> TaskFor(absl::string_view name) {

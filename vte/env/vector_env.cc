@@ -7,8 +7,8 @@
 
 namespace vte {
 
-absl::StatusOr<std::unique_ptr<VectorEnv>> VectorEnv::Create(absl::string_view env_id,
-                                                             int num_envs) {
+absl::StatusOr<std::unique_ptr<VectorEnv>> VectorEnv::Create(
+    absl::string_view env_id, int num_envs) {
   if (num_envs < 1) {
     return absl::InvalidArgumentError(
         absl::StrCat("num_envs must be positive, got ", num_envs));
@@ -47,8 +47,9 @@ absl::Status VectorEnv::Step(absl::Span<const double> actions,
   const int act_dim = spec().act_dim;
   const int obs_dim = spec().obs_dim;
   if (static_cast<int>(actions.size()) != size() * act_dim) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "actions has ", actions.size(), " entries, expected ", size() * act_dim));
+    return absl::InvalidArgumentError(
+        absl::StrCat("actions has ", actions.size(), " entries, expected ",
+                     size() * act_dim));
   }
   out->resize(size());
   if (next_obs != nullptr) next_obs->resize(obs_.size());

@@ -6,10 +6,10 @@
 
 #include <cstdint>
 #include <memory>
-#include "absl/strings/string_view.h"
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
 #include "vte/env/env.h"
 #include "vte/env/locomotion_env.h"
 
@@ -21,8 +21,8 @@ class VectorEnv {
   };
 
  public:
-  static absl::StatusOr<std::unique_ptr<VectorEnv>> Create(absl::string_view env_id,
-                                                           int num_envs);
+  static absl::StatusOr<std::unique_ptr<VectorEnv>> Create(
+      absl::string_view env_id, int num_envs);
 
   int size() const { return static_cast<int>(envs_.size()); }
   const EnvSpec& spec() const { return envs_[0]->spec(); }
@@ -41,7 +41,8 @@ class VectorEnv {
   // `actions` is size() x act_dim, row-major. `next_obs` (if non-null) gets
   // the observation reached by the action, before any automatic reset;
   // observations() then shows the first observation of the new episode.
-  absl::Status Step(absl::Span<const double> actions, std::vector<SlotStep>* out,
+  absl::Status Step(absl::Span<const double> actions,
+                    std::vector<SlotStep>* out,
                     std::vector<double>* next_obs = nullptr);
 
   // size() x obs_dim, row-major: the current observation of every slot.

@@ -14,7 +14,10 @@ bool Walker2dIsHealthy(const mjModel&, const mjData& d) {
 
 LocomotionTask Walker2dTask() {
   LocomotionTask t;
-  t.spec = {.id = "Walker2d-v4", .obs_dim = 17, .act_dim = 6, .dt = 0.008,
+  t.spec = {.id = "Walker2d-v4",
+            .obs_dim = 17,
+            .act_dim = 6,
+            .dt = 0.008,
             .max_episode_steps = 1000};
   t.model_file = "walker2d.xml";
   t.frame_skip = 4;

@@ -6,7 +6,8 @@ std::vector<int64_t> Hidden(int layers, int64_t width) {
   return std::vector<int64_t>(layers, width);
 }
 
-torch::nn::Sequential MakeMlp(int64_t in_dim, const std::vector<int64_t>& hidden,
+torch::nn::Sequential MakeMlp(int64_t in_dim,
+                              const std::vector<int64_t>& hidden,
                               int64_t out_dim, Activation act) {
   torch::nn::Sequential seq;
   int64_t width = in_dim;

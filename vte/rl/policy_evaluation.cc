@@ -27,8 +27,9 @@ double EpisodeStats::mean_length() const {
   return lengths.empty() ? 0.0 : s / lengths.size();
 }
 
-absl::StatusOr<EpisodeStats> RunEpisodes(const std::string& env_id, int episodes,
-                                         uint64_t base_seed, const BatchPolicy& policy) {
+absl::StatusOr<EpisodeStats> RunEpisodes(const std::string& env_id,
+                                         int episodes, uint64_t base_seed,
+                                         const BatchPolicy& policy) {
   auto venv_or = VectorEnv::Create(env_id, episodes);
   if (!venv_or.ok()) return venv_or.status();
   VectorEnv& venv = **venv_or;

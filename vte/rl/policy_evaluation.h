@@ -25,8 +25,9 @@ struct EpisodeStats {
 using BatchPolicy = std::function<torch::Tensor(const torch::Tensor& obs)>;
 
 // `episodes` episodes with seeds base_seed, base_seed + 1, ...
-absl::StatusOr<EpisodeStats> RunEpisodes(const std::string& env_id, int episodes,
-                                         uint64_t base_seed, const BatchPolicy& policy);
+absl::StatusOr<EpisodeStats> RunEpisodes(const std::string& env_id,
+                                         int episodes, uint64_t base_seed,
+                                         const BatchPolicy& policy);
 
 }  // namespace vte
 

@@ -26,8 +26,12 @@ using File = std::unique_ptr<std::FILE, FileCloser>;
 
 }  // namespace
 
-ReplayBuffer::ReplayBuffer(int64_t capacity, int obs_dim, int act_dim, int cond_dim)
-    : capacity_(capacity), obs_dim_(obs_dim), act_dim_(act_dim), cond_dim_(cond_dim) {
+ReplayBuffer::ReplayBuffer(int64_t capacity, int obs_dim, int act_dim,
+                           int cond_dim)
+    : capacity_(capacity),
+      obs_dim_(obs_dim),
+      act_dim_(act_dim),
+      cond_dim_(cond_dim) {
   auto f = torch::kFloat32;
   obs_ = torch::zeros({capacity, obs_dim}, f);
   actions_ = torch::zeros({capacity, act_dim}, f);
@@ -37,11 +41,13 @@ ReplayBuffer::ReplayBuffer(int64_t capacity, int obs_dim, int act_dim, int cond_
   if (cond_dim > 0) cond_ = torch::zeros({capacity, cond_dim}, f);
 }
 
-void ReplayBuffer::Add(absl::Span<const float> obs, absl::Span<const float> action,
-                       float reward, absl::Span<const float> next_obs, bool terminated,
+void ReplayBuffer::Add(absl::Span<const float> obs,
+                       absl::Span<const float> action, float reward,
+                       absl::Span<const float> next_obs, bool terminated,
                        absl::Span<const float> cond) {
   const int64_t i = next_;
-  std::memcpy(obs_.data_ptr<float>() + i * obs_dim_, obs.data(), obs_dim_ * sizeof(float));
+  std::memcpy(obs_.data_ptr<float>() + i * obs_dim_, obs.data(),
+              obs_dim_ * sizeof(float));
   std::memcpy(actions_.data_ptr<float>() + i * act_dim_, action.data(),
               act_dim_ * sizeof(float));
   rewards_.data_ptr<float>()[i] = reward;
@@ -105,15 +111,17 @@ absl::Status ReplayBuffer::Load(const std::string& path) {
   if (!f) return absl::NotFoundError(absl::StrCat("cannot open ", path));
   Header h;
   if (std::fread(&h, sizeof(h), 1, f.get()) != 1 || h.magic != kMagic) {
-    return absl::DataLossError(absl::StrCat(path, ": not a replay buffer snapshot"));
+    return absl::DataLossError(
+        absl::StrCat(path, ": not a replay buffer snapshot"));
   }
-  if (h.obs_dim != obs_dim_ || h.act_dim != act_dim_ || h.cond_dim != cond_dim_ ||
-      h.capacity != capacity_ || h.size < 0 || h.size > capacity_ || h.next < 0 ||
-      h.next >= capacity_) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        path, ": snapshot shape (capacity ", h.capacity, ", dims ", h.obs_dim, "/",
-        h.act_dim, "/", h.cond_dim, ") does not match this buffer (capacity ",
-        capacity_, ", dims ", obs_dim_, "/", act_dim_, "/", cond_dim_, ")"));
+  if (h.obs_dim != obs_dim_ || h.act_dim != act_dim_ ||
+      h.cond_dim != cond_dim_ || h.capacity != capacity_ || h.size < 0 ||
+      h.size > capacity_ || h.next < 0 || h.next >= capacity_) {
+    return absl::FailedPreconditionError(
+        absl::StrCat(path, ": snapshot shape (capacity ", h.capacity, ", dims ",
+                     h.obs_dim, "/", h.act_dim, "/", h.cond_dim,
+                     ") does not match this buffer (capacity ", capacity_,
+                     ", dims ", obs_dim_, "/", act_dim_, "/", cond_dim_, ")"));
   }
   bool ok = true;
   auto read = [&](torch::Tensor& t, int dim) {
@@ -127,7 +135,8 @@ absl::Status ReplayBuffer::Load(const std::string& path) {
   read(next_obs_, obs_dim_);
   read(terminated_, 1);
   if (cond_dim_ > 0) read(cond_, cond_dim_);
-  if (!ok) return absl::DataLossError(absl::StrCat(path, ": truncated snapshot"));
+  if (!ok)
+    return absl::DataLossError(absl::StrCat(path, ": truncated snapshot"));
   size_ = h.size;
   next_ = h.next;
   return absl::OkStatus();

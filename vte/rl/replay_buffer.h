@@ -30,8 +30,8 @@ class ReplayBuffer {
 
   // Adds one transition. A time-limit truncation is stored with
   // terminated = false: its value target still bootstraps.
-  void Add(absl::Span<const float> obs, absl::Span<const float> action, float reward,
-           absl::Span<const float> next_obs, bool terminated,
+  void Add(absl::Span<const float> obs, absl::Span<const float> action,
+           float reward, absl::Span<const float> next_obs, bool terminated,
            absl::Span<const float> cond = {});
 
   // Uniform sample with replacement. The returned tensors are views of

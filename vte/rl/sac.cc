@@ -26,11 +26,14 @@ Sac::Sac(int obs_dim, int act_dim, const SacHyper& hyper)
     : hyper_(hyper),
       target_entropy_(-hyper.target_entropy_scale * act_dim),
       actor_(obs_dim, act_dim, Hidden(hyper.hidden_layers, hyper.hidden_width)),
-      critic_(obs_dim, act_dim, Hidden(hyper.hidden_layers, hyper.hidden_width)),
-      critic_target_(obs_dim, act_dim, Hidden(hyper.hidden_layers, hyper.hidden_width)) {
+      critic_(obs_dim, act_dim,
+              Hidden(hyper.hidden_layers, hyper.hidden_width)),
+      critic_target_(obs_dim, act_dim,
+                     Hidden(hyper.hidden_layers, hyper.hidden_width)) {
   HardUpdate(*critic_target_, *critic_);
   for (auto& p : critic_target_->parameters()) p.set_requires_grad(false);
-  log_alpha_ = torch::full({1}, std::log(hyper.init_alpha)).set_requires_grad(true);
+  log_alpha_ =
+      torch::full({1}, std::log(hyper.init_alpha)).set_requires_grad(true);
   actor_params_ = actor_->parameters();
   critic_params_ = critic_->parameters();
   actor_opt_ = std::make_unique<torch::optim::Adam>(
@@ -38,7 +41,8 @@ Sac::Sac(int obs_dim, int act_dim, const SacHyper& hyper)
   critic_opt_ = std::make_unique<torch::optim::Adam>(
       critic_params_, torch::optim::AdamOptions(hyper.critic_lr));
   alpha_opt_ = std::make_unique<torch::optim::Adam>(
-      std::vector<torch::Tensor>{log_alpha_}, torch::optim::AdamOptions(hyper.alpha_lr));
+      std::vector<torch::Tensor>{log_alpha_},
+      torch::optim::AdamOptions(hyper.alpha_lr));
 }
 
 double Sac::alpha() const { return log_alpha_.exp().item<double>(); }
@@ -47,12 +51,14 @@ SacUpdateMetrics Sac::Update(const ReplayBatch& b, at::Generator& gen) {
   SacUpdateMetrics m;
   const double alpha = std::exp(log_alpha_.item<double>());
 
-  // ALGO: soft Bellman target, y = r + gamma (1 - d) (min Q'(x', a') - alpha log pi(a'|x'))
+  // ALGO: soft Bellman target, y = r + gamma (1 - d) (min Q'(x', a') - alpha
+  // log pi(a'|x'))
   torch::Tensor target;
   {
     torch::NoGradGuard no_grad;
     auto next = actor_->forward(b.next_obs, gen);
-    auto next_q = critic_target_->MinQ(b.next_obs, next.action) - alpha * next.log_prob;
+    auto next_q =
+        critic_target_->MinQ(b.next_obs, next.action) - alpha * next.log_prob;
     target = b.rewards + hyper_.gamma * (1.0 - b.terminated) * next_q;
   }
 
@@ -85,7 +91,8 @@ SacUpdateMetrics Sac::Update(const ReplayBatch& b, at::Generator& gen) {
 
       // ALGO: temperature toward the target entropy
       if (hyper_.autotune_alpha) {
-        auto alpha_loss = (-log_alpha_.exp() * (log_pi + target_entropy_)).mean();
+        auto alpha_loss =
+            (-log_alpha_.exp() * (log_pi + target_entropy_)).mean();
         alpha_opt_->zero_grad();
         alpha_loss.backward();
         alpha_opt_->step();
@@ -99,7 +106,8 @@ SacUpdateMetrics Sac::Update(const ReplayBatch& b, at::Generator& gen) {
   return m;
 }
 
-torch::Tensor Sac::Act(const torch::Tensor& obs, bool deterministic, at::Generator& gen) {
+torch::Tensor Sac::Act(const torch::Tensor& obs, bool deterministic,
+                       at::Generator& gen) {
   torch::NoGradGuard no_grad;
   if (deterministic) return actor_->Deterministic(obs);
   return actor_->forward(obs, gen).action;
@@ -125,8 +133,8 @@ absl::Status Sac::Save(const std::string& path) const {
     archive.write("updates", torch::tensor({updates_}, torch::kInt64));
     archive.save_to(path);
   } catch (const c10::Error& e) {
-    return absl::UnavailableError(absl::StrCat("cannot save SAC state to ", path, ": ",
-                                               e.what_without_backtrace()));
+    return absl::UnavailableError(absl::StrCat(
+        "cannot save SAC state to ", path, ": ", e.what_without_backtrace()));
   }
   return absl::OkStatus();
 }
@@ -157,8 +165,8 @@ absl::Status Sac::Load(const std::string& path) {
     }
     updates_ = up.item<int64_t>();
   } catch (const c10::Error& e) {
-    return absl::DataLossError(absl::StrCat("cannot load SAC state from ", path, ": ",
-                                            e.what_without_backtrace()));
+    return absl::DataLossError(absl::StrCat("cannot load SAC state from ", path,
+                                            ": ", e.what_without_backtrace()));
   }
   return absl::OkStatus();
 }
@@ -170,24 +178,27 @@ absl::Status SaveActor(SquashedGaussianActor& actor, const std::string& path) {
     actor->save(archive);
     archive.save_to(tmp);
   } catch (const c10::Error& e) {
-    return absl::UnavailableError(
-        absl::StrCat("cannot save actor to ", path, ": ", e.what_without_backtrace()));
+    return absl::UnavailableError(absl::StrCat(
+        "cannot save actor to ", path, ": ", e.what_without_backtrace()));
   }
   return CommitTemporaryFile(tmp, path);
 }
 
-absl::StatusOr<SquashedGaussianActor> LoadActor(const std::string& path, int64_t in_dim,
-                                                int64_t act_dim, int hidden_layers,
+absl::StatusOr<SquashedGaussianActor> LoadActor(const std::string& path,
+                                                int64_t in_dim, int64_t act_dim,
+                                                int hidden_layers,
                                                 int64_t hidden_width) {
-  SquashedGaussianActor actor(in_dim, act_dim, Hidden(hidden_layers, hidden_width));
+  SquashedGaussianActor actor(in_dim, act_dim,
+                              Hidden(hidden_layers, hidden_width));
   try {
     torch::serialize::InputArchive archive;
     archive.load_from(path);
     actor->load(archive);
   } catch (const c10::Error& e) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "cannot load actor ", path, " (expected in ", in_dim, ", act ", act_dim, ", ",
-        hidden_layers, " x ", hidden_width, "): ", e.what_without_backtrace()));
+    return absl::InvalidArgumentError(
+        absl::StrCat("cannot load actor ", path, " (expected in ", in_dim,
+                     ", act ", act_dim, ", ", hidden_layers, " x ",
+                     hidden_width, "): ", e.what_without_backtrace()));
   }
   actor->eval();
   return actor;

@@ -49,7 +49,8 @@ class Sac {
 
   // Actions for a batch of observations: sampled (exploration, collection)
   // or the tanh of the mean (evaluation).
-  torch::Tensor Act(const torch::Tensor& obs, bool deterministic, at::Generator& gen);
+  torch::Tensor Act(const torch::Tensor& obs, bool deterministic,
+                    at::Generator& gen);
 
   double alpha() const;
   double target_entropy() const { return target_entropy_; }
@@ -76,8 +77,9 @@ class Sac {
 
 // Saves / loads only the actor (the shipped policy checkpoints).
 absl::Status SaveActor(SquashedGaussianActor& actor, const std::string& path);
-absl::StatusOr<SquashedGaussianActor> LoadActor(const std::string& path, int64_t in_dim,
-                                                int64_t act_dim, int hidden_layers,
+absl::StatusOr<SquashedGaussianActor> LoadActor(const std::string& path,
+                                                int64_t in_dim, int64_t act_dim,
+                                                int hidden_layers,
                                                 int64_t hidden_width);
 
 }  // namespace vte

@@ -28,13 +28,22 @@ using vte::v1::SacConfig;
 using vte::v1::TrainingCheckpoint;
 
 constexpr uint64_t kEvalSeedBase = 1'000'000'000ULL;
-const std::vector<std::string> kEvalColumns = {
-    "step",        "wall_seconds",    "eval_return_mean", "eval_return_std",
-    "eval_length", "sample_return_mean", "sample_return_std", "alpha",
-    "critic_loss", "actor_loss",      "entropy",          "train_return_last",
-    "updates_per_second"};
+const std::vector<std::string> kEvalColumns = {"step",
+                                               "wall_seconds",
+                                               "eval_return_mean",
+                                               "eval_return_std",
+                                               "eval_length",
+                                               "sample_return_mean",
+                                               "sample_return_std",
+                                               "alpha",
+                                               "critic_loss",
+                                               "actor_loss",
+                                               "entropy",
+                                               "train_return_last",
+                                               "updates_per_second"};
 
-std::string StepName(const char* prefix, int64_t step, const char* suffix = "") {
+std::string StepName(const char* prefix, int64_t step,
+                     const char* suffix = "") {
   return absl::StrFormat("%s-%010d%s", prefix, step, suffix);
 }
 
@@ -57,7 +66,8 @@ void ToProto(const LocomotionEnv::SimState& s, vte::v1::EnvState* p) {
   *p->mutable_qpos() = {s.qpos.begin(), s.qpos.end()};
   *p->mutable_qvel() = {s.qvel.begin(), s.qvel.end()};
   *p->mutable_act() = {s.act.begin(), s.act.end()};
-  *p->mutable_qacc_warmstart() = {s.qacc_warmstart.begin(), s.qacc_warmstart.end()};
+  *p->mutable_qacc_warmstart() = {s.qacc_warmstart.begin(),
+                                  s.qacc_warmstart.end()};
   *p->mutable_ctrl() = {s.ctrl.begin(), s.ctrl.end()};
   p->set_time(s.time);
   p->set_elapsed_steps(s.elapsed_steps);
@@ -81,7 +91,8 @@ LocomotionEnv::SimState FromProto(const vte::v1::EnvState& p) {
 
 std::string GeneratorState(at::Generator& gen) {
   auto t = gen.get_state();
-  return std::string(reinterpret_cast<const char*>(t.data_ptr<uint8_t>()), t.numel());
+  return std::string(reinterpret_cast<const char*>(t.data_ptr<uint8_t>()),
+                     t.numel());
 }
 
 void SetGeneratorState(at::Generator& gen, const std::string& bytes) {
@@ -100,18 +111,44 @@ absl::Status AddDigest(const std::string& dir, const std::string& name,
   return absl::OkStatus();
 }
 
-absl::Status VerifyCheckpoint(const std::string& dir, TrainingCheckpoint* out) {
-  VTE_ASSIGN_OR_RETURN(*out, ReadTextProto<TrainingCheckpoint>(dir + "/state.pbtxt"));
-  if (out->files_size() == 0) {
+absl::Status VerifyFiles(const std::string& dir,
+                         const TrainingCheckpoint& ckpt) {
+  if (ckpt.files_size() == 0) {
     return absl::DataLossError(absl::StrCat(dir, ": no file digests"));
   }
-  for (const auto& f : out->files()) {
+  for (const auto& f : ckpt.files()) {
     VTE_ASSIGN_OR_RETURN(std::string bytes, ReadFile(dir + "/" + f.name()));
-    if (static_cast<int64_t>(bytes.size()) != f.size() || Fnv1a64(bytes) != f.fnv1a64()) {
-      return absl::DataLossError(absl::StrCat(dir, "/", f.name(), " does not match its digest"));
+    if (static_cast<int64_t>(bytes.size()) != f.size() ||
+        Fnv1a64(bytes) != f.fnv1a64()) {
+      return absl::DataLossError(
+          absl::StrCat(dir, "/", f.name(), " does not match its digest"));
     }
   }
   return absl::OkStatus();
+}
+
+absl::Status VerifyCheckpoint(const std::string& dir, TrainingCheckpoint* out) {
+  VTE_ASSIGN_OR_RETURN(*out,
+                       ReadTextProto<TrainingCheckpoint>(dir + "/state.pbtxt"));
+  return VerifyFiles(dir, *out);
+}
+
+// The checkpoint without its replay buffer, replaced atomically as a folder.
+absl::Status WriteMilestone(const std::string& ckpt_dir,
+                            const std::string& milestone_dir,
+                            TrainingCheckpoint ckpt) {
+  VTE_ASSIGN_OR_RETURN(std::string agent, ReadFile(ckpt_dir + "/agent.pt"));
+  const std::string tmp = milestone_dir + ".tmp";
+  std::error_code ec;
+  fs::remove_all(tmp, ec);
+  VTE_RETURN_IF_ERROR(MakeDirectories(tmp));
+  VTE_RETURN_IF_ERROR(WriteFileAtomically(tmp + "/agent.pt", agent));
+  ckpt.clear_files();
+  ckpt.clear_env();
+  VTE_RETURN_IF_ERROR(AddDigest(tmp, "agent.pt", &ckpt));
+  VTE_RETURN_IF_ERROR(WriteTextProto(tmp + "/state.pbtxt", ckpt));
+  fs::remove_all(milestone_dir, ec);
+  return CommitTemporaryFile(tmp, milestone_dir);
 }
 
 std::vector<std::string> CheckpointDirsNewestFirst(const std::string& out_dir) {
@@ -135,7 +172,8 @@ void WriteLearningCurve(const std::string& out_dir, const std::string& env_id) {
   Series det{"deterministic (10 episodes)", {}, {}, {}};
   Series sam{"sampled actions (5 episodes)", {}, {}, {}};
   const int s = table->Column("step"), m = table->Column("eval_return_mean"),
-            sd = table->Column("eval_return_std"), sm = table->Column("sample_return_mean");
+            sd = table->Column("eval_return_std"),
+            sm = table->Column("sample_return_mean");
   for (const auto& row : table->rows) {
     det.x.push_back(row[s]);
     det.y.push_back(row[m]);
@@ -147,33 +185,43 @@ void WriteLearningCurve(const std::string& out_dir, const std::string& env_id) {
   opt.title = absl::StrCat("SAC on ", env_id, ": evaluation return");
   opt.x_label = "environment steps";
   opt.y_label = "return";
-  WriteSvg(out_dir + "/learning_curve.svg", LinePlotSvg({det, sam}, opt)).IgnoreError();
+  WriteSvg(out_dir + "/learning_curve.svg", LinePlotSvg({det, sam}, opt))
+      .IgnoreError();
 }
 
 }  // namespace
 
 absl::Status ValidateSacConfig(const SacConfig& c) {
   auto bad = [](const char* field, const std::string& why) {
-    return absl::InvalidArgumentError(absl::StrCat("SacConfig.", field, " ", why));
+    return absl::InvalidArgumentError(
+        absl::StrCat("SacConfig.", field, " ", why));
   };
-  if (auto id = CanonicalEnvId(c.env()); !id.ok()) return bad("env", std::string(id.status().message()));
+  if (auto id = CanonicalEnvId(c.env()); !id.ok())
+    return bad("env", std::string(id.status().message()));
   if (c.total_steps() <= 0) return bad("total_steps", "must be positive");
   if (c.learning_starts() < 0) return bad("learning_starts", "must be >= 0");
   if (c.hidden_width() <= 0) return bad("hidden_width", "must be positive");
   if (c.hidden_layers() <= 0) return bad("hidden_layers", "must be positive");
   if (c.batch_size() <= 0) return bad("batch_size", "must be positive");
-  if (!(c.actor_lr() > 0) || !(c.critic_lr() > 0)) return bad("actor_lr/critic_lr", "must be positive");
-  if (c.autotune_alpha() && !(c.alpha_lr() > 0)) return bad("alpha_lr", "must be positive with autotune_alpha");
-  if (!(c.gamma() > 0 && c.gamma() < 1)) return bad("gamma", "must be in (0, 1)");
+  if (!(c.actor_lr() > 0) || !(c.critic_lr() > 0))
+    return bad("actor_lr/critic_lr", "must be positive");
+  if (c.autotune_alpha() && !(c.alpha_lr() > 0))
+    return bad("alpha_lr", "must be positive with autotune_alpha");
+  if (!(c.gamma() > 0 && c.gamma() < 1))
+    return bad("gamma", "must be in (0, 1)");
   if (!(c.tau() > 0 && c.tau() <= 1)) return bad("tau", "must be in (0, 1]");
-  if (c.buffer_capacity() <= 0) return bad("buffer_capacity", "must be positive");
-  if (!(c.updates_per_step() > 0)) return bad("updates_per_step", "must be positive");
+  if (c.buffer_capacity() <= 0)
+    return bad("buffer_capacity", "must be positive");
+  if (!(c.updates_per_step() > 0))
+    return bad("updates_per_step", "must be positive");
   if (c.policy_frequency() < 0) return bad("policy_frequency", "must be >= 0");
   if (!(c.init_alpha() > 0)) return bad("init_alpha", "must be positive");
   if (c.eval_every() <= 0) return bad("eval_every", "must be positive");
   if (c.eval_episodes() <= 0) return bad("eval_episodes", "must be positive");
-  if (c.checkpoint_every() <= 0) return bad("checkpoint_every", "must be positive");
-  if (c.keep_checkpoints() <= 0) return bad("keep_checkpoints", "must be positive");
+  if (c.checkpoint_every() <= 0)
+    return bad("checkpoint_every", "must be positive");
+  if (c.keep_checkpoints() <= 0)
+    return bad("keep_checkpoints", "must be positive");
   if (c.torch_threads() < 0) return bad("torch_threads", "must be >= 0");
   return absl::OkStatus();
 }
@@ -189,11 +237,14 @@ absl::StatusOr<SacConfig> ReadSacConfig(const std::string& path) {
 absl::StatusOr<std::string> LatestValidCheckpoint(const std::string& out_dir) {
   for (const std::string& dir : CheckpointDirsNewestFirst(out_dir)) {
     TrainingCheckpoint ckpt;
-    if (auto s = VerifyCheckpoint(dir, &ckpt); s.ok()) return dir;
+    if (auto s = VerifyCheckpoint(dir, &ckpt); s.ok())
+      return dir;
     else
-      std::fprintf(stderr, "skipping torn checkpoint: %s\n", std::string(s.message()).c_str());
+      std::fprintf(stderr, "skipping torn checkpoint: %s\n",
+                   std::string(s.message()).c_str());
   }
-  return absl::NotFoundError(absl::StrCat("no complete checkpoint under ", out_dir));
+  return absl::NotFoundError(
+      absl::StrCat("no complete checkpoint under ", out_dir));
 }
 
 absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
@@ -203,7 +254,8 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
   VTE_RETURN_IF_ERROR(MakeDirectories(out + "/actors"));
   VTE_RETURN_IF_ERROR(MakeDirectories(out + "/checkpoints"));
 
-  VTE_ASSIGN_OR_RETURN(std::unique_ptr<LocomotionEnv> env, MakeEnv(config.env()));
+  VTE_ASSIGN_OR_RETURN(std::unique_ptr<LocomotionEnv> env,
+                       MakeEnv(config.env()));
   const EnvSpec spec = env->spec();
   const int obs_dim = spec.obs_dim, act_dim = spec.act_dim;
 
@@ -211,17 +263,22 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
   Sac sac(obs_dim, act_dim, SacHyper::FromConfig(config));
   ReplayBuffer buffer(config.buffer_capacity(), obs_dim, act_dim);
   Rng rng(config.seed() ^ 0x5AC0'5AC0'5AC0'5AC0ULL);
-  at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(config.seed() + 1);
+  at::Generator gen =
+      at::make_generator<at::CPUGeneratorImpl>(config.seed() + 1);
 
   int64_t step = 0, episodes = 0, episode_length = 0;
-  double episode_return = 0, last_eval = std::nan(""), last_train = std::nan("");
+  double episode_return = 0, last_eval = std::nan(""),
+         last_train = std::nan("");
   double wall_before = 0;
+  int64_t origin_step = config.learning_starts(), origin_count = 0;
 
   // bookkeeping: resume or start
   auto latest = LatestValidCheckpoint(out);
   if (latest.ok() && !options.resume) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        out, " already holds checkpoints; pass --resume to continue, or use a new --out"));
+    return absl::FailedPreconditionError(
+        absl::StrCat(out,
+                     " already holds checkpoints; pass --resume to continue, "
+                     "or use a new --out"));
   }
   if (latest.ok()) {
     TrainingCheckpoint ckpt;
@@ -238,21 +295,56 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
     last_eval = ckpt.last_eval_return();
     last_train = ckpt.last_train_return();
     wall_before = ckpt.wall_seconds();
-    VTE_RETURN_IF_ERROR(CsvWriter::TruncateAfter(out + "/eval.csv", static_cast<double>(step)));
+    if (ckpt.update_origin_step() != 0 || ckpt.update_origin_count() != 0) {
+      origin_step = ckpt.update_origin_step();
+      origin_count = ckpt.update_origin_count();
+    }
+    VTE_RETURN_IF_ERROR(
+        CsvWriter::TruncateAfter(out + "/eval.csv", static_cast<double>(step)));
     std::fprintf(stderr, "resuming %s from step %lld (%s)\n", spec.id.c_str(),
                  static_cast<long long>(step), latest->c_str());
+  } else if (!options.warm_start_dir.empty()) {
+    TrainingCheckpoint ckpt;
+    VTE_ASSIGN_OR_RETURN(ckpt, ReadTextProto<TrainingCheckpoint>(
+                                   options.warm_start_dir + "/state.pbtxt"));
+    VTE_RETURN_IF_ERROR(VerifyFiles(options.warm_start_dir, ckpt));
+    VTE_RETURN_IF_ERROR(sac.Load(options.warm_start_dir + "/agent.pt"));
+    rng.set_state(FromProto(ckpt.rng()));
+    SetGeneratorState(gen, ckpt.torch_generator());
+    step = ckpt.step();
+    episodes = ckpt.episodes();
+    last_eval = ckpt.last_eval_return();
+    last_train = ckpt.last_train_return();
+    wall_before = ckpt.wall_seconds();
+    origin_step = step + config.learning_starts();
+    origin_count = sac.updates();
+    env->Reset(config.seed() + static_cast<uint64_t>(step));
+    std::string text;
+    google::protobuf::TextFormat::PrintToString(config, &text);
+    VTE_RETURN_IF_ERROR(WriteFileAtomically(out + "/config.pbtxt", text));
+    VTE_RETURN_IF_ERROR(
+        CsvWriter::TruncateAfter(out + "/eval.csv", static_cast<double>(step)));
+    std::fprintf(stderr,
+                 "warm start of %s from milestone %s at step %lld (empty "
+                 "replay buffer)\n",
+                 spec.id.c_str(), options.warm_start_dir.c_str(),
+                 static_cast<long long>(step));
   } else {
     env->Reset(config.seed());
     std::string text;
     google::protobuf::TextFormat::PrintToString(config, &text);
     VTE_RETURN_IF_ERROR(WriteFileAtomically(out + "/config.pbtxt", text));
   }
-  VTE_ASSIGN_OR_RETURN(auto csv, CsvWriter::Open(out + "/eval.csv", kEvalColumns));
+  VTE_ASSIGN_OR_RETURN(auto csv,
+                       CsvWriter::Open(out + "/eval.csv", kEvalColumns));
 
-  const int64_t stop_at = options.stop_after_steps >= 0
-                              ? std::min<int64_t>(config.total_steps(), step + options.stop_after_steps)
-                              : config.total_steps();
-  ProgressLine progress(absl::StrCat("sac ", spec.id), config.total_steps(), step);
+  const int64_t stop_at =
+      options.stop_after_steps >= 0
+          ? std::min<int64_t>(config.total_steps(),
+                              step + options.stop_after_steps)
+          : config.total_steps();
+  ProgressLine progress(absl::StrCat("sac ", spec.id), config.total_steps(),
+                        step);
   const absl::Time started = absl::Now();
   int64_t updates_at_start = sac.updates();
   SacUpdateMetrics last_metrics;
@@ -268,7 +360,8 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
     if (step < config.learning_starts()) {
       for (double& a : action) a = rng.Uniform(-1.0, 1.0);
     } else {
-      std::memcpy(obs_t.data_ptr<float>(), obs_f.data(), obs_dim * sizeof(float));
+      std::memcpy(obs_t.data_ptr<float>(), obs_f.data(),
+                  obs_dim * sizeof(float));
       auto a = sac.Act(obs_t, /*deterministic=*/false, gen);
       const float* ap = a.data_ptr<float>();
       for (int i = 0; i < act_dim; ++i) action[i] = ap[i];
@@ -278,7 +371,8 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
     for (int i = 0; i < obs_dim; ++i) next_f[i] = static_cast<float>(next[i]);
     for (int i = 0; i < act_dim; ++i) act_f[i] = static_cast<float>(action[i]);
     // ALGO: truncation bootstraps, termination does not
-    buffer.Add(obs_f, act_f, static_cast<float>(r.reward), next_f, r.terminated);
+    buffer.Add(obs_f, act_f, static_cast<float>(r.reward), next_f,
+               r.terminated);
     episode_return += r.reward;
     ++episode_length;
     ++step;
@@ -291,42 +385,49 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
     }
 
     // ALGO: updates_per_step gradient updates per environment step
-    if (step > config.learning_starts()) {
-      const auto due = static_cast<int64_t>(
-          std::floor((step - config.learning_starts()) * config.updates_per_step()));
+    if (step > origin_step) {
+      const auto due =
+          origin_count + static_cast<int64_t>(std::floor(
+                             (step - origin_step) * config.updates_per_step()));
       while (sac.updates() < due) {
         last_metrics = sac.Update(buffer.Sample(config.batch_size(), rng), gen);
       }
     }
 
     // bookkeeping: evaluation, actor snapshot, log, plot
-    const double wall = wall_before + absl::ToDoubleSeconds(absl::Now() - started);
+    const double wall =
+        wall_before + absl::ToDoubleSeconds(absl::Now() - started);
     if (step % config.eval_every() == 0) {
-      auto det = RunEpisodes(spec.id, config.eval_episodes(), kEvalSeedBase,
-                             [&](const torch::Tensor& o) { return sac.Act(o, true, gen); });
+      auto det = RunEpisodes(
+          spec.id, config.eval_episodes(), kEvalSeedBase,
+          [&](const torch::Tensor& o) { return sac.Act(o, true, gen); });
       if (!det.ok()) return det.status();
       // sampled-action returns (what collection sees), with their own generator
-      at::Generator eval_gen = at::make_generator<at::CPUGeneratorImpl>(config.seed() + step);
-      auto sam = RunEpisodes(spec.id, 5, kEvalSeedBase + 100,
-                             [&](const torch::Tensor& o) { return sac.Act(o, false, eval_gen); });
+      at::Generator eval_gen =
+          at::make_generator<at::CPUGeneratorImpl>(config.seed() + step);
+      auto sam = RunEpisodes(
+          spec.id, 5, kEvalSeedBase + 100,
+          [&](const torch::Tensor& o) { return sac.Act(o, false, eval_gen); });
       if (!sam.ok()) return sam.status();
       last_eval = det->mean_return();
       const double secs = absl::ToDoubleSeconds(absl::Now() - started);
       VTE_RETURN_IF_ERROR(csv->Append(
-          {static_cast<double>(step), wall, det->mean_return(), det->std_return(),
-           det->mean_length(), sam->mean_return(), sam->std_return(), sac.alpha(),
-           last_metrics.critic_loss, last_metrics.actor_loss, last_metrics.entropy,
-           last_train, secs > 0 ? (sac.updates() - updates_at_start) / secs : 0.0}));
+          {static_cast<double>(step), wall, det->mean_return(),
+           det->std_return(), det->mean_length(), sam->mean_return(),
+           sam->std_return(), sac.alpha(), last_metrics.critic_loss,
+           last_metrics.actor_loss, last_metrics.entropy, last_train,
+           secs > 0 ? (sac.updates() - updates_at_start) / secs : 0.0}));
       if (config.save_eval_actors()) {
-        VTE_RETURN_IF_ERROR(
-            SaveActor(sac.actor(), out + "/actors/" + StepName("actor", step, ".pt")));
+        VTE_RETURN_IF_ERROR(SaveActor(
+            sac.actor(), out + "/actors/" + StepName("actor", step, ".pt")));
       }
       WriteLearningCurve(out, spec.id);
     }
 
     // bookkeeping: atomic checkpoint (a .tmp folder renamed when complete)
     if (step % config.checkpoint_every() == 0 || step == config.total_steps()) {
-      const std::string final_dir = out + "/checkpoints/" + StepName("ckpt", step);
+      const std::string final_dir =
+          out + "/checkpoints/" + StepName("ckpt", step);
       const std::string tmp_dir = final_dir + ".tmp";
       std::error_code ec;
       fs::remove_all(tmp_dir, ec);
@@ -343,24 +444,32 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
       ckpt.set_episode_length(episode_length);
       ckpt.set_last_eval_return(last_eval);
       ckpt.set_last_train_return(last_train);
+      ckpt.set_update_origin_step(origin_step);
+      ckpt.set_update_origin_count(origin_count);
       ckpt.set_wall_seconds(wall);
       VTE_RETURN_IF_ERROR(AddDigest(tmp_dir, "agent.pt", &ckpt));
       VTE_RETURN_IF_ERROR(AddDigest(tmp_dir, "replay.bin", &ckpt));
-      google::protobuf::TextFormat::PrintToString(config, ckpt.mutable_config_text());
+      google::protobuf::TextFormat::PrintToString(config,
+                                                  ckpt.mutable_config_text());
       VTE_RETURN_IF_ERROR(WriteTextProto(tmp_dir + "/state.pbtxt", ckpt));
       fs::remove_all(final_dir, ec);
       VTE_RETURN_IF_ERROR(CommitTemporaryFile(tmp_dir, final_dir));
+      VTE_RETURN_IF_ERROR(WriteMilestone(final_dir, out + "/milestone", ckpt));
       auto dirs = CheckpointDirsNewestFirst(out);
-      for (size_t i = config.keep_checkpoints(); i < dirs.size(); ++i) fs::remove_all(dirs[i], ec);
+      for (size_t i = config.keep_checkpoints(); i < dirs.size(); ++i)
+        fs::remove_all(dirs[i], ec);
     }
 
     if (options.progress) {
-      progress.Update(step, absl::StrFormat("eval %.1f | train ep %.1f | alpha %.3g | %lld eps",
-                                            last_eval, last_train, last_metrics.alpha,
-                                            static_cast<long long>(episodes)));
+      progress.Update(
+          step,
+          absl::StrFormat("eval %.1f | train ep %.1f | alpha %.3g | %lld eps",
+                          last_eval, last_train, last_metrics.alpha,
+                          static_cast<long long>(episodes)));
     }
   }
-  if (options.progress) progress.Finish(absl::StrFormat("eval %.1f", last_eval));
+  if (options.progress)
+    progress.Finish(absl::StrFormat("eval %.1f", last_eval));
   return absl::OkStatus();
 }
 

@@ -6,8 +6,11 @@
 //   config.pbtxt                the config of the run
 //   eval.csv                    one row per evaluation
 //   learning_curve.svg          evaluation return versus steps
-//   actors/actor-<step>.pt      the actor at every evaluation (level candidates)
-//   checkpoints/ckpt-<step>/    agent.pt, replay.bin, state.pbtxt
+//   actors/actor-<step>.pt      the actor at every evaluation (level
+//   candidates) checkpoints/ckpt-<step>/    agent.pt, replay.bin, state.pbtxt
+//   milestone/                  agent.pt + state.pbtxt of the newest checkpoint
+//                               without the replay buffer (small enough to
+//                               commit; a fresh machine warm-starts from it)
 #ifndef VTE_RL_SAC_TRAINING_H_
 #define VTE_RL_SAC_TRAINING_H_
 
@@ -26,13 +29,19 @@ struct SacRunOptions {
   // total_steps. Used by tests and to split work into sessions.
   int64_t stop_after_steps = -1;
   bool progress = true;
+  // When out_dir holds no complete checkpoint: continue from this milestone
+  // folder (networks, optimisers, step counter) with an empty replay buffer
+  // that is refilled by the current policy for learning_starts steps before
+  // updates resume. Not bit-exact with an uninterrupted run, by design.
+  std::string warm_start_dir;
 };
 
 // Reads and validates a config file (every field checked, named on error).
 absl::StatusOr<vte::v1::SacConfig> ReadSacConfig(const std::string& path);
 absl::Status ValidateSacConfig(const vte::v1::SacConfig& c);
 
-absl::Status TrainSac(const vte::v1::SacConfig& config, const SacRunOptions& options);
+absl::Status TrainSac(const vte::v1::SacConfig& config,
+                      const SacRunOptions& options);
 
 // The newest checkpoint folder under out_dir/checkpoints whose files match
 // their digests; NotFound if none.

@@ -9,8 +9,8 @@ namespace {
 const double kLogSqrt2Pi = 0.5 * std::log(2.0 * M_PI);
 }
 
-SquashedGaussianActorImpl::SquashedGaussianActorImpl(int64_t in_dim, int64_t act_dim,
-                                                     const std::vector<int64_t>& hidden)
+SquashedGaussianActorImpl::SquashedGaussianActorImpl(
+    int64_t in_dim, int64_t act_dim, const std::vector<int64_t>& hidden)
     : in_dim_(in_dim), act_dim_(act_dim) {
   net_ = register_module("net", MakeMlp(in_dim, hidden, 2 * act_dim));
 }
@@ -22,8 +22,8 @@ std::pair<torch::Tensor, torch::Tensor> SquashedGaussianActorImpl::MeanLogStd(
   return {chunks[0], chunks[1].clamp(kLogStdMin, kLogStdMax)};
 }
 
-ActorOutput SquashedGaussianActorImpl::forward(const torch::Tensor& x,
-                                               c10::optional<at::Generator> gen) {
+ActorOutput SquashedGaussianActorImpl::forward(
+    const torch::Tensor& x, c10::optional<at::Generator> gen) {
   auto [mean, log_std] = MeanLogStd(x);
   auto std = log_std.exp();
   auto eps = at::randn(mean.sizes(), gen, mean.options());

@@ -5,12 +5,14 @@
 
 namespace vte {
 
-EnsembleLinearImpl::EnsembleLinearImpl(int64_t ensemble, int64_t in, int64_t out) {
+EnsembleLinearImpl::EnsembleLinearImpl(int64_t ensemble, int64_t in,
+                                       int64_t out) {
   // the same U(-1/sqrt(in), 1/sqrt(in)) initialisation as torch::nn::Linear
   const double bound = 1.0 / std::sqrt(static_cast<double>(in));
-  weight_ = register_parameter("weight",
-                               torch::empty({ensemble, in, out}).uniform_(-bound, bound));
-  bias_ = register_parameter("bias", torch::empty({ensemble, 1, out}).uniform_(-bound, bound));
+  weight_ = register_parameter(
+      "weight", torch::empty({ensemble, in, out}).uniform_(-bound, bound));
+  bias_ = register_parameter(
+      "bias", torch::empty({ensemble, 1, out}).uniform_(-bound, bound));
 }
 
 torch::Tensor EnsembleLinearImpl::forward(const torch::Tensor& x) {
@@ -22,13 +24,14 @@ TwinCriticImpl::TwinCriticImpl(int64_t obs_dim, int64_t act_dim,
   int64_t width = obs_dim + act_dim;
   for (size_t i = 0; i <= hidden.size(); ++i) {
     const int64_t out = i < hidden.size() ? hidden[i] : 1;
-    layers_.push_back(
-        register_module("layer" + std::to_string(i), EnsembleLinear(2, width, out)));
+    layers_.push_back(register_module("layer" + std::to_string(i),
+                                      EnsembleLinear(2, width, out)));
     width = out;
   }
 }
 
-torch::Tensor TwinCriticImpl::forward(const torch::Tensor& obs, const torch::Tensor& act) {
+torch::Tensor TwinCriticImpl::forward(const torch::Tensor& obs,
+                                      const torch::Tensor& act) {
   auto x = torch::cat({obs, act}, -1).unsqueeze(0).expand({2, -1, -1});
   for (size_t i = 0; i < layers_.size(); ++i) {
     x = layers_[i]->forward(x);
@@ -37,7 +40,8 @@ torch::Tensor TwinCriticImpl::forward(const torch::Tensor& obs, const torch::Ten
   return x;
 }
 
-torch::Tensor TwinCriticImpl::MinQ(const torch::Tensor& obs, const torch::Tensor& act) {
+torch::Tensor TwinCriticImpl::MinQ(const torch::Tensor& obs,
+                                   const torch::Tensor& act) {
   auto q = forward(obs, act);
   return torch::min(q[0], q[1]);
 }

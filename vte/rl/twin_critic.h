@@ -24,7 +24,8 @@ TORCH_MODULE(EnsembleLinear);
 
 class TwinCriticImpl : public torch::nn::Module {
  public:
-  TwinCriticImpl(int64_t obs_dim, int64_t act_dim, const std::vector<int64_t>& hidden);
+  TwinCriticImpl(int64_t obs_dim, int64_t act_dim,
+                 const std::vector<int64_t>& hidden);
 
   // Q1 and Q2 of (obs, act): [2, B, 1].
   torch::Tensor forward(const torch::Tensor& obs, const torch::Tensor& act);

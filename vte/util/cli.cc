@@ -10,7 +10,9 @@
 namespace vte {
 namespace {
 
-bool IsHelp(const std::string& a) { return a == "--help" || a == "-h" || a == "help"; }
+bool IsHelp(const std::string& a) {
+  return a == "--help" || a == "-h" || a == "help";
+}
 
 }  // namespace
 
@@ -23,7 +25,8 @@ void FlagSet::String(const std::string& name, std::string* target,
                     }});
 }
 
-void FlagSet::Int(const std::string& name, int64_t* target, const std::string& help) {
+void FlagSet::Int(const std::string& name, int64_t* target,
+                  const std::string& help) {
   flags_.push_back({name, help, absl::StrCat(*target), false, false,
                     [target, name](const std::string& v) {
                       int64_t x;
@@ -36,7 +39,8 @@ void FlagSet::Int(const std::string& name, int64_t* target, const std::string& h
                     }});
 }
 
-void FlagSet::Int(const std::string& name, int* target, const std::string& help) {
+void FlagSet::Int(const std::string& name, int* target,
+                  const std::string& help) {
   flags_.push_back({name, help, absl::StrCat(*target), false, false,
                     [target, name](const std::string& v) {
                       int x;
@@ -49,7 +53,8 @@ void FlagSet::Int(const std::string& name, int* target, const std::string& help)
                     }});
 }
 
-void FlagSet::Double(const std::string& name, double* target, const std::string& help) {
+void FlagSet::Double(const std::string& name, double* target,
+                     const std::string& help) {
   flags_.push_back({name, help, absl::StrCat(*target), false, false,
                     [target, name](const std::string& v) {
                       double x;
@@ -62,7 +67,8 @@ void FlagSet::Double(const std::string& name, double* target, const std::string&
                     }});
 }
 
-void FlagSet::Bool(const std::string& name, bool* target, const std::string& help) {
+void FlagSet::Bool(const std::string& name, bool* target,
+                   const std::string& help) {
   flags_.push_back({name, help, *target ? "true" : "false", true, false,
                     [target, name](const std::string& v) {
                       if (v == "true" || v == "1" || v == "yes") {
@@ -129,7 +135,8 @@ absl::Status FlagSet::Parse(const std::vector<std::string>& args,
       } else if (i + 1 < args.size()) {
         value = args[++i];
       } else {
-        return absl::InvalidArgumentError(absl::StrCat("--", name, " needs a value"));
+        return absl::InvalidArgumentError(
+            absl::StrCat("--", name, " needs a value"));
       }
     }
     f->set = true;
@@ -152,13 +159,15 @@ CommandLineApp::CommandLineApp(std::string program, std::string summary)
 
 void CommandLineApp::AddCommand(std::string name, std::string summary,
                                 Handler handler) {
-  commands_.push_back({std::move(name), std::move(summary), std::move(handler)});
+  commands_.push_back(
+      {std::move(name), std::move(summary), std::move(handler)});
 }
 
 std::string CommandLineApp::Usage() const {
-  std::string out = absl::StrCat(program_, ": ", summary_, "\n\nusage: ", program_,
-                                 " <command> [flags]   (", program_,
-                                 " <command> --help for its flags)\n\ncommands:\n");
+  std::string out =
+      absl::StrCat(program_, ": ", summary_, "\n\nusage: ", program_,
+                   " <command> [flags]   (", program_,
+                   " <command> --help for its flags)\n\ncommands:\n");
   for (const Command& c : commands_) {
     absl::StrAppendFormat(&out, "  %-16s %s\n", c.name, c.summary);
   }
@@ -177,8 +186,8 @@ int CommandLineApp::Run(int argc, char** argv) const {
       return c.handler(args);
     }
   }
-  std::cerr << program_ << ": unknown command '" << name << "' (try " << program_
-            << " --help)\n";
+  std::cerr << program_ << ": unknown command '" << name << "' (try "
+            << program_ << " --help)\n";
   return 2;
 }
 

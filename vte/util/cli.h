@@ -18,7 +18,8 @@ namespace vte {
 class FlagSet {
  public:
   // Registers a flag bound to `*target`, whose current value is the default.
-  void String(const std::string& name, std::string* target, const std::string& help);
+  void String(const std::string& name, std::string* target,
+              const std::string& help);
   void Int(const std::string& name, int64_t* target, const std::string& help);
   void Int(const std::string& name, int* target, const std::string& help);
   void Double(const std::string& name, double* target, const std::string& help);

@@ -22,14 +22,16 @@ Fn FindBlasSymbol(const char* name) {
 void SetComputeThreads(int threads) {
   threads = std::max(1, threads);
   torch::set_num_threads(threads);
-  if (auto set = FindBlasSymbol<void (*)(int)>("openblas_set_num_threads")) set(threads);
+  if (auto set = FindBlasSymbol<void (*)(int)>("openblas_set_num_threads"))
+    set(threads);
 }
 
 std::string DescribeComputeThreads() {
   std::string blas = "no OpenBLAS found (reference BLAS is ~3x slower)";
   if (auto get = FindBlasSymbol<int (*)()>("openblas_get_num_threads")) {
     std::string config;
-    if (auto cfg = FindBlasSymbol<char* (*)()>("openblas_get_config")) config = cfg();
+    if (auto cfg = FindBlasSymbol<char* (*)()>("openblas_get_config"))
+      config = cfg();
     blas = absl::StrCat("openblas ", get(), " (", config, ")");
   }
   return absl::StrCat("torch ", torch::get_num_threads(), " / ", blas);

@@ -68,21 +68,25 @@ absl::StatusOr<CsvWriter::Table> CsvWriter::Read(const std::string& path) {
   auto text = ReadFile(path);
   if (!text.ok()) return text.status();
   Table t;
-  std::vector<std::string> lines = absl::StrSplit(*text, '\n', absl::SkipEmpty());
-  if (lines.empty()) return absl::InvalidArgumentError(absl::StrCat(path, " is empty"));
+  std::vector<std::string> lines =
+      absl::StrSplit(*text, '\n', absl::SkipEmpty());
+  if (lines.empty())
+    return absl::InvalidArgumentError(absl::StrCat(path, " is empty"));
   t.columns = absl::StrSplit(lines[0], ',');
   for (size_t i = 1; i < lines.size(); ++i) {
     std::vector<std::string> cells = absl::StrSplit(lines[i], ',');
     if (cells.size() != t.columns.size()) continue;  // a torn last line
     std::vector<double> row(cells.size());
     bool ok = true;
-    for (size_t j = 0; j < cells.size(); ++j) ok &= absl::SimpleAtod(cells[j], &row[j]);
+    for (size_t j = 0; j < cells.size(); ++j)
+      ok &= absl::SimpleAtod(cells[j], &row[j]);
     if (ok) t.rows.push_back(std::move(row));
   }
   return t;
 }
 
-absl::Status CsvWriter::TruncateAfter(const std::string& path, double max_first) {
+absl::Status CsvWriter::TruncateAfter(const std::string& path,
+                                      double max_first) {
   if (!FileExists(path)) return absl::OkStatus();
   auto table = Read(path);
   if (!table.ok()) return table.status();

@@ -22,7 +22,8 @@ absl::Status ErrnoError(absl::string_view what, const std::string& path) {
 }
 
 absl::Status FsyncPath(const std::string& path, bool directory) {
-  const int fd = ::open(path.c_str(), directory ? (O_RDONLY | O_DIRECTORY) : O_RDONLY);
+  const int fd =
+      ::open(path.c_str(), directory ? (O_RDONLY | O_DIRECTORY) : O_RDONLY);
   if (fd < 0) return ErrnoError("cannot open", path);
   const int rc = ::fsync(fd);
   ::close(fd);
@@ -40,8 +41,8 @@ std::string ParentOf(const std::string& path) {
 absl::StatusOr<std::string> ReadFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) {
-    return absl::NotFoundError(absl::StrCat("cannot open ", path, ": ",
-                                            std::strerror(errno)));
+    return absl::NotFoundError(
+        absl::StrCat("cannot open ", path, ": ", std::strerror(errno)));
   }
   std::ostringstream ss;
   ss << in.rdbuf();
@@ -58,12 +59,14 @@ absl::Status CommitTemporaryFile(const std::string& temporary_path,
                                  const std::string& final_path) {
   if (auto s = FsyncPath(temporary_path, false); !s.ok()) return s;
   if (std::rename(temporary_path.c_str(), final_path.c_str()) != 0) {
-    return ErrnoError(absl::StrCat("cannot rename ", temporary_path, " to"), final_path);
+    return ErrnoError(absl::StrCat("cannot rename ", temporary_path, " to"),
+                      final_path);
   }
   return FsyncPath(ParentOf(final_path), true);
 }
 
-absl::Status WriteFileAtomically(const std::string& path, absl::string_view contents) {
+absl::Status WriteFileAtomically(const std::string& path,
+                                 absl::string_view contents) {
   const std::string tmp = TemporaryPathFor(path);
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);

@@ -4,10 +4,10 @@
 
 #include <cstdint>
 #include <string>
-#include "absl/strings/string_view.h"
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
 
 namespace vte {
 
@@ -16,7 +16,8 @@ absl::StatusOr<std::string> ReadFile(const std::string& path);
 // Writes `contents` to a temporary file in the same folder, fsyncs it, renames
 // it over `path` and fsyncs the folder: readers see the old file or the new
 // one, never a torn one, even after kill -9 or a power cut.
-absl::Status WriteFileAtomically(const std::string& path, absl::string_view contents);
+absl::Status WriteFileAtomically(const std::string& path,
+                                 absl::string_view contents);
 
 // Makes the temporary name WriteFileAtomically-style writers use next to
 // `path` (unique per process and call).

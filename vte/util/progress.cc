@@ -39,9 +39,10 @@ std::string ProgressLine::Format(int64_t done, const std::string& tail) const {
   } else if (total_ <= done) {
     eta = "0s";
   }
-  const double pct = total_ > 0 ? 100.0 * static_cast<double>(done) / total_ : 100.0;
-  return absl::StrFormat("[%s] %d/%d (%.1f%%) %.1f/s elapsed %s ETA %s%s%s", label_,
-                         done, total_, pct, r,
+  const double pct =
+      total_ > 0 ? 100.0 * static_cast<double>(done) / total_ : 100.0;
+  return absl::StrFormat("[%s] %d/%d (%.1f%%) %.1f/s elapsed %s ETA %s%s%s",
+                         label_, done, total_, pct, r,
                          HumanDuration(absl::Now() - started_), eta,
                          tail.empty() ? "" : " | ", tail);
 }

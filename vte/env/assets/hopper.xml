@@ -4,6 +4,9 @@
 <mujoco model="hopper">
   <compiler angle="degree" inertiafromgeom="true"/>
   <option timestep="0.002" integrator="RK4"/>
+  <!-- a 2.4 MB arena instead of the default 10 MB: mj_resetData zeroes it on
+       every reset; dynamics are unaffected -->
+  <size nstack="300000"/>
 
   <default>
     <joint limited="true" armature="1" damping="1"/>

@@ -1,0 +1,100 @@
+// SAC gradient updates per second (2 x 256 hidden, Hopper and Walker2d sizes,
+// batches 256 / 128 / 64) and the FLOP rate they achieve, beside a plain
+// single-core matmul of the same layer sizes in the same run (the sgemm
+// limit). One torch and one OpenBLAS thread, as the training jobs run.
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <vector>
+
+#include "absl/time/clock.h"
+#include "vte/rl/replay_buffer.h"
+#include "vte/rl/sac.h"
+#include "vte/util/compute_threads.h"
+#include "vte/util/random.h"
+
+namespace vte {
+namespace {
+
+// FLOPs of one update: forward 2*B*in*out per linear layer, backward twice
+// that; the actor step needs only input gradients through the critics.
+double UpdateFlops(int b, int obs, int act, int h) {
+  const double actor = 2.0 * b * (obs * h + h * h + h * 2 * act);
+  const double critics = 2.0 * 2.0 * b * ((obs + act) * h + h * h + h);
+  const double target = actor + critics;     // no grad
+  const double critic_step = 3.0 * critics;  // forward + backward
+  const double actor_step =
+      3.0 * actor + 2.0 * critics;  // critic fwd + input grads
+  return target + critic_step + actor_step;
+}
+
+double MedianOf(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+// GFLOP/s of a [b, h] x [h, h] matmul (the dominant layer shape).
+double MatmulGflops(int b, int h) {
+  auto x = torch::randn({b, h});
+  auto w = torch::randn({h, h});
+  auto y = torch::empty({b, h});
+  for (int i = 0; i < 50; ++i) torch::mm_out(y, x, w);
+  std::vector<double> rates;
+  for (int r = 0; r < 5; ++r) {
+    const int iters = 2000;
+    const absl::Time t0 = absl::Now();
+    for (int i = 0; i < iters; ++i) torch::mm_out(y, x, w);
+    const double s = absl::ToDoubleSeconds(absl::Now() - t0);
+    rates.push_back(2.0 * b * h * h * iters / s / 1e9);
+  }
+  return MedianOf(rates);
+}
+
+void Run(const char* name, int obs, int act, int batch) {
+  SacHyper hyper;
+  hyper.hidden_width = 256;
+  torch::manual_seed(0);
+  Sac sac(obs, act, hyper);
+  ReplayBuffer buffer(10000, obs, act);
+  Rng rng(1);
+  std::vector<float> o(obs), a(act), n(obs);
+  for (int i = 0; i < 10000; ++i) {
+    for (auto& x : o) x = static_cast<float>(rng.Normal());
+    for (auto& x : a) x = static_cast<float>(rng.Uniform(-1, 1));
+    for (auto& x : n) x = static_cast<float>(rng.Normal());
+    buffer.Add(o, a, static_cast<float>(rng.Normal()), n, rng.Uniform() < 0.01);
+  }
+  at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(2);
+  for (int i = 0; i < 50; ++i) sac.Update(buffer.Sample(batch, rng), gen);
+  std::vector<double> rates;
+  for (int r = 0; r < 5; ++r) {
+    const int iters = batch >= 256 ? 200 : 400;
+    const absl::Time t0 = absl::Now();
+    for (int i = 0; i < iters; ++i) sac.Update(buffer.Sample(batch, rng), gen);
+    rates.push_back(iters / absl::ToDoubleSeconds(absl::Now() - t0));
+  }
+  const double ups = MedianOf(rates);
+  const double gflops = ups * UpdateFlops(batch, obs, act, 256) / 1e9;
+  const double limit = MatmulGflops(batch, 256);
+  std::printf("| %-8s | %5d | %8.1f | %7.2f | %7.1f | %7.1f | %5.0f%% |\n",
+              name, batch, ups, 1000.0 / ups, gflops, limit,
+              100.0 * gflops / limit);
+}
+
+}  // namespace
+}  // namespace vte
+
+int main() {
+  vte::SetComputeThreads(1);
+  std::printf("threads: %s\n\n", vte::DescribeComputeThreads().c_str());
+  std::printf(
+      "| env      | batch | updates/s | ms/update | GFLOP/s | sgemm GFLOP/s | "
+      "of sgemm |\n");
+  std::printf("|---|---|---|---|---|---|---|\n");
+  for (int batch : {256, 128, 64}) {
+    vte::Run("Hopper", 11, 3, batch);
+    vte::Run("Walker2d", 17, 6, batch);
+  }
+  return 0;
+}

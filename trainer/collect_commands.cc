@@ -1,0 +1,188 @@
+// vte-trainer pick-levels and collect: from SAC runs to the three-level
+// datasets.
+#include <iostream>
+
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_split.h"
+#include "trainer/commands.h"
+#include "vte/data/trajectory_dataset.h"
+#include "vte/env/tasks.h"
+#include "vte/rl/collection.h"
+#include "vte/util/cli.h"
+#include "vte/util/compute_threads.h"
+
+namespace vte::trainer {
+namespace {
+
+// "low=a,medium=b" -> {(low, a), (medium, b)}
+absl::StatusOr<std::vector<std::pair<std::string, std::string>>> ParsePairs(
+    const std::string& flag, const std::string& text) {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (absl::string_view part : absl::StrSplit(text, ',', absl::SkipEmpty())) {
+    std::vector<std::string> kv = absl::StrSplit(part, absl::MaxSplits('=', 1));
+    if (kv.size() != 2 || kv[0].empty() || kv[1].empty()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("--", flag, ": '", part, "' is not name=value"));
+    }
+    out.emplace_back(kv[0], kv[1]);
+  }
+  if (out.empty())
+    return absl::InvalidArgumentError(absl::StrCat("--", flag, " is empty"));
+  return out;
+}
+
+std::string Joined(const Args& args, const char* cmd) {
+  std::string s = absl::StrCat("vte-trainer ", cmd);
+  for (const auto& a : args) absl::StrAppend(&s, " ", a);
+  return s;
+}
+
+}  // namespace
+
+int PickLevels(const Args& args) {
+  std::string run, targets = "low=409,medium=885,expert=3207", out;
+  int64_t seed = 0;
+  int episodes = 20;
+  double max_band = 0.15;
+  FlagSet flags;
+  flags.String("run", &run, "SAC run folder (eval.csv, actors/)");
+  flags.String("targets", &targets, "level=target_return list, in level order");
+  flags.String("out", &out,
+               "folder to write <level>/{actor.pt,manifest.pbtxt} into");
+  flags.Int("seed", &seed, "seed of the measuring episodes");
+  flags.Int("episodes", &episodes,
+            "sampled-action episodes measured per candidate");
+  flags.Double("max_band", &max_band,
+               "band half-width at most this fraction of the return");
+  if (int rc = ParseCommandFlags(
+          "vte-trainer pick-levels",
+          "--run DIR --targets low=R,medium=R,expert=R --out DIR", args, flags);
+      rc >= 0) {
+    return rc;
+  }
+  if (run.empty() || out.empty()) {
+    std::cerr << "vte-trainer pick-levels: --run and --out are required\n";
+    return 2;
+  }
+  auto pairs = ParsePairs("targets", targets);
+  if (!pairs.ok()) {
+    std::cerr << "vte-trainer pick-levels: " << pairs.status().message()
+              << "\n";
+    return 2;
+  }
+  PickOptions o;
+  o.run_dir = run;
+  o.seed = static_cast<uint64_t>(seed);
+  o.sample_episodes = episodes;
+  o.max_band_fraction = max_band;
+  for (const auto& [name, value] : *pairs) {
+    double v;
+    if (!absl::SimpleAtod(value, &v)) {
+      std::cerr << "vte-trainer pick-levels: --targets: '" << value
+                << "' is not a number\n";
+      return 2;
+    }
+    o.targets.emplace_back(name, v);
+  }
+  SetComputeThreads(1);
+  auto picked = vte::PickLevels(o, out);
+  if (!picked.ok()) {
+    std::cerr << "vte-trainer pick-levels: " << picked.status().message()
+              << "\n";
+    return 1;
+  }
+  absl::PrintF("%-8s %8s %10s %12s %18s %20s\n", "level", "target", "step",
+               "eval (det)", "sampled mean+-std", "band");
+  for (const auto& m : *picked) {
+    absl::PrintF("%-8s %8.1f %10d %12.1f %10.1f +- %5.1f   (%.1f, %.1f)\n",
+                 m.level(), m.target_return(), m.training_steps(),
+                 m.eval_return(), m.sample_return_mean(), m.sample_return_std(),
+                 m.band_low(), m.band_high());
+  }
+  return 0;
+}
+
+int Collect(const Args& args) {
+  std::string env, levels_flag, policies, out;
+  int episodes = 300, demos = 10, num_envs = 10;
+  int64_t seed = 0;
+  FlagSet flags;
+  flags.String("env", &env,
+               "environment id or alias (checked against the policies)");
+  flags.String(
+      "levels", &levels_flag,
+      "level=policy_dir list (each dir holds actor.pt + manifest.pbtxt)");
+  flags.String("policies", &policies,
+               "shortcut: a folder with low/, medium/, expert/ policy dirs");
+  flags.Int("episodes", &episodes, "training episodes per level (split 0)");
+  flags.Int("demos", &demos, "held-out demonstrations per level (split 1)");
+  flags.Int("num_envs", &num_envs,
+            "environments stepped together (part of the determinism key)");
+  flags.Int("seed", &seed, "collection seed");
+  flags.String("out", &out, "output HDF5 file");
+  if (int rc = ParseCommandFlags(
+          "vte-trainer collect",
+          "--env hopper --levels low=DIR,medium=DIR,expert=DIR --seed S --out "
+          "data/hopper.h5",
+          args, flags);
+      rc >= 0) {
+    return rc;
+  }
+  if (out.empty() || (levels_flag.empty() == policies.empty())) {
+    std::cerr << "vte-trainer collect: --out and exactly one of --levels / "
+                 "--policies are required\n";
+    return 2;
+  }
+  std::vector<std::pair<std::string, std::string>> pairs;
+  if (!policies.empty()) {
+    for (const char* l : {"low", "medium", "expert"})
+      pairs.emplace_back(l, policies + "/" + l);
+  } else {
+    auto parsed = ParsePairs("levels", levels_flag);
+    if (!parsed.ok()) {
+      std::cerr << "vte-trainer collect: " << parsed.status().message() << "\n";
+      return 2;
+    }
+    pairs = *parsed;
+  }
+  std::vector<LevelPolicy> levels;
+  for (const auto& [name, dir] : pairs) {
+    auto p = ReadLevelPolicy(name, dir);
+    if (!p.ok()) {
+      std::cerr << "vte-trainer collect: --levels " << name << ": "
+                << p.status().message() << "\n";
+      return 2;
+    }
+    if (!env.empty() && p->manifest.env_id() != env) {
+      auto id = CanonicalEnvId(env);
+      if (!id.ok() || *id != p->manifest.env_id()) {
+        std::cerr << "vte-trainer collect: --env " << env
+                  << " does not match policy " << dir << " ("
+                  << p->manifest.env_id() << ")\n";
+        return 2;
+      }
+    }
+    levels.push_back(*std::move(p));
+  }
+  CollectOptions o;
+  o.train_episodes = episodes;
+  o.demo_episodes = demos;
+  o.seed = static_cast<uint64_t>(seed);
+  o.num_envs = num_envs;
+  o.creator = Joined(args, "collect");
+  SetComputeThreads(1);
+  auto ds = CollectLevels(levels, o);
+  if (!ds.ok()) {
+    std::cerr << "vte-trainer collect: " << ds.status().message() << "\n";
+    return 1;
+  }
+  if (auto s = WriteDataset(out, *ds); !s.ok()) {
+    std::cerr << "vte-trainer collect: " << s.message() << "\n";
+    return 1;
+  }
+  std::cout << SummarizeDataset(*ds);
+  return 0;
+}
+
+}  // namespace vte::trainer
