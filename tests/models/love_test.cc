@@ -482,6 +482,16 @@ TEST(LoveTrainingTest, ResumesBitExactlyAfterAStop) {
   part.stop_after_steps = -1;
   EXPECT_EQ(TrainLove(data, config, part).status().code(),
             absl::StatusCode::kFailedPrecondition);  // needs --resume
+  // a torn newest checkpoint (as after kill -9 mid-write) is skipped: the
+  // run resumes from step 3 and still ends bit-exactly where `whole` did
+  const std::string newest = part.out_dir + "/checkpoints/ckpt-0000000006";
+  ASSERT_TRUE(FileExists(newest + "/model.pt"));
+  {
+    auto bytes = ReadFile(newest + "/model.pt");
+    ASSERT_TRUE(bytes.ok());
+    (*bytes)[bytes->size() / 2] ^= 0x5a;
+    ASSERT_TRUE(WriteFileAtomically(newest + "/model.pt", *bytes).ok());
+  }
   part.resume = true;
   auto b2 = TrainLove(data, config, part);
   ASSERT_TRUE(b2.ok()) << b2.status();

@@ -474,6 +474,8 @@ absl::StatusOr<LoveTrainingResult> TrainLove(const TrajectoryDataset& data,
   bool stopped = false;
 
   // bookkeeping: resume or start
+  std::vector<double> restored_window;
+  int64_t restored_window_steps = 0;
   LoveTrainingCheckpoint state;
   auto latest = LatestValidCheckpoint(out, &state);
   if (latest.ok() && !options.resume) {
@@ -492,6 +494,9 @@ absl::StatusOr<LoveTrainingResult> TrainLove(const TrajectoryDataset& data,
     wall_before = state.wall_seconds();
     stopped = state.stopped();
     last_neg_elbo = state.last_neg_elbo();
+    restored_window.assign(state.log_window_sums().begin(),
+                           state.log_window_sums().end());
+    restored_window_steps = state.log_window_steps();
     // love.pt and its manifest as of that checkpoint
     if (best_step >= 0) {
       VTE_ASSIGN_OR_RETURN(std::string bytes, ReadFile(*latest + "/best.pt"));
@@ -523,9 +528,13 @@ absl::StatusOr<LoveTrainingResult> TrainLove(const TrajectoryDataset& data,
   const int64_t first_step = step;
   std::vector<int> order;
   int64_t order_epoch = -1;
-  std::vector<double> acc(kTrainColumns.size(),
-                          0.0);  // sums since the last row
+  // sums of the train.csv columns since the last row (kept in checkpoints)
+  std::vector<double> acc(kTrainColumns.size(), 0.0);
   int64_t acc_steps = 0;
+  if (restored_window.size() == acc.size()) {
+    acc = restored_window;
+    acc_steps = restored_window_steps;
+  }
   double last_eval = kNaN;
   love->train();
 
@@ -641,6 +650,8 @@ absl::StatusOr<LoveTrainingResult> TrainLove(const TrajectoryDataset& data,
       ckpt.set_wall_seconds(wall);
       ckpt.set_stopped(stopped);
       ckpt.set_last_neg_elbo(last_neg_elbo);
+      *ckpt.mutable_log_window_sums() = {acc.begin(), acc.end()};
+      ckpt.set_log_window_steps(acc_steps);
       VTE_RETURN_IF_ERROR(AddDigest(tmp_dir, "model.pt", &ckpt));
       if (best_step >= 0) {
         VTE_ASSIGN_OR_RETURN(std::string bytes, ReadFile(out + "/love.pt"));
