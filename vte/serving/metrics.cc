@@ -108,7 +108,8 @@ ServingMetrics::ServingMetrics()
                           .Name("vte_batch_calls")
                           .Help("Calls merged into one forward pass.")
                           .Register(*registry_);
-  for (int i = 0; i < kNumRpcs; ++i) {
+  // only the inference RPCs run forward passes
+  for (int i = 0; i <= static_cast<int>(Rpc::kAct); ++i) {
     std::string method(RpcName(static_cast<Rpc>(i)));
     inference_duration_[i] =
         &inference.Add({{"method", method}}, LatencyBuckets());
@@ -205,6 +206,7 @@ void ServingMetrics::RecordRequest(Rpc rpc, absl::string_view model,
 void ServingMetrics::RecordInference(Rpc rpc, int64_t rows, int64_t calls,
                                      absl::Duration compute) {
   int i = static_cast<int>(rpc);
+  if (inference_duration_[i] == nullptr) return;
   inference_duration_[i]->Observe(absl::ToDoubleSeconds(compute));
   batch_size_[i]->Observe(static_cast<double>(rows));
   batch_calls_[i]->Observe(static_cast<double>(calls));
