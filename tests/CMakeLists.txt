@@ -9,12 +9,14 @@ function(vte_add_test name)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gmock GTest::gtest_main)
   target_compile_options(${name} PRIVATE ${VTE_WARNINGS})
+  # (a second ENVIRONMENT entry would be split off by the ';' list syntax)
+  target_compile_definitions(${name} PRIVATE VTE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 300)
   endif()
   gtest_discover_tests(${name}
     PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT}
-               ENVIRONMENT "VTE_SHARED_DIR=${VTE_SHARED_DIR};VTE_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
+               ENVIRONMENT "VTE_SHARED_DIR=${VTE_SHARED_DIR}"
     DISCOVERY_TIMEOUT 60)
 endfunction()
 
