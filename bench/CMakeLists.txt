@@ -19,3 +19,10 @@ target_include_directories(love_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(love_bench PRIVATE vte_nn)
 target_compile_options(love_bench PRIVATE ${VTE_WARNINGS})
 target_precompile_headers(love_bench REUSE_FROM vte_torch_pch)
+
+# vte_bench: seconds per step and per epoch of the VTE stage for a config.
+add_executable(vte_bench vte_bench.cc)
+target_include_directories(vte_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(vte_bench PRIVATE vte_nn)
+target_compile_options(vte_bench PRIVATE ${VTE_WARNINGS})
+target_precompile_headers(vte_bench REUSE_FROM vte_torch_pch)

@@ -5,6 +5,7 @@ add_executable(vte-trainer
   sac_commands.cc
   collect_commands.cc
   love_commands.cc
+  vte_commands.cc
 
 )
 target_include_directories(vte-trainer PRIVATE ${PROJECT_SOURCE_DIR})

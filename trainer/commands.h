@@ -16,6 +16,8 @@ int Sac(const Args& args);
 int PickLevels(const Args& args);
 int Collect(const Args& args);
 int Love(const Args& args);
+int Vte(const Args& args);
+int Heads(const Args& args);
 
 }  // namespace vte::trainer
 

@@ -21,5 +21,11 @@ int main(int argc, char** argv) {
                  vte::trainer::Collect);
   app.AddCommand("love", "train the LOVE skill extractor (resumable)",
                  vte::trainer::Love);
+  app.AddCommand("vte",
+                 "train the VTE encoder or the VTE-MLP baseline (resumable)",
+                 vte::trainer::Vte);
+  app.AddCommand("heads",
+                 "train and test the classification and return heads",
+                 vte::trainer::Heads);
   return app.Run(argc, argv);
 }
