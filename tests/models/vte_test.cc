@@ -216,6 +216,11 @@ TEST_F(VteTest, PosteriorAndLossHaveTheRightShapes) {
     const VtePosterior q = model->forward(features, mask);
     for (const auto& t : {q.mu, q.logvar, q.z})
       EXPECT_EQ(t.sizes(), (std::vector<int64_t>{3, 4}));
+    // Encode: the same posterior, z = mu, no noise drawn
+    const VtePosterior m = model->Encode(features, mask);
+    EXPECT_TRUE(torch::equal(m.mu, q.mu));
+    EXPECT_TRUE(torch::equal(m.z, m.mu));
+    EXPECT_FALSE(torch::equal(q.z, q.mu));
     const VteLossTerms l = model->Loss(features, mask, torch::randn({3, 5, 11}),
                                        torch::rand({3, 5, 3}) * 2 - 1);
     EXPECT_EQ(l.loss.dim(), 0);

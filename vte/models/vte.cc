@@ -116,6 +116,13 @@ VteImpl::VteImpl(const VteConfig& config, const VteDims& dims)
 
 VtePosterior VteImpl::forward(const torch::Tensor& features,
                               const torch::Tensor& mask) {
+  VtePosterior q = Encode(features, mask);
+  q.z = q.mu + torch::exp(0.5 * q.logvar) * torch::randn_like(q.mu);
+  return q;
+}
+
+VtePosterior VteImpl::Encode(const torch::Tensor& features,
+                             const torch::Tensor& mask) {
   TORCH_CHECK(features.dim() == 3 && features.size(2) == feature_dim_,
               "expected features [B, T, ", feature_dim_, "], got ",
               features.sizes());
@@ -138,7 +145,7 @@ VtePosterior VteImpl::forward(const torch::Tensor& features,
   VtePosterior q;
   q.mu = mu_head_->forward(pooled);
   q.logvar = logvar_head_->forward(pooled);
-  q.z = q.mu + torch::exp(0.5 * q.logvar) * torch::randn_like(q.mu);
+  q.z = q.mu;
   return q;
 }
 
@@ -166,7 +173,7 @@ VteLossTerms VteImpl::Loss(const torch::Tensor& features,
                            const torch::Tensor& obs_samples,
                            const torch::Tensor& act_samples, bool sample) {
   const int64_t b = obs_samples.size(0), k = obs_samples.size(1);
-  const VtePosterior q = forward(features, mask);
+  const VtePosterior q = Encode(features, mask);
   // ALGO: each transition draws e from its own trajectory's posterior
   auto mu = q.mu.unsqueeze(1).expand({b, k, embedding_dim()});
   torch::Tensor e = mu;

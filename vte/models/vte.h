@@ -98,6 +98,9 @@ class VteImpl : public torch::nn::Module {
   // logvar.
   VtePosterior forward(const torch::Tensor& features,
                        const torch::Tensor& mask);
+  // The same without the sample (z = mu): draws no random numbers, so it is
+  // what inference uses (Embed, the embedding tables).
+  VtePosterior Encode(const torch::Tensor& features, const torch::Tensor& mask);
 
   // log p(a | x, e) of the decoder: obs [..., obs_dim], e [..., embedding_dim],
   // act [..., act_dim] -> [...].

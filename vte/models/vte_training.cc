@@ -360,7 +360,7 @@ std::pair<torch::Tensor, torch::Tensor> EmbedCached(Vte& model,
       for (int64_t i = start; i < std::min(n, start + batch_size); ++i)
         rows.push_back(static_cast<int>(i));
       auto [f, m] = PadFeatures(cache, rows);
-      const VtePosterior q = model->forward(f, m);
+      const VtePosterior q = model->Encode(f, m);
       mus.push_back(q.mu);
       logvars.push_back(q.logvar);
     }
