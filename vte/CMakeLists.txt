@@ -99,6 +99,7 @@ set(VTE_NN_SOURCES
   models/vte_training.cc
   models/heads.cc
   models/heads_training.cc
+  models/bundle.cc models/bundle_export.cc
 )
 add_library(vte_nn STATIC ${VTE_NN_SOURCES})
 target_link_libraries(vte_nn PUBLIC vte_rl vte_env vte_data vte_util ${TORCH_LIBRARIES} ${CMAKE_DL_LIBS})

@@ -1,0 +1,512 @@
+// Bundle export and load on tiny real modules (freshly seeded LOVE, VTE,
+// heads and a conditional policy): the loaded bundle answers exactly as the
+// modules do, Embed is padding/batching invariant, and tampered weights,
+// manifests that disagree with the weights, unknown manifest fields and
+// folder/version mismatches are refused with errors naming the culprit.
+#include "vte/models/bundle.h"
+
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "vte/models/bundle_export.h"
+#include "vte/models/heads.h"
+#include "vte/models/love.h"
+#include "vte/models/trajectory_batch.h"
+#include "vte/models/vte.h"
+#include "vte/rl/squashed_gaussian_actor.h"
+#include "vte/util/file_util.h"
+#include "vte/util/proto_text.h"
+
+namespace vte {
+namespace {
+
+namespace fs = std::filesystem;
+using vte::v1::ModelManifest;
+
+constexpr int kObs = 5;
+constexpr int kAct = 2;
+constexpr int kSkills = 4;
+constexpr int kEmb = 3;
+
+std::string FreshDir(const std::string& name) {
+  const std::string d = ::testing::TempDir() + "/bundle_test_" + name + "_" +
+                        std::to_string(::getpid());
+  std::error_code ec;
+  fs::remove_all(d, ec);
+  fs::create_directories(d);
+  return d;
+}
+
+vte::v1::LoveConfig TinyLove() {
+  vte::v1::LoveConfig c;
+  c.set_hidden(16);
+  c.set_num_skills(kSkills);
+  c.set_state_size(4);
+  c.set_boundary_conv_layers(2);
+  c.set_boundary_kernel(3);
+  c.set_max_segments(0);
+  c.set_max_segment_length(8);
+  c.set_min_segment_length(3);
+  c.set_kl_z_weight(0.01);
+  c.set_kl_s_weight(0.01);
+  c.set_kl_m_weight(0.01);
+  c.set_vq_weight(1.0);
+  c.set_infocost_init(0.001);
+  c.set_infocost_lr(1e-4);
+  c.set_infocost_max(0.05);
+  c.set_elbo_budget(0.1);
+  c.set_temperature_start(1.0);
+  c.set_temperature_end(0.1);
+  c.set_temperature_anneal_steps(100);
+  c.set_skill_temperature(0.1);
+  c.set_lr(3e-3);
+  c.set_grad_clip(10);
+  c.set_batch_size(8);
+  c.set_epochs(4);
+  c.set_eval_every(4);
+  c.set_stop_clustering_error(0.0);
+  c.set_seed(5);
+  c.set_log_every(2);
+  c.set_checkpoint_every(3);
+  return c;
+}
+
+vte::v1::VteConfig TinyVte(vte::v1::VteConfig::Input input) {
+  vte::v1::VteConfig c;
+  c.set_input(input);
+  c.set_feature_width(8);
+  c.set_model_width(16);
+  c.set_layers(1);
+  c.set_heads(2);
+  c.set_ffn_width(32);
+  c.set_dropout(0.0);
+  c.set_embedding_dim(kEmb);
+  c.set_decoder_hidden(16);
+  c.set_decoder_layers(2);
+  c.set_bc_alpha(0.5);
+  c.set_kld_alpha(1.0);
+  c.set_lr(3e-3);
+  c.set_batch_trajectories(8);
+  c.set_transitions_per_trajectory(16);
+  c.set_epochs(4);
+  c.set_stop_mu_change(0.0);
+  c.set_patience(3);
+  c.set_seed(5);
+  return c;
+}
+
+// The modules behind one exported bundle, kept for direct comparisons.
+struct Modules {
+  Love love{nullptr};
+  Vte vte{nullptr};
+  Head classifier{nullptr};
+  Head regressor{nullptr};
+  SquashedGaussianActor policy{nullptr};
+  ModelManifest manifest;
+};
+
+// Builds freshly seeded modules for `encoder` (with a conditional policy if
+// `iq_policy`), saves them and exports them to root/name; returns the
+// modules and sets *version.
+Modules MakeAndExport(ModelManifest::Encoder encoder, bool iq_policy,
+                      const std::string& root, const std::string& name,
+                      int64_t* version) {
+  torch::manual_seed(11);
+  Modules mod;
+  ModelManifest& m = mod.manifest;
+  m.set_env_id("Hopper-v4");
+  m.set_obs_dim(kObs);
+  m.set_act_dim(kAct);
+  for (const char* n : {"low", "medium", "expert"}) m.add_level_names(n);
+  m.set_encoder(encoder);
+  const int64_t e_dim =
+      encoder == ModelManifest::SKILL_POOLING ? kSkills : kEmb;
+  m.set_embedding_dim(static_cast<int32_t>(e_dim));
+  m.mutable_preprocessing()->set_time_stride(2);
+  m.mutable_preprocessing()->set_max_steps(6);
+  m.mutable_preprocessing()->set_standardize_observations(true);
+  for (int d = 0; d < kObs; ++d) {
+    m.mutable_observation_stats()->add_mean(0.1f * d);
+    m.mutable_observation_stats()->add_std(0.5f + 0.25f * d);
+  }
+  for (int d = 0; d < e_dim; ++d) {
+    m.mutable_embedding_stats()->add_mean(-0.2f + 0.1f * d);
+    m.mutable_embedding_stats()->add_std(0.7f + 0.1f * d);
+  }
+  m.mutable_heads()->add_hidden(8);
+
+  const std::string staging = root + "/staging_" + name;
+  fs::create_directories(staging);
+  BundleParts parts;
+  if (encoder != ModelManifest::VTE_MLP) {
+    *m.mutable_love() = TinyLove();
+    auto love = MakeLove(kObs, kAct, TinyLove());
+    EXPECT_TRUE(love.ok()) << love.status();
+    mod.love = *love;
+    mod.love->eval();
+    EXPECT_TRUE(SaveLove(mod.love, staging + "/love.pt").ok());
+    parts.weight_files["love"] = staging + "/love.pt";
+  }
+  if (encoder != ModelManifest::SKILL_POOLING) {
+    const auto cfg = TinyVte(encoder == ModelManifest::VTE
+                                 ? vte::v1::VteConfig::SKILL_LOGITS
+                                 : vte::v1::VteConfig::OBS_ACTION_MLP);
+    *m.mutable_vte() = cfg;
+    mod.vte = Vte(cfg, VteDims{kObs, kAct, kSkills});
+    mod.vte->eval();
+    EXPECT_TRUE(SaveVte(mod.vte, staging + "/vte.pt").ok());
+    parts.weight_files["vte"] = staging + "/vte.pt";
+    m.set_act_policy(ModelManifest::VTE_DECODER);
+    m.set_act_conditioning("embedding");
+  }
+  mod.classifier = Head(e_dim, std::vector<int64_t>{8}, 3);
+  mod.classifier->SetInputStats(torch::rand({e_dim}) - 0.5,
+                                torch::rand({e_dim}) + 0.5);
+  mod.regressor = Head(e_dim, std::vector<int64_t>{8}, 1);
+  mod.regressor->SetInputStats(torch::rand({e_dim}), torch::rand({e_dim}) + 1);
+  mod.regressor->SetTargetStats(torch::full({1}, 500.0),
+                                torch::full({1}, 100.0));
+  mod.classifier->eval();
+  mod.regressor->eval();
+  EXPECT_TRUE(SaveHead(mod.classifier, staging + "/classifier.pt").ok());
+  EXPECT_TRUE(SaveHead(mod.regressor, staging + "/regressor.pt").ok());
+  parts.weight_files["classifier"] = staging + "/classifier.pt";
+  parts.weight_files["regressor"] = staging + "/regressor.pt";
+  if (iq_policy) {
+    m.set_act_policy(ModelManifest::CONDITIONAL_IQ);
+    m.set_act_conditioning("embedding");
+    m.set_act_hidden(16);
+    m.set_act_layers(2);
+    mod.policy =
+        SquashedGaussianActor(kObs + e_dim, kAct, std::vector<int64_t>{16, 16});
+    mod.policy->eval();
+    torch::serialize::OutputArchive archive;
+    mod.policy->save(archive);
+    archive.save_to(staging + "/policy.pt");
+    parts.weight_files["policy"] = staging + "/policy.pt";
+  }
+  parts.manifest = m;
+  parts.seeds["torch"] = 11;
+  parts.metrics["accuracy"] = 0.5;
+  parts.command_line = "bundle_test";
+  auto v = ExportBundle(parts, root, name, 0);
+  EXPECT_TRUE(v.ok()) << v.status();
+  *version = v.ok() ? *v : 0;
+  return mod;
+}
+
+struct Traj {
+  std::vector<float> obs, act;
+  int64_t steps = 0;
+  TrajectoryInput input() const { return {obs, act, steps}; }
+  TrajectoryView view() const { return {obs, act, steps}; }
+};
+
+Traj RandomTraj(int64_t steps, uint64_t seed) {
+  torch::manual_seed(seed);
+  Traj t;
+  t.steps = steps;
+  auto o = torch::randn({steps, kObs});
+  auto a = torch::rand({steps, kAct}) * 2 - 1;
+  t.obs.assign(o.data_ptr<float>(), o.data_ptr<float>() + o.numel());
+  t.act.assign(a.data_ptr<float>(), a.data_ptr<float>() + a.numel());
+  return t;
+}
+
+torch::Tensor ToTensor(const std::vector<float>& v, int64_t cols) {
+  return torch::tensor(v).reshape({-1, cols});
+}
+
+// Direct module calls: [mu, logvar] for `trajs`.
+std::pair<torch::Tensor, torch::Tensor> DirectEmbed(
+    Modules& mod, const std::vector<Traj>& trajs) {
+  std::vector<TrajectoryView> views;
+  for (const auto& t : trajs) views.push_back(t.view());
+  torch::NoGradGuard no_grad;
+  const auto b =
+      PackTrajectories(views, kObs, kAct, mod.manifest.preprocessing(),
+                       &mod.manifest.observation_stats());
+  if (mod.manifest.encoder() == ModelManifest::SKILL_POOLING) {
+    const auto s = mod.love->Extract(b);
+    auto mu = SkillPoolingEmbedding(s.skill_logits, b.mask);
+    return {mu, torch::zeros_like(mu)};
+  }
+  torch::Tensor f;
+  if (mod.manifest.encoder() == ModelManifest::VTE) {
+    const auto s = mod.love->Extract(b);
+    f = SkillLogitFeatures(s.skill_logits, s.boundary_logits);
+  } else {
+    f = ObsActionFeatures(b);
+  }
+  const auto q = mod.vte->forward(f, b.mask);
+  return {q.mu, q.logvar};
+}
+
+torch::Tensor StandardizedObs(const Modules& mod, const torch::Tensor& x) {
+  const auto& s = mod.manifest.observation_stats();
+  return (x -
+          torch::tensor(std::vector<float>(s.mean().begin(), s.mean().end()))) /
+         torch::tensor(std::vector<float>(s.std().begin(), s.std().end()));
+}
+
+std::string VersionDir(const std::string& root, const std::string& name,
+                       int64_t version) {
+  return root + "/" + name + "/" + std::to_string(version);
+}
+
+// Copies a bundle to root/edited/1 and lets `edit` change its manifest.
+std::string EditedCopy(const std::string& src, const std::string& root,
+                       const std::function<void(ModelManifest*)>& edit) {
+  const std::string dst = root + "/edited/1";
+  std::error_code ec;
+  fs::remove_all(dst, ec);
+  fs::create_directories(fs::path(dst).parent_path());
+  fs::copy(src, dst, fs::copy_options::recursive);
+  auto m = ReadTextProto<ModelManifest>(dst + "/manifest.pbtxt");
+  EXPECT_TRUE(m.ok()) << m.status();
+  edit(&*m);
+  EXPECT_TRUE(WriteTextProto(dst + "/manifest.pbtxt", *m).ok());
+  return dst;
+}
+
+void ExpectNear(const std::vector<float>& got, const torch::Tensor& want,
+                double tol = 1e-5) {
+  const auto w = want.reshape({-1}).contiguous();
+  ASSERT_EQ(static_cast<int64_t>(got.size()), w.numel());
+  for (size_t i = 0; i < got.size(); ++i)
+    EXPECT_NEAR(got[i], w[i].item<float>(), tol) << "entry " << i;
+}
+
+class BundleTest : public ::testing::TestWithParam<ModelManifest::Encoder> {};
+
+TEST_P(BundleTest, LoadedBundleAnswersAsTheModules) {
+  const std::string root =
+      FreshDir("answers_" + ModelManifest::Encoder_Name(GetParam()));
+  int64_t version = 0;
+  Modules mod =
+      MakeAndExport(GetParam(), GetParam() == ModelManifest::SKILL_POOLING,
+                    root, "hopper", &version);
+  ASSERT_EQ(version, 1);
+  auto bundle = Bundle::Load(VersionDir(root, "hopper", 1));
+  ASSERT_TRUE(bundle.ok()) << bundle.status();
+  const ModelManifest& m = (*bundle)->manifest();
+  EXPECT_EQ(m.name(), "hopper");
+  EXPECT_EQ(m.version(), 1);
+  EXPECT_FALSE(m.provenance().git_commit().empty());
+  EXPECT_FALSE(m.provenance().created().empty());
+  EXPECT_EQ(m.metrics().at("accuracy"), 0.5);
+  ASSERT_TRUE((*bundle)->WarmUp().ok());
+  const int64_t e_dim = m.embedding_dim();
+
+  // Embed: a short and a long (cut by max_steps) trajectory
+  const std::vector<Traj> trajs = {RandomTraj(5, 1), RandomTraj(17, 2)};
+  std::vector<TrajectoryInput> inputs;
+  for (const auto& t : trajs) inputs.push_back(t.input());
+  std::vector<float> mu, logvar;
+  ASSERT_TRUE((*bundle)->Embed(inputs, &mu, &logvar).ok());
+  const auto [want_mu, want_logvar] = DirectEmbed(mod, trajs);
+  ExpectNear(mu, want_mu);
+  ExpectNear(logvar, want_logvar);
+
+  // padding/batching: the short one alone equals it next to the long one
+  std::vector<float> mu1, logvar1;
+  ASSERT_TRUE((*bundle)->Embed({inputs[0]}, &mu1, &logvar1).ok());
+  ASSERT_EQ(static_cast<int64_t>(mu1.size()), e_dim);
+  for (int64_t d = 0; d < e_dim; ++d) {
+    EXPECT_NEAR(mu1[d], mu[d], 1e-5);
+    EXPECT_NEAR(logvar1[d], logvar[d], 1e-5);
+  }
+
+  // heads: the heads standardise their inputs themselves
+  const auto e = ToTensor(mu, e_dim);
+  std::vector<float> probs, returns;
+  ASSERT_TRUE((*bundle)->Classify(mu, &probs).ok());
+  torch::NoGradGuard no_grad;
+  ExpectNear(probs, torch::softmax(mod.classifier->forward(e), -1));
+  ASSERT_TRUE((*bundle)->PredictReturn(mu, &returns).ok());
+  ExpectNear(returns, mod.regressor->forward(e), 1e-3);
+
+  // Act: deterministic and seeded
+  auto states = torch::randn({2, kObs});
+  const std::vector<float> sv(states.data_ptr<float>(),
+                              states.data_ptr<float>() + states.numel());
+  const auto x = StandardizedObs(mod, states);
+  std::vector<float> det, s1, s2, s3;
+  ASSERT_TRUE((*bundle)->Act(sv, mu, true, 0, &det).ok());
+  ASSERT_TRUE((*bundle)->Act(sv, mu, false, 42, &s1).ok());
+  ASSERT_TRUE((*bundle)->Act(sv, mu, false, 42, &s2).ok());
+  ASSERT_TRUE((*bundle)->Act(sv, mu, false, 43, &s3).ok());
+  EXPECT_EQ(s1, s2);
+  EXPECT_NE(s1, s3);
+  at::Generator gen = at::detail::createCPUGenerator(42);
+  if (m.act_policy() == ModelManifest::VTE_DECODER) {
+    ExpectNear(det, mod.vte->Act(x, e, true));
+    ExpectNear(s1, mod.vte->Act(x, e, false, gen));
+  } else {
+    const auto& es = m.embedding_stats();
+    const auto z =
+        (e - torch::tensor(
+                 std::vector<float>(es.mean().begin(), es.mean().end()))) /
+        torch::tensor(std::vector<float>(es.std().begin(), es.std().end()));
+    const auto in = torch::cat({x, z}, -1);
+    ExpectNear(det, mod.policy->Deterministic(in));
+    ExpectNear(s1, mod.policy->forward(in, gen).action);
+  }
+  for (float a : s1) {
+    EXPECT_GE(a, -1.0f);
+    EXPECT_LE(a, 1.0f);
+  }
+
+  // bad inputs are refused, not crashed on
+  Traj bad = trajs[0];
+  bad.obs.pop_back();
+  EXPECT_EQ((*bundle)->Embed({bad.input()}, &mu, &logvar).code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ((*bundle)->Classify(std::vector<float>(e_dim + 1), &probs).code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
+INSTANTIATE_TEST_SUITE_P(Encoders, BundleTest,
+                         ::testing::Values(ModelManifest::VTE,
+                                           ModelManifest::VTE_MLP,
+                                           ModelManifest::SKILL_POOLING),
+                         [](const auto& info) {
+                           return ModelManifest::Encoder_Name(info.param);
+                         });
+
+class BundleRefusalTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    root_ = FreshDir("refusal");
+    int64_t version = 0;
+    MakeAndExport(ModelManifest::VTE, false, root_, "hopper", &version);
+    good_ = VersionDir(root_, "hopper", version);
+  }
+  static inline std::string root_;
+  static inline std::string good_;
+};
+
+TEST_F(BundleRefusalTest, TamperedWeightFileIsDataLossNamingTheFile) {
+  const std::string dir = EditedCopy(good_, root_, [](ModelManifest*) {});
+  ASSERT_TRUE(Bundle::Load(dir).ok());
+  auto bytes = ReadFile(dir + "/vte.pt");
+  ASSERT_TRUE(bytes.ok());
+  (*bytes)[bytes->size() / 2] ^= 0x01;
+  ASSERT_TRUE(WriteFileAtomically(dir + "/vte.pt", *bytes).ok());
+  auto b = Bundle::Load(dir);
+  ASSERT_FALSE(b.ok());
+  EXPECT_EQ(b.status().code(), absl::StatusCode::kDataLoss);
+  EXPECT_NE(b.status().message().find("vte.pt"), std::string::npos)
+      << b.status();
+}
+
+TEST_F(BundleRefusalTest, EmbeddingDimDisagreeingWithWeightsNamesTheField) {
+  // consistent manifest (vte.embedding_dim too), weights of another size
+  const std::string dir = EditedCopy(good_, root_, [](ModelManifest* m) {
+    m->set_embedding_dim(kEmb + 1);
+    m->mutable_vte()->set_embedding_dim(kEmb + 1);
+    m->clear_embedding_stats();
+  });
+  auto b = Bundle::Load(dir);
+  ASSERT_FALSE(b.ok());
+  EXPECT_EQ(b.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(b.status().message().find("embedding_dim"), std::string::npos)
+      << b.status();
+  // inconsistent manifest
+  const std::string dir2 = EditedCopy(good_, root_, [](ModelManifest* m) {
+    m->set_embedding_dim(kEmb + 1);
+    m->clear_embedding_stats();
+  });
+  auto b2 = Bundle::Load(dir2);
+  ASSERT_FALSE(b2.ok());
+  EXPECT_NE(b2.status().message().find("embedding_dim"), std::string::npos)
+      << b2.status();
+}
+
+TEST_F(BundleRefusalTest, ObsDimDisagreeingWithWeightsNamesTheField) {
+  const std::string dir = EditedCopy(good_, root_, [](ModelManifest* m) {
+    m->set_obs_dim(kObs + 1);
+    m->mutable_observation_stats()->add_mean(0);
+    m->mutable_observation_stats()->add_std(1);
+  });
+  auto b = Bundle::Load(dir);
+  ASSERT_FALSE(b.ok());
+  EXPECT_EQ(b.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(b.status().message().find("obs_dim"), std::string::npos)
+      << b.status();
+  // stats of the wrong size are refused too
+  const std::string dir2 = EditedCopy(
+      good_, root_, [](ModelManifest* m) { m->set_obs_dim(kObs + 1); });
+  auto b2 = Bundle::Load(dir2);
+  ASSERT_FALSE(b2.ok());
+  EXPECT_NE(b2.status().message().find("observation_stats"), std::string::npos)
+      << b2.status();
+}
+
+TEST_F(BundleRefusalTest, UnknownManifestFieldIsRefused) {
+  const std::string dir = EditedCopy(good_, root_, [](ModelManifest*) {});
+  auto text = ReadFile(dir + "/manifest.pbtxt");
+  ASSERT_TRUE(text.ok());
+  ASSERT_TRUE(
+      WriteFileAtomically(dir + "/manifest.pbtxt", *text + "\nbogus_field: 3\n")
+          .ok());
+  auto b = Bundle::Load(dir);
+  ASSERT_FALSE(b.ok());
+  EXPECT_EQ(b.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(b.status().message().find("bogus_field"), std::string::npos)
+      << b.status();
+}
+
+TEST_F(BundleRefusalTest, VersionMustEqualTheFolderAndFieldsMustBeSet) {
+  auto b = Bundle::Load(
+      EditedCopy(good_, root_, [](ModelManifest* m) { m->set_version(7); }));
+  ASSERT_FALSE(b.ok());
+  EXPECT_NE(b.status().message().find("version"), std::string::npos)
+      << b.status();
+  b = Bundle::Load(
+      EditedCopy(good_, root_, [](ModelManifest* m) { m->clear_env_id(); }));
+  ASSERT_FALSE(b.ok());
+  EXPECT_NE(b.status().message().find("env_id"), std::string::npos)
+      << b.status();
+  b = Bundle::Load(EditedCopy(good_, root_, [](ModelManifest* m) {
+    m->mutable_files()->erase("classifier");
+  }));
+  ASSERT_FALSE(b.ok());
+  EXPECT_NE(b.status().message().find("classifier"), std::string::npos)
+      << b.status();
+}
+
+TEST_F(BundleRefusalTest, ExportNumbersVersionsAndNeverPublishesABrokenOne) {
+  int64_t v2 = 0;
+  MakeAndExport(ModelManifest::VTE, false, root_, "hopper", &v2);
+  EXPECT_EQ(v2, 2);
+  EXPECT_TRUE(fs::exists(VersionDir(root_, "hopper", 2) + "/manifest.pbtxt"));
+  EXPECT_FALSE(fs::exists(VersionDir(root_, "hopper", 2) + ".tmp"));
+
+  auto m = ReadTextProto<ModelManifest>(good_ + "/manifest.pbtxt");
+  ASSERT_TRUE(m.ok());
+  BundleParts parts;
+  parts.manifest = *m;
+  for (const auto& [role, ref] : m->files())
+    parts.weight_files[role] = good_ + "/" + ref.path();
+  // an existing version is immutable
+  EXPECT_EQ(ExportBundle(parts, root_, "hopper", 1).status().code(),
+            absl::StatusCode::kAlreadyExists);
+  // a bundle that does not load is not published
+  parts.weight_files.erase("regressor");
+  auto v = ExportBundle(parts, root_, "hopper", 0);
+  ASSERT_FALSE(v.ok());
+  EXPECT_NE(v.status().message().find("regressor"), std::string::npos)
+      << v.status();
+  EXPECT_FALSE(fs::exists(VersionDir(root_, "hopper", 3)));
+  EXPECT_FALSE(fs::exists(VersionDir(root_, "hopper", 3) + ".tmp"));
+}
+
+}  // namespace
+}  // namespace vte

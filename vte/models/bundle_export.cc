@@ -1,0 +1,113 @@
+// ExportBundle: copy the weights into <version>.tmp, write the manifest with
+// digests and provenance, load it back as a Bundle, rename to <version>.
+#include "vte/models/bundle_export.h"
+
+#include <filesystem>
+#include <string>
+#include <system_error>
+
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "vte/util/build_info.h"
+#include "vte/util/file_util.h"
+#include "vte/util/proto_text.h"
+#include "vte/util/status_macros.h"
+
+namespace vte {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The largest numeric folder name under `base` (0 if none).
+int64_t LatestVersion(const std::string& base) {
+  int64_t latest = 0;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(base, ec)) {
+    int64_t v = 0;
+    if (entry.is_directory(ec) &&
+        absl::SimpleAtoi(entry.path().filename().string(), &v) && v > latest)
+      latest = v;
+  }
+  return latest;
+}
+
+}  // namespace
+
+absl::StatusOr<int64_t> ExportBundle(const BundleParts& parts,
+                                     const std::string& models_root,
+                                     const std::string& name,
+                                     int64_t version_or_0) {
+  if (name.empty() || name.find('/') != std::string::npos || name[0] == '.')
+    return absl::InvalidArgumentError(
+        absl::StrCat("bad model name \"", name, "\""));
+  const std::string base = models_root + "/" + name;
+  VTE_RETURN_IF_ERROR(MakeDirectories(base));
+  const int64_t version =
+      version_or_0 > 0 ? version_or_0 : LatestVersion(base) + 1;
+  const std::string final_dir = absl::StrCat(base, "/", version);
+  if (FileExists(final_dir)) {
+    return absl::AlreadyExistsError(
+        absl::StrCat(final_dir, " exists; versions are immutable"));
+  }
+  const std::string tmp_dir = final_dir + ".tmp";
+  std::error_code ec;
+  fs::remove_all(tmp_dir, ec);  // a torn earlier attempt
+  VTE_RETURN_IF_ERROR(MakeDirectories(tmp_dir));
+  auto fail = [&](absl::Status s) {
+    fs::remove_all(tmp_dir, ec);
+    return s;
+  };
+
+  vte::v1::ModelManifest m = parts.manifest;
+  m.set_name(name);
+  m.set_version(version);
+  m.clear_files();
+  for (const auto& [role, source] : parts.weight_files) {
+    auto bytes = ReadFile(source);
+    if (!bytes.ok()) {
+      return fail(absl::Status(
+          bytes.status().code(),
+          absl::StrCat("weights for ", role, ": ", bytes.status().message())));
+    }
+    const std::string file = role + ".pt";
+    if (absl::Status s = WriteFileAtomically(tmp_dir + "/" + file, *bytes);
+        !s.ok())
+      return fail(s);
+    vte::v1::FileRef& ref = (*m.mutable_files())[role];
+    ref.set_path(file);
+    ref.set_size(static_cast<int64_t>(bytes->size()));
+    ref.set_fnv1a64(Fnv1a64(*bytes));
+  }
+  for (const auto& [k, v] : parts.metrics) (*m.mutable_metrics())[k] = v;
+  auto* prov = m.mutable_provenance();
+  if (!parts.dataset_path.empty()) {
+    prov->set_dataset_path(parts.dataset_path);
+    auto bytes = ReadFile(parts.dataset_path);
+    if (!bytes.ok()) {
+      return fail(
+          absl::Status(bytes.status().code(),
+                       absl::StrCat("dataset: ", bytes.status().message())));
+    }
+    prov->set_dataset_fnv1a64(Fnv1a64(*bytes));
+  }
+  prov->set_git_commit(GitCommit());
+  prov->set_created(UtcNowIso8601());
+  if (!parts.command_line.empty()) prov->set_command_line(parts.command_line);
+  for (const auto& [k, v] : parts.seeds) (*prov->mutable_seeds())[k] = v;
+  for (const auto& [k, v] : parts.stage_seconds)
+    (*prov->mutable_stage_seconds())[k] = v;
+  if (absl::Status s = WriteTextProto(tmp_dir + "/manifest.pbtxt", m); !s.ok())
+    return fail(s);
+
+  // refuse to publish what the server could not load
+  auto loaded = internal::LoadBundleAs(tmp_dir, absl::StrCat(version));
+  if (!loaded.ok()) return fail(loaded.status());
+  if (absl::Status s = (*loaded)->WarmUp(); !s.ok()) return fail(s);
+  loaded->reset();
+
+  if (absl::Status s = CommitTemporaryFile(tmp_dir, final_dir); !s.ok())
+    return fail(s);
+  return version;
+}
+
+}  // namespace vte
