@@ -382,7 +382,7 @@ TEST_F(LoveTest, SaveLoadAndRerunGiveIdenticalOutputs) {
 }
 
 TEST(LoveTrainingTest, ShippedPipelineConfigsAreValid) {
-  const char* root = std::getenv("VTE_SOURCE_DIR");
+  const char* root = VTE_SOURCE_DIR;
   if (root == nullptr) GTEST_SKIP() << "VTE_SOURCE_DIR is not set";
   for (const char* env : {"hopper", "walker2d", "halfcheetah"}) {
     const std::string path =
