@@ -24,8 +24,7 @@ int main(int argc, char** argv) {
   app.AddCommand("vte",
                  "train the VTE encoder or the VTE-MLP baseline (resumable)",
                  vte::trainer::Vte);
-  app.AddCommand("heads",
-                 "train and test the classification and return heads",
+  app.AddCommand("heads", "train and test the classification and return heads",
                  vte::trainer::Heads);
   return app.Run(argc, argv);
 }

@@ -34,7 +34,8 @@ class Bundle {
   // Loads models/<name>/<version>/: parses manifest.pbtxt, checks every
   // weight file against its digest and the manifest's dimensions against the
   // weights. Errors name the file and the field that is wrong.
-  static absl::StatusOr<std::unique_ptr<Bundle>> Load(const std::string& version_dir);
+  static absl::StatusOr<std::unique_ptr<Bundle>> Load(
+      const std::string& version_dir);
 
   virtual const vte::v1::ModelManifest& manifest() const = 0;
 
@@ -42,7 +43,8 @@ class Bundle {
   // in the model's raw (not z-scored) embedding space. Inputs are assumed
   // validated (dims, finite, 0 < steps); returns InvalidArgument otherwise.
   virtual absl::Status Embed(absl::Span<const TrajectoryInput> trajs,
-                             std::vector<float>* mu, std::vector<float>* logvar) const = 0;
+                             std::vector<float>* mu,
+                             std::vector<float>* logvar) const = 0;
 
   // Level probabilities, N x level_names.size(), from raw embeddings.
   virtual absl::Status Classify(absl::Span<const float> embeddings,
@@ -55,8 +57,9 @@ class Bundle {
   // Actions for N states, each with its raw embedding: N x act_dim in
   // [-1, 1]. Sampled actions use `seed` (same seed, same actions).
   virtual absl::Status Act(absl::Span<const float> states,
-                           absl::Span<const float> embeddings, bool deterministic,
-                           uint64_t seed, std::vector<float>* actions) const = 0;
+                           absl::Span<const float> embeddings,
+                           bool deterministic, uint64_t seed,
+                           std::vector<float>* actions) const = 0;
 
   // Runs every method once on synthetic inputs (first-request latency is
   // paid here, off the request path).
