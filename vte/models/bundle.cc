@@ -422,7 +422,7 @@ absl::Status TorchBundle::Embed(absl::Span<const TrajectoryInput> trajs,
     switch (manifest_.encoder()) {
       case ModelManifest::VTE: {
         const SkillLogits s = love_->Extract(batch);
-        const VtePosterior q = vte_->forward(
+        const VtePosterior q = vte_->Encode(
             SkillLogitFeatures(s.skill_logits, s.boundary_logits), batch.mask);
         m = q.mu;
         lv = q.logvar;
@@ -430,7 +430,7 @@ absl::Status TorchBundle::Embed(absl::Span<const TrajectoryInput> trajs,
       }
       case ModelManifest::VTE_MLP: {
         const VtePosterior q =
-            vte_->forward(ObsActionFeatures(batch), batch.mask);
+            vte_->Encode(ObsActionFeatures(batch), batch.mask);
         m = q.mu;
         lv = q.logvar;
         break;
