@@ -16,8 +16,18 @@ option(VTE_USE_CCACHE "compile through ccache when it is installed" ON)
 if(VTE_USE_CCACHE)
   find_program(CCACHE_PROGRAM ccache)
   if(CCACHE_PROGRAM)
-    set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
-    set(CMAKE_C_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+    # ccache skips every compile that uses the torch precompiled header
+    # unless told that the PCH's defines and timestamps may be trusted, and
+    # GCC must name the PCH in its preprocessed output (-fpch-preprocess);
+    # CCACHE_BASEDIR makes hits independent of where the tree is checked out.
+    set(VTE_CCACHE_ENV
+        CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime
+        CCACHE_BASEDIR=${PROJECT_SOURCE_DIR})
+    set(CMAKE_CXX_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env ${VTE_CCACHE_ENV} ${CCACHE_PROGRAM})
+    set(CMAKE_C_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env ${VTE_CCACHE_ENV} ${CCACHE_PROGRAM})
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+      add_compile_options(-fpch-preprocess)
+    endif()
   endif()
 endif()
 
