@@ -98,6 +98,7 @@ set(VTE_NN_SOURCES
   models/vte.cc
   models/vte_training.cc
   models/heads.cc
+  models/heads_split.cc
   models/heads_training.cc
   models/bundle.cc models/bundle_export.cc
 )

@@ -17,6 +17,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/types/span.h"
+#include "vte/models/heads_split.h"
 #include "vte/v1/model_config.pb.h"
 
 namespace vte {
@@ -60,22 +61,6 @@ absl::StatusOr<Head> LoadHead(const std::string& path, int64_t in_dim,
 // The paper's "relative regression error", also the regression loss:
 // mean(|y_hat - y| / |y|) over all entries (|y| floored at 1e-8).
 torch::Tensor RelativeError(const torch::Tensor& y_hat, const torch::Tensor& y);
-
-// Indices (into the examples) of the heads' three splits.
-struct HeadsSplit {
-  std::vector<int> train;
-  std::vector<int> validation;
-  std::vector<int> test;
-};
-
-// METHOD.md section 5: `test_trajectories` examples for the test split, the
-// rest split train / validation by `validation_fraction`; both cuts are
-// stratified by level (each level gets its share, largest remainders first)
-// and seeded. InvalidArgument if a level is negative or the sizes do not fit.
-absl::StatusOr<HeadsSplit> SplitForHeads(absl::Span<const int> levels,
-                                         const vte::v1::HeadsConfig& config);
-
-absl::Status ValidateHeadsConfig(const vte::v1::HeadsConfig& config);
 
 // The collapse check of the skill-pooling baseline: per-dimension statistics
 // of a set of embeddings [N, dim] (population std).
