@@ -44,7 +44,7 @@ int PickLevels(const Args& args) {
   std::string run, targets = "low=409,medium=885,expert=3207", out;
   int64_t seed = 0;
   int episodes = 20;
-  double max_band = 0.15;
+  double max_band = 0.15, std_weight = 0.0;
   FlagSet flags;
   flags.String("run", &run, "SAC run folder (eval.csv, actors/)");
   flags.String("targets", &targets, "level=target_return list, in level order");
@@ -55,6 +55,9 @@ int PickLevels(const Args& args) {
             "sampled-action episodes measured per candidate");
   flags.Double("max_band", &max_band,
                "band half-width at most this fraction of the return");
+  flags.Double("std_weight", &std_weight,
+               "score = |sampled mean - target| + this x sampled std (1 "
+               "prefers consistent policies)");
   if (int rc = ParseCommandFlags(
           "vte-trainer pick-levels",
           "--run DIR --targets low=R,medium=R,expert=R --out DIR", args, flags);
@@ -76,6 +79,7 @@ int PickLevels(const Args& args) {
   o.seed = static_cast<uint64_t>(seed);
   o.sample_episodes = episodes;
   o.max_band_fraction = max_band;
+  o.std_weight = std_weight;
   for (const auto& [name, value] : *pairs) {
     double v;
     if (!absl::SimpleAtod(value, &v)) {

@@ -143,5 +143,41 @@ TEST_F(CollectionTest, PickLevelsChoosesTheClosestActorsWithDisjointBands) {
   EXPECT_TRUE(ReadLevelPolicy("low", root_ + "/picked/low").ok());
 }
 
+TEST_F(CollectionTest, PickLevelsStdWeightPrefersConsistentActors) {
+  // step 1000 is closest to the target on average but erratic; step 2000 is
+  // a little off and steady
+  const std::string run = root_ + "/run_std";
+  fs::create_directories(run + "/actors");
+  vte::v1::SacConfig cfg;
+  cfg.set_env("hopper");
+  cfg.set_hidden_layers(2);
+  cfg.set_hidden_width(16);
+  ASSERT_TRUE(WriteTextProto(run + "/config.pbtxt", cfg).ok());
+  for (int k = 1; k <= 2; ++k) {
+    torch::manual_seed(k);
+    SquashedGaussianActor actor(11, 3, Hidden(2, 16));
+    ASSERT_TRUE(SaveActor(actor, run + "/actors/actor-000000" +
+                                     std::to_string(k) + "000.pt")
+                    .ok());
+  }
+  ASSERT_TRUE(WriteFileAtomically(run + "/eval.csv",
+                                  "step,eval_return_mean,sample_return_mean,"
+                                  "sample_return_std\n1000,10,10,50\n"
+                                  "2000,14,14,1\n")
+                  .ok());
+  PickOptions o;
+  o.run_dir = run;
+  o.targets = {{"expert", 10}};
+  o.sample_episodes = 2;
+  o.candidates = 1;  // the logged score alone decides
+  auto closest = PickLevels(o, root_ + "/picked_mean");
+  ASSERT_TRUE(closest.ok()) << closest.status();
+  EXPECT_EQ((*closest)[0].training_steps(), 1000);
+  o.std_weight = 1.0;
+  auto steady = PickLevels(o, root_ + "/picked_steady");
+  ASSERT_TRUE(steady.ok()) << steady.status();
+  EXPECT_EQ((*steady)[0].training_steps(), 2000);
+}
+
 }  // namespace
 }  // namespace vte

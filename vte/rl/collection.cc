@@ -197,7 +197,8 @@ absl::StatusOr<std::vector<PolicyManifest>> PickLevels(
                        CsvWriter::Read(options.run_dir + "/eval.csv"));
   const int c_step = log.Column("step"),
             c_eval = log.Column("eval_return_mean"),
-            c_sample = log.Column("sample_return_mean");
+            c_sample = log.Column("sample_return_mean"),
+            c_sample_std = log.Column("sample_return_std");
   if (c_step < 0 || c_eval < 0 || c_sample < 0) {
     return absl::InvalidArgumentError(absl::StrCat(
         options.run_dir, "/eval.csv lacks step/eval/sample columns"));
@@ -227,9 +228,12 @@ absl::StatusOr<std::vector<PolicyManifest>> PickLevels(
       return absl::NotFoundError(
           absl::StrCat("no evaluated actors in ", options.run_dir));
     }
+    auto logged_score = [&](const std::vector<double>& row) {
+      return std::abs(row[c_sample] - target) +
+             (c_sample_std < 0 ? 0.0 : options.std_weight * row[c_sample_std]);
+    };
     std::sort(rows.begin(), rows.end(), [&](auto* a, auto* b) {
-      return std::abs((*a)[c_sample] - target) <
-             std::abs((*b)[c_sample] - target);
+      return logged_score(*a) < logged_score(*b);
     });
     Choice best{name, target, -1, 0, {}};
     double best_gap = INFINITY;
@@ -249,7 +253,8 @@ absl::StatusOr<std::vector<PolicyManifest>> PickLevels(
                                        [&](const torch::Tensor& o) {
                                          return actor->forward(o, gen).action;
                                        }));
-      const double gap = std::abs(stats.mean_return() - target);
+      const double gap = std::abs(stats.mean_return() - target) +
+                         options.std_weight * stats.std_return();
       if (gap < best_gap) {
         best_gap = gap;
         best = {name, target, step, (*rows[k])[c_eval], stats};

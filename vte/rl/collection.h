@@ -49,10 +49,15 @@ struct PickOptions {
   uint64_t seed = 0;
   double max_band_fraction = 0.15;  // band half-width at most this x return
   double min_band_fraction = 0.04;
+  // Score of a candidate: |sampled mean - target| + std_weight x sampled
+  // std. 0 picks the closest mean; 1 also prefers consistent policies (an
+  // unstable checkpoint whose mean is near the target only on average makes
+  // a level whose episodes mostly fall outside its band).
+  double std_weight = 0.0;
 };
 
-// Chooses, for each target, the evaluated actor whose sampled-action return
-// is closest to it (re-measured over `sample_episodes`), sets disjoint bands
+// Chooses, for each target, the evaluated actor with the best score (see
+// std_weight; re-measured over `sample_episodes`), sets disjoint bands
 // around the measured returns, and writes out_dir/<level>/{actor.pt,
 // manifest.pbtxt}. Returns the manifests.
 absl::StatusOr<std::vector<vte::v1::PolicyManifest>> PickLevels(
