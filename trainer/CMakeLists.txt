@@ -6,6 +6,7 @@ add_executable(vte-trainer
   collect_commands.cc
   love_commands.cc
   vte_commands.cc
+  pipeline_commands.cc
 
 )
 target_include_directories(vte-trainer PRIVATE ${PROJECT_SOURCE_DIR})

@@ -18,6 +18,8 @@ int Collect(const Args& args);
 int Love(const Args& args);
 int Vte(const Args& args);
 int Heads(const Args& args);
+int Pipeline(const Args& args);
+int Eval(const Args& args);
 
 }  // namespace vte::trainer
 

@@ -26,5 +26,8 @@ int main(int argc, char** argv) {
                  vte::trainer::Vte);
   app.AddCommand("heads", "train and test the classification and return heads",
                  vte::trainer::Heads);
+  app.AddCommand("pipeline",
+                 "love, vte and heads on a dataset, then export the bundle",
+                 vte::trainer::Pipeline);
   return app.Run(argc, argv);
 }

@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Trains and exports an environment's representation bundles from its
+# dataset (data/<env>.h5, see scripts/make-datasets.sh) and regenerates its
+# section of docs/results.md:
+#   VTE            -> models/<env>/<version>/
+#   VTE-MLP        -> models/<env>-vte-mlp/<version>/
+#   skill pooling  -> models/<env>-skill-pooling/<version>/
+# Stage runs live in $VTE_RUNS/pipeline_<env> (default ~/vte-runs) and resume
+# after an interruption: re-run the same command to continue.
+#   scripts/train-models.sh hopper [--baselines]
+set -euo pipefail
+env_name=${1:?usage: train-models.sh <hopper|walker2d|halfcheetah> [--baselines]}
+baselines=${2:-}
+here=$(cd "$(dirname "$0")/.." && pwd)
+build=${BUILD_DIR:-$here/build}
+runs=${VTE_RUNS:-$HOME/vte-runs}/pipeline_$env_name
+[ -x "$build/trainer/vte-trainer" ] || "$here/scripts/build.sh"
+export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1
+cd "$here"
+trainer=("$build/trainer/vte-trainer")
+"${trainer[@]}" pipeline --env "$env_name" --runs "$runs"
+if [ "$baselines" = "--baselines" ]; then
+  "${trainer[@]}" pipeline --env "$env_name" --runs "$runs" --baseline skill-pooling
+  "${trainer[@]}" pipeline --env "$env_name" --runs "$runs" --baseline vte-mlp
+fi
+"${trainer[@]}" eval --env "$env_name"

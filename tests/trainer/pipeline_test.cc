@@ -1,0 +1,308 @@
+// vte-trainer pipeline and eval as a user runs them: the real binary on a
+// small synthetic three-level dataset with a tiny config (seconds), then
+// the exported bundles loaded through the served interface.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <random>
+#include <string>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
+#include "vte/data/trajectory_dataset.h"
+#include "vte/models/bundle.h"
+#include "vte/util/file_util.h"
+
+namespace vte {
+namespace {
+
+namespace fs = std::filesystem;
+using vte::v1::ModelManifest;
+
+constexpr int kObs = 11, kAct = 3;
+
+// Three levels that act differently (mean action -0.5, 0, 0.5 with level-
+// dependent wobble) and earn different returns; 24 training episodes and 4
+// held-out demonstrations per level, 24-40 steps each.
+TrajectoryDataset MakeLevels() {
+  TrajectoryDataset ds;
+  ds.attrs.env_id = "Hopper-v4";
+  ds.attrs.obs_dim = kObs;
+  ds.attrs.act_dim = kAct;
+  ds.attrs.level_names = {"low", "medium", "expert"};
+  std::mt19937 rng(7);
+  std::normal_distribution<float> noise(0.0f, 0.1f);
+  for (int split = 0; split < 2; ++split) {
+    for (int level = 0; level < 3; ++level) {
+      for (int k = 0; k < (split == 0 ? 24 : 4); ++k) {
+        const int len = 24 + static_cast<int>(rng() % 17);
+        std::vector<float> obs(len * kObs), next(len * kObs), act(len * kAct),
+            rew(len);
+        std::vector<uint8_t> term(len, 0), timeout(len, 0);
+        std::vector<float> x(kObs);
+        for (float& v : x) v = noise(rng);
+        for (int t = 0; t < len; ++t) {
+          for (int j = 0; j < kAct; ++j) {
+            act[t * kAct + j] =
+                0.5f * (level - 1) +
+                0.3f * static_cast<float>(std::sin(0.5 * t * (level + 1) + j)) +
+                noise(rng);
+          }
+          for (int i = 0; i < kObs; ++i) {
+            obs[t * kObs + i] = x[i];
+            x[i] = 0.9f * x[i] + act[t * kAct + i % kAct] + noise(rng);
+            next[t * kObs + i] = x[i];
+          }
+          rew[t] = 1.0f + level + noise(rng);
+        }
+        timeout[len - 1] = 1;
+        EpisodeInfo meta;
+        meta.length = len;
+        meta.ret = std::nan("");
+        meta.level = level;
+        meta.split = static_cast<uint8_t>(split);
+        meta.seed = static_cast<int64_t>(ds.episodes.size());
+        meta.policy = "synthetic";
+        const auto s =
+            ds.AppendEpisode(obs, next, act, rew, term, timeout, meta);
+        EXPECT_TRUE(s.ok()) << s;
+      }
+    }
+  }
+  return ds;
+}
+
+constexpr char kConfig[] = R"pb(
+  env: "hopper"
+  torch_threads: 1
+  preprocessing { time_stride: 2 max_steps: 32 standardize_observations: true }
+  love {
+    hidden: 16
+    num_skills: 4
+    state_size: 4
+    boundary_conv_layers: 2
+    boundary_kernel: 3
+    max_segments: 0
+    max_segment_length: 8
+    min_segment_length: 2
+    kl_z_weight: 0.01
+    kl_s_weight: 0.01
+    kl_m_weight: 0.01
+    vq_weight: 1.0
+    infocost_init: 0.0
+    infocost_lr: 1e-4
+    infocost_max: 0.05
+    elbo_budget: 0.5
+    temperature_start: 1.0
+    temperature_end: 0.1
+    temperature_anneal_steps: 20
+    skill_temperature: 0.1
+    lr: 3e-3
+    grad_clip: 10
+    batch_size: 12
+    epochs: 3
+    eval_every: 6
+    stop_clustering_error: 0.0
+    log_every: 2
+    checkpoint_every: 0
+    heldout_fraction: 0.1
+    seed: 1
+  }
+  vte {
+    input: SKILL_LOGITS
+    feature_width: 8
+    model_width: 16
+    layers: 1
+    heads: 2
+    ffn_width: 32
+    dropout: 0.0
+    activation: GELU
+    embedding_dim: 4
+    decoder_hidden: 16
+    decoder_layers: 2
+    bc_alpha: 0.5
+    kld_alpha: 0.1
+    lr: 3e-3
+    batch_trajectories: 12
+    transitions_per_trajectory: 8
+    epochs: 4
+    stop_mu_change: 0.0
+    patience: 3
+    keep_checkpoints: 2
+    seed: 1
+  }
+  heads {
+    hidden: [ 16 ]
+    lr: 1e-2
+    batch_size: 16
+    epochs: 20
+    test_trajectories: 9
+    validation_fraction: 0.15
+    seed: 1
+  }
+)pb";
+
+struct Run {
+  int rc = -1;
+  std::string output;  // stdout + stderr
+};
+
+Run RunTrainer(const std::string& args) {
+  Run r;
+  const std::string cmd = absl::StrCat("OPENBLAS_NUM_THREADS=1 ",
+                                       VTE_TRAINER_BINARY, " ", args, " 2>&1");
+  FILE* p = popen(cmd.c_str(), "r");
+  if (p == nullptr) return r;
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
+  const int status = pclose(p);
+  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+int Count(const std::string& text, const std::string& needle) {
+  int n = 0;
+  for (size_t pos = text.find(needle); pos != std::string::npos;
+       pos = text.find(needle, pos + 1))
+    ++n;
+  return n;
+}
+
+class PipelineTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = (fs::temp_directory_path() /
+            absl::StrCat("vte_pipeline_test_", getpid()))
+               .string();
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    ASSERT_TRUE(WriteDataset(dir_ + "/levels.h5", MakeLevels()).ok());
+    ASSERT_TRUE(WriteFileAtomically(dir_ + "/pipeline.pbtxt", kConfig).ok());
+    first_ = RunTrainer(Flags(""));
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+  static std::string Flags(const std::string& extra) {
+    return absl::StrCat("pipeline --env hopper --config ", dir_,
+                        "/pipeline.pbtxt --dataset ", dir_,
+                        "/levels.h5 --runs ", dir_, "/runs --models ", dir_,
+                        "/models ", extra);
+  }
+  static inline std::string dir_;
+  static inline Run first_;
+};
+
+TEST_F(PipelineTest, ExportsABundleTheServerLoads) {
+  ASSERT_EQ(first_.rc, 0) << first_.output;
+  auto bundle = Bundle::Load(dir_ + "/models/hopper/1");
+  ASSERT_TRUE(bundle.ok()) << bundle.status();
+  const ModelManifest& m = (*bundle)->manifest();
+  EXPECT_EQ(m.encoder(), ModelManifest::VTE);
+  EXPECT_EQ(m.embedding_dim(), 4);
+  EXPECT_EQ(m.act_policy(), ModelManifest::VTE_DECODER);
+  for (const char* role : {"love", "vte", "classifier", "regressor"})
+    EXPECT_TRUE(m.files().contains(role)) << role;
+  for (const char* stage : {"love", "vte", "heads_vte"})
+    EXPECT_TRUE(m.provenance().stage_seconds().contains(stage)) << stage;
+  EXPECT_TRUE(m.metrics().contains("accuracy"));
+  EXPECT_NE(m.provenance().dataset_fnv1a64(), 0u);
+  EXPECT_EQ(m.heads().test_trajectories(), 9);
+  // the served path embeds and classifies a dataset trajectory
+  auto ds = ReadDataset(dir_ + "/levels.h5");
+  ASSERT_TRUE(ds.ok());
+  std::vector<float> mu, logvar, probs;
+  TrajectoryInput t{ds->EpisodeObservations(0), ds->EpisodeActions(0),
+                    ds->episodes[0].length};
+  ASSERT_TRUE((*bundle)->Embed({t}, &mu, &logvar).ok());
+  ASSERT_EQ(mu.size(), 4u);
+  ASSERT_TRUE((*bundle)->Classify(mu, &probs).ok());
+  EXPECT_NEAR(probs[0] + probs[1] + probs[2], 1.0, 1e-5);
+}
+
+TEST_F(PipelineTest, RerunSkipsFinishedStagesAndDoesNotReexport) {
+  ASSERT_EQ(first_.rc, 0) << first_.output;
+  const Run again = RunTrainer(Flags(""));
+  ASSERT_EQ(again.rc, 0) << again.output;
+  EXPECT_EQ(Count(again.output, "finished earlier"), 3) << again.output;
+  EXPECT_NE(again.output.find("exported earlier as"), std::string::npos)
+      << again.output;
+  EXPECT_FALSE(fs::exists(dir_ + "/models/hopper/2"));
+  // an explicit version exports the same weights again
+  const Run v5 = RunTrainer(Flags("--version 5"));
+  ASSERT_EQ(v5.rc, 0) << v5.output;
+  auto v1 = Bundle::Load(dir_ + "/models/hopper/1");
+  auto v2 = Bundle::Load(dir_ + "/models/hopper/5");
+  ASSERT_TRUE(v1.ok() && v2.ok());
+  for (const char* role : {"love", "vte", "classifier", "regressor"}) {
+    EXPECT_EQ((*v1)->manifest().files().at(role).fnv1a64(),
+              (*v2)->manifest().files().at(role).fnv1a64())
+        << role;
+  }
+  const Run taken = RunTrainer(Flags("--version 5"));
+  EXPECT_NE(taken.rc, 0);
+  EXPECT_NE(taken.output.find("5"), std::string::npos) << taken.output;
+}
+
+TEST_F(PipelineTest, BaselinesExportTheirOwnBundles) {
+  ASSERT_EQ(first_.rc, 0) << first_.output;
+  const Run mlp = RunTrainer(Flags("--baseline vte-mlp"));
+  ASSERT_EQ(mlp.rc, 0) << mlp.output;
+  auto b = Bundle::Load(dir_ + "/models/hopper-vte-mlp/1");
+  ASSERT_TRUE(b.ok()) << b.status();
+  EXPECT_EQ((*b)->manifest().encoder(), ModelManifest::VTE_MLP);
+  EXPECT_FALSE((*b)->manifest().files().contains("love"));
+
+  // skill pooling reuses the finished extractor and VTE runs
+  const Run pool = RunTrainer(Flags("--baseline skill-pooling"));
+  ASSERT_EQ(pool.rc, 0) << pool.output;
+  EXPECT_EQ(Count(pool.output, "finished earlier"), 2) << pool.output;
+  auto p = Bundle::Load(dir_ + "/models/hopper-skill-pooling/1");
+  ASSERT_TRUE(p.ok()) << p.status();
+  EXPECT_EQ((*p)->manifest().encoder(), ModelManifest::SKILL_POOLING);
+  EXPECT_EQ((*p)->manifest().embedding_dim(), 4);  // the number of skills
+
+  // then eval reports all three through the served interface
+  const std::string report = dir_ + "/results.md";
+  ASSERT_TRUE(WriteFileAtomically(report, "# Results\n\nkept text\n").ok());
+  const std::string eval_flags = absl::StrCat(
+      "eval --env hopper --dataset ", dir_, "/levels.h5 --models ", dir_,
+      "/models --report ", report, " --figures ", dir_, "/figures");
+  for (int pass = 0; pass < 2; ++pass) {
+    const Run ev = RunTrainer(eval_flags);
+    ASSERT_EQ(ev.rc, 0) << ev.output;
+  }
+  auto text = ReadFile(report);
+  ASSERT_TRUE(text.ok());
+  EXPECT_EQ(Count(*text, "<!-- eval hopper: begin -->"), 1) << *text;
+  EXPECT_EQ(Count(*text, "<!-- eval hopper: end -->"), 1);
+  EXPECT_NE(text->find("kept text"), std::string::npos);
+  for (const char* row : {"| VTE | hopper/", "| VTE-MLP | hopper-vte-mlp/",
+                          "| skill pooling | hopper-skill-pooling/"}) {
+    EXPECT_NE(text->find(row), std::string::npos) << row << "\n" << *text;
+  }
+  for (const char* fig :
+       {"hopper_tsne.svg", "hopper_pca.svg", "hopper_wasserstein.svg",
+        "hopper-skill-pooling_pca.svg"}) {
+    auto svg = ReadFile(dir_ + "/figures/" + fig);
+    ASSERT_TRUE(svg.ok()) << fig;
+    EXPECT_NE(svg->find("<svg"), std::string::npos) << fig;
+  }
+}
+
+TEST_F(PipelineTest, BadFlagsAreRefusedWithTheFlagNamed) {
+  const Run bad = RunTrainer(Flags("--baseline nope"));
+  EXPECT_EQ(bad.rc, 2);
+  EXPECT_NE(bad.output.find("--baseline"), std::string::npos) << bad.output;
+  const Run env = RunTrainer("pipeline --env Ant-v4");
+  EXPECT_EQ(env.rc, 2);
+  EXPECT_NE(env.output.find("--env"), std::string::npos) << env.output;
+  const Run missing =
+      RunTrainer(absl::StrCat("eval --env hopper --dataset ", dir_, "/no.h5"));
+  EXPECT_EQ(missing.rc, 2);
+  EXPECT_NE(missing.output.find("no.h5"), std::string::npos) << missing.output;
+}
+
+}  // namespace
+}  // namespace vte

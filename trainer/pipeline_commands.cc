@@ -1,0 +1,290 @@
+// vte-trainer pipeline: love -> vte -> heads on one environment's dataset,
+// then the bundle export (models/<name>/<version>/).
+//
+// Each stage is that stage's own subcommand, run in this process on the same
+// config and dataset, so the pipeline and the single-stage commands cannot
+// drift apart. A stage that finished in an earlier invocation (recorded in
+// <runs>/pipeline.pbtxt with its wall time) is skipped; an unfinished one
+// resumes from its checkpoints. Re-running after a kill continues the work.
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <map>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "absl/time/clock.h"
+#include "absl/time/time.h"
+#include "trainer/commands.h"
+#include "vte/env/tasks.h"
+#include "vte/models/bundle_export.h"
+#include "vte/util/cli.h"
+#include "vte/util/file_util.h"
+#include "vte/util/proto_text.h"
+#include "vte/util/status_macros.h"
+#include "vte/v1/model_manifest.pb.h"
+
+namespace vte::trainer {
+namespace {
+
+namespace fs = std::filesystem;
+using vte::v1::ModelManifest;
+using vte::v1::ProvenanceInfo;
+
+// Short env name ("hopper") for default paths.
+std::string ShortName(const std::string& env_id) {
+  if (env_id == "Hopper-v4") return "hopper";
+  if (env_id == "Walker2d-v4") return "walker2d";
+  return "halfcheetah";
+}
+
+struct Stage {
+  std::string name;  // key in pipeline.pbtxt, also the run sub-folder
+  int (*command)(const Args&);
+  Args args;
+};
+
+// Runs the stages not yet recorded as finished in state_path, recording each
+// as it finishes. Returns the exit code of the first failing stage.
+int RunStages(const std::vector<Stage>& stages, const std::string& state_path) {
+  ProvenanceInfo state;
+  if (fs::exists(state_path)) {
+    auto s = ReadTextProto<ProvenanceInfo>(state_path);
+    if (!s.ok()) {
+      std::cerr << "vte-trainer pipeline: " << s.status().message() << "\n";
+      return 2;
+    }
+    state = *s;
+  }
+  for (const Stage& stage : stages) {
+    if (state.stage_seconds().contains(stage.name)) {
+      std::cerr << absl::StrFormat(
+          "pipeline: %s finished earlier (%.0f s), skipped\n", stage.name,
+          state.stage_seconds().at(stage.name));
+      continue;
+    }
+    std::cerr << "pipeline: " << stage.name << ": "
+              << absl::StrJoin(stage.args, " ") << "\n";
+    const absl::Time start = absl::Now();
+    if (int rc = stage.command(stage.args); rc != 0) {
+      std::cerr << "vte-trainer pipeline: stage " << stage.name
+                << " failed (exit " << rc << ")\n";
+      return rc;
+    }
+    (*state.mutable_stage_seconds())[stage.name] =
+        absl::ToDoubleSeconds(absl::Now() - start);
+    if (auto s = WriteTextProto(state_path, state); !s.ok()) {
+      std::cerr << "vte-trainer pipeline: " << s.message() << "\n";
+      return 1;
+    }
+  }
+  return 0;
+}
+
+// The bundle's manifest and weights from the finished stage folders: the
+// encoder run's model.pbtxt (dims, preprocessing, statistics, configs) and
+// the heads run's heads.pbtxt (heads config, return statistics, metrics).
+absl::StatusOr<BundleParts> CollectParts(const std::string& encoder_dir,
+                                         const std::string& heads_dir,
+                                         const std::string& love_dir,
+                                         bool skill_pooling) {
+  BundleParts parts;
+  VTE_ASSIGN_OR_RETURN(ModelManifest run, ReadTextProto<ModelManifest>(
+                                              encoder_dir + "/model.pbtxt"));
+  VTE_ASSIGN_OR_RETURN(ModelManifest heads, ReadTextProto<ModelManifest>(
+                                                heads_dir + "/heads.pbtxt"));
+  ModelManifest& m = parts.manifest;
+  m = run;
+  m.clear_files();
+  m.clear_provenance();
+  m.clear_name();
+  m.clear_version();
+  *m.mutable_heads() = heads.heads();
+  m.set_return_mean(heads.return_mean());
+  m.set_return_std(heads.return_std());
+  *m.mutable_metrics() = heads.metrics();
+  if (skill_pooling) {
+    // the embedding is the mean skill logits: no VAE, no decoder
+    m.set_encoder(ModelManifest::SKILL_POOLING);
+    m.set_embedding_dim(heads.embedding_dim());
+    m.clear_embedding_stats();
+    m.clear_vte();
+    m.set_act_policy(ModelManifest::ACT_POLICY_UNSPECIFIED);
+    m.clear_act_conditioning();
+    m.clear_act_hidden();
+    m.clear_act_layers();
+  } else {
+    parts.weight_files["vte"] = encoder_dir + "/vte.pt";
+  }
+  if (m.encoder() != ModelManifest::VTE_MLP)
+    parts.weight_files["love"] = love_dir + "/love.pt";
+  parts.weight_files["classifier"] = heads_dir + "/classifier.pt";
+  parts.weight_files["regressor"] = heads_dir + "/regressor.pt";
+  parts.dataset_path = run.provenance().dataset_path();
+  parts.seeds.insert(run.provenance().seeds().begin(),
+                     run.provenance().seeds().end());
+  return parts;
+}
+
+// The newest version folder of models_root/name whose weights are exactly
+// `parts`' weight files (same roles, same digests), or "".
+std::string ExportedEarlier(const BundleParts& parts,
+                            const std::string& models_root,
+                            const std::string& name) {
+  std::error_code ec;
+  int64_t newest = 0;
+  for (const auto& entry :
+       fs::directory_iterator(fs::path(models_root) / name, ec)) {
+    const std::string f = entry.path().filename().string();
+    if (!f.empty() && std::all_of(f.begin(), f.end(), ::isdigit))
+      newest = std::max<int64_t>(newest, std::stoll(f));
+  }
+  if (newest == 0) return "";
+  const std::string dir =
+      (fs::path(models_root) / name / std::to_string(newest)).string();
+  auto m = ReadTextProto<ModelManifest>(dir + "/manifest.pbtxt");
+  if (!m.ok() || m->files_size() != static_cast<int>(parts.weight_files.size()))
+    return "";
+  for (const auto& [role, path] : parts.weight_files) {
+    auto bytes = ReadFile(path);
+    if (!bytes.ok() || !m->files().contains(role) ||
+        m->files().at(role).fnv1a64() != Fnv1a64(*bytes))
+      return "";
+  }
+  return dir;
+}
+
+}  // namespace
+
+int Pipeline(const Args& args) {
+  std::string env, config_path, dataset_path, runs, models_root = "models",
+                                                    name, baseline;
+  int64_t version = 0;
+  FlagSet flags;
+  flags.String("env", &env,
+               "Hopper-v4, Walker2d-v4, HalfCheetah-v4 (or alias)");
+  flags.String("config", &config_path,
+               "PipelineConfig (default configs/pipeline_<env>.pbtxt)");
+  flags.String("dataset", &dataset_path,
+               "trajectory dataset (default data/<env>.h5)");
+  flags.String("runs", &runs,
+               "folder of the stage runs (default ~/vte-runs/pipeline_<env>)");
+  flags.String("models", &models_root, "model repository root to export into");
+  flags.String("name", &name,
+               "model name (default <env>, <env>-vte-mlp, "
+               "<env>-skill-pooling)");
+  flags.Int("version", &version,
+            "bundle version to write (0: one more than the newest)");
+  flags.String("baseline", &baseline,
+               "\"vte-mlp\" or \"skill-pooling\" instead of VTE");
+  if (int rc = ParseCommandFlags(
+          "vte-trainer pipeline",
+          "--env ENV [--config FILE] [--dataset FILE] [--runs DIR] "
+          "[--models DIR] [--baseline vte-mlp|skill-pooling]",
+          args, flags);
+      rc >= 0) {
+    return rc;
+  }
+  auto env_id = CanonicalEnvId(env);
+  if (!env_id.ok()) {
+    std::cerr << "vte-trainer pipeline: --env " << env_id.status().message()
+              << "\n";
+    return 2;
+  }
+  if (!baseline.empty() && baseline != "vte-mlp" &&
+      baseline != "skill-pooling") {
+    std::cerr << "vte-trainer pipeline: --baseline must be vte-mlp or "
+                 "skill-pooling, got "
+              << baseline << "\n";
+    return 2;
+  }
+  const std::string env_name = ShortName(*env_id);
+  if (config_path.empty())
+    config_path = absl::StrCat("configs/pipeline_", env_name, ".pbtxt");
+  if (dataset_path.empty())
+    dataset_path = absl::StrCat("data/", env_name, ".h5");
+  if (runs.empty()) {
+    const char* home = std::getenv("HOME");
+    runs = absl::StrCat(home ? home : ".", "/vte-runs/pipeline_", env_name);
+  }
+  if (name.empty())
+    name = baseline.empty() ? env_name : absl::StrCat(env_name, "-", baseline);
+  const std::string love_dir = runs + "/love";
+  const std::string vte_dir =
+      runs + (baseline == "vte-mlp" ? "/vte_mlp" : "/vte");
+  const std::string heads_dir =
+      absl::StrCat(runs, "/heads_",
+                   baseline.empty()        ? "vte"
+                   : baseline == "vte-mlp" ? "vte_mlp"
+                                           : "skill_pooling");
+  std::error_code ec;
+  fs::create_directories(runs, ec);
+
+  const Args common = {"--config", config_path, "--dataset", dataset_path};
+  auto with = [&](Args extra) {
+    Args a = common;
+    a.insert(a.end(), extra.begin(), extra.end());
+    return a;
+  };
+  std::vector<Stage> stages;
+  if (baseline != "vte-mlp")
+    stages.push_back({"love", Love, with({"--out", love_dir, "--resume"})});
+  if (baseline == "vte-mlp") {
+    stages.push_back(
+        {"vte_mlp", Vte,
+         with({"--baseline", "vte-mlp", "--out", vte_dir, "--resume"})});
+  } else {
+    stages.push_back({"vte", Vte,
+                      with({"--love", love_dir + "/love.pt", "--out", vte_dir,
+                            "--resume"})});
+  }
+  const std::string heads_stage = fs::path(heads_dir).filename().string();
+  stages.push_back(
+      {heads_stage, Heads,
+       with({"--vte", vte_dir, "--out", heads_dir, "--encoder",
+             baseline == "skill-pooling" ? "skill-pooling" : "vte"})});
+  const std::string state_path = runs + "/pipeline.pbtxt";
+  if (int rc = RunStages(stages, state_path); rc != 0) return rc;
+
+  auto parts =
+      CollectParts(vte_dir, heads_dir, love_dir, baseline == "skill-pooling");
+  if (!parts.ok()) {
+    std::cerr << "vte-trainer pipeline: " << parts.status().message() << "\n";
+    return 1;
+  }
+  auto state = ReadTextProto<ProvenanceInfo>(state_path);
+  if (state.ok()) {
+    for (const Stage& s : stages)
+      parts->stage_seconds[s.name] = state->stage_seconds().at(s.name);
+  }
+  parts->command_line =
+      absl::StrCat("vte-trainer pipeline ", absl::StrJoin(args, " "));
+  if (version == 0) {
+    if (const std::string dir = ExportedEarlier(*parts, models_root, name);
+        !dir.empty()) {
+      std::cout << "these weights were exported earlier as " << dir
+                << "; nothing to do\n";
+      return 0;
+    }
+  }
+  auto v = ExportBundle(*parts, models_root, name, version);
+  if (!v.ok()) {
+    std::cerr << "vte-trainer pipeline: export: " << v.status().message()
+              << "\n";
+    return 1;
+  }
+  const auto& metrics = parts->manifest.metrics();
+  std::cout << absl::StrFormat(
+      "exported %s/%s/%d: test accuracy %.2f%%, return relative error "
+      "%.2f%%\n",
+      models_root, name, *v,
+      100 * (metrics.contains("accuracy") ? metrics.at("accuracy") : 0.0),
+      100 * (metrics.contains("regression_rel_error")
+                 ? metrics.at("regression_rel_error")
+                 : 0.0));
+  return 0;
+}
+
+}  // namespace vte::trainer
