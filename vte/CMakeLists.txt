@@ -61,7 +61,7 @@ include(serving/CMakeLists.txt)
 include(client/CMakeLists.txt)
 
 # math: torch-free numerics (K-Means, Hungarian assignment).
-add_library(vte_math STATIC models/clustering.cc)
+add_library(vte_math STATIC math/clustering.cc)
 target_link_libraries(vte_math PUBLIC vte_util)
 target_compile_options(vte_math PRIVATE ${VTE_WARNINGS})
 

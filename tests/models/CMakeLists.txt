@@ -1,4 +1,3 @@
-vte_add_test(clustering_test SOURCES clustering_test.cc LIBS vte_math LABELS unit)
 vte_add_test(trajectory_batch_test SOURCES trajectory_batch_test.cc LIBS vte_nn LABELS unit)
 vte_add_test(love_test SOURCES love_test.cc LIBS vte_nn LABELS unit TIMEOUT 300)
 target_precompile_headers(trajectory_batch_test REUSE_FROM vte_torch_pch)

@@ -11,7 +11,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
 #include "vte/env/tasks.h"
-#include "vte/models/clustering.h"
+#include "vte/math/clustering.h"
 #include "vte/models/trajectory_batch.h"
 #include "vte/util/compute_threads.h"
 #include "vte/util/csv_writer.h"

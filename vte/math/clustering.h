@@ -8,8 +8,8 @@
 //
 // All functions are deterministic given their inputs (and the Rng state) and
 // thread-compatible (no shared state).
-#ifndef VTE_MODELS_CLUSTERING_H_
-#define VTE_MODELS_CLUSTERING_H_
+#ifndef VTE_MATH_CLUSTERING_H_
+#define VTE_MATH_CLUSTERING_H_
 
 #include <vector>
 
@@ -51,4 +51,4 @@ double ClusteringError(const std::vector<int>& assigned,
 
 }  // namespace vte
 
-#endif  // VTE_MODELS_CLUSTERING_H_
+#endif  // VTE_MATH_CLUSTERING_H_

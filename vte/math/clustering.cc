@@ -1,4 +1,4 @@
-#include "vte/models/clustering.h"
+#include "vte/math/clustering.h"
 
 #include <algorithm>
 #include <cstddef>

@@ -1,5 +1,5 @@
 // K-Means, the Hungarian solver and the clustering error.
-#include "vte/models/clustering.h"
+#include "vte/math/clustering.h"
 
 #include <gtest/gtest.h>
 
