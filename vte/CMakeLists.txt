@@ -60,8 +60,13 @@ include(serving/CMakeLists.txt)
 # client: the vte-client library.
 include(client/CMakeLists.txt)
 
-# math: torch-free numerics (K-Means, Hungarian assignment).
-add_library(vte_math STATIC math/clustering.cc)
+# math: torch-free numerics (K-Means, Hungarian assignment, t-SNE, PCA,
+# Wasserstein distances).
+add_library(vte_math STATIC
+  math/clustering.cc
+  math/point_set.cc
+  math/tsne.cc
+)
 target_link_libraries(vte_math PUBLIC vte_util)
 target_compile_options(vte_math PRIVATE ${VTE_WARNINGS})
 

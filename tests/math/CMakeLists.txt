@@ -1,1 +1,2 @@
 vte_add_test(clustering_test SOURCES clustering_test.cc LIBS vte_math LABELS unit)
+vte_add_test(tsne_test SOURCES tsne_test.cc LIBS vte_math LABELS unit)
