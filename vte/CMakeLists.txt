@@ -66,6 +66,7 @@ add_library(vte_math STATIC
   math/clustering.cc
   math/point_set.cc
   math/tsne.cc
+  math/pca.cc
 )
 target_link_libraries(vte_math PUBLIC vte_util)
 target_compile_options(vte_math PRIVATE ${VTE_WARNINGS})
