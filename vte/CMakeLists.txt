@@ -67,6 +67,7 @@ add_library(vte_math STATIC
   math/point_set.cc
   math/tsne.cc
   math/pca.cc
+  math/wasserstein.cc
 )
 target_link_libraries(vte_math PUBLIC vte_util)
 target_compile_options(vte_math PRIVATE ${VTE_WARNINGS})
