@@ -26,3 +26,9 @@ target_include_directories(vte_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(vte_bench PRIVATE vte_nn)
 target_compile_options(vte_bench PRIVATE ${VTE_WARNINGS})
 target_precompile_headers(vte_bench REUSE_FROM vte_torch_pch)
+
+# math_bench: exact t-SNE, PCA and W2 on report-sized embedding sets.
+add_executable(math_bench math_bench.cc)
+target_include_directories(math_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(math_bench PRIVATE vte_math)
+target_compile_options(math_bench PRIVATE ${VTE_WARNINGS})
