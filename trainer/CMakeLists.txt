@@ -7,6 +7,7 @@ add_executable(vte-trainer
   love_commands.cc
   vte_commands.cc
   pipeline_commands.cc
+  eval_commands.cc
 
 )
 target_include_directories(vte-trainer PRIVATE ${PROJECT_SOURCE_DIR})

@@ -29,5 +29,8 @@ int main(int argc, char** argv) {
   app.AddCommand("pipeline",
                  "love, vte and heads on a dataset, then export the bundle",
                  vte::trainer::Pipeline);
+  app.AddCommand("eval",
+                 "evaluate an env's bundles and write its results section",
+                 vte::trainer::Eval);
   return app.Run(argc, argv);
 }

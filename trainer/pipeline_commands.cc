@@ -166,15 +166,15 @@ int Pipeline(const Args& args) {
   flags.String("env", &env,
                "Hopper-v4, Walker2d-v4, HalfCheetah-v4 (or alias)");
   flags.String("config", &config_path,
-               "PipelineConfig (default configs/pipeline_<env>.pbtxt)");
+               "PipelineConfig; empty: configs/pipeline_<env>.pbtxt");
   flags.String("dataset", &dataset_path,
-               "trajectory dataset (default data/<env>.h5)");
+               "trajectory dataset; empty: data/<env>.h5");
   flags.String("runs", &runs,
-               "folder of the stage runs (default ~/vte-runs/pipeline_<env>)");
+               "folder of the stage runs; empty: ~/vte-runs/pipeline_<env>");
   flags.String("models", &models_root, "model repository root to export into");
   flags.String("name", &name,
-               "model name (default <env>, <env>-vte-mlp, "
-               "<env>-skill-pooling)");
+               "model name; empty: <env>, <env>-vte-mlp or "
+               "<env>-skill-pooling");
   flags.Int("version", &version,
             "bundle version to write (0: one more than the newest)");
   flags.String("baseline", &baseline,

@@ -107,7 +107,9 @@ set(VTE_NN_SOURCES
   models/heads.cc
   models/heads_split.cc
   models/heads_training.cc
-  models/bundle.cc models/bundle_export.cc
+  models/bundle.cc
+  models/bundle_export.cc
+  models/bundle_evaluation.cc
 )
 add_library(vte_nn STATIC ${VTE_NN_SOURCES})
 target_link_libraries(vte_nn PUBLIC vte_rl vte_env vte_data vte_util ${TORCH_LIBRARIES} ${CMAKE_DL_LIBS})

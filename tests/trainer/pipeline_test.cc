@@ -144,13 +144,13 @@ constexpr char kConfig[] = R"pb(
   }
 )pb";
 
-struct Run {
+struct Outcome {
   int rc = -1;
   std::string output;  // stdout + stderr
 };
 
-Run RunTrainer(const std::string& args) {
-  Run r;
+Outcome RunTrainer(const std::string& args) {
+  Outcome r;
   const std::string cmd = absl::StrCat("OPENBLAS_NUM_THREADS=1 ",
                                        VTE_TRAINER_BINARY, " ", args, " 2>&1");
   FILE* p = popen(cmd.c_str(), "r");
@@ -191,7 +191,7 @@ class PipelineTest : public ::testing::Test {
                         "/models ", extra);
   }
   static inline std::string dir_;
-  static inline Run first_;
+  static inline Outcome first_;
 };
 
 TEST_F(PipelineTest, ExportsABundleTheServerLoads) {
@@ -223,14 +223,14 @@ TEST_F(PipelineTest, ExportsABundleTheServerLoads) {
 
 TEST_F(PipelineTest, RerunSkipsFinishedStagesAndDoesNotReexport) {
   ASSERT_EQ(first_.rc, 0) << first_.output;
-  const Run again = RunTrainer(Flags(""));
+  const Outcome again = RunTrainer(Flags(""));
   ASSERT_EQ(again.rc, 0) << again.output;
   EXPECT_EQ(Count(again.output, "finished earlier"), 3) << again.output;
   EXPECT_NE(again.output.find("exported earlier as"), std::string::npos)
       << again.output;
   EXPECT_FALSE(fs::exists(dir_ + "/models/hopper/2"));
   // an explicit version exports the same weights again
-  const Run v5 = RunTrainer(Flags("--version 5"));
+  const Outcome v5 = RunTrainer(Flags("--version 5"));
   ASSERT_EQ(v5.rc, 0) << v5.output;
   auto v1 = Bundle::Load(dir_ + "/models/hopper/1");
   auto v2 = Bundle::Load(dir_ + "/models/hopper/5");
@@ -240,14 +240,14 @@ TEST_F(PipelineTest, RerunSkipsFinishedStagesAndDoesNotReexport) {
               (*v2)->manifest().files().at(role).fnv1a64())
         << role;
   }
-  const Run taken = RunTrainer(Flags("--version 5"));
+  const Outcome taken = RunTrainer(Flags("--version 5"));
   EXPECT_NE(taken.rc, 0);
   EXPECT_NE(taken.output.find("5"), std::string::npos) << taken.output;
 }
 
 TEST_F(PipelineTest, BaselinesExportTheirOwnBundles) {
   ASSERT_EQ(first_.rc, 0) << first_.output;
-  const Run mlp = RunTrainer(Flags("--baseline vte-mlp"));
+  const Outcome mlp = RunTrainer(Flags("--baseline vte-mlp"));
   ASSERT_EQ(mlp.rc, 0) << mlp.output;
   auto b = Bundle::Load(dir_ + "/models/hopper-vte-mlp/1");
   ASSERT_TRUE(b.ok()) << b.status();
@@ -255,7 +255,7 @@ TEST_F(PipelineTest, BaselinesExportTheirOwnBundles) {
   EXPECT_FALSE((*b)->manifest().files().contains("love"));
 
   // skill pooling reuses the finished extractor and VTE runs
-  const Run pool = RunTrainer(Flags("--baseline skill-pooling"));
+  const Outcome pool = RunTrainer(Flags("--baseline skill-pooling"));
   ASSERT_EQ(pool.rc, 0) << pool.output;
   EXPECT_EQ(Count(pool.output, "finished earlier"), 2) << pool.output;
   auto p = Bundle::Load(dir_ + "/models/hopper-skill-pooling/1");
@@ -270,7 +270,7 @@ TEST_F(PipelineTest, BaselinesExportTheirOwnBundles) {
       "eval --env hopper --dataset ", dir_, "/levels.h5 --models ", dir_,
       "/models --report ", report, " --figures ", dir_, "/figures");
   for (int pass = 0; pass < 2; ++pass) {
-    const Run ev = RunTrainer(eval_flags);
+    const Outcome ev = RunTrainer(eval_flags);
     ASSERT_EQ(ev.rc, 0) << ev.output;
   }
   auto text = ReadFile(report);
@@ -291,17 +291,33 @@ TEST_F(PipelineTest, BaselinesExportTheirOwnBundles) {
   }
 }
 
-TEST_F(PipelineTest, BadFlagsAreRefusedWithTheFlagNamed) {
-  const Run bad = RunTrainer(Flags("--baseline nope"));
+TEST(TrainerFlagsTest, BadFlagsAreRefusedWithTheFlagNamed) {
+  const Outcome bad = RunTrainer("pipeline --env hopper --baseline nope");
   EXPECT_EQ(bad.rc, 2);
   EXPECT_NE(bad.output.find("--baseline"), std::string::npos) << bad.output;
-  const Run env = RunTrainer("pipeline --env Ant-v4");
+  const Outcome env = RunTrainer("pipeline --env Ant-v4");
   EXPECT_EQ(env.rc, 2);
   EXPECT_NE(env.output.find("--env"), std::string::npos) << env.output;
-  const Run missing =
-      RunTrainer(absl::StrCat("eval --env hopper --dataset ", dir_, "/no.h5"));
+  const Outcome missing = RunTrainer(
+      "eval --env hopper --dataset /nonexistent/vte_no_such_dataset.h5");
   EXPECT_EQ(missing.rc, 2);
-  EXPECT_NE(missing.output.find("no.h5"), std::string::npos) << missing.output;
+  EXPECT_NE(missing.output.find("vte_no_such_dataset.h5"), std::string::npos)
+      << missing.output;
+}
+
+TEST(CollectCommandTest, RefusesAnUnwritableOutputBeforeCollecting) {
+  const std::string policies =
+      std::string(VTE_SOURCE_DIR) + "/models/sac/halfcheetah";
+  if (!fs::exists(policies + "/expert/manifest.pbtxt"))
+    GTEST_SKIP() << "no shipped level policies in " << policies;
+  // /proc refuses new folders: the command must say so at once instead of
+  // after collecting for minutes
+  const Outcome r =
+      RunTrainer(absl::StrCat("collect --env halfcheetah --policies ", policies,
+                              " --out /proc/vte_no_such/x.h5"));
+  EXPECT_EQ(r.rc, 2) << r.output;
+  EXPECT_NE(r.output.find("--out"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("[collect"), std::string::npos) << r.output;
 }
 
 }  // namespace
