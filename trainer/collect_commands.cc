@@ -1,5 +1,6 @@
 // vte-trainer pick-levels and collect: from SAC runs to the three-level
 // datasets.
+#include <filesystem>
 #include <iostream>
 
 #include "absl/strings/numbers.h"
@@ -11,6 +12,8 @@
 #include "vte/rl/collection.h"
 #include "vte/util/cli.h"
 #include "vte/util/compute_threads.h"
+#include "vte/util/file_util.h"
+#include "vte/util/status_macros.h"
 
 namespace vte::trainer {
 namespace {
@@ -107,6 +110,22 @@ int PickLevels(const Args& args) {
   return 0;
 }
 
+namespace {
+
+// Creates the output's folder if needed and proves a file can be created
+// there (the dataset writer's temporary name, removed again).
+absl::Status CheckWritableOutput(const std::string& out) {
+  const std::filesystem::path parent = std::filesystem::path(out).parent_path();
+  if (!parent.empty()) VTE_RETURN_IF_ERROR(MakeDirectories(parent.string()));
+  const std::string probe = TemporaryPathFor(out);
+  VTE_RETURN_IF_ERROR(WriteFileAtomically(probe, ""));
+  std::error_code ec;
+  std::filesystem::remove(probe, ec);
+  return absl::OkStatus();
+}
+
+}  // namespace
+
 int Collect(const Args& args) {
   std::string env, levels_flag, policies, out;
   int episodes = 300, demos = 10, num_envs = 10;
@@ -168,6 +187,12 @@ int Collect(const Args& args) {
       }
     }
     levels.push_back(*std::move(p));
+  }
+  // Collection takes minutes to hours: make sure its result can be written
+  // before starting, not after.
+  if (auto s = CheckWritableOutput(out); !s.ok()) {
+    std::cerr << "vte-trainer collect: --out " << s.message() << "\n";
+    return 2;
   }
   CollectOptions o;
   o.train_episodes = episodes;
