@@ -12,6 +12,7 @@ packages=(
   libgtest-dev libgmock-dev
   libhdf5-dev
   python3 python3-h5py python3-numpy python3-grpcio python3-grpc-tools
+  python3-yaml prometheus  # the deploy tests (tests/deploy)
   curl
 )
 
