@@ -14,7 +14,7 @@ namespace vte::client_cli {
 int Bench(const Args& args) {
   ServerFlags server;
   std::string model, rpc = "act", csv;
-  int concurrency = 1, steps = 1000, states = 1;
+  int concurrency = 1, steps = 1000, states = 1, trajectories = 1;
   double duration = 10.0, warmup = 1.0;
   bool sample = false;
   FlagSet flags;
@@ -25,6 +25,7 @@ int Bench(const Args& args) {
   flags.Double("duration", &duration, "measured seconds");
   flags.Double("warmup", &warmup, "seconds of load before measuring");
   flags.Int("steps", &steps, "embed: steps of the trajectory");
+  flags.Int("trajectories", &trajectories, "embed: trajectories per call");
   flags.Int("states", &states, "act: states per call");
   flags.Bool("sample", &sample,
              "act: sampled actions (never batched by the server)");
@@ -36,9 +37,9 @@ int Bench(const Args& args) {
     return rc;
   }
   if (model.empty() || (rpc != "act" && rpc != "embed") || concurrency < 1 ||
-      steps < 1 || states < 1 || !(duration > 0)) {
+      steps < 1 || states < 1 || trajectories < 1 || !(duration > 0)) {
     std::cerr << "vte-client bench: need --model, --rpc act|embed, positive "
-                 "--concurrency/--steps/--states/--duration\n";
+                 "--concurrency/--steps/--trajectories/--states/--duration\n";
     return 2;
   }
   client::VteClient client = server.Connect();
@@ -59,12 +60,14 @@ int Bench(const Args& args) {
     act.set_sample(sample);
   } else {
     embed.mutable_model_spec()->set_name(model);
-    v1::Trajectory* t = embed.add_trajectories();
-    t->set_steps(steps);
-    for (int i = 0; i < steps * meta->obs_dim(); ++i)
-      t->add_observations(rng.Uniform(-1.0, 1.0));
-    for (int i = 0; i < steps * meta->act_dim(); ++i)
-      t->add_actions(rng.Uniform(-1.0, 1.0));
+    for (int k = 0; k < trajectories; ++k) {
+      v1::Trajectory* t = embed.add_trajectories();
+      t->set_steps(steps);
+      for (int i = 0; i < steps * meta->obs_dim(); ++i)
+        t->add_observations(rng.Uniform(-1.0, 1.0));
+      for (int i = 0; i < steps * meta->act_dim(); ++i)
+        t->add_actions(rng.Uniform(-1.0, 1.0));
+    }
   }
   std::vector<v1::ActResponse> act_out(concurrency);
   std::vector<v1::EmbedResponse> embed_out(concurrency);
@@ -87,7 +90,8 @@ int Bench(const Args& args) {
       });
   absl::PrintF("%s %s concurrency %d%s: %s\n", rpc, model, concurrency,
                rpc == "act" ? absl::StrFormat(" states %d", states)
-                            : absl::StrFormat(" steps %d", steps),
+                            : absl::StrFormat(" trajectories %d x steps %d",
+                                              trajectories, steps),
                client::FormatReport(report));
   if (!csv.empty()) {
     const bool fresh = !FileExists(csv);
