@@ -34,7 +34,8 @@ RUN --mount=type=cache,target=/root/.cache/ccache \
 # `ldd` of the built programs.
 FROM debian:bookworm-slim AS runtime
 COPY deploy/runtime-packages.txt /tmp/runtime-packages.txt
-RUN apt-get update \
+RUN export DEBIAN_FRONTEND=noninteractive \
+ && apt-get update \
  && sed 's/#.*//' /tmp/runtime-packages.txt | xargs apt-get install -y --no-install-recommends \
  && rm -rf /var/lib/apt/lists/* /tmp/runtime-packages.txt \
  && groupadd --system --gid 10001 vte \

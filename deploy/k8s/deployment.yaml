@@ -1,6 +1,5 @@
 # vte-server pods: the image's bundles (models/) as the model repository,
 # the config from the ConfigMap, native gRPC probes on grpc.health.v1.
-# Resources: measured footprint, see deploy/README.md.
 apiVersion: apps/v1
 kind: Deployment
 metadata:
@@ -69,13 +68,17 @@ spec:
             periodSeconds: 10
             timeoutSeconds: 5
             failureThreshold: 3
+          # measured with bench/server_footprint.sh (deploy/README.md): ~200 MiB
+          # resident serving three bundles, ~220 MiB under Act/Embed load,
+          # peaks near 2 GiB when both workers embed a largest allowed call
+          # (256 x 1000 steps); CPU: one core per inference worker
           resources:
             requests:
               cpu: "1"
               memory: 512Mi
             limits:
               cpu: "2"
-              memory: 1Gi
+              memory: 3Gi
           securityContext:
             allowPrivilegeEscalation: false
             readOnlyRootFilesystem: true

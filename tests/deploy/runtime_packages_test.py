@@ -11,6 +11,7 @@ import os
 import re
 import subprocess
 import sys
+import tempfile
 import unittest
 
 ARGS = None
@@ -129,6 +130,23 @@ def closure(roots, depends, provides):
     return chosen
 
 
+def simulated_install(packages):
+    """What `apt-get install --no-install-recommends packages` installs on a
+    system with nothing installed yet (apt's own resolution, simulated over
+    the local package lists), or None without package lists."""
+    lists = "/var/lib/apt/lists"
+    if not any(n.endswith(("_Packages", "_Packages.lz4", "_Packages.gz", "_Packages.xz"))
+               for n in os.listdir(lists) if os.path.isdir(lists)):
+        return None
+    with tempfile.NamedTemporaryFile("w", suffix=".status") as empty:
+        r = subprocess.run(["apt-get", "-s", "-o", "Dir::State::status=" + empty.name,
+                            "install", "--no-install-recommends"] + packages,
+                           capture_output=True, text=True)
+    if r.returncode != 0:
+        raise AssertionError("apt-get cannot install the list:\n" + r.stdout + r.stderr)
+    return set(re.findall(r"^Inst (\S+)", r.stdout, re.M))
+
+
 class RuntimePackagesTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
@@ -160,6 +178,16 @@ class RuntimePackagesTest(unittest.TestCase):
         missing = ["%s (%s, loaded by %s)" % (path, self.owners[path], ", ".join(bins))
                    for path, bins in sorted(self.libs.items()) if self.owners[path] not in have]
         self.assertEqual(missing, [], "not installed by the runtime stage")
+
+    def test_apt_installs_every_loaded_library_from_scratch(self):
+        # the same question asked of apt itself, as the image build would:
+        # alternatives and virtual packages resolved by apt, not by us
+        installed = simulated_install(self.listed)
+        if installed is None:
+            self.skipTest("no apt package lists (run apt-get update)")
+        missing = sorted({self.owners[p] for p in self.libs} - installed)
+        self.assertEqual(missing, [], "apt would not install these")
+        self.assertNotIn("libblas3", installed, "the reference BLAS would be installed")
 
     def test_libraries_the_programs_link_are_listed_themselves(self):
         # not only through another package's dependencies, which may change
