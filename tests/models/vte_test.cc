@@ -227,6 +227,20 @@ TEST_F(VteTest, PosteriorAndLossHaveTheRightShapes) {
     EXPECT_TRUE(std::isfinite(l.loss.item<double>()));
     EXPECT_NEAR(l.loss.item<double>(),
                 0.5 * l.bc.item<double>() + 1.0 * l.kl.item<double>(), 1e-4);
+    // the KL shared among a trajectory's steps, as in the ELBO
+    VteConfig shared = SmallConfig(input);
+    shared.set_kl_shared_steps(250);
+    Vte same(shared, dims);
+    torch::NoGradGuard no_grad;
+    auto src = model->parameters(), dst = same->parameters();
+    for (size_t i = 0; i < src.size(); ++i) dst[i].copy_(src[i]);
+    auto obs = torch::randn({3, 5, 11}), act = torch::rand({3, 5, 3}) * 2 - 1;
+    const VteLossTerms full = model->Loss(features, mask, obs, act, false);
+    const VteLossTerms part = same->Loss(features, mask, obs, act, false);
+    EXPECT_NEAR(part.kl.item<double>(), full.kl.item<double>(), 1e-6);
+    EXPECT_NEAR(part.loss.item<double>(),
+                0.5 * full.bc.item<double>() + full.kl.item<double>() / 250,
+                1e-4);
     const auto a = model->Act(torch::randn({2, 11}),
                               q.mu.index({torch::indexing::Slice(0, 2)}), true);
     EXPECT_EQ(a.sizes(), (std::vector<int64_t>{2, 3}));

@@ -1,5 +1,6 @@
 #include "vte/models/vte.h"
 
+#include <algorithm>
 #include <utility>
 #include <vector>
 
@@ -42,6 +43,8 @@ absl::Status ValidateVteConfig(const VteConfig& c) {
   if (c.decoder_layers() <= 0) return bad("decoder_layers", "must be positive");
   if (!(c.bc_alpha() > 0)) return bad("bc_alpha", "must be positive");
   if (!(c.kld_alpha() >= 0)) return bad("kld_alpha", "must be >= 0");
+  if (!(c.kl_shared_steps() >= 0))
+    return bad("kl_shared_steps", "must be >= 0");
   if (!(c.lr() > 0)) return bad("lr", "must be positive");
   if (c.batch_trajectories() <= 0)
     return bad("batch_trajectories", "must be positive");
@@ -185,7 +188,9 @@ VteLossTerms VteImpl::Loss(const torch::Tensor& features,
   VteLossTerms t;
   t.bc = -DecoderLogProb(obs_samples, e, act_samples).mean();
   t.kl = KlToStandardNormal(q.mu, q.logvar).mean();
-  t.loss = config_.bc_alpha() * t.bc + config_.kld_alpha() * t.kl;
+  const double kl_weight =
+      config_.kld_alpha() / std::max(1.0, config_.kl_shared_steps());
+  t.loss = config_.bc_alpha() * t.bc + kl_weight * t.kl;
   return t;
 }
 

@@ -60,7 +60,8 @@ struct VtePosterior {
   torch::Tensor z;
 };
 
-// The loss and its terms, scalars: loss = bc_alpha * bc + kld_alpha * kl.
+// The loss and its terms, scalars:
+//   loss = bc_alpha * bc + kld_alpha * kl / max(1, kl_shared_steps).
 struct VteLossTerms {
   torch::Tensor loss;
   torch::Tensor bc;  // mean over sampled transitions of -log p(a | x, e)
