@@ -15,6 +15,13 @@ here=$(cd "$(dirname "$0")/.." && pwd)
 build=${BUILD_DIR:-$here/build}
 runs=${VTE_RUNS:-$HOME/vte-runs}/pipeline_$env_name
 [ -x "$build/trainer/vte-trainer" ] || "$here/scripts/build.sh"
+# a fresh machine continues from the committed milestone of the runs
+milestone="$here/models/pipeline_milestones/$env_name"
+if [ ! -d "$runs" ] && [ -d "$milestone" ]; then
+  mkdir -p "$(dirname "$runs")"
+  cp -r "$milestone" "$runs"
+  echo "train-models: continuing from $milestone"
+fi
 export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1
 cd "$here"
 trainer=("$build/trainer/vte-trainer")
