@@ -87,6 +87,7 @@ add_library(vte_rl STATIC
   rl/squashed_gaussian_actor.cc
   rl/twin_critic.cc
   rl/replay_buffer.cc
+  rl/checkpoint_folder.cc
   rl/sac.cc
   rl/sac_training.cc
   rl/policy_evaluation.cc

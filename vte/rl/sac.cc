@@ -75,18 +75,10 @@ SacUpdateMetrics Sac::Update(const ReplayBatch& b, at::Generator& gen) {
   if (updates_ % hyper_.policy_frequency == 0) {
     for (int k = 0; k < hyper_.policy_frequency; ++k) {
       const double a = std::exp(log_alpha_.item<double>());
-      auto pi = actor_->forward(b.obs, gen);
-      auto q_pi = critic_->MinQ(b.obs, pi.action);
-      auto actor_loss = (a * pi.log_prob - q_pi).mean();
-      // gradients for the actor only: the critic's weight gradients are
-      // never formed (autograd::grad prunes them)
-      auto grads = torch::autograd::grad({actor_loss}, actor_params_);
-      for (size_t i = 0; i < actor_params_.size(); ++i) {
-        actor_params_[i].mutable_grad() = grads[i];
-      }
-      actor_opt_->step();
-      m.actor_loss = actor_loss.item<double>();
-      auto log_pi = pi.log_prob.detach();
+      const ActorStep step = SacActorStep(actor_, critic_, *actor_opt_,
+                                          actor_params_, b.obs, a, gen);
+      m.actor_loss = step.loss;
+      const torch::Tensor& log_pi = step.log_prob;
       m.entropy = -log_pi.mean().item<double>();
 
       // ALGO: temperature toward the target entropy
@@ -104,6 +96,24 @@ SacUpdateMetrics Sac::Update(const ReplayBatch& b, at::Generator& gen) {
   ++updates_;
   m.alpha = std::exp(log_alpha_.item<double>());
   return m;
+}
+
+ActorStep SacActorStep(SquashedGaussianActor& actor, TwinCritic& critic,
+                       torch::optim::Optimizer& optimizer,
+                       const std::vector<torch::Tensor>& actor_params,
+                       const torch::Tensor& obs, double alpha,
+                       at::Generator& gen) {
+  auto pi = actor->forward(obs, gen);
+  auto q_pi = critic->MinQ(obs, pi.action);
+  auto actor_loss = (alpha * pi.log_prob - q_pi).mean();
+  // gradients for the actor only: the critic's weight gradients are never
+  // formed (autograd::grad prunes them)
+  auto grads = torch::autograd::grad({actor_loss}, actor_params);
+  for (size_t i = 0; i < actor_params.size(); ++i) {
+    actor_params[i].mutable_grad() = grads[i];
+  }
+  optimizer.step();
+  return {actor_loss.item<double>(), pi.log_prob.detach()};
 }
 
 torch::Tensor Sac::Act(const torch::Tensor& obs, bool deterministic,

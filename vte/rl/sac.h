@@ -75,6 +75,20 @@ class Sac {
   int64_t updates_ = 0;
 };
 
+// ALGO: the SAC policy step, one Adam step on E[alpha log pi(a|x) - min Q(x,
+// a)] with a ~ pi(.|x) reparameterised. Only the actor's gradients are
+// formed (the critic is differentiated through, not updated). Returns the
+// loss and the detached log pi of the sampled actions.
+struct ActorStep {
+  double loss = 0.0;
+  torch::Tensor log_prob;  // [B, 1], detached
+};
+ActorStep SacActorStep(SquashedGaussianActor& actor, TwinCritic& critic,
+                       torch::optim::Optimizer& optimizer,
+                       const std::vector<torch::Tensor>& actor_params,
+                       const torch::Tensor& obs, double alpha,
+                       at::Generator& gen);
+
 // Saves / loads only the actor (the shipped policy checkpoints).
 absl::Status SaveActor(SquashedGaussianActor& actor, const std::string& path);
 absl::StatusOr<SquashedGaussianActor> LoadActor(const std::string& path,

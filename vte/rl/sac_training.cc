@@ -9,6 +9,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
 #include "vte/env/tasks.h"
+#include "vte/rl/checkpoint_folder.h"
 #include "vte/rl/policy_evaluation.h"
 #include "vte/rl/sac.h"
 #include "vte/util/compute_threads.h"
@@ -42,97 +43,6 @@ const std::vector<std::string> kEvalColumns = {"step",
                                                "train_return_last",
                                                "updates_per_second"};
 
-std::string StepName(const char* prefix, int64_t step,
-                     const char* suffix = "") {
-  return absl::StrFormat("%s-%010d%s", prefix, step, suffix);
-}
-
-void ToProto(const Rng::State& s, vte::v1::RngState* p) {
-  p->clear_words();
-  for (uint64_t w : s.s) p->add_words(w);
-  p->set_has_spare_normal(s.has_spare_normal);
-  p->set_spare_normal(s.spare_normal);
-}
-
-Rng::State FromProto(const vte::v1::RngState& p) {
-  Rng::State s{};
-  for (int i = 0; i < 4 && i < p.words_size(); ++i) s.s[i] = p.words(i);
-  s.has_spare_normal = p.has_spare_normal();
-  s.spare_normal = p.spare_normal();
-  return s;
-}
-
-void ToProto(const LocomotionEnv::SimState& s, vte::v1::EnvState* p) {
-  *p->mutable_qpos() = {s.qpos.begin(), s.qpos.end()};
-  *p->mutable_qvel() = {s.qvel.begin(), s.qvel.end()};
-  *p->mutable_act() = {s.act.begin(), s.act.end()};
-  *p->mutable_qacc_warmstart() = {s.qacc_warmstart.begin(),
-                                  s.qacc_warmstart.end()};
-  *p->mutable_ctrl() = {s.ctrl.begin(), s.ctrl.end()};
-  p->set_time(s.time);
-  p->set_elapsed_steps(s.elapsed_steps);
-  p->set_episode_open(s.episode_open);
-  ToProto(s.rng, p->mutable_rng());
-}
-
-LocomotionEnv::SimState FromProto(const vte::v1::EnvState& p) {
-  LocomotionEnv::SimState s;
-  s.qpos.assign(p.qpos().begin(), p.qpos().end());
-  s.qvel.assign(p.qvel().begin(), p.qvel().end());
-  s.act.assign(p.act().begin(), p.act().end());
-  s.qacc_warmstart.assign(p.qacc_warmstart().begin(), p.qacc_warmstart().end());
-  s.ctrl.assign(p.ctrl().begin(), p.ctrl().end());
-  s.time = p.time();
-  s.elapsed_steps = p.elapsed_steps();
-  s.episode_open = p.episode_open();
-  s.rng = FromProto(p.rng());
-  return s;
-}
-
-std::string GeneratorState(at::Generator& gen) {
-  auto t = gen.get_state();
-  return std::string(reinterpret_cast<const char*>(t.data_ptr<uint8_t>()),
-                     t.numel());
-}
-
-void SetGeneratorState(at::Generator& gen, const std::string& bytes) {
-  auto t = torch::empty({static_cast<int64_t>(bytes.size())}, torch::kUInt8);
-  std::memcpy(t.data_ptr<uint8_t>(), bytes.data(), bytes.size());
-  gen.set_state(t);
-}
-
-absl::Status AddDigest(const std::string& dir, const std::string& name,
-                       TrainingCheckpoint* ckpt) {
-  VTE_ASSIGN_OR_RETURN(std::string bytes, ReadFile(dir + "/" + name));
-  auto* d = ckpt->add_files();
-  d->set_name(name);
-  d->set_size(static_cast<int64_t>(bytes.size()));
-  d->set_fnv1a64(Fnv1a64(bytes));
-  return absl::OkStatus();
-}
-
-absl::Status VerifyFiles(const std::string& dir,
-                         const TrainingCheckpoint& ckpt) {
-  if (ckpt.files_size() == 0) {
-    return absl::DataLossError(absl::StrCat(dir, ": no file digests"));
-  }
-  for (const auto& f : ckpt.files()) {
-    VTE_ASSIGN_OR_RETURN(std::string bytes, ReadFile(dir + "/" + f.name()));
-    if (static_cast<int64_t>(bytes.size()) != f.size() ||
-        Fnv1a64(bytes) != f.fnv1a64()) {
-      return absl::DataLossError(
-          absl::StrCat(dir, "/", f.name(), " does not match its digest"));
-    }
-  }
-  return absl::OkStatus();
-}
-
-absl::Status VerifyCheckpoint(const std::string& dir, TrainingCheckpoint* out) {
-  VTE_ASSIGN_OR_RETURN(*out,
-                       ReadTextProto<TrainingCheckpoint>(dir + "/state.pbtxt"));
-  return VerifyFiles(dir, *out);
-}
-
 // The checkpoint without its replay buffer, replaced atomically as a folder.
 absl::Status WriteMilestone(const std::string& ckpt_dir,
                             const std::string& milestone_dir,
@@ -145,25 +55,10 @@ absl::Status WriteMilestone(const std::string& ckpt_dir,
   VTE_RETURN_IF_ERROR(WriteFileAtomically(tmp + "/agent.pt", agent));
   ckpt.clear_files();
   ckpt.clear_env();
-  VTE_RETURN_IF_ERROR(AddDigest(tmp, "agent.pt", &ckpt));
+  VTE_RETURN_IF_ERROR(AddFileDigest(tmp, "agent.pt", ckpt.mutable_files()));
   VTE_RETURN_IF_ERROR(WriteTextProto(tmp + "/state.pbtxt", ckpt));
   fs::remove_all(milestone_dir, ec);
   return CommitTemporaryFile(tmp, milestone_dir);
-}
-
-std::vector<std::string> CheckpointDirsNewestFirst(const std::string& out_dir) {
-  std::vector<std::string> dirs;
-  const fs::path root = fs::path(out_dir) / "checkpoints";
-  std::error_code ec;
-  for (const auto& e : fs::directory_iterator(root, ec)) {
-    const std::string name = e.path().filename().string();
-    if (e.is_directory() && name.rfind("ckpt-", 0) == 0 &&
-        name.find(".tmp") == std::string::npos) {
-      dirs.push_back(e.path().string());
-    }
-  }
-  std::sort(dirs.rbegin(), dirs.rend());
-  return dirs;
 }
 
 void WriteLearningCurve(const std::string& out_dir, const std::string& env_id) {
@@ -235,16 +130,8 @@ absl::StatusOr<SacConfig> ReadSacConfig(const std::string& path) {
 }
 
 absl::StatusOr<std::string> LatestValidCheckpoint(const std::string& out_dir) {
-  for (const std::string& dir : CheckpointDirsNewestFirst(out_dir)) {
-    TrainingCheckpoint ckpt;
-    if (auto s = VerifyCheckpoint(dir, &ckpt); s.ok())
-      return dir;
-    else
-      std::fprintf(stderr, "skipping torn checkpoint: %s\n",
-                   std::string(s.message()).c_str());
-  }
-  return absl::NotFoundError(
-      absl::StrCat("no complete checkpoint under ", out_dir));
+  TrainingCheckpoint ckpt;
+  return NewestValidCheckpoint(out_dir, &ckpt);
 }
 
 absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
@@ -282,7 +169,7 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
   }
   if (latest.ok()) {
     TrainingCheckpoint ckpt;
-    VTE_RETURN_IF_ERROR(VerifyCheckpoint(*latest, &ckpt));
+    VTE_RETURN_IF_ERROR(ReadVerifiedCheckpoint(*latest, &ckpt));
     VTE_RETURN_IF_ERROR(sac.Load(*latest + "/agent.pt"));
     VTE_RETURN_IF_ERROR(buffer.Load(*latest + "/replay.bin"));
     VTE_RETURN_IF_ERROR(env->SetSimState(FromProto(ckpt.env())));
@@ -307,7 +194,8 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
     TrainingCheckpoint ckpt;
     VTE_ASSIGN_OR_RETURN(ckpt, ReadTextProto<TrainingCheckpoint>(
                                    options.warm_start_dir + "/state.pbtxt"));
-    VTE_RETURN_IF_ERROR(VerifyFiles(options.warm_start_dir, ckpt));
+    VTE_RETURN_IF_ERROR(
+        VerifyFileDigests(options.warm_start_dir, ckpt.files()));
     VTE_RETURN_IF_ERROR(sac.Load(options.warm_start_dir + "/agent.pt"));
     rng.set_state(FromProto(ckpt.rng()));
     SetGeneratorState(gen, ckpt.torch_generator());
@@ -426,12 +314,8 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
 
     // bookkeeping: atomic checkpoint (a .tmp folder renamed when complete)
     if (step % config.checkpoint_every() == 0 || step == config.total_steps()) {
-      const std::string final_dir =
-          out + "/checkpoints/" + StepName("ckpt", step);
-      const std::string tmp_dir = final_dir + ".tmp";
-      std::error_code ec;
-      fs::remove_all(tmp_dir, ec);
-      VTE_RETURN_IF_ERROR(MakeDirectories(tmp_dir));
+      VTE_ASSIGN_OR_RETURN(const std::string tmp_dir,
+                           BeginCheckpoint(out, step));
       VTE_RETURN_IF_ERROR(sac.Save(tmp_dir + "/agent.pt"));
       VTE_RETURN_IF_ERROR(buffer.Save(tmp_dir + "/replay.bin"));
       TrainingCheckpoint ckpt;
@@ -447,17 +331,16 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
       ckpt.set_update_origin_step(origin_step);
       ckpt.set_update_origin_count(origin_count);
       ckpt.set_wall_seconds(wall);
-      VTE_RETURN_IF_ERROR(AddDigest(tmp_dir, "agent.pt", &ckpt));
-      VTE_RETURN_IF_ERROR(AddDigest(tmp_dir, "replay.bin", &ckpt));
+      VTE_RETURN_IF_ERROR(
+          AddFileDigest(tmp_dir, "agent.pt", ckpt.mutable_files()));
+      VTE_RETURN_IF_ERROR(
+          AddFileDigest(tmp_dir, "replay.bin", ckpt.mutable_files()));
       google::protobuf::TextFormat::PrintToString(config,
                                                   ckpt.mutable_config_text());
-      VTE_RETURN_IF_ERROR(WriteTextProto(tmp_dir + "/state.pbtxt", ckpt));
-      fs::remove_all(final_dir, ec);
-      VTE_RETURN_IF_ERROR(CommitTemporaryFile(tmp_dir, final_dir));
+      VTE_ASSIGN_OR_RETURN(
+          const std::string final_dir,
+          CommitCheckpoint(out, step, ckpt, config.keep_checkpoints()));
       VTE_RETURN_IF_ERROR(WriteMilestone(final_dir, out + "/milestone", ckpt));
-      auto dirs = CheckpointDirsNewestFirst(out);
-      for (size_t i = config.keep_checkpoints(); i < dirs.size(); ++i)
-        fs::remove_all(dirs[i], ec);
     }
 
     if (options.progress) {
