@@ -5,6 +5,7 @@ set(VTE_PROTOS
   vte/v1/policy_manifest.proto
   vte/v1/model_config.proto
   vte/v1/model_manifest.proto
+  vte/v1/iq_learn_config.proto
   vte/v1/server_config.proto
   vte/v1/vte_service.proto
   grpc/health/v1/health.proto

@@ -79,8 +79,8 @@ add_library(vte_torch_pch STATIC util/torch_pch.cc)
 target_link_libraries(vte_torch_pch PUBLIC vte_env vte_util ${TORCH_LIBRARIES} Threads::Threads)
 target_precompile_headers(vte_torch_pch PRIVATE <torch/torch.h>)
 
-# rl: SAC, data collection and the shared RL pieces (MLP, actor, critics,
-# replay buffer).
+# rl: SAC, conditional IQ-Learn, data collection and the shared RL pieces
+# (MLP, actor, critics, replay buffer, checkpoint folders).
 add_library(vte_rl STATIC
   util/compute_threads.cc
   rl/mlp.cc
@@ -90,6 +90,10 @@ add_library(vte_rl STATIC
   rl/checkpoint_folder.cc
   rl/sac.cc
   rl/sac_training.cc
+  rl/iq_learn.cc
+  rl/iq_learn_training.cc
+  rl/conditioning_table.cc
+  rl/imitation_evaluation.cc
   rl/policy_evaluation.cc
   rl/collection.cc
 )

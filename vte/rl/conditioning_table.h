@@ -1,0 +1,58 @@
+// What a conditional policy is conditioned on, per dataset episode: the
+// episode's z-scored VTE embedding, or (Known-Abl) its one-hot true level.
+// Computed once per dataset (the encoder is frozen) and kept beside the run
+// as conditioning.csv.
+#ifndef VTE_RL_CONDITIONING_TABLE_H_
+#define VTE_RL_CONDITIONING_TABLE_H_
+
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "absl/types/span.h"
+#include "vte/data/trajectory_dataset.h"
+
+namespace vte {
+
+// The names recorded in manifests (ModelManifest.act_conditioning).
+inline constexpr char kEmbeddingConditioning[] = "embedding";
+inline constexpr char kOneHotLevelConditioning[] = "one_hot_level";
+
+struct ConditioningTable {
+  std::string kind;           // kEmbeddingConditioning or kOneHotLevel...
+  int dim = 0;                // width of one vector
+  std::vector<float> values;  // episodes x dim, row-major, dataset order
+
+  int rows() const {
+    return dim > 0 ? static_cast<int>(values.size()) / dim : 0;
+  }
+  absl::Span<const float> Row(int episode) const {
+    return absl::MakeConstSpan(values).subspan(
+        static_cast<size_t>(episode) * dim, dim);
+  }
+};
+
+// The one-hot true level of every episode (InvalidArgument if an episode
+// has no level).
+absl::StatusOr<ConditioningTable> OneHotLevelConditioning(
+    const TrajectoryDataset& ds);
+
+// Checks kind, dim, one row per dataset episode and finite values.
+absl::Status ValidateConditioning(const ConditioningTable& table,
+                                  const TrajectoryDataset& ds);
+
+// CSV with columns episode, level, split, return, c_0 .. c_{dim-1}
+// (numbers round-trip exactly); the kind is not stored.
+absl::Status WriteConditioningCsv(const std::string& path,
+                                  const TrajectoryDataset& ds,
+                                  const ConditioningTable& table);
+absl::StatusOr<ConditioningTable> ReadConditioningCsv(const std::string& path,
+                                                      const std::string& kind);
+
+// The held-out demonstrations (split 1), in dataset order.
+std::vector<int> DemonstrationEpisodes(const TrajectoryDataset& ds);
+
+}  // namespace vte
+
+#endif  // VTE_RL_CONDITIONING_TABLE_H_

@@ -1,0 +1,513 @@
+#include "vte/rl/iq_learn_training.h"
+
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/time/clock.h"
+#include "google/protobuf/util/message_differencer.h"
+#include "vte/env/tasks.h"
+#include "vte/rl/checkpoint_folder.h"
+#include "vte/rl/imitation_evaluation.h"
+#include "vte/rl/iq_learn.h"
+#include "vte/rl/sac.h"
+#include "vte/util/compute_threads.h"
+#include "vte/util/csv_writer.h"
+#include "vte/util/file_util.h"
+#include "vte/util/plot.h"
+#include "vte/util/progress.h"
+#include "vte/util/proto_text.h"
+#include "vte/util/status_macros.h"
+#include "vte/v1/checkpoint.pb.h"
+
+namespace vte {
+namespace {
+
+namespace fs = std::filesystem;
+using vte::v1::IqLearnConfig;
+using vte::v1::IqLearnRunInfo;
+using vte::v1::TrainingCheckpoint;
+
+constexpr uint64_t kEvalSeedBase = 2'000'000'000ULL;
+
+// Observation standardisation (identity when the inputs have none).
+class ObsStandardizer {
+ public:
+  ObsStandardizer(const IqLearnRunInfo& info, int obs_dim)
+      : mean_(obs_dim, 0.0f), inv_std_(obs_dim, 1.0f) {
+    if (!info.standardize_observations()) return;
+    for (int d = 0; d < obs_dim; ++d) {
+      mean_[d] = info.observation_stats().mean(d);
+      inv_std_[d] = 1.0f / info.observation_stats().std(d);
+    }
+  }
+  template <typename T>
+  void Apply(absl::Span<const T> x, float* out) const {
+    for (size_t d = 0; d < mean_.size(); ++d)
+      out[d] = (static_cast<float>(x[d]) - mean_[d]) * inv_std_[d];
+  }
+  torch::Tensor Apply(const torch::Tensor& x) const {
+    return (x - torch::tensor(mean_)) * torch::tensor(inv_std_);
+  }
+
+ private:
+  std::vector<float> mean_, inv_std_;
+};
+
+std::vector<std::string> EvalColumns(const std::vector<std::string>& levels) {
+  std::vector<std::string> c = {"step", "wall_seconds", "error_mean",
+                                "error_std", "return_mean"};
+  for (const auto& l : levels) c.push_back("return_" + l);
+  for (const auto& l : levels) c.push_back("error_" + l);
+  for (const char* n :
+       {"critic_loss", "expert_term", "value_term", "chi2_term", "actor_loss",
+        "entropy", "q_expert", "q_policy", "reward_expert", "reward_policy",
+        "train_return_last", "updates_per_second"})
+    c.push_back(n);
+  return c;
+}
+
+void WriteCurves(const std::string& out, const std::string& env_id,
+                 const std::vector<std::string>& levels,
+                 const std::vector<double>& demo_returns) {
+  auto table = CsvWriter::Read(out + "/eval.csv");
+  if (!table.ok() || table->rows.empty()) return;
+  const int s = table->Column("step");
+  std::vector<Series> returns;
+  ChartOptions opt;
+  for (size_t l = 0; l < levels.size(); ++l) {
+    Series series{levels[l], {}, {}, {}};
+    const int col = table->Column("return_" + levels[l]);
+    for (const auto& row : table->rows) {
+      series.x.push_back(row[s]);
+      series.y.push_back(row[col]);
+    }
+    returns.push_back(std::move(series));
+    opt.h_lines.push_back(
+        {demo_returns[l], absl::StrCat("demonstrations: ", levels[l])});
+  }
+  opt.title = absl::StrCat("Conditional IQ-Learn on ", env_id,
+                           ": return per demonstration level");
+  opt.x_label = "environment steps";
+  opt.y_label = "evaluation return";
+  WriteSvg(out + "/returns.svg", LinePlotSvg(returns, opt)).IgnoreError();
+
+  Series err{"relative error (%)", {}, {}, {}};
+  const int m = table->Column("error_mean"), sd = table->Column("error_std");
+  for (const auto& row : table->rows) {
+    err.x.push_back(row[s]);
+    err.y.push_back(100.0 * row[m]);
+    err.y_err.push_back(100.0 * row[sd]);
+  }
+  ChartOptions eopt;
+  eopt.title =
+      absl::StrCat("Conditional IQ-Learn on ", env_id, ": imitation error");
+  eopt.x_label = "environment steps";
+  eopt.y_label = "|R_demo - R| / R_demo (%)";
+  eopt.y_min = 0.0;
+  WriteSvg(out + "/imitation_error.svg", LinePlotSvg({err}, eopt))
+      .IgnoreError();
+}
+
+absl::Status CheckRunInfoMatches(const IqLearnRunInfo& stored,
+                                 const IqLearnRunInfo& now,
+                                 const std::string& out) {
+  if (stored.env_id() != now.env_id() || stored.obs_dim() != now.obs_dim() ||
+      stored.act_dim() != now.act_dim() ||
+      stored.conditioning() != now.conditioning() ||
+      stored.cond_dim() != now.cond_dim() ||
+      stored.hidden_width() != now.hidden_width() ||
+      stored.hidden_layers() != now.hidden_layers() ||
+      !google::protobuf::util::MessageDifferencer::Equals(
+          stored.observation_stats(), now.observation_stats())) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        out,
+        "/run.pbtxt describes another setting (env, dims, conditioning, "
+        "network or observation statistics) than this resume"));
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::Status ValidateIqLearnConfig(const IqLearnConfig& c) {
+  auto bad = [](const char* field, const std::string& why) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("IqLearnConfig.", field, " ", why));
+  };
+  if (auto id = CanonicalEnvId(c.env()); !id.ok())
+    return bad("env", std::string(id.status().message()));
+  if (c.total_steps() <= 0) return bad("total_steps", "must be positive");
+  if (c.learning_starts() < 0) return bad("learning_starts", "must be >= 0");
+  if (c.hidden_width() <= 0) return bad("hidden_width", "must be positive");
+  if (c.hidden_layers() <= 0) return bad("hidden_layers", "must be positive");
+  if (c.batch_size() <= 0) return bad("batch_size", "must be positive");
+  if (!(c.actor_lr() > 0)) return bad("actor_lr", "must be positive");
+  if (!(c.critic_lr() > 0)) return bad("critic_lr", "must be positive");
+  if (!(c.temperature() >= 0) || !std::isfinite(c.temperature()))
+    return bad("temperature", "must be finite and >= 0");
+  if (!(c.gamma() > 0 && c.gamma() < 1))
+    return bad("gamma", "must be in (0, 1)");
+  if (!(c.tau() > 0 && c.tau() <= 1)) return bad("tau", "must be in (0, 1]");
+  if (c.critic_loss() != IqLearnConfig::V0 &&
+      c.critic_loss() != IqLearnConfig::VALUE)
+    return bad("critic_loss", "must be V0 or VALUE");
+  if (!(c.regularizer_alpha() > 0))
+    return bad("regularizer_alpha", "must be positive");
+  if (c.buffer_capacity() <= 0)
+    return bad("buffer_capacity", "must be positive");
+  if (!(c.updates_per_step() > 0))
+    return bad("updates_per_step", "must be positive");
+  if (c.actor_update_frequency() <= 0)
+    return bad("actor_update_frequency", "must be positive");
+  if (c.expert_episodes() == IqLearnConfig::EXPERT_EPISODES_UNSPECIFIED)
+    return bad("expert_episodes",
+               "must be ALL_EPISODES, DEMONSTRATIONS or TRAINING_EPISODES");
+  if (c.eval_every() <= 0) return bad("eval_every", "must be positive");
+  if (c.eval_episodes_per_demo() <= 0)
+    return bad("eval_episodes_per_demo", "must be positive");
+  if (c.checkpoint_every() <= 0)
+    return bad("checkpoint_every", "must be positive");
+  if (c.keep_checkpoints() <= 0)
+    return bad("keep_checkpoints", "must be positive");
+  if (c.torch_threads() < 0) return bad("torch_threads", "must be >= 0");
+  return absl::OkStatus();
+}
+
+absl::StatusOr<IqLearnConfig> ReadIqLearnConfig(const std::string& path) {
+  VTE_ASSIGN_OR_RETURN(IqLearnConfig c, ReadTextProto<IqLearnConfig>(path));
+  if (auto s = ValidateIqLearnConfig(c); !s.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat(path, ": ", s.message()));
+  }
+  return c;
+}
+
+absl::StatusOr<IqLearnRunInfo> ReadIqLearnRunInfo(const std::string& run_dir) {
+  return ReadTextProto<IqLearnRunInfo>(run_dir + "/run.pbtxt");
+}
+
+absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
+                          const IqLearnRunOptions& options) {
+  VTE_RETURN_IF_ERROR(ValidateIqLearnConfig(config));
+  if (in.dataset == nullptr) return absl::InvalidArgumentError("no dataset");
+  const TrajectoryDataset& ds = *in.dataset;
+  SetComputeThreads(config.torch_threads() > 0 ? config.torch_threads() : 1);
+  const std::string& out = options.out_dir;
+  VTE_RETURN_IF_ERROR(MakeDirectories(out + "/actors"));
+  VTE_RETURN_IF_ERROR(MakeDirectories(out + "/checkpoints"));
+
+  VTE_ASSIGN_OR_RETURN(std::unique_ptr<LocomotionEnv> env,
+                       MakeEnv(config.env()));
+  const EnvSpec spec = env->spec();
+  const int obs_dim = spec.obs_dim, act_dim = spec.act_dim;
+  if (ds.attrs.env_id != spec.id || ds.attrs.obs_dim != obs_dim ||
+      ds.attrs.act_dim != act_dim) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "the dataset is for ", ds.attrs.env_id, " (", ds.attrs.obs_dim, "/",
+        ds.attrs.act_dim, "), the config for ", spec.id));
+  }
+  const std::vector<int> demo_episodes = DemonstrationEpisodes(ds);
+  if (demo_episodes.empty()) {
+    return absl::InvalidArgumentError(
+        "the dataset has no held-out demonstrations (split 1) to condition "
+        "online episodes on");
+  }
+  const auto& levels = ds.attrs.level_names;
+  const int num_levels = static_cast<int>(levels.size());
+  IqLearnRunInfo info = in.info;
+  if (info.standardize_observations() &&
+      (info.observation_stats().mean_size() != obs_dim ||
+       info.observation_stats().std_size() != obs_dim)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("observation_stats must have ", obs_dim, " entries"));
+  }
+  info.set_env_id(spec.id);
+  info.set_obs_dim(obs_dim);
+  info.set_act_dim(act_dim);
+  *info.mutable_level_names() = {levels.begin(), levels.end()};
+  info.set_hidden_width(config.hidden_width());
+  info.set_hidden_layers(config.hidden_layers());
+
+  // bookkeeping: resume or start; the conditioning always comes back from
+  // conditioning.csv so a fresh and a resumed run use identical vectors
+  TrainingCheckpoint ckpt;
+  auto latest = NewestValidCheckpoint(out, &ckpt);
+  if (latest.ok() && !options.resume) {
+    return absl::FailedPreconditionError(
+        absl::StrCat(out,
+                     " already holds checkpoints; pass --resume to continue, "
+                     "or use a new --out"));
+  }
+  const std::string cond_csv = out + "/conditioning.csv";
+  if (latest.ok()) {
+    VTE_ASSIGN_OR_RETURN(const IqLearnRunInfo stored, ReadIqLearnRunInfo(out));
+    info.set_conditioning(stored.conditioning());
+    info.set_cond_dim(stored.cond_dim());
+    VTE_RETURN_IF_ERROR(CheckRunInfoMatches(stored, info, out));
+  } else {
+    VTE_RETURN_IF_ERROR(ValidateConditioning(in.conditioning, ds));
+    info.set_conditioning(in.conditioning.kind);
+    info.set_cond_dim(in.conditioning.dim);
+    VTE_RETURN_IF_ERROR(WriteConditioningCsv(cond_csv, ds, in.conditioning));
+    VTE_RETURN_IF_ERROR(WriteTextProto(out + "/run.pbtxt", info));
+    std::string text;
+    google::protobuf::TextFormat::PrintToString(config, &text);
+    VTE_RETURN_IF_ERROR(WriteFileAtomically(out + "/config.pbtxt", text));
+  }
+  VTE_ASSIGN_OR_RETURN(const ConditioningTable cond,
+                       ReadConditioningCsv(cond_csv, info.conditioning()));
+  VTE_RETURN_IF_ERROR(ValidateConditioning(cond, ds));
+  if (latest.ok() && !in.conditioning.values.empty()) {
+    for (size_t i = 0; i < cond.values.size(); ++i) {
+      if (in.conditioning.values.size() != cond.values.size() ||
+          std::abs(in.conditioning.values[i] - cond.values[i]) > 1e-4f) {
+        return absl::FailedPreconditionError(
+            absl::StrCat(cond_csv,
+                         " differs from the conditioning given for this resume "
+                         "(another bundle?)"));
+      }
+    }
+  }
+  const int cond_dim = cond.dim;
+  const ObsStandardizer standardize(info, obs_dim);
+
+  // ALGO: the expert buffer: demonstrations with their own conditioning
+  std::vector<int> expert_eps;
+  int64_t expert_steps = 0;
+  for (int e = 0; e < ds.num_episodes(); ++e) {
+    const int split = ds.episodes[e].split;
+    if (config.expert_episodes() == IqLearnConfig::ALL_EPISODES ||
+        (config.expert_episodes() == IqLearnConfig::DEMONSTRATIONS &&
+         split == 1) ||
+        (config.expert_episodes() == IqLearnConfig::TRAINING_EPISODES &&
+         split == 0)) {
+      expert_eps.push_back(e);
+      expert_steps += ds.episodes[e].length;
+    }
+  }
+  if (expert_eps.empty())
+    return absl::InvalidArgumentError(
+        "no dataset episodes for expert_episodes");
+  ReplayBuffer expert(expert_steps, obs_dim, act_dim, cond_dim);
+  {
+    std::vector<float> o(obs_dim), n(obs_dim);
+    for (int e : expert_eps) {
+      const EpisodeInfo& ep = ds.episodes[e];
+      for (int64_t t = ep.start; t < ep.start + ep.length; ++t) {
+        standardize.Apply(
+            absl::MakeConstSpan(ds.observations).subspan(t * obs_dim, obs_dim),
+            o.data());
+        standardize.Apply(absl::MakeConstSpan(ds.next_observations)
+                              .subspan(t * obs_dim, obs_dim),
+                          n.data());
+        expert.Add(
+            o, absl::MakeConstSpan(ds.actions).subspan(t * act_dim, act_dim),
+            ds.rewards[t], n, ds.terminals[t] != 0, cond.Row(e));
+      }
+    }
+  }
+  std::vector<Demonstration> demos;
+  std::vector<double> demo_level_return(num_levels, 0.0);
+  std::vector<int> demo_level_count(num_levels, 0);
+  for (int e : demo_episodes) {
+    const EpisodeInfo& ep = ds.episodes[e];
+    const auto row = cond.Row(e);
+    demos.push_back({e, ep.level, ep.ret, {row.begin(), row.end()}});
+    if (ep.level >= 0 && ep.level < num_levels) {
+      demo_level_return[ep.level] += ep.ret;
+      ++demo_level_count[ep.level];
+    }
+  }
+  for (int l = 0; l < num_levels; ++l)
+    demo_level_return[l] /= std::max(demo_level_count[l], 1);
+
+  torch::manual_seed(config.seed());  // network initialisation
+  IqLearn iq(obs_dim, cond_dim, act_dim, IqLearnHyper::FromConfig(config));
+  ReplayBuffer buffer(config.buffer_capacity(), obs_dim, act_dim, cond_dim);
+  Rng rng(config.seed() ^ 0x1C0'1EA2'0000'0000ULL);
+  at::Generator gen =
+      at::make_generator<at::CPUGeneratorImpl>(config.seed() + 1);
+
+  int64_t step = 0, episodes = 0, episode_length = 0;
+  int demo = 0;
+  double episode_return = 0, last_error = std::nan(""),
+         last_train = std::nan(""), wall_before = 0;
+  if (latest.ok()) {
+    VTE_RETURN_IF_ERROR(iq.Load(*latest + "/agent.pt"));
+    VTE_RETURN_IF_ERROR(buffer.Load(*latest + "/replay.bin"));
+    VTE_RETURN_IF_ERROR(env->SetSimState(FromProto(ckpt.env())));
+    rng.set_state(FromProto(ckpt.rng()));
+    SetGeneratorState(gen, ckpt.torch_generator());
+    step = ckpt.step();
+    episodes = ckpt.episodes();
+    episode_return = ckpt.episode_return();
+    episode_length = ckpt.episode_length();
+    demo = ckpt.episode_demo();
+    last_error = ckpt.last_eval_return();
+    last_train = ckpt.last_train_return();
+    wall_before = ckpt.wall_seconds();
+    if (demo < 0 || demo >= static_cast<int>(demos.size())) {
+      return absl::DataLossError(
+          absl::StrCat(*latest, ": episode_demo ", demo, " out of range"));
+    }
+    VTE_RETURN_IF_ERROR(
+        CsvWriter::TruncateAfter(out + "/eval.csv", static_cast<double>(step)));
+    std::fprintf(stderr, "resuming IQ-Learn on %s from step %lld (%s)\n",
+                 spec.id.c_str(), static_cast<long long>(step),
+                 latest->c_str());
+  } else {
+    env->Reset(config.seed());
+    demo = static_cast<int>(rng.UniformInt(demos.size()));
+  }
+  VTE_ASSIGN_OR_RETURN(auto csv,
+                       CsvWriter::Open(out + "/eval.csv", EvalColumns(levels)));
+
+  const int64_t stop_at =
+      options.stop_after_steps >= 0
+          ? std::min<int64_t>(config.total_steps(),
+                              step + options.stop_after_steps)
+          : config.total_steps();
+  ProgressLine progress(absl::StrCat("iq-learn ", spec.id),
+                        config.total_steps(), step);
+  const absl::Time started = absl::Now();
+  const int64_t updates_at_start = iq.updates();
+  IqUpdateMetrics last_metrics;
+
+  std::vector<double> action(act_dim);
+  std::vector<float> obs_f(obs_dim), act_f(act_dim), next_f(obs_dim);
+  torch::Tensor obs_t = torch::empty({1, obs_dim});
+  torch::Tensor cond_t = torch::empty({1, cond_dim});
+  auto set_episode_cond = [&] {
+    const auto& c = demos[demo].cond;
+    std::copy(c.begin(), c.end(), cond_t.data_ptr<float>());
+  };
+  set_episode_cond();
+
+  while (step < stop_at) {
+    // ALGO: act (uniform random before learning starts, then sampled from
+    // pi(.|x, c) with c the episode's demonstration)
+    standardize.Apply(env->observation(), obs_f.data());
+    if (step < config.learning_starts()) {
+      for (double& a : action) a = rng.Uniform(-1.0, 1.0);
+    } else {
+      std::memcpy(obs_t.data_ptr<float>(), obs_f.data(),
+                  obs_dim * sizeof(float));
+      auto a = iq.Act(obs_t, cond_t, /*deterministic=*/false, gen);
+      const float* ap = a.data_ptr<float>();
+      for (int i = 0; i < act_dim; ++i) action[i] = ap[i];
+    }
+    VTE_ASSIGN_OR_RETURN(StepResult r, env->Step(action));
+    standardize.Apply(env->observation(), next_f.data());
+    for (int i = 0; i < act_dim; ++i) act_f[i] = static_cast<float>(action[i]);
+    // ALGO: stored with the episode's conditioning; truncation bootstraps
+    buffer.Add(obs_f, act_f, static_cast<float>(r.reward), next_f, r.terminated,
+               demos[demo].cond);
+    episode_return += r.reward;
+    ++episode_length;
+    ++step;
+    if (r.terminated || r.truncated) {
+      last_train = episode_return;
+      ++episodes;
+      episode_return = 0;
+      episode_length = 0;
+      env->Reset();
+      // ALGO: the next episode imitates a random held-out demonstration
+      demo = static_cast<int>(rng.UniformInt(demos.size()));
+      set_episode_cond();
+    }
+
+    // ALGO: updates_per_step updates per step, each on an online and an
+    // expert batch
+    if (step > config.learning_starts()) {
+      const auto due = static_cast<int64_t>(std::floor(
+          (step - config.learning_starts()) * config.updates_per_step()));
+      while (iq.updates() < due) {
+        const ReplayBatch& pb = buffer.Sample(config.batch_size(), rng);
+        const ReplayBatch& eb = expert.Sample(config.batch_size(), rng);
+        last_metrics = iq.Update(pb, eb, gen);
+      }
+    }
+
+    // bookkeeping: imitation evaluation, actor snapshot, log, curves
+    const double wall =
+        wall_before + absl::ToDoubleSeconds(absl::Now() - started);
+    if (step % config.eval_every() == 0) {
+      auto result = EvaluateImitation(
+          spec.id, demos, config.eval_episodes_per_demo(), kEvalSeedBase,
+          num_levels, [&](const torch::Tensor& o, const torch::Tensor& c) {
+            return iq.Act(standardize.Apply(o), c, /*deterministic=*/true, gen);
+          });
+      if (!result.ok()) return result.status();
+      last_error = result->overall.error_mean;
+      const double secs = absl::ToDoubleSeconds(absl::Now() - started);
+      std::vector<double> row = {
+          static_cast<double>(step), wall, result->overall.error_mean,
+          result->overall.error_std, result->overall.return_mean};
+      for (const auto& s : result->per_level) row.push_back(s.return_mean);
+      for (const auto& s : result->per_level) row.push_back(s.error_mean);
+      const IqUpdateMetrics& m = last_metrics;
+      for (double v :
+           {m.critic_loss, m.expert_term, m.value_term, m.chi2_term,
+            m.actor_loss, m.entropy, m.q_expert, m.q_policy, m.reward_expert,
+            m.reward_policy, last_train,
+            secs > 0 ? (iq.updates() - updates_at_start) / secs : 0.0})
+        row.push_back(v);
+      VTE_RETURN_IF_ERROR(csv->Append(row));
+      if (config.save_eval_actors()) {
+        VTE_RETURN_IF_ERROR(SaveActor(
+            iq.actor(), out + "/actors/" + StepName("actor", step, ".pt")));
+      }
+      WriteCurves(out, spec.id, levels, demo_level_return);
+    }
+
+    // bookkeeping: atomic checkpoint (a .tmp folder renamed when complete)
+    if (step % config.checkpoint_every() == 0 || step == config.total_steps()) {
+      VTE_ASSIGN_OR_RETURN(const std::string tmp_dir,
+                           BeginCheckpoint(out, step));
+      VTE_RETURN_IF_ERROR(iq.Save(tmp_dir + "/agent.pt"));
+      VTE_RETURN_IF_ERROR(buffer.Save(tmp_dir + "/replay.bin"));
+      TrainingCheckpoint c;
+      c.set_step(step);
+      c.set_episodes(episodes);
+      ToProto(rng.state(), c.mutable_rng());
+      c.set_torch_generator(GeneratorState(gen));
+      ToProto(env->GetSimState(), c.mutable_env());
+      c.set_episode_return(episode_return);
+      c.set_episode_length(episode_length);
+      c.set_episode_demo(demo);
+      c.set_last_eval_return(last_error);  // the mean relative error here
+      c.set_last_train_return(last_train);
+      c.set_wall_seconds(wall);
+      VTE_RETURN_IF_ERROR(
+          AddFileDigest(tmp_dir, "agent.pt", c.mutable_files()));
+      VTE_RETURN_IF_ERROR(
+          AddFileDigest(tmp_dir, "replay.bin", c.mutable_files()));
+      google::protobuf::TextFormat::PrintToString(config,
+                                                  c.mutable_config_text());
+      VTE_RETURN_IF_ERROR(
+          CommitCheckpoint(out, step, c, config.keep_checkpoints()).status());
+    }
+
+    if (options.progress) {
+      progress.Update(
+          step, absl::StrFormat("error %.1f%% | train ep %.1f | Q exp %.3g "
+                                "pol %.3g | %lld eps",
+                                100.0 * last_error, last_train,
+                                last_metrics.q_expert, last_metrics.q_policy,
+                                static_cast<long long>(episodes)));
+    }
+  }
+  if (step >= config.total_steps()) {
+    VTE_RETURN_IF_ERROR(SaveActor(iq.actor(), out + "/policy.pt"));
+  }
+  if (options.progress)
+    progress.Finish(absl::StrFormat("error %.1f%%", 100.0 * last_error));
+  return absl::OkStatus();
+}
+
+}  // namespace vte

@@ -1,0 +1,72 @@
+// The conditional IQ-Learn training loop (METHOD.md section 5): the expert
+// buffer holds the dataset's demonstrations, each transition with its own
+// episode's conditioning; every online episode is conditioned on a random
+// held-out demonstration (split 1) and its transitions are stored with that
+// conditioning. Periodic imitation evaluation, CSV log, curves, atomic
+// checkpoints; resumable after kill -9 from the newest complete checkpoint,
+// bit-exactly (single thread, same seed).
+//
+// Observations are standardised with the statistics in the inputs (the
+// bundle's, so that the exported policy sees what the bundle gives it).
+//
+// Output folder layout:
+//   config.pbtxt              the config of the run
+//   run.pbtxt                 an IqLearnRunInfo: dims, conditioning, sources
+//   conditioning.csv          the conditioning of every dataset episode
+//   eval.csv                  one row per evaluation (per-level returns and
+//                             errors, loss terms)
+//   returns.svg               per-level evaluation return versus steps, with
+//                             the demonstrations' returns as reference lines
+//   imitation_error.svg       mean relative error versus steps
+//   actors/actor-<step>.pt    the actor at every evaluation (optional)
+//   checkpoints/ckpt-<step>/  agent.pt, replay.bin, state.pbtxt
+//   policy.pt                 the final actor (LoadActor, input obs + cond)
+#ifndef VTE_RL_IQ_LEARN_TRAINING_H_
+#define VTE_RL_IQ_LEARN_TRAINING_H_
+
+#include <string>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "vte/data/trajectory_dataset.h"
+#include "vte/rl/conditioning_table.h"
+#include "vte/v1/iq_learn_config.pb.h"
+
+namespace vte {
+
+struct IqLearnInputs {
+  const TrajectoryDataset* dataset = nullptr;
+  // One vector per dataset episode. On resume the run's conditioning.csv is
+  // used instead (and this may be empty).
+  ConditioningTable conditioning;
+  // Provenance and observation standardisation (standardize_observations,
+  // observation_stats, bundle_*, embedding_stats, dataset_path,
+  // command_line); dims, conditioning and network shape are filled in.
+  vte::v1::IqLearnRunInfo info;
+};
+
+struct IqLearnRunOptions {
+  std::string out_dir;
+  bool resume = false;
+  // Stop (as if killed) after this many steps in this process; -1 = run to
+  // total_steps.
+  int64_t stop_after_steps = -1;
+  bool progress = true;
+};
+
+// Reads and validates a config file (every field checked, named on error).
+absl::StatusOr<vte::v1::IqLearnConfig> ReadIqLearnConfig(
+    const std::string& path);
+absl::Status ValidateIqLearnConfig(const vte::v1::IqLearnConfig& c);
+
+absl::Status TrainIqLearn(const vte::v1::IqLearnConfig& config,
+                          const IqLearnInputs& inputs,
+                          const IqLearnRunOptions& options);
+
+// A run folder's run.pbtxt.
+absl::StatusOr<vte::v1::IqLearnRunInfo> ReadIqLearnRunInfo(
+    const std::string& run_dir);
+
+}  // namespace vte
+
+#endif  // VTE_RL_IQ_LEARN_TRAINING_H_
