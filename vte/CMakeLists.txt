@@ -115,6 +115,8 @@ set(VTE_NN_SOURCES
   models/bundle.cc
   models/bundle_export.cc
   models/bundle_evaluation.cc
+  models/policy_conditioning.cc
+  models/iq_policy_export.cc
 )
 add_library(vte_nn STATIC ${VTE_NN_SOURCES})
 target_link_libraries(vte_nn PUBLIC vte_rl vte_env vte_data vte_util ${TORCH_LIBRARIES} ${CMAKE_DL_LIBS})

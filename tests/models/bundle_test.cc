@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "tests/models/bundle_fixture.h"
 #include "vte/models/bundle_export.h"
 #include "vte/models/heads.h"
 #include "vte/models/love.h"
@@ -43,162 +44,16 @@ std::string FreshDir(const std::string& name) {
   return d;
 }
 
-vte::v1::LoveConfig TinyLove() {
-  vte::v1::LoveConfig c;
-  c.set_hidden(16);
-  c.set_num_skills(kSkills);
-  c.set_state_size(4);
-  c.set_boundary_conv_layers(2);
-  c.set_boundary_kernel(3);
-  c.set_max_segments(0);
-  c.set_max_segment_length(8);
-  c.set_min_segment_length(3);
-  c.set_kl_z_weight(0.01);
-  c.set_kl_s_weight(0.01);
-  c.set_kl_m_weight(0.01);
-  c.set_vq_weight(1.0);
-  c.set_infocost_init(0.001);
-  c.set_infocost_lr(1e-4);
-  c.set_infocost_max(0.05);
-  c.set_elbo_budget(0.1);
-  c.set_temperature_start(1.0);
-  c.set_temperature_end(0.1);
-  c.set_temperature_anneal_steps(100);
-  c.set_skill_temperature(0.1);
-  c.set_lr(3e-3);
-  c.set_grad_clip(10);
-  c.set_batch_size(8);
-  c.set_epochs(4);
-  c.set_eval_every(4);
-  c.set_stop_clustering_error(0.0);
-  c.set_seed(5);
-  c.set_log_every(2);
-  c.set_checkpoint_every(3);
-  return c;
-}
-
-vte::v1::VteConfig TinyVte(vte::v1::VteConfig::Input input) {
-  vte::v1::VteConfig c;
-  c.set_input(input);
-  c.set_feature_width(8);
-  c.set_model_width(16);
-  c.set_layers(1);
-  c.set_heads(2);
-  c.set_ffn_width(32);
-  c.set_dropout(0.0);
-  c.set_embedding_dim(kEmb);
-  c.set_decoder_hidden(16);
-  c.set_decoder_layers(2);
-  c.set_bc_alpha(0.5);
-  c.set_kld_alpha(1.0);
-  c.set_lr(3e-3);
-  c.set_batch_trajectories(8);
-  c.set_transitions_per_trajectory(16);
-  c.set_epochs(4);
-  c.set_stop_mu_change(0.0);
-  c.set_patience(3);
-  c.set_seed(5);
-  return c;
-}
-
 // The modules behind one exported bundle, kept for direct comparisons.
-struct Modules {
-  Love love{nullptr};
-  Vte vte{nullptr};
-  Head classifier{nullptr};
-  Head regressor{nullptr};
-  SquashedGaussianActor policy{nullptr};
-  ModelManifest manifest;
-};
+using Modules = testing::BundleModules;
 
-// Builds freshly seeded modules for `encoder` (with a conditional policy if
-// `iq_policy`), saves them and exports them to root/name; returns the
-// modules and sets *version.
+const testing::TinyDims kDims{"Hopper-v4", kObs, kAct, kSkills, kEmb};
+
 Modules MakeAndExport(ModelManifest::Encoder encoder, bool iq_policy,
                       const std::string& root, const std::string& name,
                       int64_t* version) {
-  torch::manual_seed(11);
-  Modules mod;
-  ModelManifest& m = mod.manifest;
-  m.set_env_id("Hopper-v4");
-  m.set_obs_dim(kObs);
-  m.set_act_dim(kAct);
-  for (const char* n : {"low", "medium", "expert"}) m.add_level_names(n);
-  m.set_encoder(encoder);
-  const int64_t e_dim =
-      encoder == ModelManifest::SKILL_POOLING ? kSkills : kEmb;
-  m.set_embedding_dim(static_cast<int32_t>(e_dim));
-  m.mutable_preprocessing()->set_time_stride(2);
-  m.mutable_preprocessing()->set_max_steps(6);
-  m.mutable_preprocessing()->set_standardize_observations(true);
-  for (int d = 0; d < kObs; ++d) {
-    m.mutable_observation_stats()->add_mean(0.1f * d);
-    m.mutable_observation_stats()->add_std(0.5f + 0.25f * d);
-  }
-  for (int d = 0; d < e_dim; ++d) {
-    m.mutable_embedding_stats()->add_mean(-0.2f + 0.1f * d);
-    m.mutable_embedding_stats()->add_std(0.7f + 0.1f * d);
-  }
-  m.mutable_heads()->add_hidden(8);
-
-  const std::string staging = root + "/staging_" + name;
-  fs::create_directories(staging);
-  BundleParts parts;
-  if (encoder != ModelManifest::VTE_MLP) {
-    *m.mutable_love() = TinyLove();
-    auto love = MakeLove(kObs, kAct, TinyLove());
-    EXPECT_TRUE(love.ok()) << love.status();
-    mod.love = *love;
-    mod.love->eval();
-    EXPECT_TRUE(SaveLove(mod.love, staging + "/love.pt").ok());
-    parts.weight_files["love"] = staging + "/love.pt";
-  }
-  if (encoder != ModelManifest::SKILL_POOLING) {
-    const auto cfg = TinyVte(encoder == ModelManifest::VTE
-                                 ? vte::v1::VteConfig::SKILL_LOGITS
-                                 : vte::v1::VteConfig::OBS_ACTION_MLP);
-    *m.mutable_vte() = cfg;
-    mod.vte = Vte(cfg, VteDims{kObs, kAct, kSkills});
-    mod.vte->eval();
-    EXPECT_TRUE(SaveVte(mod.vte, staging + "/vte.pt").ok());
-    parts.weight_files["vte"] = staging + "/vte.pt";
-    m.set_act_policy(ModelManifest::VTE_DECODER);
-    m.set_act_conditioning("embedding");
-  }
-  mod.classifier = Head(e_dim, std::vector<int64_t>{8}, 3);
-  mod.classifier->SetInputStats(torch::rand({e_dim}) - 0.5,
-                                torch::rand({e_dim}) + 0.5);
-  mod.regressor = Head(e_dim, std::vector<int64_t>{8}, 1);
-  mod.regressor->SetInputStats(torch::rand({e_dim}), torch::rand({e_dim}) + 1);
-  mod.regressor->SetTargetStats(torch::full({1}, 500.0),
-                                torch::full({1}, 100.0));
-  mod.classifier->eval();
-  mod.regressor->eval();
-  EXPECT_TRUE(SaveHead(mod.classifier, staging + "/classifier.pt").ok());
-  EXPECT_TRUE(SaveHead(mod.regressor, staging + "/regressor.pt").ok());
-  parts.weight_files["classifier"] = staging + "/classifier.pt";
-  parts.weight_files["regressor"] = staging + "/regressor.pt";
-  if (iq_policy) {
-    m.set_act_policy(ModelManifest::CONDITIONAL_IQ);
-    m.set_act_conditioning("embedding");
-    m.set_act_hidden(16);
-    m.set_act_layers(2);
-    mod.policy =
-        SquashedGaussianActor(kObs + e_dim, kAct, std::vector<int64_t>{16, 16});
-    mod.policy->eval();
-    torch::serialize::OutputArchive archive;
-    mod.policy->save(archive);
-    archive.save_to(staging + "/policy.pt");
-    parts.weight_files["policy"] = staging + "/policy.pt";
-  }
-  parts.manifest = m;
-  parts.seeds["torch"] = 11;
-  parts.metrics["accuracy"] = 0.5;
-  parts.command_line = "bundle_test";
-  auto v = ExportBundle(parts, root, name, 0);
-  EXPECT_TRUE(v.ok()) << v.status();
-  *version = v.ok() ? *v : 0;
-  return mod;
+  return testing::MakeAndExportBundle(encoder, iq_policy, root, name, version,
+                                      kDims);
 }
 
 struct Traj {

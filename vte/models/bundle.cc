@@ -22,6 +22,7 @@
 #include "vte/models/love.h"
 #include "vte/models/trajectory_batch.h"
 #include "vte/models/vte.h"
+#include "vte/rl/conditioning_table.h"
 #include "vte/rl/squashed_gaussian_actor.h"
 #include "vte/util/file_util.h"
 #include "vte/util/proto_text.h"
@@ -180,16 +181,27 @@ absl::Status CheckManifest(const ModelManifest& m, const std::string& folder) {
         kManifest, ": act_policy VTE_DECODER needs a VTE encoder"));
   }
   if (m.act_policy() == ModelManifest::CONDITIONAL_IQ) {
-    if (m.act_conditioning() != "embedding" && !m.act_conditioning().empty()) {
+    if (m.act_conditioning() != kEmbeddingConditioning &&
+        m.act_conditioning() != kOneHotLevelConditioning &&
+        !m.act_conditioning().empty()) {
       return absl::UnimplementedError(
           absl::StrCat(kManifest, ": act_conditioning \"", m.act_conditioning(),
-                       "\" is not served"));
+                       "\" is not served (", kEmbeddingConditioning, " or ",
+                       kOneHotLevelConditioning, ")"));
     }
     if (m.act_hidden() <= 0 || m.act_layers() <= 0)
       return missing("act_hidden and act_layers");
-    if (!m.has_embedding_stats()) return missing("embedding_stats");
+    if (m.act_conditioning() != kOneHotLevelConditioning &&
+        !m.has_embedding_stats())
+      return missing("embedding_stats");
   }
   return absl::OkStatus();
+}
+
+// Width of the conditional policy's conditioning input.
+int64_t PolicyConditioningDim(const ModelManifest& m) {
+  return m.act_conditioning() == kOneHotLevelConditioning ? m.level_names_size()
+                                                          : m.embedding_dim();
 }
 
 // Checks size and digest of every weight file; returns the absolute paths by
@@ -344,10 +356,11 @@ absl::Status TorchBundle::LoadModules(const std::string& dir) {
   }
   if (m.act_policy() == ModelManifest::CONDITIONAL_IQ) {
     const std::string path = FilePath(dir, "policy");
-    VTE_RETURN_IF_ERROR(
-        CheckSavedDim(path, "net.0.weight", 1, m.obs_dim(), e_dim, "obs_dim"));
+    const int64_t cond_dim = PolicyConditioningDim(m);
+    VTE_RETURN_IF_ERROR(CheckSavedDim(path, "net.0.weight", 1, m.obs_dim(),
+                                      cond_dim, "obs_dim"));
     try {
-      SquashedGaussianActor policy(m.obs_dim() + e_dim, m.act_dim(),
+      SquashedGaussianActor policy(m.obs_dim() + cond_dim, m.act_dim(),
                                    Hidden(m.act_layers(), m.act_hidden()));
       std::vector<std::vector<int64_t>> expected;
       for (const auto& p : policy->named_parameters())
@@ -518,7 +531,14 @@ absl::Status TorchBundle::Act(absl::Span<const float> states,
     if (manifest_.act_policy() == ModelManifest::VTE_DECODER) {
       a = vte_->Act(x, e, deterministic, gen);
     } else {
-      const torch::Tensor cond = (e - emb_mean_) / emb_std_;
+      // the policy's conditioning: the z-scored embedding, or (Known-Abl)
+      // the one-hot level the classifier reads from it
+      const torch::Tensor cond =
+          manifest_.act_conditioning() == kOneHotLevelConditioning
+              ? torch::one_hot(classifier_->forward(e).argmax(-1),
+                               manifest_.level_names_size())
+                    .to(torch::kFloat32)
+              : (e - emb_mean_) / emb_std_;
       const torch::Tensor in = torch::cat({x, cond}, -1);
       a = deterministic ? policy_->Deterministic(in)
                         : policy_->forward(in, gen).action;

@@ -1,0 +1,92 @@
+#include "vte/models/policy_conditioning.h"
+
+#include <algorithm>
+
+#include "absl/strings/str_cat.h"
+#include "vte/util/status_macros.h"
+
+namespace vte {
+
+using vte::v1::ModelManifest;
+
+absl::StatusOr<std::vector<float>> EmbedEpisodes(const Bundle& bundle,
+                                                 const TrajectoryDataset& ds,
+                                                 absl::Span<const int> episodes,
+                                                 int batch) {
+  std::vector<float> all, mu, logvar;
+  for (size_t begin = 0; begin < episodes.size(); begin += batch) {
+    const size_t end = std::min(episodes.size(), begin + batch);
+    std::vector<TrajectoryInput> trajs;
+    for (size_t i = begin; i < end; ++i) {
+      const int e = episodes[i];
+      trajs.push_back({ds.EpisodeObservations(e), ds.EpisodeActions(e),
+                       ds.episodes[e].length});
+    }
+    if (absl::Status s = bundle.Embed(trajs, &mu, &logvar); !s.ok()) {
+      return absl::Status(
+          s.code(), absl::StrCat("embedding episodes ", begin, "..", end - 1,
+                                 ": ", s.message()));
+    }
+    all.insert(all.end(), mu.begin(), mu.end());
+  }
+  return all;
+}
+
+std::vector<float> ZScoreEmbeddings(const ModelManifest& m,
+                                    absl::Span<const float> raw) {
+  const int dim = m.embedding_dim();
+  std::vector<float> out(raw.begin(), raw.end());
+  for (size_t i = 0; i < out.size(); ++i) {
+    const int d = static_cast<int>(i % dim);
+    out[i] =
+        (out[i] - m.embedding_stats().mean(d)) / m.embedding_stats().std(d);
+  }
+  return out;
+}
+
+absl::StatusOr<ConditioningTable> EmbeddingConditioning(
+    const Bundle& bundle, const TrajectoryDataset& ds) {
+  const ModelManifest& m = bundle.manifest();
+  if (!m.has_embedding_stats()) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "bundle ", m.name(), " version ", m.version(),
+        " has no embedding_stats to z-score the conditioning with"));
+  }
+  if (ds.attrs.env_id != m.env_id() || ds.attrs.obs_dim != m.obs_dim() ||
+      ds.attrs.act_dim != m.act_dim()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "the dataset (", ds.attrs.env_id, ", ", ds.attrs.obs_dim, "/",
+        ds.attrs.act_dim, ") does not fit bundle ", m.name(), " (", m.env_id(),
+        ", ", m.obs_dim(), "/", m.act_dim(), ")"));
+  }
+  std::vector<int> all(ds.num_episodes());
+  for (int e = 0; e < ds.num_episodes(); ++e) all[e] = e;
+  VTE_ASSIGN_OR_RETURN(std::vector<float> raw, EmbedEpisodes(bundle, ds, all));
+  ConditioningTable t;
+  t.kind = kEmbeddingConditioning;
+  t.dim = m.embedding_dim();
+  t.values = ZScoreEmbeddings(m, raw);
+  return t;
+}
+
+vte::v1::IqLearnRunInfo RunInfoFromBundle(const Bundle& bundle,
+                                          const std::string& bundle_dir) {
+  const ModelManifest& m = bundle.manifest();
+  vte::v1::IqLearnRunInfo info;
+  info.set_bundle_dir(bundle_dir);
+  info.set_bundle_name(m.name());
+  info.set_bundle_version(m.version());
+  const char* encoder_role =
+      m.encoder() == ModelManifest::SKILL_POOLING ? "love" : "vte";
+  if (auto it = m.files().find(encoder_role); it != m.files().end())
+    info.set_encoder_fnv1a64(it->second.fnv1a64());
+  if (m.has_embedding_stats())
+    *info.mutable_embedding_stats() = m.embedding_stats();
+  if (m.preprocessing().standardize_observations()) {
+    info.set_standardize_observations(true);
+    *info.mutable_observation_stats() = m.observation_stats();
+  }
+  return info;
+}
+
+}  // namespace vte

@@ -1,0 +1,43 @@
+// The embedding conditioning of a conditional policy, from a bundle: every
+// dataset episode's posterior mean (Bundle::Embed, the frozen encoder),
+// z-scored with the manifest's embedding_stats, as Bundle::Act does before
+// the policy sees it. Works for VTE and VTE-MLP bundles alike.
+#ifndef VTE_MODELS_POLICY_CONDITIONING_H_
+#define VTE_MODELS_POLICY_CONDITIONING_H_
+
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "absl/types/span.h"
+#include "vte/data/trajectory_dataset.h"
+#include "vte/models/bundle.h"
+#include "vte/rl/conditioning_table.h"
+#include "vte/v1/iq_learn_config.pb.h"
+
+namespace vte {
+
+// Raw posterior means of episodes `episodes` (N x embedding_dim), embedded
+// `batch` trajectories at a time.
+absl::StatusOr<std::vector<float>> EmbedEpisodes(const Bundle& bundle,
+                                                 const TrajectoryDataset& ds,
+                                                 absl::Span<const int> episodes,
+                                                 int batch = 16);
+
+// (raw - mean) / std per dimension with the manifest's embedding_stats.
+std::vector<float> ZScoreEmbeddings(const vte::v1::ModelManifest& manifest,
+                                    absl::Span<const float> raw);
+
+// The conditioning table of every dataset episode. FailedPrecondition if the
+// bundle has no embedding_stats; InvalidArgument if the dataset does not
+// fit it (env, dims).
+absl::StatusOr<ConditioningTable> EmbeddingConditioning(
+    const Bundle& bundle, const TrajectoryDataset& ds);
+
+// What an IQ-Learn run records about a bundle (IqLearnRunInfo): name,
+// version, folder, encoder digest, embedding and observation statistics.
+vte::v1::IqLearnRunInfo RunInfoFromBundle(const Bundle& bundle,
+                                          const std::string& bundle_dir);
+
+}  // namespace vte
+
+#endif  // VTE_MODELS_POLICY_CONDITIONING_H_
