@@ -32,3 +32,10 @@ add_executable(math_bench math_bench.cc)
 target_include_directories(math_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(math_bench PRIVATE vte_math)
 target_compile_options(math_bench PRIVATE ${VTE_WARNINGS})
+
+# iq_learn_bench: ms per conditional IQ-Learn update at the configs' sizes.
+add_executable(iq_learn_bench iq_learn_bench.cc)
+target_include_directories(iq_learn_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(iq_learn_bench PRIVATE vte_rl)
+target_compile_options(iq_learn_bench PRIVATE ${VTE_WARNINGS})
+target_precompile_headers(iq_learn_bench REUSE_FROM vte_torch_pch)

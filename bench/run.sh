@@ -82,6 +82,7 @@ main() {
   run_bench env_bench --steps=20000 --reps=5 --seed=1
   run_bench sac_bench
   run_bench math_bench --n=930 --dim=10 --reps=3 --seed=1
+  run_bench iq_learn_bench
   # ---------------------------------------------------------------------------
 
   if ((!LIST)) && [[ -n "${ONLY}" && ${MATCHED} -eq 0 ]]; then

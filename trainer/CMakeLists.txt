@@ -8,6 +8,7 @@ add_executable(vte-trainer
   vte_commands.cc
   pipeline_commands.cc
   eval_commands.cc
+  iq_learn_commands.cc
 
 )
 target_include_directories(vte-trainer PRIVATE ${PROJECT_SOURCE_DIR})

@@ -20,6 +20,9 @@ int Vte(const Args& args);
 int Heads(const Args& args);
 int Pipeline(const Args& args);
 int Eval(const Args& args);
+int IqLearn(const Args& args);
+int IqLearnExport(const Args& args);
+int ImitationEval(const Args& args);
 
 }  // namespace vte::trainer
 

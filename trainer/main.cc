@@ -32,5 +32,15 @@ int main(int argc, char** argv) {
   app.AddCommand("eval",
                  "evaluate an env's bundles and write its results section",
                  vte::trainer::Eval);
+  app.AddCommand("iq-learn",
+                 "train the conditional IQ-Learn policy (resumable)",
+                 vte::trainer::IqLearn);
+  app.AddCommand("iq-learn-export",
+                 "write a bundle version with an iq-learn run's policy",
+                 vte::trainer::IqLearnExport);
+  app.AddCommand("imitation-eval",
+                 "imitation error of a bundle's or a run's policy on the "
+                 "held-out demonstrations",
+                 vte::trainer::ImitationEval);
   return app.Run(argc, argv);
 }

@@ -19,6 +19,7 @@ add_library(vte_util STATIC
   util/progress.cc
   util/csv_writer.cc
   util/plot.cc
+  util/malloc_tuning.cc
 )
 target_include_directories(vte_util PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vte_util PUBLIC absl::status absl::statusor absl::strings

@@ -1,5 +1,6 @@
 #include "vte/rl/iq_learn_training.h"
 
+#include <time.h>
 #include <torch/torch.h>
 
 #include <algorithm>
@@ -19,6 +20,7 @@
 #include "vte/util/compute_threads.h"
 #include "vte/util/csv_writer.h"
 #include "vte/util/file_util.h"
+#include "vte/util/malloc_tuning.h"
 #include "vte/util/plot.h"
 #include "vte/util/progress.h"
 #include "vte/util/proto_text.h"
@@ -34,6 +36,12 @@ using vte::v1::IqLearnRunInfo;
 using vte::v1::TrainingCheckpoint;
 
 constexpr uint64_t kEvalSeedBase = 2'000'000'000ULL;
+
+double ThreadCpuSeconds() {
+  timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
+}
 
 // Observation standardisation (identity when the inputs have none).
 class ObsStandardizer {
@@ -67,7 +75,7 @@ std::vector<std::string> EvalColumns(const std::vector<std::string>& levels) {
   for (const char* n :
        {"critic_loss", "expert_term", "value_term", "chi2_term", "actor_loss",
         "entropy", "q_expert", "q_policy", "reward_expert", "reward_policy",
-        "train_return_last", "updates_per_second"})
+        "train_return_last", "updates_per_second", "update_cpu_ms"})
     c.push_back(n);
   return c;
 }
@@ -197,6 +205,7 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
   if (in.dataset == nullptr) return absl::InvalidArgumentError("no dataset");
   const TrajectoryDataset& ds = *in.dataset;
   SetComputeThreads(config.torch_threads() > 0 ? config.torch_threads() : 1);
+  KeepFreedMemoryForReuse();
   const std::string& out = options.out_dir;
   VTE_RETURN_IF_ERROR(MakeDirectories(out + "/actors"));
   VTE_RETURN_IF_ERROR(MakeDirectories(out + "/checkpoints"));
@@ -377,6 +386,10 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
   const absl::Time started = absl::Now();
   const int64_t updates_at_start = iq.updates();
   IqUpdateMetrics last_metrics;
+  // CPU time of the updates since the last evaluation (this thread does
+  // all the tensor work with one compute thread)
+  double update_cpu = 0;
+  int64_t updates_timed = 0;
 
   std::vector<double> action(act_dim);
   std::vector<float> obs_f(obs_dim), act_f(act_dim), next_f(obs_dim);
@@ -429,14 +442,17 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
       while (iq.updates() < due) {
         const ReplayBatch& pb = buffer.Sample(config.batch_size(), rng);
         const ReplayBatch& eb = expert.Sample(config.batch_size(), rng);
+        const double c0 = ThreadCpuSeconds();
         last_metrics = iq.Update(pb, eb, gen);
+        update_cpu += ThreadCpuSeconds() - c0;
+        ++updates_timed;
       }
     }
 
     // bookkeeping: imitation evaluation, actor snapshot, log, curves
     const double wall =
         wall_before + absl::ToDoubleSeconds(absl::Now() - started);
-    if (step % config.eval_every() == 0) {
+    if (step % config.eval_every() == 0 || step == config.total_steps()) {
       auto result = EvaluateImitation(
           spec.id, demos, config.eval_episodes_per_demo(), kEvalSeedBase,
           num_levels, [&](const torch::Tensor& o, const torch::Tensor& c) {
@@ -455,8 +471,11 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
            {m.critic_loss, m.expert_term, m.value_term, m.chi2_term,
             m.actor_loss, m.entropy, m.q_expert, m.q_policy, m.reward_expert,
             m.reward_policy, last_train,
-            secs > 0 ? (iq.updates() - updates_at_start) / secs : 0.0})
+            secs > 0 ? (iq.updates() - updates_at_start) / secs : 0.0,
+            updates_timed > 0 ? 1000.0 * update_cpu / updates_timed : 0.0})
         row.push_back(v);
+      update_cpu = 0;
+      updates_timed = 0;
       VTE_RETURN_IF_ERROR(csv->Append(row));
       if (config.save_eval_actors()) {
         VTE_RETURN_IF_ERROR(SaveActor(

@@ -1,0 +1,339 @@
+// vte-trainer iq-learn: train the conditional IQ-Learn policy on a dataset's
+// demonstrations, conditioned on a bundle's embeddings (VTE, VTE-MLP) or on
+// the one-hot true level (Known-Abl).
+// vte-trainer iq-learn-export: a new bundle version = bundle + that policy.
+// vte-trainer imitation-eval: the imitation error of a bundle's policy (or of
+// a run's) on the held-out demonstrations.
+#include <torch/torch.h>
+
+#include <iostream>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "trainer/commands.h"
+#include "vte/data/trajectory_dataset.h"
+#include "vte/env/tasks.h"
+#include "vte/models/bundle.h"
+#include "vte/models/iq_policy_export.h"
+#include "vte/models/policy_conditioning.h"
+#include "vte/rl/conditioning_table.h"
+#include "vte/rl/imitation_evaluation.h"
+#include "vte/rl/iq_learn_training.h"
+#include "vte/rl/sac.h"
+#include "vte/util/cli.h"
+#include "vte/util/compute_threads.h"
+#include "vte/util/file_util.h"
+#include "vte/util/proto_text.h"
+
+namespace vte::trainer {
+namespace {
+
+constexpr uint64_t kImitationSeedBase = 3'000'000'000ULL;
+
+// Error lines: "vte-trainer <command>: <message>".
+int Fail(const std::string& command, const absl::Status& s, int code) {
+  std::cerr << "vte-trainer " << command << ": " << s.message() << "\n";
+  return code;
+}
+
+}  // namespace
+
+int IqLearn(const Args& args) {
+  std::string config_path, bundle_dir, dataset_path, out_dir,
+      conditioning = kEmbeddingConditioning;
+  bool resume = false, quiet = false;
+  int64_t stop_after = -1, total_steps = 0;
+  FlagSet flags;
+  flags.String("config", &config_path,
+               "IqLearnConfig text proto (configs/iq_learn_<env>.pbtxt)");
+  flags.String("bundle", &bundle_dir,
+               "the model bundle (models/<env>/<version>): its encoder gives "
+               "the embeddings, its statistics standardise observations");
+  flags.String("dataset", &dataset_path,
+               "trajectory dataset with held-out demonstrations (split 1)");
+  flags.String("out", &out_dir,
+               "output folder (checkpoints, eval.csv, curves, policy.pt)");
+  flags.String("conditioning", &conditioning,
+               "\"embedding\" (the bundle's z-scored posterior means) or "
+               "\"one_hot_level\" (Known-Abl)");
+  flags.Bool("resume", &resume,
+             "continue from the newest complete checkpoint in --out");
+  flags.Int("stop_after", &stop_after,
+            "stop after this many steps in this process (-1: run to the end)");
+  flags.Int("total_steps", &total_steps,
+            "override the config's total_steps (0: keep)");
+  flags.Bool("quiet", &quiet, "no progress line");
+  const std::string cmd = "iq-learn";
+  if (int rc = ParseCommandFlags(
+          "vte-trainer iq-learn",
+          "--config FILE --bundle DIR --dataset FILE --out DIR [--resume] "
+          "[--conditioning embedding|one_hot_level]",
+          args, flags);
+      rc >= 0) {
+    return rc;
+  }
+  if (config_path.empty() || bundle_dir.empty() || dataset_path.empty() ||
+      out_dir.empty()) {
+    std::cerr << "vte-trainer iq-learn: --config, --bundle, --dataset and "
+                 "--out are required\n";
+    return 2;
+  }
+  if (conditioning != kEmbeddingConditioning &&
+      conditioning != kOneHotLevelConditioning) {
+    std::cerr << "vte-trainer iq-learn: --conditioning must be embedding or "
+                 "one_hot_level, got "
+              << conditioning << "\n";
+    return 2;
+  }
+  auto config = ReadIqLearnConfig(config_path);
+  if (!config.ok()) return Fail(cmd, config.status(), 2);
+  if (total_steps > 0) config->set_total_steps(total_steps);
+  SetComputeThreads(config->torch_threads() > 0 ? config->torch_threads() : 1);
+  auto data = ReadDataset(dataset_path);
+  if (!data.ok()) return Fail(cmd, data.status(), 2);
+  auto env_id = CanonicalEnvId(config->env());
+  if (!env_id.ok()) return Fail(cmd, env_id.status(), 2);
+  if (data->attrs.env_id != *env_id) {
+    return Fail(cmd,
+                absl::InvalidArgumentError(
+                    absl::StrCat(dataset_path, " is for ", data->attrs.env_id,
+                                 ", ", config_path, " for ", *env_id)),
+                2);
+  }
+  auto bundle = Bundle::Load(bundle_dir);
+  if (!bundle.ok()) return Fail(cmd, bundle.status(), 2);
+  if ((*bundle)->manifest().env_id() != *env_id) {
+    return Fail(cmd,
+                absl::InvalidArgumentError(absl::StrCat(
+                    bundle_dir, " is a model of ",
+                    (*bundle)->manifest().env_id(), ", not ", *env_id)),
+                2);
+  }
+
+  IqLearnInputs in;
+  in.dataset = &*data;
+  in.info = RunInfoFromBundle(**bundle, bundle_dir);
+  in.info.set_dataset_path(dataset_path);
+  in.info.set_command_line(
+      absl::StrCat("vte-trainer iq-learn ", absl::StrJoin(args, " ")));
+  // on resume the run's own conditioning.csv is used
+  if (!(resume && FileExists(out_dir + "/conditioning.csv"))) {
+    absl::StatusOr<ConditioningTable> table;
+    if (conditioning == kEmbeddingConditioning) {
+      if (!quiet) {
+        std::fprintf(stderr, "embedding %d episodes with %s...\n",
+                     data->num_episodes(), bundle_dir.c_str());
+      }
+      table = EmbeddingConditioning(**bundle, *data);
+    } else {
+      table = OneHotLevelConditioning(*data);
+    }
+    if (!table.ok()) return Fail(cmd, table.status(), 2);
+    in.conditioning = std::move(*table);
+  }
+  IqLearnRunOptions options;
+  options.out_dir = out_dir;
+  options.resume = resume;
+  options.stop_after_steps = stop_after;
+  options.progress = !quiet;
+  if (auto s = TrainIqLearn(*config, in, options); !s.ok())
+    return Fail(cmd, s, 1);
+  return 0;
+}
+
+int IqLearnExport(const Args& args) {
+  IqPolicyExportOptions o;
+  o.models_root = "models";
+  FlagSet flags;
+  flags.String("bundle", &o.bundle_dir,
+               "the bundle version the run was trained with");
+  flags.String("run", &o.run_dir, "the finished iq-learn output folder");
+  flags.String("actor", &o.actor_path,
+               "another actor of the run (actors/actor-<step>.pt) instead of "
+               "policy.pt");
+  flags.String("out_root", &o.models_root,
+               "models folder; the new version goes to <out_root>/<name>/");
+  flags.String("name", &o.name, "model name (default: the bundle's)");
+  if (int rc = ParseCommandFlags("vte-trainer iq-learn-export",
+                                 "--bundle DIR --run DIR [--out_root models]",
+                                 args, flags);
+      rc >= 0) {
+    return rc;
+  }
+  if (o.bundle_dir.empty() || o.run_dir.empty()) {
+    std::cerr << "vte-trainer iq-learn-export: --bundle and --run are "
+                 "required\n";
+    return 2;
+  }
+  o.command_line =
+      absl::StrCat("vte-trainer iq-learn-export ", absl::StrJoin(args, " "));
+  SetComputeThreads(1);
+  if (o.name.empty()) {
+    auto m =
+        ReadTextProto<vte::v1::ModelManifest>(o.bundle_dir + "/manifest.pbtxt");
+    if (!m.ok()) return Fail("iq-learn-export", m.status(), 2);
+    o.name = m->name();
+  }
+  auto version = ExportIqPolicy(o);
+  if (!version.ok()) return Fail("iq-learn-export", version.status(), 1);
+  std::cout << "wrote " << o.models_root << "/" << o.name << "/" << *version
+            << " (act_policy CONDITIONAL_IQ)\n";
+  return 0;
+}
+
+int ImitationEval(const Args& args) {
+  std::string bundle_dir, run_dir, actor_path, dataset_path, out_dir, title;
+  int episodes = 10;
+  int64_t seed = 0;
+  FlagSet flags;
+  flags.String("bundle", &bundle_dir,
+               "evaluate this bundle's Act (its policy, conditioned through "
+               "Embed of each demonstration)");
+  flags.String("run", &run_dir,
+               "or: evaluate an iq-learn run's actor on the conditioning it "
+               "was trained with (Known-Abl: the true level)");
+  flags.String("actor", &actor_path,
+               "with --run: another actor file than <run>/policy.pt");
+  flags.String("dataset", &dataset_path,
+               "the dataset with the held-out demonstrations (split 1)");
+  flags.Int("episodes", &episodes, "deterministic episodes per demonstration");
+  flags.Int("seed", &seed, "offset of the episodes' reset seeds");
+  flags.String("out", &out_dir,
+               "folder for imitation.csv (per episode) and imitation.md");
+  flags.String("title", &title, "title of the markdown table");
+  if (int rc = ParseCommandFlags(
+          "vte-trainer imitation-eval",
+          "(--bundle DIR | --run DIR) --dataset FILE --out DIR", args, flags);
+      rc >= 0) {
+    return rc;
+  }
+  const std::string cmd = "imitation-eval";
+  if (bundle_dir.empty() == run_dir.empty() || dataset_path.empty() ||
+      out_dir.empty()) {
+    std::cerr << "vte-trainer imitation-eval: one of --bundle or --run, and "
+                 "--dataset and --out are required\n";
+    return 2;
+  }
+  if (episodes <= 0) {
+    std::cerr << "vte-trainer imitation-eval: --episodes must be positive\n";
+    return 2;
+  }
+  SetComputeThreads(1);
+  auto data = ReadDataset(dataset_path);
+  if (!data.ok()) return Fail(cmd, data.status(), 2);
+  const std::vector<int> demo_eps = DemonstrationEpisodes(*data);
+  if (demo_eps.empty()) {
+    return Fail(cmd,
+                absl::InvalidArgumentError(absl::StrCat(
+                    dataset_path, " has no held-out demonstrations")),
+                2);
+  }
+  std::vector<Demonstration> demos;
+  for (int e : demo_eps)
+    demos.push_back({e, data->episodes[e].level, data->episodes[e].ret, {}});
+
+  ConditionalPolicy policy;
+  std::unique_ptr<Bundle> bundle;
+  SquashedGaussianActor actor{nullptr};
+  torch::Tensor obs_mean, obs_std;
+  std::string what;
+  absl::Status act_error;
+  if (!bundle_dir.empty()) {
+    auto loaded = Bundle::Load(bundle_dir);
+    if (!loaded.ok()) return Fail(cmd, loaded.status(), 2);
+    bundle = std::move(*loaded);
+    const auto& m = bundle->manifest();
+    if (m.env_id() != data->attrs.env_id) {
+      return Fail(cmd,
+                  absl::InvalidArgumentError(absl::StrCat(
+                      bundle_dir, " is a model of ", m.env_id(), ", ",
+                      dataset_path, " a dataset of ", data->attrs.env_id)),
+                  2);
+    }
+    // the served path: each demonstration's raw embedding into Act
+    auto raw = EmbedEpisodes(*bundle, *data, demo_eps);
+    if (!raw.ok()) return Fail(cmd, raw.status(), 1);
+    const int dim = m.embedding_dim();
+    for (size_t d = 0; d < demos.size(); ++d)
+      demos[d].cond.assign(raw->begin() + d * dim,
+                           raw->begin() + (d + 1) * dim);
+    const Bundle* b = bundle.get();
+    const int act_dim = m.act_dim();
+    // an Act error is kept and reported after the episodes (zero actions
+    // meanwhile)
+    policy = [b, act_dim, &act_error](const torch::Tensor& obs,
+                                      const torch::Tensor& cond) {
+      const torch::Tensor o = obs.contiguous(), c = cond.contiguous();
+      std::vector<float> actions;
+      const absl::Status s =
+          b->Act(absl::MakeConstSpan(o.data_ptr<float>(), o.numel()),
+                 absl::MakeConstSpan(c.data_ptr<float>(), c.numel()),
+                 /*deterministic=*/true, /*seed=*/0, &actions);
+      if (!s.ok()) {
+        if (act_error.ok()) act_error = s;
+        return torch::zeros({o.size(0), act_dim});
+      }
+      return torch::tensor(actions).reshape({o.size(0), act_dim});
+    };
+    what = absl::StrCat(m.name(), " version ", m.version(), ", ",
+                        vte::v1::ModelManifest::ActPolicy_Name(m.act_policy()),
+                        m.act_policy() == vte::v1::ModelManifest::CONDITIONAL_IQ
+                            ? absl::StrCat(" (", m.act_conditioning(), ")")
+                            : "");
+  } else {
+    auto info = ReadIqLearnRunInfo(run_dir);
+    if (!info.ok()) return Fail(cmd, info.status(), 2);
+    auto table = ReadConditioningCsv(run_dir + "/conditioning.csv",
+                                     info->conditioning());
+    if (!table.ok()) return Fail(cmd, table.status(), 2);
+    if (auto s = ValidateConditioning(*table, *data); !s.ok())
+      return Fail(cmd, s, 2);
+    for (auto& d : demos) {
+      const auto row = table->Row(d.episode);
+      d.cond.assign(row.begin(), row.end());
+    }
+    const std::string path =
+        actor_path.empty() ? run_dir + "/policy.pt" : actor_path;
+    auto loaded =
+        LoadActor(path, info->obs_dim() + info->cond_dim(), info->act_dim(),
+                  info->hidden_layers(), info->hidden_width());
+    if (!loaded.ok()) return Fail(cmd, loaded.status(), 2);
+    actor = *loaded;
+    if (info->standardize_observations()) {
+      const auto& st = info->observation_stats();
+      obs_mean =
+          torch::tensor(std::vector<float>(st.mean().begin(), st.mean().end()));
+      obs_std =
+          torch::tensor(std::vector<float>(st.std().begin(), st.std().end()));
+    }
+    policy = [&](const torch::Tensor& obs, const torch::Tensor& cond) {
+      torch::NoGradGuard no_grad;
+      const torch::Tensor x =
+          obs_mean.defined() ? (obs - obs_mean) / obs_std : obs;
+      return actor->Deterministic(torch::cat({x, cond}, -1));
+    };
+    what = absl::StrCat("run ", run_dir, " (", info->conditioning(), ")");
+  }
+
+  std::fprintf(stderr, "%zu demonstrations x %d episodes of %s...\n",
+               demos.size(), episodes, what.c_str());
+  auto result = EvaluateImitation(
+      data->attrs.env_id, demos, episodes,
+      kImitationSeedBase + static_cast<uint64_t>(seed),
+      static_cast<int>(data->attrs.level_names.size()), policy);
+  if (!result.ok()) return Fail(cmd, result.status(), 1);
+  if (!act_error.ok()) return Fail(cmd, act_error, 1);
+  if (auto s = MakeDirectories(out_dir); !s.ok()) return Fail(cmd, s, 1);
+  if (auto s = WriteImitationCsv(out_dir + "/imitation.csv", *result); !s.ok())
+    return Fail(cmd, s, 1);
+  const std::string md = ImitationMarkdown(
+      *result, data->attrs.level_names,
+      title.empty() ? absl::StrCat(data->attrs.env_id, ": ", what) : title);
+  if (auto s = WriteFileAtomically(out_dir + "/imitation.md", md); !s.ok())
+    return Fail(cmd, s, 1);
+  std::cout << md;
+  return 0;
+}
+
+}  // namespace vte::trainer
