@@ -387,5 +387,28 @@ TEST(IqLearnTest, ResumedRunEndsWithTheSameWeightsAsAnUninterruptedOne) {
   fs::remove_all(b);
 }
 
+TEST(IqLearnTest, RunStoppedBeforeItsFirstCheckpointRestartsWithItsTable) {
+  const TrajectoryDataset ds =
+      testing::ScriptedHopperDataset({0.5, -0.5}, {"plus", "minus"}, 3, 1, 30);
+  const auto config = SmallConfig(400);
+  IqLearnInputs in;
+  in.dataset = &ds;
+  auto table = OneHotLevelConditioning(ds);
+  ASSERT_TRUE(table.ok());
+  in.conditioning = *table;
+  const std::string dir = FreshDir("early_stop");
+  ASSERT_TRUE(TrainIqLearn(config, in, Options(dir, false, 100)).ok());
+  EXPECT_TRUE(CheckpointDirsNewestFirst(dir).empty());
+  // --resume without a checkpoint starts over, from the run's own table
+  IqLearnInputs again = in;
+  again.conditioning = {};
+  ASSERT_TRUE(TrainIqLearn(config, again, Options(dir, true, -1)).ok());
+  EXPECT_TRUE(FileExists(dir + "/policy.pt"));
+  auto info = ReadIqLearnRunInfo(dir);
+  ASSERT_TRUE(info.ok());
+  EXPECT_EQ(info->conditioning(), kOneHotLevelConditioning);
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace vte

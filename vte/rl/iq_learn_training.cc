@@ -259,10 +259,18 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
     info.set_cond_dim(stored.cond_dim());
     VTE_RETURN_IF_ERROR(CheckRunInfoMatches(stored, info, out));
   } else {
-    VTE_RETURN_IF_ERROR(ValidateConditioning(in.conditioning, ds));
-    info.set_conditioning(in.conditioning.kind);
-    info.set_cond_dim(in.conditioning.dim);
-    VTE_RETURN_IF_ERROR(WriteConditioningCsv(cond_csv, ds, in.conditioning));
+    ConditioningTable given = in.conditioning;
+    if (given.values.empty() && FileExists(cond_csv)) {
+      // a run killed before its first checkpoint: its own conditioning
+      VTE_ASSIGN_OR_RETURN(const IqLearnRunInfo stored,
+                           ReadIqLearnRunInfo(out));
+      VTE_ASSIGN_OR_RETURN(
+          given, ReadConditioningCsv(cond_csv, stored.conditioning()));
+    }
+    VTE_RETURN_IF_ERROR(ValidateConditioning(given, ds));
+    info.set_conditioning(given.kind);
+    info.set_cond_dim(given.dim);
+    VTE_RETURN_IF_ERROR(WriteConditioningCsv(cond_csv, ds, given));
     VTE_RETURN_IF_ERROR(WriteTextProto(out + "/run.pbtxt", info));
     std::string text;
     google::protobuf::TextFormat::PrintToString(config, &text);

@@ -13,8 +13,9 @@
 //   config.pbtxt              the config of the run
 //   run.pbtxt                 an IqLearnRunInfo: dims, conditioning, sources
 //   conditioning.csv          the conditioning of every dataset episode
-//   eval.csv                  one row per evaluation (per-level returns and
-//                             errors, loss terms)
+//   eval.csv                  one row per evaluation (every eval_every steps
+//                             and at total_steps): per-level returns and
+//                             errors, loss terms, update cost
 //   returns.svg               per-level evaluation return versus steps, with
 //                             the demonstrations' returns as reference lines
 //   imitation_error.svg       mean relative error versus steps
@@ -37,7 +38,8 @@ namespace vte {
 struct IqLearnInputs {
   const TrajectoryDataset* dataset = nullptr;
   // One vector per dataset episode. On resume the run's conditioning.csv is
-  // used instead (and this may be empty).
+  // used instead, and this may be empty (also for a run stopped before its
+  // first checkpoint).
   ConditioningTable conditioning;
   // Provenance and observation standardisation (standardize_observations,
   // observation_stats, bundle_*, embedding_stats, dataset_path,
