@@ -15,6 +15,7 @@
 #include "vte/data/trajectory_dataset.h"
 #include "vte/env/tasks.h"
 #include "vte/models/bundle.h"
+#include "vte/models/bundle_evaluation.h"
 #include "vte/models/iq_policy_export.h"
 #include "vte/models/policy_conditioning.h"
 #include "vte/rl/conditioning_table.h"
@@ -252,12 +253,13 @@ int ImitationEval(const Args& args) {
                   2);
     }
     // the served path: each demonstration's raw embedding into Act
-    auto raw = EmbedEpisodes(*bundle, *data, demo_eps);
+    auto raw = EmbedDataset(*bundle, *data, /*batch_size=*/16);
     if (!raw.ok()) return Fail(cmd, raw.status(), 1);
     const int dim = m.embedding_dim();
-    for (size_t d = 0; d < demos.size(); ++d)
-      demos[d].cond.assign(raw->begin() + d * dim,
-                           raw->begin() + (d + 1) * dim);
+    for (auto& d : demos) {
+      const auto row = raw->mu.begin() + static_cast<size_t>(d.episode) * dim;
+      d.cond.assign(row, row + dim);
+    }
     const Bundle* b = bundle.get();
     const int act_dim = m.act_dim();
     // an Act error is kept and reported after the episodes (zero actions

@@ -142,24 +142,24 @@ TEST_F(IqPolicyExportTest, NewVersionActsWithTheRunsPolicyOnTheEmbedding) {
   EXPECT_EQ(m.provenance().seeds().at("iq_learn"), 2u);
 
   // Act = the run's actor on (standardised state, z-scored embedding)
-  const std::vector<int> eps = {0, 1, 2, 4};
-  auto raw = EmbedEpisodes(**b, ds_, eps);
-  ASSERT_TRUE(raw.ok()) << raw.status();
+  auto all = EmbedDataset(**b, ds_, 16);
+  ASSERT_TRUE(all.ok()) << all.status();
+  const std::vector<float> raw_mu(all->mu.begin(), all->mu.begin() + 4 * 3);
   const auto x =
       torch::tensor(std::vector<float>(ds_.observations.begin(),
                                        ds_.observations.begin() + 4 * 11))
           .reshape({4, 11});
   std::vector<float> served, decoder;
-  ASSERT_TRUE((*b)->Act(absl::MakeConstSpan(x.data_ptr<float>(), 44), *raw,
+  ASSERT_TRUE((*b)->Act(absl::MakeConstSpan(x.data_ptr<float>(), 44), raw_mu,
                         true, 0, &served)
                   .ok());
-  const auto z = torch::tensor(ZScoreEmbeddings(m, *raw)).reshape({4, 3});
+  const auto z = torch::tensor(ZScoreEmbeddings(m, raw_mu)).reshape({4, 3});
   const auto direct = DirectActions(run, x, z);
   for (int i = 0; i < 12; ++i)
     EXPECT_NEAR(served[i], direct.reshape({-1})[i].item<float>(), 1e-5) << i;
   // ...which is not what version 1 (the VTE decoder) answers
   ASSERT_TRUE(bundle_
-                  ->Act(absl::MakeConstSpan(x.data_ptr<float>(), 44), *raw,
+                  ->Act(absl::MakeConstSpan(x.data_ptr<float>(), 44), raw_mu,
                         true, 0, &decoder)
                   .ok());
   EXPECT_NE(served, decoder);

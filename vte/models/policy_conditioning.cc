@@ -1,36 +1,11 @@
 #include "vte/models/policy_conditioning.h"
 
-#include <algorithm>
-
 #include "absl/strings/str_cat.h"
 #include "vte/util/status_macros.h"
 
 namespace vte {
 
 using vte::v1::ModelManifest;
-
-absl::StatusOr<std::vector<float>> EmbedEpisodes(const Bundle& bundle,
-                                                 const TrajectoryDataset& ds,
-                                                 absl::Span<const int> episodes,
-                                                 int batch) {
-  std::vector<float> all, mu, logvar;
-  for (size_t begin = 0; begin < episodes.size(); begin += batch) {
-    const size_t end = std::min(episodes.size(), begin + batch);
-    std::vector<TrajectoryInput> trajs;
-    for (size_t i = begin; i < end; ++i) {
-      const int e = episodes[i];
-      trajs.push_back({ds.EpisodeObservations(e), ds.EpisodeActions(e),
-                       ds.episodes[e].length});
-    }
-    if (absl::Status s = bundle.Embed(trajs, &mu, &logvar); !s.ok()) {
-      return absl::Status(
-          s.code(), absl::StrCat("embedding episodes ", begin, "..", end - 1,
-                                 ": ", s.message()));
-    }
-    all.insert(all.end(), mu.begin(), mu.end());
-  }
-  return all;
-}
 
 std::vector<float> ZScoreEmbeddings(const ModelManifest& m,
                                     absl::Span<const float> raw) {
@@ -59,13 +34,12 @@ absl::StatusOr<ConditioningTable> EmbeddingConditioning(
         ds.attrs.act_dim, ") does not fit bundle ", m.name(), " (", m.env_id(),
         ", ", m.obs_dim(), "/", m.act_dim(), ")"));
   }
-  std::vector<int> all(ds.num_episodes());
-  for (int e = 0; e < ds.num_episodes(); ++e) all[e] = e;
-  VTE_ASSIGN_OR_RETURN(std::vector<float> raw, EmbedEpisodes(bundle, ds, all));
+  VTE_ASSIGN_OR_RETURN(const DatasetEmbeddings raw,
+                       EmbedDataset(bundle, ds, /*batch_size=*/16));
   ConditioningTable t;
   t.kind = kEmbeddingConditioning;
   t.dim = m.embedding_dim();
-  t.values = ZScoreEmbeddings(m, raw);
+  t.values = ZScoreEmbeddings(m, raw.mu);
   return t;
 }
 

@@ -5,31 +5,27 @@
 #ifndef VTE_MODELS_POLICY_CONDITIONING_H_
 #define VTE_MODELS_POLICY_CONDITIONING_H_
 
+#include <string>
 #include <vector>
 
 #include "absl/status/statusor.h"
 #include "absl/types/span.h"
 #include "vte/data/trajectory_dataset.h"
 #include "vte/models/bundle.h"
+#include "vte/models/bundle_evaluation.h"
 #include "vte/rl/conditioning_table.h"
 #include "vte/v1/iq_learn_config.pb.h"
 
 namespace vte {
 
-// Raw posterior means of episodes `episodes` (N x embedding_dim), embedded
-// `batch` trajectories at a time.
-absl::StatusOr<std::vector<float>> EmbedEpisodes(const Bundle& bundle,
-                                                 const TrajectoryDataset& ds,
-                                                 absl::Span<const int> episodes,
-                                                 int batch = 16);
-
 // (raw - mean) / std per dimension with the manifest's embedding_stats.
 std::vector<float> ZScoreEmbeddings(const vte::v1::ModelManifest& manifest,
                                     absl::Span<const float> raw);
 
-// The conditioning table of every dataset episode. FailedPrecondition if the
-// bundle has no embedding_stats; InvalidArgument if the dataset does not
-// fit it (env, dims).
+// The conditioning table of every dataset episode (EmbedDataset, then
+// ZScoreEmbeddings). FailedPrecondition if the bundle has no
+// embedding_stats; InvalidArgument if the dataset does not fit it (env,
+// dims).
 absl::StatusOr<ConditioningTable> EmbeddingConditioning(
     const Bundle& bundle, const TrajectoryDataset& ds);
 
