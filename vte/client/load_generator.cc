@@ -41,7 +41,7 @@ struct Slot {
   std::unique_ptr<grpc::ClientContext> context;
   absl::Time started;
   std::vector<double> latencies_us;
-  int64_t calls = 0, errors = 0;
+  int64_t calls = 0, errors = 0, completions = 0;
   std::map<std::string, int64_t> errors_by_code;
   std::string first_error;
 };
@@ -74,6 +74,7 @@ LoadReport RunClosedLoop(const LoadOptions& options, const AsyncCall& call) {
     call(i, s.context.get(), [&, i](grpc::Status status) {
       Slot& slot = slots[i];
       const absl::Time now = absl::Now();
+      if (now >= measure_from && now <= end) ++slot.completions;
       if (slot.started >= measure_from && now <= end) {
         ++slot.calls;
         if (status.ok()) {
@@ -104,6 +105,7 @@ LoadReport RunClosedLoop(const LoadOptions& options, const AsyncCall& call) {
   report.seconds = absl::ToDoubleSeconds(options.duration);
   for (Slot& s : slots) {
     report.calls += s.calls;
+    report.completions += s.completions;
     report.errors += s.errors;
     for (const auto& [code, count] : s.errors_by_code)
       report.errors_by_code[code] += count;

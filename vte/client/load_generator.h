@@ -25,14 +25,19 @@ struct LoadOptions {
 };
 
 struct LoadReport {
-  int64_t calls = 0;   // completed after the warm-up
+  int64_t calls = 0;   // started after the warm-up, completed in the window
   int64_t errors = 0;  // of those, non-OK
+  // Every call that completed within the measured window, including those
+  // started during the warm-up: the throughput, unbiased even when calls
+  // take a good part of the window (`calls` misses the ones in flight at
+  // either end).
+  int64_t completions = 0;
   std::map<std::string, int64_t> errors_by_code;
   std::string first_error;
   double seconds = 0.0;              // measured window
   std::vector<double> latencies_us;  // of OK calls, sorted
   double calls_per_second() const {
-    return seconds > 0 ? calls / seconds : 0.0;
+    return seconds > 0 ? completions / seconds : 0.0;
   }
   // Nearest-rank percentile, q in [0, 100]; 0 without samples.
   double Percentile(double q) const;
