@@ -32,3 +32,26 @@ add_executable(math_bench math_bench.cc)
 target_include_directories(math_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(math_bench PRIVATE vte_math)
 target_compile_options(math_bench PRIVATE ${VTE_WARNINGS})
+
+# echo_server: a bare vte.v1 Act/Embed gRPC server answering zeros at once,
+# the floor serving_bench compares vte-server with.
+add_executable(echo_server echo_server.cc)
+target_include_directories(echo_server PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(echo_server PRIVATE vte_proto vte_util gRPC::grpc++)
+target_compile_options(echo_server PRIVATE ${VTE_WARNINGS})
+
+# serving_bench: Act / Embed latency and calls/s of vte-server (batching off
+# and on) beside echo_server, each its own process, plus the in-process
+# forward cost. Needs the real server and the untrained-bundle tool (tests).
+if(TARGET vte-server AND TARGET vte-untrained-bundle)
+  add_executable(serving_bench serving_bench.cc child_process.cc metrics_scrape.cc)
+  target_include_directories(serving_bench PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(serving_bench PRIVATE vte_client vte_nn vte_data vte_util)
+  target_compile_options(serving_bench PRIVATE ${VTE_WARNINGS})
+  target_compile_definitions(serving_bench PRIVATE
+    VTE_SOURCE_ROOT="${PROJECT_SOURCE_DIR}"
+    VTE_SERVER_BINARY="$<TARGET_FILE:vte-server>"
+    VTE_ECHO_SERVER_BINARY="$<TARGET_FILE:echo_server>"
+    VTE_UNTRAINED_BUNDLE_BINARY="$<TARGET_FILE:vte-untrained-bundle>")
+  add_dependencies(serving_bench echo_server vte-server vte-untrained-bundle)
+endif()

@@ -82,6 +82,11 @@ main() {
   run_bench env_bench --steps=20000 --reps=5 --seed=1
   run_bench sac_bench
   run_bench math_bench --n=930 --dim=10 --reps=3 --seed=1
+  # (the shipped bundle if models/ has one, else an untrained one of the
+  # HalfCheetah pipeline's real sizes; data/halfcheetah.h5 if present)
+  run_bench serving_bench --duration=5 --embed_duration=10 --rounds=2 \
+    --concurrency=1,8,64 --seed=1 \
+    --untrained_config=configs/pipeline_halfcheetah.pbtxt
   # ---------------------------------------------------------------------------
 
   if ((!LIST)) && [[ -n "${ONLY}" && ${MATCHED} -eq 0 ]]; then
