@@ -343,6 +343,18 @@ class ActTask final : public PoolTask {
   bool broadcast_ = false;
 };
 
+// Call::Adopt with the method's message types.
+template <typename Request, typename Response>
+bool Parse(VteServiceImpl::Call& call, const grpc::ByteBuffer* wire_request,
+           grpc::ByteBuffer* wire_response, const Request** request,
+           Response** response) {
+  auto q = std::make_unique<Request>();
+  auto r = std::make_unique<Response>();
+  *request = q.get();
+  *response = r.get();
+  return call.Adopt(*wire_request, wire_response, std::move(q), std::move(r));
+}
+
 v1::ReloadModelsResponse::Change::Kind ToProto(
     ModelRepository::Change::Kind kind) {
   switch (kind) {
@@ -369,7 +381,42 @@ VteServiceImpl::Call::Call(const VteServiceImpl* service, Rpc rpc,
   ++service_->in_flight_;
 }
 
-void VteServiceImpl::Call::Finish(const absl::Status& status) {
+bool VteServiceImpl::Call::Adopt(
+    const grpc::ByteBuffer& wire_request, grpc::ByteBuffer* wire_response,
+    std::unique_ptr<google::protobuf::Message> request,
+    std::unique_ptr<google::protobuf::Message> response) {
+  request_ = std::move(request);
+  response_ = std::move(response);
+  // (no buffer at all is an empty message)
+  if (wire_request.Valid()) {
+    grpc::ByteBuffer payload(wire_request);  // shares the slices
+    if (!grpc::SerializationTraits<google::protobuf::Message>::Deserialize(
+             &payload, request_.get())
+             .ok()) {
+      response_.reset();
+      Finish(absl::InvalidArgumentError(absl::StrCat(
+          "request: the payload is not a valid ",
+          request_->GetDescriptor()->full_name(),
+          " (malformed protobuf, or a string field that is not UTF-8)")));
+      return false;
+    }
+  }
+  wire_response_ = wire_response;
+  return true;
+}
+
+void VteServiceImpl::Call::Finish(const absl::Status& given) {
+  absl::Status status = given;
+  if (status.ok() && response_ != nullptr) {
+    bool own_buffer = false;
+    grpc::Status s =
+        grpc::SerializationTraits<google::protobuf::Message>::Serialize(
+            *response_, wire_response_, &own_buffer);
+    if (!s.ok()) {
+      status = absl::InternalError(
+          absl::StrCat("response: cannot serialise: ", s.error_message()));
+    }
+  }
   if (ServingMetrics* m = service_->metrics()) {
     m->RecordRequest(rpc_, model_, status.code(), absl::Now() - start_);
   }
@@ -436,10 +483,14 @@ bool VteServiceImpl::Resolve(Call& call, const v1::ModelSpec& spec,
 }
 
 grpc::ServerUnaryReactor* VteServiceImpl::Embed(
-    grpc::CallbackServerContext* context, const v1::EmbedRequest* request,
-    v1::EmbedResponse* response) {
+    grpc::CallbackServerContext* context, const grpc::ByteBuffer* wire_request,
+    grpc::ByteBuffer* wire_response) {
   auto call = std::make_unique<Call>(this, Rpc::kEmbed, context);
   grpc::ServerUnaryReactor* reactor = call->reactor();
+  const v1::EmbedRequest* request;
+  v1::EmbedResponse* response;
+  if (!Parse(*call, wire_request, wire_response, &request, &response))
+    return reactor;
   ServableRef servable;
   if (Resolve(*call, request->model_spec(), &servable)) {
     options_.pool
@@ -451,10 +502,14 @@ grpc::ServerUnaryReactor* VteServiceImpl::Embed(
 }
 
 grpc::ServerUnaryReactor* VteServiceImpl::Classify(
-    grpc::CallbackServerContext* context, const v1::ClassifyRequest* request,
-    v1::ClassifyResponse* response) {
+    grpc::CallbackServerContext* context, const grpc::ByteBuffer* wire_request,
+    grpc::ByteBuffer* wire_response) {
   auto call = std::make_unique<Call>(this, Rpc::kClassify, context);
   grpc::ServerUnaryReactor* reactor = call->reactor();
+  const v1::ClassifyRequest* request;
+  v1::ClassifyResponse* response;
+  if (!Parse(*call, wire_request, wire_response, &request, &response))
+    return reactor;
   ServableRef servable;
   if (Resolve(*call, request->model_spec(), &servable)) {
     options_.pool
@@ -467,11 +522,14 @@ grpc::ServerUnaryReactor* VteServiceImpl::Classify(
 }
 
 grpc::ServerUnaryReactor* VteServiceImpl::PredictReturn(
-    grpc::CallbackServerContext* context,
-    const v1::PredictReturnRequest* request,
-    v1::PredictReturnResponse* response) {
+    grpc::CallbackServerContext* context, const grpc::ByteBuffer* wire_request,
+    grpc::ByteBuffer* wire_response) {
   auto call = std::make_unique<Call>(this, Rpc::kPredictReturn, context);
   grpc::ServerUnaryReactor* reactor = call->reactor();
+  const v1::PredictReturnRequest* request;
+  v1::PredictReturnResponse* response;
+  if (!Parse(*call, wire_request, wire_response, &request, &response))
+    return reactor;
   ServableRef servable;
   if (Resolve(*call, request->model_spec(), &servable)) {
     options_.pool
@@ -484,10 +542,14 @@ grpc::ServerUnaryReactor* VteServiceImpl::PredictReturn(
 }
 
 grpc::ServerUnaryReactor* VteServiceImpl::Act(
-    grpc::CallbackServerContext* context, const v1::ActRequest* request,
-    v1::ActResponse* response) {
+    grpc::CallbackServerContext* context, const grpc::ByteBuffer* wire_request,
+    grpc::ByteBuffer* wire_response) {
   auto call = std::make_unique<Call>(this, Rpc::kAct, context);
   grpc::ServerUnaryReactor* reactor = call->reactor();
+  const v1::ActRequest* request;
+  v1::ActResponse* response;
+  if (!Parse(*call, wire_request, wire_response, &request, &response))
+    return reactor;
   ServableRef servable;
   if (Resolve(*call, request->model_spec(), &servable)) {
     options_.pool
@@ -499,10 +561,14 @@ grpc::ServerUnaryReactor* VteServiceImpl::Act(
 }
 
 grpc::ServerUnaryReactor* VteServiceImpl::ListModels(
-    grpc::CallbackServerContext* context, const v1::ListModelsRequest*,
-    v1::ListModelsResponse* response) {
+    grpc::CallbackServerContext* context, const grpc::ByteBuffer* wire_request,
+    grpc::ByteBuffer* wire_response) {
   Call call(this, Rpc::kListModels, context);
   grpc::ServerUnaryReactor* reactor = call.reactor();
+  const v1::ListModelsRequest* request;
+  v1::ListModelsResponse* response;
+  if (!Parse(call, wire_request, wire_response, &request, &response))
+    return reactor;
   if (!Admit(call)) return reactor;
   for (const ModelRepository::ModelState& m : options_.repository->List()) {
     v1::ModelSummary* s = response->add_models();
@@ -522,11 +588,14 @@ grpc::ServerUnaryReactor* VteServiceImpl::ListModels(
 }
 
 grpc::ServerUnaryReactor* VteServiceImpl::GetModelMetadata(
-    grpc::CallbackServerContext* context,
-    const v1::GetModelMetadataRequest* request,
-    v1::GetModelMetadataResponse* response) {
+    grpc::CallbackServerContext* context, const grpc::ByteBuffer* wire_request,
+    grpc::ByteBuffer* wire_response) {
   Call call(this, Rpc::kGetModelMetadata, context);
   grpc::ServerUnaryReactor* reactor = call.reactor();
+  const v1::GetModelMetadataRequest* request;
+  v1::GetModelMetadataResponse* response;
+  if (!Parse(call, wire_request, wire_response, &request, &response))
+    return reactor;
   ServableRef servable;
   if (!Resolve(call, request->model_spec(), &servable)) return reactor;
   const v1::ModelManifest& m = servable.bundle->manifest();
@@ -554,10 +623,14 @@ grpc::ServerUnaryReactor* VteServiceImpl::GetModelMetadata(
 }
 
 grpc::ServerUnaryReactor* VteServiceImpl::ReloadModels(
-    grpc::CallbackServerContext* context, const v1::ReloadModelsRequest*,
-    v1::ReloadModelsResponse* response) {
+    grpc::CallbackServerContext* context, const grpc::ByteBuffer* wire_request,
+    grpc::ByteBuffer* wire_response) {
   auto call = std::make_shared<Call>(this, Rpc::kReloadModels, context);
   grpc::ServerUnaryReactor* reactor = call->reactor();
+  const v1::ReloadModelsRequest* request;
+  v1::ReloadModelsResponse* response;
+  if (!Parse(*call, wire_request, wire_response, &request, &response))
+    return reactor;
   if (!Admit(*call)) return reactor;
   // loading takes seconds: answer from the repository thread
   options_.repository->ReloadAsync(

@@ -6,6 +6,12 @@
 // an in-memory snapshot, and ReloadModels finishes from the repository
 // thread.
 //
+// Every method is registered raw (payload bytes in and out) and parses its
+// own request: gRPC 1.51's callback API answers a payload that does not
+// parse (bad wire format, a string that is not UTF-8) with UNIMPLEMENTED
+// and no message, where the API promises INVALID_ARGUMENT. The response is
+// serialised when the call finishes OK.
+//
 // Every finished call is counted and timed (ServingMetrics) and every failed
 // one logged, rate-limited.
 #ifndef VTE_SERVING_VTE_SERVICE_IMPL_H_
@@ -20,6 +26,7 @@
 
 #include "absl/status/status.h"
 #include "absl/time/time.h"
+#include "google/protobuf/message.h"
 #include "vte/serving/inference_pool.h"
 #include "vte/serving/log.h"
 #include "vte/serving/metrics.h"
@@ -29,7 +36,17 @@
 
 namespace vte::serving {
 
-class VteServiceImpl final : public v1::VteService::CallbackService {
+// vte.v1.VteService with every method raw (see above).
+using RawVteService = v1::VteService::WithRawCallbackMethod_Embed<
+    v1::VteService::WithRawCallbackMethod_Classify<
+        v1::VteService::WithRawCallbackMethod_PredictReturn<
+            v1::VteService::WithRawCallbackMethod_Act<
+                v1::VteService::WithRawCallbackMethod_ListModels<
+                    v1::VteService::WithRawCallbackMethod_GetModelMetadata<
+                        v1::VteService::WithRawCallbackMethod_ReloadModels<
+                            v1::VteService::Service>>>>>>>;
+
+class VteServiceImpl final : public RawVteService {
  public:
   // Everything must outlive the service (and every call it started).
   struct Options {
@@ -41,38 +58,42 @@ class VteServiceImpl final : public v1::VteService::CallbackService {
   explicit VteServiceImpl(Options options);
 
   grpc::ServerUnaryReactor* Embed(grpc::CallbackServerContext* context,
-                                  const v1::EmbedRequest* request,
-                                  v1::EmbedResponse* response) override;
+                                  const grpc::ByteBuffer* request,
+                                  grpc::ByteBuffer* response) override;
   grpc::ServerUnaryReactor* Classify(grpc::CallbackServerContext* context,
-                                     const v1::ClassifyRequest* request,
-                                     v1::ClassifyResponse* response) override;
-  grpc::ServerUnaryReactor* PredictReturn(
-      grpc::CallbackServerContext* context,
-      const v1::PredictReturnRequest* request,
-      v1::PredictReturnResponse* response) override;
+                                     const grpc::ByteBuffer* request,
+                                     grpc::ByteBuffer* response) override;
+  grpc::ServerUnaryReactor* PredictReturn(grpc::CallbackServerContext* context,
+                                          const grpc::ByteBuffer* request,
+                                          grpc::ByteBuffer* response) override;
   grpc::ServerUnaryReactor* Act(grpc::CallbackServerContext* context,
-                                const v1::ActRequest* request,
-                                v1::ActResponse* response) override;
-  grpc::ServerUnaryReactor* ListModels(
-      grpc::CallbackServerContext* context,
-      const v1::ListModelsRequest* request,
-      v1::ListModelsResponse* response) override;
+                                const grpc::ByteBuffer* request,
+                                grpc::ByteBuffer* response) override;
+  grpc::ServerUnaryReactor* ListModels(grpc::CallbackServerContext* context,
+                                       const grpc::ByteBuffer* request,
+                                       grpc::ByteBuffer* response) override;
   grpc::ServerUnaryReactor* GetModelMetadata(
-      grpc::CallbackServerContext* context,
-      const v1::GetModelMetadataRequest* request,
-      v1::GetModelMetadataResponse* response) override;
-  grpc::ServerUnaryReactor* ReloadModels(
-      grpc::CallbackServerContext* context,
-      const v1::ReloadModelsRequest* request,
-      v1::ReloadModelsResponse* response) override;
+      grpc::CallbackServerContext* context, const grpc::ByteBuffer* request,
+      grpc::ByteBuffer* response) override;
+  grpc::ServerUnaryReactor* ReloadModels(grpc::CallbackServerContext* context,
+                                         const grpc::ByteBuffer* request,
+                                         grpc::ByteBuffer* response) override;
 
   // The state every call carries until it finishes.
   class Call {
    public:
     Call(const VteServiceImpl* service, Rpc rpc,
          grpc::CallbackServerContext* context);
+    // Parses the payload into `request` and keeps it and `response` (the
+    // call owns both from now on); on OK, Finish serialises `response` into
+    // `wire_response`. A payload that does not parse finishes the call with
+    // INVALID_ARGUMENT; returns whether to go on.
+    bool Adopt(const grpc::ByteBuffer& wire_request,
+               grpc::ByteBuffer* wire_response,
+               std::unique_ptr<google::protobuf::Message> request,
+               std::unique_ptr<google::protobuf::Message> response);
     // Counts, times and (if failed) logs the call, then finishes it. The
-    // context, request and response may be gone once this returns.
+    // context may be gone once this returns.
     void Finish(const absl::Status& status);
     grpc::CallbackServerContext* context() const { return context_; }
     grpc::ServerUnaryReactor* reactor() const { return reactor_; }
@@ -87,6 +108,8 @@ class VteServiceImpl final : public v1::VteService::CallbackService {
     grpc::ServerUnaryReactor* reactor_;
     absl::Time start_;
     std::string model_;
+    std::unique_ptr<google::protobuf::Message> request_, response_;
+    grpc::ByteBuffer* wire_response_ = nullptr;
   };
 
   const v1::ServerConfig& config() const { return options_.config; }
