@@ -35,3 +35,18 @@ target_compile_definitions(serving_integration_test PRIVATE
   VTE_CLIENT_BINARY="$<TARGET_FILE:vte-client>"
   VTE_SOURCE_ROOT="${PROJECT_SOURCE_DIR}")
 add_dependencies(serving_integration_test vte-server-test vte-client)
+
+# Seeded fuzzing of the request path against the real vte-server on an
+# untrained bundle (vte-untrained-bundle, tests/deploy).
+if(TARGET vte-server)
+  vte_add_test(request_fuzz_test
+    SOURCES server_process.cc request_fuzz_test.cc
+    LIBS vte_client vte_serving vte_test_bundle vte_nn vte_util
+    LABELS integration TIMEOUT 600)
+  target_compile_definitions(request_fuzz_test PRIVATE
+    VTE_TEST_SERVER_BINARY="$<TARGET_FILE:vte-server-test>"
+    VTE_CLIENT_BINARY="$<TARGET_FILE:vte-client>"
+    VTE_SERVER_BINARY="$<TARGET_FILE:vte-server>"
+    VTE_UNTRAINED_BUNDLE_BINARY="$<TARGET_FILE:vte-untrained-bundle>")
+  add_dependencies(request_fuzz_test vte-server vte-untrained-bundle)
+endif()

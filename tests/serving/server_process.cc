@@ -77,6 +77,12 @@ std::string FreshTestDir() {
 absl::StatusOr<std::unique_ptr<ServerProcess>> ServerProcess::Start(
     const std::string& work_dir, const std::string& config_text,
     absl::Duration timeout) {
+  return StartProgram(TestServerBinary(), work_dir, config_text, timeout);
+}
+
+absl::StatusOr<std::unique_ptr<ServerProcess>> ServerProcess::StartProgram(
+    const std::string& binary, const std::string& work_dir,
+    const std::string& config_text, absl::Duration timeout) {
   const std::string config = work_dir + "/server.pbtxt";
   const std::string port_file = work_dir + "/ports.txt";
   std::error_code ec;
@@ -84,10 +90,10 @@ absl::StatusOr<std::unique_ptr<ServerProcess>> ServerProcess::Start(
   if (auto s = WriteFileAtomically(config, config_text); !s.ok()) return s;
   auto p = std::make_unique<ServerProcess>(Key());
   p->log_path_ = work_dir + "/server.log";
-  p->pid_ = Spawn({TestServerBinary(), "--config", config, "--listen_address",
-                   "127.0.0.1:0", "--metrics_address", "127.0.0.1:0",
-                   "--port_file", port_file},
-                  work_dir + "/server.out", p->log_path_);
+  p->pid_ =
+      Spawn({binary, "--config", config, "--listen_address", "127.0.0.1:0",
+             "--metrics_address", "127.0.0.1:0", "--port_file", port_file},
+            work_dir + "/server.out", p->log_path_);
   absl::Time until = absl::Now() + timeout;
   while (absl::Now() < until) {
     if (auto text = ReadFile(port_file); text.ok()) {

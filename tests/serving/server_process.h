@@ -31,6 +31,12 @@ class ServerProcess {
   static absl::StatusOr<std::unique_ptr<ServerProcess>> Start(
       const std::string& work_dir, const std::string& config_text,
       absl::Duration timeout = absl::Seconds(60));
+  // The same with another server program taking vte-server's flags (the
+  // real vte-server, which loads bundles through vte::Bundle::Load).
+  static absl::StatusOr<std::unique_ptr<ServerProcess>> StartProgram(
+      const std::string& binary, const std::string& work_dir,
+      const std::string& config_text,
+      absl::Duration timeout = absl::Seconds(60));
   ~ServerProcess();  // SIGKILL if still running
 
   std::string address() const;  // "127.0.0.1:<grpc port>"
