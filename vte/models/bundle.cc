@@ -513,14 +513,16 @@ absl::Status TorchBundle::Act(absl::Span<const float> states,
                                        {n, obs_dim}, torch::kFloat32);
     // the decoder and the policy see observations as training gave them
     if (obs_mean_.defined()) x = (x - obs_mean_) / obs_std_;
-    at::Generator gen = at::detail::createCPUGenerator(seed);
+    // (a deterministic call needs no generator; making one costs ~1 us)
+    c10::optional<at::Generator> gen;
+    if (!deterministic) gen = at::detail::createCPUGenerator(seed);
     torch::Tensor a;
     if (manifest_.act_policy() == ModelManifest::VTE_DECODER) {
       a = vte_->Act(x, e, deterministic, gen);
     } else {
       const torch::Tensor cond = (e - emb_mean_) / emb_std_;
       const torch::Tensor in = torch::cat({x, cond}, -1);
-      a = deterministic ? policy_->Deterministic(in)
+      a = deterministic ? policy_->DeterministicInference(in)
                         : policy_->forward(in, gen).action;
     }
     CopyOut(a, actions);

@@ -162,7 +162,7 @@ torch::Tensor VteImpl::Act(const torch::Tensor& obs, const torch::Tensor& e,
                            bool deterministic,
                            c10::optional<at::Generator> gen) {
   auto x = torch::cat({obs, e}, -1);
-  return deterministic ? decoder_->Deterministic(x)
+  return deterministic ? decoder_->DeterministicInference(x)
                        : decoder_->forward(x, gen).action;
 }
 

@@ -33,4 +33,22 @@ torch::nn::Sequential MakeMlp(int64_t in_dim,
   return seq;
 }
 
+torch::Tensor ForwardRowByRow(torch::nn::Sequential& net,
+                              const torch::Tensor& x) {
+  torch::Tensor h = x;
+  for (torch::nn::AnyModule& module : *net) {
+    auto* linear = module.ptr()->as<torch::nn::Linear>();
+    if (linear == nullptr) {
+      h = module.forward(h);
+      continue;
+    }
+    std::vector<torch::Tensor> rows;
+    rows.reserve(h.size(0));
+    for (int64_t r = 0; r < h.size(0); ++r)
+      rows.push_back(at::addmv(linear->bias, linear->weight, h[r]));
+    h = rows.size() == 1 ? rows[0].unsqueeze(0) : torch::stack(rows);
+  }
+  return h;
+}
+
 }  // namespace vte

@@ -17,6 +17,18 @@ torch::nn::Sequential MakeMlp(int64_t in_dim,
                               int64_t out_dim,
                               Activation act = Activation::kReLU);
 
+// `net` (a MakeMlp) on the rows of x [N, in_dim], every Linear computed as
+// one matrix-vector product per row: for a handful of rows OpenBLAS's gemm
+// packs the whole weight matrix on every call (one row through a 256x256
+// layer: ~20 us as a gemm, ~4 us as a gemv on the reference machine).
+// Equal to net->forward(x) up to float rounding. For inference.
+torch::Tensor ForwardRowByRow(torch::nn::Sequential& net,
+                              const torch::Tensor& x);
+
+// Up to this many rows ForwardRowByRow beats net->forward (measured: a gemm
+// of 1 to 4 rows costs about the same as of one).
+inline constexpr int64_t kRowByRowMaxRows = 4;
+
 // `layers` copies of `width`.
 std::vector<int64_t> Hidden(int layers, int64_t width);
 

@@ -41,6 +41,12 @@ torch::Tensor SquashedGaussianActorImpl::Deterministic(const torch::Tensor& x) {
   return torch::tanh(MeanLogStd(x).first);
 }
 
+torch::Tensor SquashedGaussianActorImpl::DeterministicInference(
+    const torch::Tensor& x) {
+  if (x.dim() != 2 || x.size(0) > kRowByRowMaxRows) return Deterministic(x);
+  return torch::tanh(ForwardRowByRow(net_, x).narrow(-1, 0, act_dim_));
+}
+
 torch::Tensor SquashedGaussianActorImpl::LogProb(const torch::Tensor& x,
                                                  const torch::Tensor& action) {
   auto [mean, log_std] = MeanLogStd(x);

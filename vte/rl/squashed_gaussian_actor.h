@@ -31,6 +31,9 @@ class SquashedGaussianActorImpl : public torch::nn::Module {
                       c10::optional<at::Generator> gen = c10::nullopt);
   // tanh(mean): the deterministic action only, cheaper.
   torch::Tensor Deterministic(const torch::Tensor& x);
+  // The same for inference (serving): up to kRowByRowMaxRows rows through
+  // ForwardRowByRow, 2x faster for one row, equal up to float rounding.
+  torch::Tensor DeterministicInference(const torch::Tensor& x);
   // log pi(a | x) of given actions in (-1, 1) (for BC losses).
   torch::Tensor LogProb(const torch::Tensor& x, const torch::Tensor& action);
 
