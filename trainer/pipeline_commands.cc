@@ -21,6 +21,7 @@
 #include "vte/env/tasks.h"
 #include "vte/models/bundle_export.h"
 #include "vte/util/cli.h"
+#include "vte/util/csv_writer.h"
 #include "vte/util/file_util.h"
 #include "vte/util/proto_text.h"
 #include "vte/util/status_macros.h"
@@ -45,6 +46,17 @@ struct Stage {
   int (*command)(const Args&);
   Args args;
 };
+
+// A stage's training time over all the invocations that ran it: the last
+// wall_seconds of its train.csv (the training loops carry it across resumes),
+// or this invocation's time when the stage keeps no such log (heads).
+double StageSeconds(const std::string& stage_dir, double this_invocation) {
+  auto log = CsvWriter::Read(stage_dir + "/train.csv");
+  if (!log.ok() || log->rows.empty() || log->Column("wall_seconds") < 0)
+    return this_invocation;
+  return std::max(this_invocation,
+                  log->rows.back()[log->Column("wall_seconds")]);
+}
 
 // Runs the stages not yet recorded as finished in state_path, recording each
 // as it finishes. Returns the exit code of the first failing stage.
@@ -74,7 +86,8 @@ int RunStages(const std::vector<Stage>& stages, const std::string& state_path) {
       return rc;
     }
     (*state.mutable_stage_seconds())[stage.name] =
-        absl::ToDoubleSeconds(absl::Now() - start);
+        StageSeconds((fs::path(state_path).parent_path() / stage.name).string(),
+                     absl::ToDoubleSeconds(absl::Now() - start));
     if (auto s = WriteTextProto(state_path, state); !s.ok()) {
       std::cerr << "vte-trainer pipeline: " << s.message() << "\n";
       return 1;

@@ -244,6 +244,38 @@ TEST_F(ModelRepositoryTest, ModelsAddedAndRemovedWithTheConfig) {
   EXPECT_FALSE((*repo)->HasModel("hopper"));
 }
 
+// A model listed before its folder exists (walker2d before its bundle ships)
+// is reported once, not at every poll interval, and again once it is there.
+TEST_F(ModelRepositoryTest, MissingModelFolderIsLoggedOncePerChange) {
+  WriteConfig("models { name: \"hopper\" }\nmodels { name: \"walker2d\" }\n");
+  Publish("hopper", 1);
+  ::testing::internal::CaptureStderr();
+  auto repo = Create();
+  ASSERT_THAT(repo, IsOk());
+  for (int i = 0; i < 3; ++i) ASSERT_THAT((*repo)->Reload(), IsOk());
+  std::string logs = ::testing::internal::GetCapturedStderr();
+  auto count = [](const std::string& text, const std::string& what) {
+    int n = 0;
+    for (size_t at = text.find(what); at != std::string::npos;
+         at = text.find(what, at + what.size()))
+      ++n;
+    return n;
+  };
+  EXPECT_EQ(count(logs, "event=model_folder_unreadable"), 1) << logs;
+  EXPECT_THAT(logs, HasSubstr("model=walker2d"));
+
+  Publish("walker2d", 2);
+  ::testing::internal::CaptureStderr();
+  auto changes = (*repo)->Reload();
+  fs::remove_all(root_ + "/walker2d");
+  ASSERT_THAT((*repo)->Reload(), IsOk());
+  logs = ::testing::internal::GetCapturedStderr();
+  ASSERT_THAT(changes, IsOk());
+  ASSERT_EQ(changes->size(), 1u);
+  EXPECT_EQ((*changes)[0].kind, Kind::kLoaded);
+  EXPECT_EQ(count(logs, "event=model_folder_unreadable"), 1) << logs;
+}
+
 TEST_F(ModelRepositoryTest, PollingPicksUpANewVersionAndReloadAsyncAnswers) {
   WriteConfig("models { name: \"hopper\" }\n");
   Publish("hopper", 1);

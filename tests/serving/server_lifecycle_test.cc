@@ -3,6 +3,7 @@
 #include <signal.h>
 
 #include <atomic>
+#include <cstdlib>
 #include <map>
 #include <mutex>
 #include <thread>
@@ -224,9 +225,25 @@ TEST_F(ServerLifecycleTest, ExpiredDeadlinesAndAFullQueueAreAnsweredNotHung) {
   EXPECT_EQ(codes[Code::kOk] + codes[Code::kResourceExhausted], 8);
 
   // a call whose deadline passes while it waits is dropped with
-  // DEADLINE_EXCEEDED
+  // DEADLINE_EXCEEDED. The busy call must hold the worker before the
+  // impatient one arrives (a loaded machine can start the busy thread late),
+  // so wait until the worker has taken it off the queue.
+  auto metrics_text = [&] {
+    auto m = HttpGet(server_->metrics_port(), "/metrics");
+    return m.ok() ? *m : std::string();
+  };
+  auto queue_waits = [&] {
+    const std::string text = metrics_text();
+    const std::string key = "\nvte_queue_wait_seconds_count ";
+    size_t at = text.find(key);
+    return at == std::string::npos ? -1
+                                   : std::atol(text.c_str() + at + key.size());
+  };
+  const long waits_before = queue_waits();
   std::thread busy([&] { EXPECT_THAT(client_->Act(HopperAct()), IsOk()); });
-  absl::SleepFor(absl::Milliseconds(50));
+  for (absl::Time until = absl::Now() + absl::Seconds(10);
+       queue_waits() <= waits_before && absl::Now() < until;)
+    absl::SleepFor(absl::Milliseconds(5));
   client::VteClient impatient(client::MakeChannel(server_->address()),
                               absl::Milliseconds(100));
   const absl::Time start = absl::Now();
@@ -234,16 +251,19 @@ TEST_F(ServerLifecycleTest, ExpiredDeadlinesAndAFullQueueAreAnsweredNotHung) {
               StatusIs(Code::kDeadlineExceeded, ""));
   EXPECT_LT(absl::Now() - start, absl::Milliseconds(1000));
   busy.join();
-  absl::SleepFor(
-      absl::Milliseconds(300));  // the server drops it when a worker frees up
-  auto metrics = HttpGet(server_->metrics_port(), "/metrics");
-  ASSERT_THAT(metrics, IsOk());
+  // the server drops it when the worker frees up
+  const std::string dropped =
+      "code=\"DEADLINE_EXCEEDED\",method=\"Act\",model=\"hopper\"";
+  std::string metrics;
+  for (absl::Time until = absl::Now() + absl::Seconds(10); absl::Now() < until;
+       absl::SleepFor(absl::Milliseconds(20))) {
+    metrics = metrics_text();
+    if (metrics.find(dropped) != std::string::npos) break;
+  }
   EXPECT_THAT(
-      *metrics,
+      metrics,
       HasSubstr("code=\"RESOURCE_EXHAUSTED\",method=\"Act\",model=\"hopper\""));
-  EXPECT_THAT(
-      *metrics,
-      HasSubstr("code=\"DEADLINE_EXCEEDED\",method=\"Act\",model=\"hopper\""));
+  EXPECT_THAT(metrics, HasSubstr(dropped));
 }
 
 TEST_F(ServerLifecycleTest, DynamicBatchingMergesCallsAndAnswersEachCorrectly) {

@@ -412,7 +412,9 @@ ModelRepository::ReloadLocked(bool initial) {
 
     std::string list_error;
     auto folders = VersionFolders(entry.base_path, &list_error);
-    if (!list_error.empty()) {
+    entry.folder_error = list_error;
+    if (!list_error.empty() &&
+        (old == nullptr || old->folder_error != list_error)) {
       Log(LogLevel::kWarning, "model_folder_unreadable",
           {{"model", m.name()}, {"error", list_error}});
     }

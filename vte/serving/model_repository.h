@@ -157,6 +157,9 @@ class ModelRepository {
     bool serve_all = false;
     std::map<int64_t, std::shared_ptr<const Bundle>> available;
     std::map<int64_t, FailedVersion> failed;
+    // why the version folders could not be listed at the last poll; a poll
+    // logs it only when it changes, not every poll interval
+    std::string folder_error;
   };
   // What readers see: replaced whole by a reload, never mutated.
   struct Snapshot {
