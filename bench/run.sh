@@ -81,6 +81,7 @@ main() {
   # --- the benchmarks, one line each -----------------------------------------
   run_bench env_bench --steps=20000 --reps=5 --seed=1
   run_bench sac_bench
+  run_bench sac_bench --default_malloc
   run_bench math_bench --n=930 --dim=10 --reps=3 --seed=1
   run_bench iq_learn_bench
 

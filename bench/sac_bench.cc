@@ -6,12 +6,14 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstring>
 #include <vector>
 
 #include "absl/time/clock.h"
 #include "vte/rl/replay_buffer.h"
 #include "vte/rl/sac.h"
 #include "vte/util/compute_threads.h"
+#include "vte/util/malloc_tuning.h"
 #include "vte/util/random.h"
 
 namespace vte {
@@ -85,9 +87,16 @@ void Run(const char* name, int obs, int act, int batch) {
 }  // namespace
 }  // namespace vte
 
-int main() {
+int main(int argc, char** argv) {
   vte::SetComputeThreads(1);
-  std::printf("threads: %s\n\n", vte::DescribeComputeThreads().c_str());
+  // as vte-trainer runs (malloc_tuning.h); --default_malloc measures glibc's
+  // defaults, which page-fault the update's buffers back in every update
+  const bool tuned =
+      !(argc > 1 && std::strcmp(argv[1], "--default_malloc") == 0);
+  if (tuned) vte::KeepFreedMemoryForReuse();
+  std::printf("threads: %s; malloc: %s\n\n",
+              vte::DescribeComputeThreads().c_str(),
+              tuned ? "freed memory kept for reuse" : "glibc defaults");
   std::printf(
       "| env      | batch | updates/s | ms/update | GFLOP/s | sgemm GFLOP/s | "
       "of sgemm |\n");

@@ -3,8 +3,13 @@
 // them (datasets, evaluation, reports).
 #include "trainer/commands.h"
 #include "vte/util/cli.h"
+#include "vte/util/malloc_tuning.h"
 
 int main(int argc, char** argv) {
+  // every training loop reallocates the same tensors each step; glibc's
+  // defaults would return them to the kernel and fault them back in
+  // (SAC updates 2.5x slower, bench/sac_bench --default_malloc)
+  vte::KeepFreedMemoryForReuse();
   vte::CommandLineApp app("vte-trainer",
                           "train and evaluate trajectory-embedding models");
   app.AddCommand("env-info",
