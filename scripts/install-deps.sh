@@ -11,6 +11,7 @@ packages=(
   libabsl-dev prometheus-cpp-dev
   libgtest-dev libgmock-dev
   libhdf5-dev
+  libhnswlib-dev  # header-only HNSW for the search index (vte/search)
   python3 python3-h5py python3-numpy python3-grpcio python3-grpc-tools
   python3-yaml prometheus  # the deploy tests (tests/deploy)
   curl

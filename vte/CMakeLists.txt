@@ -48,6 +48,7 @@ add_library(vte_env STATIC
   env/half_cheetah.cc
   env/tasks.cc
   env/vector_env.cc
+  env/perturbed_env.cc
   ${VTE_ASSETS_CC}
 )
 target_link_libraries(vte_env PUBLIC vte_util mujoco::mujoco)
@@ -72,6 +73,19 @@ add_library(vte_math STATIC
 )
 target_link_libraries(vte_math PUBLIC vte_util)
 target_compile_options(vte_math PRIVATE ${VTE_WARNINGS})
+
+# search: torch-free neighbour search (exact, HNSW via Debian's header-only
+# hnswlib) and the out-of-distribution scores, shared by the server, the
+# bundles and the trainer.
+add_library(vte_search STATIC
+  search/exact_search.cc
+  search/hnsw_search.cc
+  search/search_index.cc
+  search/ood_score.cc
+)
+target_link_libraries(vte_search PUBLIC vte_math vte_util vte_proto
+                      absl::status absl::statusor absl::span Threads::Threads)
+target_compile_options(vte_search PRIVATE ${VTE_WARNINGS})
 
 # The torch precompiled header, built once and reused by every torch target.
 add_library(vte_torch_pch STATIC util/torch_pch.cc)
@@ -118,9 +132,11 @@ set(VTE_NN_SOURCES
   models/bundle_evaluation.cc
   models/policy_conditioning.cc
   models/iq_policy_export.cc
+  models/ood_evaluation.cc
+  models/search_index_export.cc
 )
 add_library(vte_nn STATIC ${VTE_NN_SOURCES})
 target_link_libraries(vte_nn PUBLIC vte_rl vte_env vte_data vte_util ${TORCH_LIBRARIES} ${CMAKE_DL_LIBS})
 target_compile_options(vte_nn PRIVATE ${VTE_WARNINGS})
 target_precompile_headers(vte_nn REUSE_FROM vte_torch_pch)
-target_link_libraries(vte_nn PUBLIC vte_math)
+target_link_libraries(vte_nn PUBLIC vte_math vte_search)

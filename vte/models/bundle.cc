@@ -24,6 +24,8 @@
 #include "vte/models/vte.h"
 #include "vte/rl/conditioning_table.h"
 #include "vte/rl/squashed_gaussian_actor.h"
+#include "vte/search/ood_score.h"
+#include "vte/search/search_index.h"
 #include "vte/util/file_util.h"
 #include "vte/util/proto_text.h"
 #include "vte/util/status_macros.h"
@@ -180,6 +182,22 @@ absl::Status CheckManifest(const ModelManifest& m, const std::string& folder) {
     return absl::InvalidArgumentError(absl::StrCat(
         kManifest, ": act_policy VTE_DECODER needs a VTE encoder"));
   }
+  if (m.has_search_index() && m.files().count("search_index") == 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        kManifest, ": search_index is set but files[search_index] is missing"));
+  }
+  if (m.has_ood()) {
+    if (absl::Status s = ValidateOodCalibration(m.ood(), m.embedding_dim());
+        !s.ok()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(kManifest, ": ", s.message()));
+    }
+    if (m.ood().score() == vte::v1::OodCalibration::ACTION_NLL &&
+        m.encoder() == ModelManifest::SKILL_POOLING) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          kManifest, ": ood.score ACTION_NLL needs a VTE decoder"));
+    }
+  }
   if (m.act_policy() == ModelManifest::CONDITIONAL_IQ) {
     if (m.act_conditioning() != kEmbeddingConditioning &&
         m.act_conditioning() != kOneHotLevelConditioning &&
@@ -253,9 +271,22 @@ class TorchBundle : public Bundle {
   absl::Status Act(absl::Span<const float> states,
                    absl::Span<const float> embeddings, bool deterministic,
                    uint64_t seed, std::vector<float>* actions) const override;
+  absl::Status ActionLogLikelihood(
+      absl::Span<const TrajectoryInput> trajs,
+      absl::Span<const float> embeddings,
+      std::vector<float>* log_likelihoods) const override;
+  int64_t EncodedSteps(int64_t steps) const override {
+    return PreprocessedLength(steps, manifest_.preprocessing());
+  }
+  const SearchIndex* search_index() const override {
+    return search_index_.get();
+  }
   absl::Status WarmUp() const override;
 
  private:
+  // Checks the inputs and packs them as the encoder sees them.
+  absl::StatusOr<TrajectoryBatch> Pack(
+      absl::Span<const TrajectoryInput> trajs) const;
   std::string FilePath(const std::string& dir, const std::string& role) const {
     return dir + "/" + manifest_.files().at(role).path();
   }
@@ -273,6 +304,7 @@ class TorchBundle : public Bundle {
   mutable SquashedGaussianActor policy_{nullptr};
   torch::Tensor obs_mean_, obs_std_;  // empty unless standardising
   torch::Tensor emb_mean_, emb_std_;  // empty without embedding_stats
+  std::unique_ptr<SearchIndex> search_index_;
 };
 
 absl::Status TorchBundle::LoadModules(const std::string& dir) {
@@ -398,6 +430,27 @@ absl::Status TorchBundle::LoadModules(const std::string& dir) {
     emb_std_ = torch::tensor(std::vector<float>(
         m.embedding_stats().std().begin(), m.embedding_stats().std().end()));
   }
+  if (m.has_search_index()) {
+    const std::string path = FilePath(dir, "search_index");
+    VTE_ASSIGN_OR_RETURN(SearchIndexData data, ReadSearchIndexFile(path));
+    if (data.dim != m.embedding_dim() ||
+        static_cast<int64_t>(data.entries.size()) !=
+            m.search_index().entries()) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          path, ": ", data.entries.size(), " entries of ", data.dim,
+          " dims, the manifest says search_index.entries = ",
+          m.search_index().entries(),
+          " and embedding_dim = ", m.embedding_dim()));
+    }
+    auto index = SearchIndex::Create(
+        std::move(data), m.search_index(),
+        m.has_embedding_stats() ? &m.embedding_stats() : nullptr);
+    if (!index.ok()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(path, ": ", index.status().message()));
+    }
+    search_index_ = *std::move(index);
+  }
   return absl::OkStatus();
 }
 
@@ -406,9 +459,8 @@ void CopyOut(const torch::Tensor& t, std::vector<float>* out) {
   out->assign(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
 }
 
-absl::Status TorchBundle::Embed(absl::Span<const TrajectoryInput> trajs,
-                                std::vector<float>* mu,
-                                std::vector<float>* logvar) const {
+absl::StatusOr<TrajectoryBatch> TorchBundle::Pack(
+    absl::Span<const TrajectoryInput> trajs) const {
   if (trajs.empty()) return absl::InvalidArgumentError("no trajectories");
   const int obs_dim = manifest_.obs_dim(), act_dim = manifest_.act_dim();
   std::vector<TrajectoryView> views;
@@ -424,13 +476,18 @@ absl::Status TorchBundle::Embed(absl::Span<const TrajectoryInput> trajs,
     }
     views.push_back({t.obs, t.act, t.steps});
   }
+  return PackTrajectories(views, obs_dim, act_dim, manifest_.preprocessing(),
+                          manifest_.preprocessing().standardize_observations()
+                              ? &manifest_.observation_stats()
+                              : nullptr);
+}
+
+absl::Status TorchBundle::Embed(absl::Span<const TrajectoryInput> trajs,
+                                std::vector<float>* mu,
+                                std::vector<float>* logvar) const {
   try {
     torch::InferenceMode guard;
-    const TrajectoryBatch batch =
-        PackTrajectories(views, obs_dim, act_dim, manifest_.preprocessing(),
-                         manifest_.preprocessing().standardize_observations()
-                             ? &manifest_.observation_stats()
-                             : nullptr);
+    VTE_ASSIGN_OR_RETURN(const TrajectoryBatch batch, Pack(trajs));
     torch::Tensor m, lv;
     switch (manifest_.encoder()) {
       case ModelManifest::VTE: {
@@ -460,6 +517,33 @@ absl::Status TorchBundle::Embed(absl::Span<const TrajectoryInput> trajs,
   } catch (const c10::Error& e) {
     return absl::InternalError(
         absl::StrCat("Embed: ", e.what_without_backtrace()));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status TorchBundle::ActionLogLikelihood(
+    absl::Span<const TrajectoryInput> trajs, absl::Span<const float> embeddings,
+    std::vector<float>* log_likelihoods) const {
+  if (!vte_) {
+    return absl::UnimplementedError(absl::StrCat(manifest_.name(), " version ",
+                                                 manifest_.version(),
+                                                 " has no VTE decoder"));
+  }
+  try {
+    torch::InferenceMode guard;
+    VTE_ASSIGN_OR_RETURN(const TrajectoryBatch batch, Pack(trajs));
+    VTE_ASSIGN_OR_RETURN(torch::Tensor e, EmbeddingTensor(embeddings));
+    if (e.size(0) != batch.batch()) {
+      return absl::InvalidArgumentError(
+          "ActionLogLikelihood: one embedding per trajectory needed");
+    }
+    const torch::Tensor per_step = vte_->DecoderLogProb(
+        batch.obs, e.unsqueeze(1).expand({-1, batch.steps(), -1}), batch.act);
+    CopyOut(MaskedMean(per_step.unsqueeze(-1), batch.mask).reshape({-1}),
+            log_likelihoods);
+  } catch (const c10::Error& e) {
+    return absl::InternalError(
+        absl::StrCat("ActionLogLikelihood: ", e.what_without_backtrace()));
   }
   return absl::OkStatus();
 }

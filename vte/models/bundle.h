@@ -20,6 +20,8 @@
 
 namespace vte {
 
+class SearchIndex;  // vte/search/search_index.h
+
 // A trajectory for inference: row-major steps x obs_dim and steps x act_dim.
 struct TrajectoryInput {
   absl::Span<const float> obs;
@@ -60,6 +62,25 @@ class Bundle {
                            absl::Span<const float> embeddings,
                            bool deterministic, uint64_t seed,
                            std::vector<float>* actions) const = 0;
+
+  // Per trajectory, the decoder's mean log-likelihood log p(a_t | x_t, e)
+  // over the steps the encoder sees (after preprocessing), with e the given
+  // raw embedding (one per trajectory). Unimplemented without a decoder.
+  virtual absl::Status ActionLogLikelihood(
+      absl::Span<const TrajectoryInput> trajs,
+      absl::Span<const float> embeddings,
+      std::vector<float>* log_likelihoods) const {
+    (void)trajs, (void)embeddings, (void)log_likelihoods;
+    return absl::UnimplementedError("this model has no decoder");
+  }
+
+  // The number of steps of a `steps`-step trajectory the encoder sees (after
+  // the manifest's preprocessing). Embed of a growing trajectory can only
+  // change when this does.
+  virtual int64_t EncodedSteps(int64_t steps) const { return steps; }
+
+  // The dataset search index (manifest.search_index), or nullptr.
+  virtual const SearchIndex* search_index() const { return nullptr; }
 
   // Runs every method once on synthetic inputs (first-request latency is
   // paid here, off the request path).

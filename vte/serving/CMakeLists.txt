@@ -15,10 +15,11 @@ add_library(vte_serving STATIC
   serving/request_validation.cc
   serving/inference_pool.cc
   serving/vte_service_impl.cc
+  serving/stream_embed.cc
   serving/server.cc
 )
 target_link_libraries(vte_serving PUBLIC
-  vte_grpc_status vte_util vte_proto gRPC::grpc++ gRPC::grpc++_reflection
+  vte_grpc_status vte_util vte_proto vte_search gRPC::grpc++ gRPC::grpc++_reflection
   prometheus-cpp::core absl::flat_hash_map absl::time
   Threads::Threads)
 target_compile_options(vte_serving PRIVATE ${VTE_WARNINGS})

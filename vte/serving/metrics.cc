@@ -40,6 +40,10 @@ absl::string_view RpcName(Rpc rpc) {
       return "GetModelMetadata";
     case Rpc::kReloadModels:
       return "ReloadModels";
+    case Rpc::kSearch:
+      return "Search";
+    case Rpc::kStreamEmbed:
+      return "StreamEmbed";
   }
   return "unknown";
 }
@@ -109,8 +113,13 @@ ServingMetrics::ServingMetrics()
                           .Help("Calls merged into one forward pass.")
                           .Register(*registry_);
   // only the inference RPCs run forward passes
-  for (int i = 0; i <= static_cast<int>(Rpc::kAct); ++i) {
-    std::string method(RpcName(static_cast<Rpc>(i)));
+  for (int i = 0; i < kNumRpcs; ++i) {
+    const Rpc rpc = static_cast<Rpc>(i);
+    if (rpc == Rpc::kListModels || rpc == Rpc::kGetModelMetadata ||
+        rpc == Rpc::kReloadModels) {
+      continue;
+    }
+    std::string method(RpcName(rpc));
     inference_duration_[i] =
         &inference.Add({{"method", method}}, LatencyBuckets());
     batch_size_[i] = &batch_size.Add({{"method", method}}, PowersOfTwo(4096));
@@ -126,6 +135,24 @@ ServingMetrics::ServingMetrics()
                       .Help("Calls waiting for an inference worker.")
                       .Register(*registry_)
                       .Add({});
+  streams_open_ = &prometheus::BuildGauge()
+                       .Name("vte_streams_open")
+                       .Help("StreamEmbed streams holding state.")
+                       .Register(*registry_)
+                       .Add({});
+  streams_closed_ = &prometheus::BuildCounter()
+                         .Name("vte_streams_closed_total")
+                         .Help("StreamEmbed streams ended, by reason.")
+                         .Register(*registry_);
+  for (const char* reason :
+       {"completed", "cancelled", "idle_timeout", "refused", "error"}) {
+    streams_closed_->Add({{"reason", reason}});
+  }
+  stream_updates_ = &prometheus::BuildCounter()
+                         .Name("vte_stream_updates_total")
+                         .Help("StreamEmbed updates sent.")
+                         .Register(*registry_)
+                         .Add({});
   versions_loaded_ = &prometheus::BuildGauge()
                           .Name("vte_model_versions_loaded")
                           .Help("Versions of a model currently serving.")
@@ -219,6 +246,16 @@ void ServingMetrics::RecordQueueWait(absl::Duration wait) {
 void ServingMetrics::SetQueueDepth(int64_t depth) {
   queue_depth_->Set(static_cast<double>(depth));
 }
+
+void ServingMetrics::SetOpenStreams(int64_t streams) {
+  streams_open_->Set(static_cast<double>(streams));
+}
+
+void ServingMetrics::CountStreamClosed(absl::string_view reason) {
+  streams_closed_->Add({{"reason", std::string(reason)}}).Increment();
+}
+
+void ServingMetrics::CountStreamUpdate() { stream_updates_->Increment(); }
 
 void ServingMetrics::SetLoadedVersions(absl::string_view model,
                                        int64_t versions) {

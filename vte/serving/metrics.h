@@ -12,6 +12,11 @@
 //   pass vte_model_versions_loaded{model}                 gauge
 //   vte_model_loads_total{model}                     counter, versions loaded
 //   vte_model_load_failures_total{model}             counter, versions refused
+//   vte_streams_open                                 gauge, StreamEmbed streams
+//   vte_streams_closed_total{reason}                 counter: completed,
+//                                                    cancelled, idle_timeout,
+//                                                    refused, error
+//   vte_stream_updates_total                         counter, updates sent
 //
 // The `model` label only takes names from models.pbtxt (others are recorded
 // as "_unknown", calls that name no model as "_none"), so clients cannot
@@ -48,8 +53,10 @@ enum class Rpc {
   kListModels,
   kGetModelMetadata,
   kReloadModels,
+  kSearch,
+  kStreamEmbed,
 };
-inline constexpr int kNumRpcs = 7;
+inline constexpr int kNumRpcs = 9;
 
 // The RPC's method name as in the proto, e.g. "PredictReturn".
 absl::string_view RpcName(Rpc rpc);
@@ -77,6 +84,12 @@ class ServingMetrics {
                        absl::Duration compute);
   void RecordQueueWait(absl::Duration wait);
   void SetQueueDepth(int64_t depth);
+
+  // StreamEmbed: open streams, a stream's end (`reason` as listed above),
+  // an update sent.
+  void SetOpenStreams(int64_t streams);
+  void CountStreamClosed(absl::string_view reason);
+  void CountStreamUpdate();
 
   void SetLoadedVersions(absl::string_view model, int64_t versions);
   void CountLoad(absl::string_view model);
@@ -109,6 +122,9 @@ class ServingMetrics {
   std::array<prometheus::Histogram*, kNumRpcs> batch_calls_{};
   prometheus::Histogram* queue_wait_;
   prometheus::Gauge* queue_depth_;
+  prometheus::Gauge* streams_open_;
+  prometheus::Family<prometheus::Counter>* streams_closed_;
+  prometheus::Counter* stream_updates_;
 
   std::mutex mu_;  // guards models_ (the PerModel objects never move)
   absl::flat_hash_map<std::string, std::unique_ptr<PerModel>> models_;

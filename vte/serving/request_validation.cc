@@ -183,4 +183,71 @@ absl::Status ValidateActRequest(const v1::ActRequest& r,
       "embedding");
 }
 
+absl::Status ValidateSearchK(int32_t k, const v1::ServerLimits& limits) {
+  if (k < 1) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("k: ", k, ", at least one neighbour must be asked for"));
+  }
+  if (k > limits.max_search_k()) {
+    return absl::ResourceExhaustedError(
+        absl::StrCat("k: ", k, " exceeds the server limit max_search_k (",
+                     limits.max_search_k(), ")"));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status ValidateStreamStart(const v1::StreamEmbedRequest& first,
+                                 const v1::ServerLimits& limits) {
+  if (auto s = ValidateModelSpec(first.model_spec()); !s.ok()) return s;
+  if (first.update_every() < 1) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("update_every: ", first.update_every(),
+                     ", must be >= 1 (set it in the stream's first message)"));
+  }
+  if (first.update_every() > limits.max_steps_per_trajectory()) {
+    return absl::ResourceExhaustedError(
+        absl::StrCat("update_every: ", first.update_every(),
+                     " exceeds the server limit max_steps_per_trajectory (",
+                     limits.max_steps_per_trajectory(), ")"));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status ValidateStreamSteps(const v1::StreamEmbedRequest& m,
+                                 const v1::ModelManifest& manifest,
+                                 const v1::ServerLimits& limits,
+                                 int64_t steps_so_far) {
+  const int64_t obs_dim = manifest.obs_dim(), act_dim = manifest.act_dim();
+  if (m.steps() < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("steps: ", m.steps(), ", must be >= 0"));
+  }
+  if (m.steps() > limits.max_steps_per_trajectory() - steps_so_far) {
+    return absl::ResourceExhaustedError(
+        absl::StrCat("steps: ", m.steps(), " more after ", steps_so_far,
+                     " exceed the server limit max_steps_per_trajectory (",
+                     limits.max_steps_per_trajectory(), ")"));
+  }
+  if (m.observations_size() != m.steps() * obs_dim) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "observations: ", m.observations_size(), " values, expected steps (",
+        m.steps(), ") x obs_dim (", obs_dim, ") = ", m.steps() * obs_dim));
+  }
+  if (m.actions_size() != m.steps() * act_dim) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "actions: ", m.actions_size(), " values, expected steps (", m.steps(),
+        ") x act_dim (", act_dim, ") = ", m.steps() * act_dim));
+  }
+  if (auto s = CheckFinite(
+          "observations",
+          absl::MakeConstSpan(m.observations().data(), m.observations_size()),
+          obs_dim, "step");
+      !s.ok()) {
+    return s;
+  }
+  return CheckFinite("actions",
+                     absl::MakeConstSpan(m.actions().data(), m.actions_size()),
+                     act_dim, "step");
+}
+
 }  // namespace vte::serving

@@ -46,6 +46,19 @@ absl::Status ValidateActRequest(const v1::ActRequest& request,
                                 const v1::ServerLimits& limits,
                                 bool* broadcast);
 
+// SearchRequest.k against limits.max_search_k.
+absl::Status ValidateSearchK(int32_t k, const v1::ServerLimits& limits);
+
+// The first message of a StreamEmbed stream: model_spec and update_every.
+absl::Status ValidateStreamStart(const v1::StreamEmbedRequest& first,
+                                 const v1::ServerLimits& limits);
+
+// The steps of one StreamEmbed message, given `steps_so_far` before it.
+absl::Status ValidateStreamSteps(const v1::StreamEmbedRequest& message,
+                                 const v1::ModelManifest& manifest,
+                                 const v1::ServerLimits& limits,
+                                 int64_t steps_so_far);
+
 // The index of the first non-finite value in `values`, or -1.
 int64_t FirstNonFinite(absl::Span<const float> values);
 

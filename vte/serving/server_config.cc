@@ -44,6 +44,10 @@ v1::ServerConfig WithDefaults(v1::ServerConfig c) {
   if (l->max_total_steps_per_call() == 0)
     l->set_max_total_steps_per_call(262144);
   if (l->queue_size() == 0) l->set_queue_size(256);
+  if (l->max_search_k() == 0) l->set_max_search_k(100);
+  v1::StreamingConfig* st = c.mutable_streaming();
+  if (st->max_streams() == 0) st->set_max_streams(64);
+  if (st->idle_timeout_seconds() == 0) st->set_idle_timeout_seconds(60.0);
   if (!c.has_shutdown_grace_seconds()) c.set_shutdown_grace_seconds(10.0);
   if (c.error_logs_per_second() == 0) c.set_error_logs_per_second(10);
   return c;
@@ -95,10 +99,20 @@ absl::Status ValidateServerConfig(const v1::ServerConfig& c) {
                            l.max_total_steps_per_call(), int64_t{1}),
            std::make_tuple("limits.queue_size", int64_t{l.queue_size()},
                            int64_t{1}),
+           std::make_tuple("limits.max_search_k", int64_t{l.max_search_k()},
+                           int64_t{1}),
+           std::make_tuple("streaming.max_streams",
+                           int64_t{c.streaming().max_streams()}, int64_t{1}),
            std::make_tuple("error_logs_per_second",
                            int64_t{c.error_logs_per_second()}, int64_t{1}),
        }) {
     if (auto s = AtLeast(field, value, min); !s.ok()) return s;
+  }
+  if (!(c.streaming().idle_timeout_seconds() > 0.0) ||
+      !std::isfinite(c.streaming().idle_timeout_seconds())) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("streaming.idle_timeout_seconds: ",
+                     c.streaming().idle_timeout_seconds(), ", must be > 0"));
   }
   if (l.max_message_bytes() > int64_t{2047} << 20) {
     return absl::InvalidArgumentError(
@@ -126,6 +140,9 @@ absl::Duration ShutdownGrace(const v1::ServerConfig& c) {
 }
 absl::Duration DrainNotice(const v1::ServerConfig& c) {
   return absl::Seconds(c.drain_notice_seconds());
+}
+absl::Duration StreamIdleTimeout(const v1::ServerConfig& c) {
+  return absl::Seconds(c.streaming().idle_timeout_seconds());
 }
 absl::Duration MaxQueueDelay(const v1::ServerConfig& c) {
   return absl::Microseconds(c.batching().max_queue_delay_micros());

@@ -27,6 +27,7 @@ absl::StatusOr<v1::ServerConfig> LoadServerConfig(const std::string& path);
 absl::Duration PollInterval(const v1::ServerConfig& config);
 absl::Duration ShutdownGrace(const v1::ServerConfig& config);
 absl::Duration DrainNotice(const v1::ServerConfig& config);
+absl::Duration StreamIdleTimeout(const v1::ServerConfig& c);
 absl::Duration MaxQueueDelay(const v1::ServerConfig& config);
 
 }  // namespace vte::serving

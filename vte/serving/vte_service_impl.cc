@@ -10,8 +10,11 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
+#include "vte/search/ood_score.h"
+#include "vte/search/search_index.h"
 #include "vte/serving/grpc_status.h"
 #include "vte/serving/request_validation.h"
+#include "vte/serving/stream_embed.h"
 
 namespace vte::serving {
 namespace {
@@ -100,6 +103,11 @@ class EmbedTask final : public PoolTask {
       absl::Status s =
           ValidateTrajectories(task->request_->trajectories(), manifest(),
                                limits(), "trajectories", &task->views_);
+      if (s.ok() && task->request_->with_ood_score() && !manifest().has_ood()) {
+        s = absl::FailedPreconditionError(absl::StrCat(
+            "with_ood_score: ", manifest().name(), " version ", version(),
+            " has no out-of-distribution calibration (manifest.ood)"));
+      }
       if (!s.ok()) {
         task->Finish(s);
         continue;
@@ -127,14 +135,37 @@ class EmbedTask final : public PoolTask {
         continue;
       }
       v1::EmbedResponse* r = task->response_;
+      const int64_t first = row, n = task->views_.size();
+      std::vector<float> scores;
+      if (task->request_->with_ood_score()) {
+        const v1::OodCalibration& c = manifest().ood();
+        absl::Status ood = CallBundle("OodScores", [&] {
+          return ComputeOodScores(
+              bundle(), task->views_,
+              absl::MakeConstSpan(mu).subspan(first * dim, n * dim),
+              absl::MakeConstSpan(logvar).subspan(first * dim, n * dim),
+              c.score(), c, &scores);
+        });
+        if (ood.ok() && static_cast<int64_t>(scores.size()) != n) {
+          ood = absl::InternalError("OodScores: wrong number of scores");
+        }
+        if (!ood.ok()) {
+          row += n;
+          task->Finish(ood);
+          continue;
+        }
+      }
       FillSpec(task->request_->model_spec().name(), version(),
                r->mutable_model_spec());
       r->set_embedding_dim(dim);
       r->mutable_embeddings()->Reserve(task->views_.size());
-      for (size_t i = 0; i < task->views_.size(); ++i, ++row) {
+      for (int64_t i = 0; i < n; ++i, ++row) {
         v1::Embedding* e = r->add_embeddings();
         CopyInto(mu.data() + row * dim, dim, e->mutable_mean());
         CopyInto(logvar.data() + row * dim, dim, e->mutable_log_variance());
+        if (!scores.empty()) {
+          *e->mutable_ood() = DescribeOodScore(scores[i], manifest().ood());
+        }
       }
       task->Finish(absl::OkStatus());
     }
@@ -343,6 +374,91 @@ class ActTask final : public PoolTask {
   bool broadcast_ = false;
 };
 
+// Search: embeds trajectory queries first, then looks the queries up in
+// the bundle's index. Not batched.
+class SearchTask final : public PoolTask {
+ public:
+  SearchTask(std::unique_ptr<VteServiceImpl::Call> call, ServableRef servable,
+             const v1::SearchRequest* request, v1::SearchResponse* response)
+      : PoolTask(std::move(call), std::move(servable)),
+        request_(request),
+        response_(response) {}
+
+  void Run(absl::Span<InferencePool::Task* const>) override {
+    if (auto s = ValidateSearchK(request_->k(), limits()); !s.ok())
+      return Finish(s);
+    const SearchIndex* index = bundle().search_index();
+    if (index == nullptr) {
+      return Finish(absl::FailedPreconditionError(absl::StrCat(
+          manifest().name(), " version ", version(),
+          " has no search index (build one with vte-trainer index)")));
+    }
+    absl::Span<const float> queries;
+    std::vector<float> mu, logvar;
+    absl::Time start = absl::Now();
+    int64_t rows = 0;
+    switch (request_->query_case()) {
+      case v1::SearchRequest::kTrajectories: {
+        std::vector<TrajectoryInput> views;
+        absl::Status s = ValidateTrajectories(
+            request_->trajectories().trajectories(), manifest(), limits(),
+            "trajectories.trajectories", &views);
+        if (s.ok())
+          s = CallBundle("Embed",
+                         [&] { return bundle().Embed(views, &mu, &logvar); });
+        if (s.ok() && static_cast<int64_t>(mu.size()) !=
+                          static_cast<int64_t>(views.size()) *
+                              manifest().embedding_dim()) {
+          s = absl::InternalError(
+              "Embed: the model answered the wrong number of values");
+        }
+        if (!s.ok()) return Finish(s);
+        queries = mu;
+        rows = views.size();
+        break;
+      }
+      case v1::SearchRequest::kEmbeddings: {
+        const v1::EmbeddingList& e = request_->embeddings();
+        if (auto s = ValidateEmbeddings(e, manifest(), limits(), "embeddings");
+            !s.ok()) {
+          return Finish(s);
+        }
+        queries = absl::Span<const float>(e.values().data(), e.values_size());
+        rows = e.count();
+        break;
+      }
+      default:
+        return Finish(absl::InvalidArgumentError(
+            "query: set one of trajectories or embeddings"));
+    }
+    const auto found = index->Search(queries, request_->k());
+    RecordInference(Rpc::kSearch, rows, 1, start);
+    FillSpec(request_->model_spec().name(), version(),
+             response_->mutable_model_spec());
+    response_->set_index_kind(index->kind());
+    response_->set_index_size(index->size());
+    const auto& levels = manifest().level_names();
+    for (const auto& hits : found) {
+      v1::SearchResult* result = response_->add_results();
+      for (const SearchIndex::Hit& h : hits) {
+        v1::Neighbor* n = result->add_neighbors();
+        n->set_trajectory_id(h.entry->id);
+        n->set_distance(h.distance);
+        n->set_level(h.entry->level);
+        if (h.entry->level >= 0 && h.entry->level < levels.size())
+          n->set_level_name(levels[h.entry->level]);
+        n->set_episode_return(h.entry->episode_return);
+        n->set_split(h.entry->split);
+      }
+    }
+    Finish(absl::OkStatus());
+  }
+
+ private:
+  const v1::SearchRequest* request_;
+  v1::SearchResponse* response_;
+};
+
 // Call::Adopt with the method's message types.
 template <typename Request, typename Response>
 bool Parse(VteServiceImpl::Call& call, const grpc::ByteBuffer* wire_request,
@@ -420,25 +536,28 @@ void VteServiceImpl::Call::Finish(const absl::Status& given) {
   if (ServingMetrics* m = service_->metrics()) {
     m->RecordRequest(rpc_, model_, status.code(), absl::Now() - start_);
   }
-  if (!status.ok()) {
-    int64_t suppressed = 0;
-    if (service_->error_log_limiter_.Allow(&suppressed)) {
-      const bool server_fault = status.code() == absl::StatusCode::kInternal ||
-                                status.code() == absl::StatusCode::kUnknown ||
-                                status.code() == absl::StatusCode::kDataLoss;
-      Log(server_fault ? LogLevel::kError : LogLevel::kWarning,
-          "request_failed",
-          {{"method", RpcName(rpc_)},
-           {"model", model_},
-           {"code", StatusCodeName(status.code())},
-           {"error", status.message()},
-           {"peer", context_->peer()},
-           {"suppressed", suppressed}});
-    }
-  }
+  if (!status.ok())
+    service_->LogFailure(rpc_, model_, status, context_->peer());
   reactor_->Finish(ToGrpcStatus(status));
   std::lock_guard<std::mutex> lock(service_->in_flight_mu_);
   if (--service_->in_flight_ == 0) service_->idle_.notify_all();
+}
+
+void VteServiceImpl::LogFailure(Rpc rpc, const std::string& model,
+                                const absl::Status& status,
+                                const std::string& peer) const {
+  int64_t suppressed = 0;
+  if (!error_log_limiter_.Allow(&suppressed)) return;
+  const bool server_fault = status.code() == absl::StatusCode::kInternal ||
+                            status.code() == absl::StatusCode::kUnknown ||
+                            status.code() == absl::StatusCode::kDataLoss;
+  Log(server_fault ? LogLevel::kError : LogLevel::kWarning, "request_failed",
+      {{"method", RpcName(rpc)},
+       {"model", model},
+       {"code", StatusCodeName(status.code())},
+       {"error", status.message()},
+       {"peer", peer},
+       {"suppressed", suppressed}});
 }
 
 void VteServiceImpl::StartDraining() { draining_ = true; }
@@ -463,7 +582,10 @@ bool VteServiceImpl::Admit(Call& call) const {
 
 VteServiceImpl::VteServiceImpl(Options options)
     : options_(std::move(options)),
-      error_log_limiter_(options_.config.error_logs_per_second()) {}
+      error_log_limiter_(options_.config.error_logs_per_second()),
+      streams_(std::make_unique<StreamRegistry>(this)) {}
+
+VteServiceImpl::~VteServiceImpl() = default;
 
 bool VteServiceImpl::Resolve(Call& call, const v1::ModelSpec& spec,
                              ServableRef* servable) const {
@@ -560,6 +682,30 @@ grpc::ServerUnaryReactor* VteServiceImpl::Act(
   return reactor;
 }
 
+grpc::ServerUnaryReactor* VteServiceImpl::Search(
+    grpc::CallbackServerContext* context, const grpc::ByteBuffer* wire_request,
+    grpc::ByteBuffer* wire_response) {
+  auto call = std::make_unique<Call>(this, Rpc::kSearch, context);
+  grpc::ServerUnaryReactor* reactor = call->reactor();
+  const v1::SearchRequest* request;
+  v1::SearchResponse* response;
+  if (!Parse(*call, wire_request, wire_response, &request, &response))
+    return reactor;
+  ServableRef servable;
+  if (Resolve(*call, request->model_spec(), &servable)) {
+    options_.pool
+        ->Submit(std::make_unique<SearchTask>(
+            std::move(call), std::move(servable), request, response))
+        .IgnoreError();  // a refused call was finished with the reason
+  }
+  return reactor;
+}
+
+grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>*
+VteServiceImpl::StreamEmbed(grpc::CallbackServerContext* context) {
+  return streams_->Open(context);
+}
+
 grpc::ServerUnaryReactor* VteServiceImpl::ListModels(
     grpc::CallbackServerContext* context, const grpc::ByteBuffer* wire_request,
     grpc::ByteBuffer* wire_response) {
@@ -618,6 +764,10 @@ grpc::ServerUnaryReactor* VteServiceImpl::GetModelMetadata(
   out->set_max_states_per_call(l.max_states_per_call());
   out->set_max_total_steps_per_call(l.max_total_steps_per_call());
   out->set_max_message_bytes(l.max_message_bytes());
+  out->set_max_search_k(l.max_search_k());
+  out->set_max_streams(options_.config.streaming().max_streams());
+  out->set_stream_idle_timeout_seconds(
+      options_.config.streaming().idle_timeout_seconds());
   call.Finish(absl::OkStatus());
   return reactor;
 }

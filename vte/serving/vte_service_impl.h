@@ -44,7 +44,12 @@ using RawVteService = v1::VteService::WithRawCallbackMethod_Embed<
                 v1::VteService::WithRawCallbackMethod_ListModels<
                     v1::VteService::WithRawCallbackMethod_GetModelMetadata<
                         v1::VteService::WithRawCallbackMethod_ReloadModels<
-                            v1::VteService::Service>>>>>>>;
+                            v1::VteService::WithRawCallbackMethod_Search<
+                                v1::VteService::
+                                    WithRawCallbackMethod_StreamEmbed<
+                                        v1::VteService::Service>>>>>>>>>;
+
+class StreamRegistry;  // stream_embed.h
 
 class VteServiceImpl final : public RawVteService {
  public:
@@ -56,6 +61,7 @@ class VteServiceImpl final : public RawVteService {
     ServingMetrics* metrics = nullptr;
   };
   explicit VteServiceImpl(Options options);
+  ~VteServiceImpl() override;
 
   grpc::ServerUnaryReactor* Embed(grpc::CallbackServerContext* context,
                                   const grpc::ByteBuffer* request,
@@ -78,6 +84,12 @@ class VteServiceImpl final : public RawVteService {
   grpc::ServerUnaryReactor* ReloadModels(grpc::CallbackServerContext* context,
                                          const grpc::ByteBuffer* request,
                                          grpc::ByteBuffer* response) override;
+  grpc::ServerUnaryReactor* Search(grpc::CallbackServerContext* context,
+                                   const grpc::ByteBuffer* request,
+                                   grpc::ByteBuffer* response) override;
+  // A stream's state and its reactor live in stream_embed.cc.
+  grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>* StreamEmbed(
+      grpc::CallbackServerContext* context) override;
 
   // The state every call carries until it finishes.
   class Call {
@@ -114,6 +126,12 @@ class VteServiceImpl final : public RawVteService {
 
   const v1::ServerConfig& config() const { return options_.config; }
   ServingMetrics* metrics() const { return options_.metrics; }
+  ModelRepository& repository() const { return *options_.repository; }
+  InferencePool& pool() const { return *options_.pool; }
+  bool draining() const { return draining_; }
+  // Logs a failed call (rate-limited), as every RPC does.
+  void LogFailure(Rpc rpc, const std::string& model, const absl::Status& status,
+                  const std::string& peer) const;
 
   // From now on new calls are answered UNAVAILABLE ("draining"); calls
   // already started run to the end.
@@ -137,6 +155,7 @@ class VteServiceImpl final : public RawVteService {
   mutable std::mutex in_flight_mu_;
   mutable std::condition_variable idle_;
   mutable int64_t in_flight_ = 0;  // guarded by in_flight_mu_
+  std::unique_ptr<StreamRegistry> streams_;
 };
 
 }  // namespace vte::serving

@@ -1,0 +1,68 @@
+// StreamEmbed: the per-stream state of live trajectories and the registry
+// that bounds and reaps them.
+//
+// A stream is one ServerBidiReactor. It does one thing at a time: wait for
+// the client's next message, or compute an update on the inference pool,
+// or write it; so at most one read or write is ever outstanding and the
+// reactor needs no queue. Every update recomputes the embedding of all
+// the steps so far (LOVE's bidirectional GRU and the transformer's mean
+// over all steps leave no exact incremental path), except that it reuses
+// the previous update when the steps the encoder sees did not change
+// (Bundle::EncodedSteps: a step off the time stride, or past max_steps),
+// which is exact.
+//
+// The registry admits at most streaming.max_streams streams (the next is
+// refused with RESOURCE_EXHAUSTED), and its reaper thread closes a stream
+// that waited longer than streaming.idle_timeout_seconds for its client
+// with DEADLINE_EXCEEDED. A stream's state is freed in OnDone, which gRPC
+// calls once the stream finished, the client dropped or was cancelled.
+#ifndef VTE_SERVING_STREAM_EMBED_H_
+#define VTE_SERVING_STREAM_EMBED_H_
+
+#include <grpcpp/grpcpp.h>
+
+#include <condition_variable>
+#include <cstdint>
+#include <mutex>
+#include <thread>
+
+#include "absl/container/flat_hash_set.h"
+#include "absl/time/time.h"
+
+namespace vte::serving {
+
+class VteServiceImpl;
+class StreamEmbedReactor;
+
+class StreamRegistry {
+ public:
+  // `service` must outlive the registry.
+  explicit StreamRegistry(const VteServiceImpl* service);
+  // Stops the reaper. Every stream must have ended (the gRPC server waited).
+  ~StreamRegistry();
+  StreamRegistry(const StreamRegistry&) = delete;
+  StreamRegistry& operator=(const StreamRegistry&) = delete;
+
+  // The reactor of a new stream (owned by gRPC until its OnDone).
+  grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>* Open(
+      grpc::CallbackServerContext* context);
+
+  int64_t open_streams() const;
+
+ private:
+  friend class StreamEmbedReactor;
+  void Remove(StreamEmbedReactor* stream);
+  void ReaperMain();
+
+  const VteServiceImpl* service_;
+  const absl::Duration idle_timeout_;
+  mutable std::mutex mu_;
+  std::condition_variable wake_;
+  absl::flat_hash_set<StreamEmbedReactor*> streams_;  // guarded by mu_
+  bool stopping_ = false;                             // guarded by mu_
+  std::thread reaper_;
+};
+
+}  // namespace vte::serving
+
+#endif  // VTE_SERVING_STREAM_EMBED_H_
