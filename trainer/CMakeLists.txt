@@ -9,6 +9,7 @@ add_executable(vte-trainer
   pipeline_commands.cc
   eval_commands.cc
   iq_learn_commands.cc
+  beyond_commands.cc
 
 )
 target_include_directories(vte-trainer PRIVATE ${PROJECT_SOURCE_DIR})

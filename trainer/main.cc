@@ -42,5 +42,13 @@ int main(int argc, char** argv) {
                  "imitation error of a bundle's or a run's policy on the "
                  "held-out demonstrations",
                  vte::trainer::ImitationEval);
+  app.AddCommand("index",
+                 "add a similar-trajectory search index of a dataset to a "
+                 "bundle",
+                 vte::trainer::Index);
+  app.AddCommand("ood-eval",
+                 "measure (and calibrate) a bundle's out-of-distribution "
+                 "score",
+                 vte::trainer::OodEval);
   return app.Run(argc, argv);
 }
