@@ -6,6 +6,7 @@ add_executable(vte-client
   dataset_commands.cc
   admin_commands.cc
   bench_command.cc
+  search_command.cc
 )
 target_include_directories(vte-client PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(vte-client PRIVATE vte_client vte_data vte_env vte_util)

@@ -18,6 +18,7 @@ int Models(const Args& args);
 int Health(const Args& args);
 int Reload(const Args& args);
 int Bench(const Args& args);
+int Search(const Args& args);
 
 }  // namespace vte::client_cli
 

@@ -16,6 +16,10 @@ int main(int argc, char** argv) {
                  vte::client_cli::Classify);
   app.AddCommand("predict-return", "predict a dataset's returns (CSV)",
                  vte::client_cli::PredictReturn);
+  app.AddCommand("search",
+                 "the dataset trajectories nearest to a demonstration or an "
+                 "embedding",
+                 vte::client_cli::Search);
   app.AddCommand("models", "list the served models and their metadata",
                  vte::client_cli::Models);
   app.AddCommand("health", "grpc.health.v1 check; exit 0 if SERVING",

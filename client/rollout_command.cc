@@ -1,5 +1,6 @@
 // vte-client rollout.
 #include <cmath>
+#include <cstdio>
 
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
@@ -15,7 +16,8 @@ int Rollout(const Args& args) {
   std::string model, demo, out;
   int episodes = 1, max_steps = 0;
   int64_t seed = 0;
-  bool sample = false;
+  bool sample = false, stream = false;
+  int stream_every = 50;
   FlagSet flags;
   server.Register(flags);
   flags.String("model", &model, "model name, e.g. hopper (required)");
@@ -29,6 +31,11 @@ int Rollout(const Args& args) {
   flags.Int("max_steps", &max_steps,
             "steps per episode at most (0 = time limit)");
   flags.String("out", &out, "also write the rollouts here as an HDF5 dataset");
+  flags.Bool("stream", &stream,
+             "stream each episode's steps to StreamEmbed and print the live "
+             "level estimate");
+  flags.Int("stream_every", &stream_every,
+            "with --stream: steps between live updates");
   if (int rc = ParseCommandFlags(
           "vte-client rollout",
           "--model <name> --demo <file.h5>:<episode> [flags]", args, flags);
@@ -37,6 +44,10 @@ int Rollout(const Args& args) {
   }
   if (model.empty() || demo.empty()) {
     std::cerr << "vte-client rollout: --model and --demo are required\n";
+    return 2;
+  }
+  if (stream && stream_every < 1) {
+    std::cerr << "vte-client rollout: --stream_every must be >= 1\n";
     return 2;
   }
   std::string demo_path;
@@ -95,6 +106,24 @@ int Rollout(const Args& args) {
   options.version = embedded->model_spec().version();
   options.sample = sample;
   options.max_steps = max_steps;
+  if (stream) {
+    options.stream_every = stream_every;
+    options.on_stream_update = [](const v1::StreamEmbedResponse& u) {
+      const v1::Classification& c = u.classification();
+      const float p = c.level() < c.probabilities_size()
+                          ? c.probabilities(c.level())
+                          : 0.0f;
+      absl::PrintF(
+          "  %s step %4d: level %-8s p=%.2f  [%s]  predicted return %.1f\n",
+          u.final() ? "final" : "live ", u.steps(), c.level_name(), p,
+          absl::StrJoin(c.probabilities(), " ",
+                        [](std::string* o, float x) {
+                          absl::StrAppendFormat(o, "%.2f", x);
+                        }),
+          u.predicted_return());
+      std::fflush(stdout);
+    };
+  }
 
   TrajectoryDataset rollouts;
   rollouts.attrs = ds->attrs;

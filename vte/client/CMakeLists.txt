@@ -2,6 +2,7 @@
 # and a closed-loop load generator (vte-client and the tests use them).
 add_library(vte_client STATIC
   client/vte_client.cc
+  client/embed_stream.cc
   client/rollout.cc
   client/load_generator.cc
 )

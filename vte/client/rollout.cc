@@ -1,6 +1,7 @@
 #include "vte/client/rollout.h"
 
 #include "absl/strings/str_cat.h"
+#include "vte/client/embed_stream.h"
 
 namespace vte::client {
 
@@ -20,6 +21,17 @@ absl::StatusOr<RolloutEpisode> RunEpisode(const VteClient& client, Env& env,
   request.set_sample(options.sample);
   request.mutable_embeddings()->Add(embedding.begin(), embedding.end());
   std::vector<double> action(spec.act_dim);
+
+  std::unique_ptr<EmbedStream> stream;
+  if (options.stream_every > 0) {
+    EmbedStream::Options so;
+    so.model = options.model;
+    so.version = options.version;
+    so.update_every = options.stream_every;
+    auto opened = EmbedStream::Open(client, so);
+    if (!opened.ok()) return opened.status();
+    stream = *std::move(opened);
+  }
 
   env.Reset(seed);
   for (int t = 0; t < limit; ++t) {
@@ -48,6 +60,20 @@ absl::StatusOr<RolloutEpisode> RunEpisode(const VteClient& client, Env& env,
     ep.actions.insert(ep.actions.end(), answer->actions().begin(),
                       answer->actions().end());
 
+    if (stream != nullptr) {
+      auto update = stream->Send(
+          absl::MakeConstSpan(request.states().data(), request.states_size()),
+          absl::MakeConstSpan(answer->actions().data(), answer->actions_size()),
+          1);
+      if (!update.ok()) {
+        return absl::Status(update.status().code(),
+                            absl::StrCat("StreamEmbed at step ", t, ": ",
+                                         update.status().message()));
+      }
+      if (update->has_value() && options.on_stream_update)
+        options.on_stream_update(**update);
+    }
+
     auto step = env.Step(action);
     if (!step.ok()) return step.status();
     for (double x : env.observation())
@@ -63,6 +89,16 @@ absl::StatusOr<RolloutEpisode> RunEpisode(const VteClient& client, Env& env,
       ep.terminated = step->terminated;
       break;
     }
+  }
+  if (stream != nullptr) {
+    auto last = stream->Close();
+    if (!last.ok()) {
+      return absl::Status(
+          last.status().code(),
+          absl::StrCat("StreamEmbed at the end: ", last.status().message()));
+    }
+    ep.final_stream_update = *last;
+    if (options.on_stream_update) options.on_stream_update(*last);
   }
   return ep;
 }

@@ -10,6 +10,7 @@
 #define VTE_CLIENT_ROLLOUT_H_
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,11 @@ struct RolloutOptions {
   int64_t version = 0;  // pin this version (0 = latest at each call)
   bool sample = false;  // sampled instead of deterministic actions
   int max_steps = 0;    // 0 = the environment's time limit
+  // > 0: also stream the episode's steps to StreamEmbed (same version) and
+  // get an update every `stream_every` steps (and a final one), each passed
+  // to `on_stream_update` as it arrives.
+  int stream_every = 0;
+  std::function<void(const v1::StreamEmbedResponse&)> on_stream_update;
 };
 
 struct RolloutEpisode {
@@ -36,6 +42,8 @@ struct RolloutEpisode {
   // Per step, row-major, as TrajectoryDataset stores them.
   std::vector<float> observations, next_observations, actions, rewards;
   std::vector<uint8_t> terminals, timeouts;
+  // With stream_every: the update of the whole episode.
+  v1::StreamEmbedResponse final_stream_update;
 };
 
 // One episode from env.Reset(seed). With `sample`, step t's actions are

@@ -48,6 +48,15 @@ absl::StatusOr<v1::EmbedResponse> VteClient::Embed(
   });
 }
 
+absl::StatusOr<v1::SearchResponse> VteClient::Search(
+    const v1::SearchRequest& request) const {
+  return Unary<v1::SearchResponse>([&](v1::SearchResponse* r) {
+    grpc::ClientContext c;
+    Prepare(&c);
+    return stub_->Search(&c, request, r);
+  });
+}
+
 absl::StatusOr<v1::ClassifyResponse> VteClient::Classify(
     const v1::ClassifyRequest& request) const {
   return Unary<v1::ClassifyResponse>([&](v1::ClassifyResponse* r) {

@@ -6,6 +6,7 @@
 // behind a name (a headless Kubernetes Service) and spread calls over them
 // round-robin; gRPC keeps HTTP/2 connections open for long, so balancing
 // happens per call on the client.
+// StreamEmbed has its own wrapper (embed_stream.h).
 //
 // Thread-safe (gRPC stubs are).
 #ifndef VTE_CLIENT_VTE_CLIENT_H_
@@ -42,6 +43,8 @@ class VteClient {
   absl::StatusOr<v1::PredictReturnResponse> PredictReturn(
       const v1::PredictReturnRequest& request) const;
   absl::StatusOr<v1::ActResponse> Act(const v1::ActRequest& request) const;
+  absl::StatusOr<v1::SearchResponse> Search(
+      const v1::SearchRequest& request) const;
   absl::StatusOr<v1::ListModelsResponse> ListModels() const;
   absl::StatusOr<v1::GetModelMetadataResponse> GetModelMetadata(
       const std::string& model, int64_t version = 0) const;
