@@ -50,3 +50,18 @@ if(TARGET vte-server)
     VTE_UNTRAINED_BUNDLE_BINARY="$<TARGET_FILE:vte-untrained-bundle>")
   add_dependencies(request_fuzz_test vte-server vte-untrained-bundle)
 endif()
+
+# Search, the OOD score and StreamEmbed against the real vte-server on a tiny
+# bundle that the real vte-trainer trains, indexes and calibrates.
+if(TARGET vte-server)
+  vte_add_test(beyond_integration_test
+    SOURCES server_process.cc beyond_end_to_end_test.cc
+    LIBS vte_client vte_data vte_env vte_util
+    LABELS integration TIMEOUT 900)
+  target_compile_definitions(beyond_integration_test PRIVATE
+    VTE_SERVER_BINARY="$<TARGET_FILE:vte-server>"
+    VTE_TRAINER_BINARY="$<TARGET_FILE:vte-trainer>"
+    VTE_CLIENT_BINARY="$<TARGET_FILE:vte-client>"
+    VTE_TEST_SERVER_BINARY="$<TARGET_FILE:vte-server-test>")
+  add_dependencies(beyond_integration_test vte-server vte-trainer vte-client)
+endif()

@@ -120,6 +120,43 @@ def main():
     assert list(s1.actions) == list(s2.actions)
     assert list(s1.actions) != list(act.actions)
 
+    # Search: answered from the bundle's index, or refused without one
+    try:
+        found = stub.Search(pb.SearchRequest(
+            model_spec=spec, k=3, trajectories=pb.TrajectoryList(trajectories=trajs)),
+            timeout=10)
+        assert len(found.results) == 2, found
+        assert all(len(r.neighbors) <= 3 for r in found.results)
+    except grpc.RpcError as e:
+        assert e.code() == grpc.StatusCode.FAILED_PRECONDITION, e
+        assert "search index" in e.details(), e.details()
+    expect_error(lambda: stub.Search(pb.SearchRequest(
+        model_spec=spec, k=0, embeddings=pb.EmbeddingList(count=1, values=flat[:dim])),
+        timeout=10), grpc.StatusCode.INVALID_ARGUMENT, "k: 0")
+
+    # StreamEmbed: one step per message, an update every 2 steps, the final
+    # update equals Embed of the whole trajectory
+    whole = trajs[0]
+
+    def steps():
+        yield pb.StreamEmbedRequest(model_spec=spec, update_every=2)
+        for t in range(whole.steps):
+            yield pb.StreamEmbedRequest(
+                steps=1,
+                observations=whole.observations[t * obs_dim:(t + 1) * obs_dim],
+                actions=whole.actions[t * act_dim:(t + 1) * act_dim])
+
+    updates = list(stub.StreamEmbed(steps(), timeout=30))
+    assert [u.steps for u in updates] == [2, 4, 5], [u.steps for u in updates]
+    assert [u.final for u in updates] == [False, False, True]
+    final = updates[-1]
+    assert final.model_spec.version == meta.model_spec.version
+    assert all(abs(x - y) < 1e-5 for x, y in zip(final.embedding.mean, emb.embeddings[0].mean))
+    assert final.classification.level_name == levels[final.classification.level]
+    bad = iter([pb.StreamEmbedRequest(model_spec=spec, update_every=0)])
+    expect_error(lambda: list(stub.StreamEmbed(bad, timeout=10)),
+                 grpc.StatusCode.INVALID_ARGUMENT, "update_every")
+
     reload = stub.ReloadModels(pb.ReloadModelsRequest(), timeout=60)
     assert len(reload.changes) == 0, reload
 
