@@ -62,3 +62,17 @@ if(TARGET vte-server AND TARGET vte-untrained-bundle)
     VTE_UNTRAINED_BUNDLE_BINARY="$<TARGET_FILE:vte-untrained-bundle>")
   add_dependencies(serving_bench echo_server vte-server vte-untrained-bundle)
 endif()
+
+# search_bench: exact against HNSW search (recall@k, query latency, build
+# time) at the datasets' sizes and on a synthetic 1e6-entry index.
+add_executable(search_bench search_bench.cc)
+target_include_directories(search_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(search_bench PRIVATE vte_search vte_util)
+target_compile_options(search_bench PRIVATE ${VTE_WARNINGS})
+
+# stream_bench: StreamEmbed update latency as a trajectory grows, and the
+# steps a held-out trajectory needs before its level reads right.
+add_executable(stream_bench stream_bench.cc)
+target_include_directories(stream_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(stream_bench PRIVATE vte_nn vte_data vte_util)
+target_compile_options(stream_bench PRIVATE ${VTE_WARNINGS})

@@ -89,6 +89,20 @@ main() {
   run_bench serving_bench --duration=5 --embed_duration=10 --rounds=2 \
     --concurrency=1,8,64 --seed=1 \
     --untrained_config=configs/pipeline_halfcheetah.pbtxt
+
+  # exact against HNSW at the datasets' sizes and a synthetic 1e6 index
+  # (add --index=<bundle>/search_index.bin for a real bundle's embeddings)
+  run_bench search_bench --sizes=930,1000,10000,100000,1000000 \
+    --queries=1000 --k=10 --m=16 --ef_construction=200 --ef_search=16,64,256 \
+    --seed=1
+  # StreamEmbed updates and steps-to-correct-level: needs a trained bundle
+  # and its dataset (skipped without them)
+  if [[ -d "${ROOT}/models/hopper" && -f "${ROOT}/data/hopper.h5" ]]; then
+    local hopper
+    hopper="$(ls -d "${ROOT}"/models/hopper/[0-9]* | sort -V | tail -1)"
+    run_bench stream_bench --bundle="${hopper}" --dataset="${ROOT}/data/hopper.h5" \
+      --reps=5 --grid=8 --svg="${BUILD_DIR}/stream_hopper.svg"
+  fi
   # ---------------------------------------------------------------------------
 
   if ((!LIST)) && [[ -n "${ONLY}" && ${MATCHED} -eq 0 ]]; then

@@ -230,7 +230,8 @@ TEST_F(ServerEndToEndTest, HealthAndReflectionAnswer) {
       EXPECT_THAT(methods,
                   ::testing::ElementsAre("Embed", "Classify", "PredictReturn",
                                          "Act", "ListModels",
-                                         "GetModelMetadata", "ReloadModels"));
+                                         "GetModelMetadata", "ReloadModels",
+                                         "Search", "StreamEmbed"));
     }
   }
   EXPECT_TRUE(found);

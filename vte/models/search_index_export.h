@@ -15,10 +15,11 @@
 
 namespace vte {
 
-// Below this many entries a bundle's index searches exactly (measured by
-// bench/search_bench: exact search of the shipped ~1000-entry indexes
-// answers faster than HNSW, see docs/beyond.md).
-inline constexpr int64_t kDefaultExactBelow = 20000;
+// Below this many entries a bundle's index searches exactly. Measured by
+// bench/search_bench (docs/beyond.md): one exact query of 10 dims costs
+// ~8 us at the shipped 930 entries (HNSW ef 64: ~12 us, and approximate),
+// ~83 us at 10^4 (HNSW: ~28 us at recall 1.0); the two cross near 3000.
+inline constexpr int64_t kDefaultExactBelow = 5000;
 
 struct SearchIndexOptions {
   int batch_size = 64;  // trajectories per Embed call
