@@ -227,11 +227,10 @@ TEST_F(ServerEndToEndTest, HealthAndReflectionAnswer) {
       std::vector<std::string> methods;
       for (const auto& m : file.service(0).method())
         methods.push_back(m.name());
-      EXPECT_THAT(methods,
-                  ::testing::ElementsAre("Embed", "Classify", "PredictReturn",
-                                         "Act", "ListModels",
-                                         "GetModelMetadata", "ReloadModels",
-                                         "Search", "StreamEmbed"));
+      EXPECT_THAT(methods, ::testing::ElementsAre(
+                               "Embed", "Classify", "PredictReturn", "Act",
+                               "ListModels", "GetModelMetadata", "ReloadModels",
+                               "Search", "StreamEmbed"));
     }
   }
   EXPECT_TRUE(found);
