@@ -15,6 +15,7 @@
 #include "vte/serving/grpc_status.h"
 #include "vte/serving/request_validation.h"
 #include "vte/serving/stream_embed.h"
+#include "vte/util/status_macros.h"
 
 namespace vte::serving {
 namespace {
@@ -76,6 +77,38 @@ class PoolTask : public InferencePool::Task {
   }
   int64_t version() const { return servable_.version; }
   void Finish(const absl::Status& status) { call_->Finish(status); }
+
+  // The embeddings a Classify, PredictReturn or Search request names: its
+  // trajectories' posterior means (computed into *mu) or its own
+  // embeddings, validated; exactly one of the two inputs is non-null.
+  absl::Status EmbeddingsOf(const v1::TrajectoryList* trajectories,
+                            const v1::EmbeddingList* embeddings,
+                            std::vector<float>* mu,
+                            absl::Span<const float>* out, int64_t* rows) const {
+    if (trajectories != nullptr) {
+      std::vector<TrajectoryInput> views;
+      std::vector<float> logvar;
+      VTE_RETURN_IF_ERROR(
+          ValidateTrajectories(trajectories->trajectories(), manifest(),
+                               limits(), "trajectories.trajectories", &views));
+      VTE_RETURN_IF_ERROR(CallBundle(
+          "Embed", [&] { return bundle().Embed(views, mu, &logvar); }));
+      if (static_cast<int64_t>(mu->size()) !=
+          static_cast<int64_t>(views.size()) * manifest().embedding_dim()) {
+        return absl::InternalError(
+            "Embed: the model answered the wrong number of values");
+      }
+      *out = *mu;
+      *rows = views.size();
+      return absl::OkStatus();
+    }
+    VTE_RETURN_IF_ERROR(
+        ValidateEmbeddings(*embeddings, manifest(), limits(), "embeddings"));
+    *out = absl::Span<const float>(embeddings->values().data(),
+                                   embeddings->values_size());
+    *rows = embeddings->count();
+    return absl::OkStatus();
+  }
 
   std::unique_ptr<VteServiceImpl::Call> call_;
   ServableRef servable_;
@@ -191,44 +224,26 @@ class HeadTask final : public PoolTask {
   void Run(absl::Span<InferencePool::Task* const>) override {
     const Rpc rpc = call_->rpc();
     absl::Span<const float> embeddings;
-    std::vector<float> mu, logvar;
+    std::vector<float> mu;
     int64_t rows = 0;
     absl::Time start = absl::Now();
+    const v1::TrajectoryList* trajectory_input = nullptr;
+    const v1::EmbeddingList* embedding_input = nullptr;
     switch (request_->input_case()) {
-      case Request::kTrajectories: {
-        std::vector<TrajectoryInput> views;
-        absl::Status s = ValidateTrajectories(
-            request_->trajectories().trajectories(), manifest(), limits(),
-            "trajectories.trajectories", &views);
-        if (s.ok())
-          s = CallBundle("Embed",
-                         [&] { return bundle().Embed(views, &mu, &logvar); });
-        if (s.ok() && static_cast<int64_t>(mu.size()) !=
-                          static_cast<int64_t>(views.size()) *
-                              manifest().embedding_dim()) {
-          s = absl::InternalError(
-              "Embed: the model answered the wrong number of values");
-        }
-        if (!s.ok()) return Finish(s);
-        embeddings = mu;
-        rows = views.size();
+      case Request::kTrajectories:
+        trajectory_input = &request_->trajectories();
         break;
-      }
-      case Request::kEmbeddings: {
-        const v1::EmbeddingList& e = request_->embeddings();
-        if (auto s = ValidateEmbeddings(e, manifest(), limits(), "embeddings");
-            !s.ok()) {
-          return Finish(s);
-        }
-        embeddings =
-            absl::Span<const float>(e.values().data(), e.values_size());
-        rows = e.count();
+      case Request::kEmbeddings:
+        embedding_input = &request_->embeddings();
         break;
-      }
       default:
         return Finish(absl::InvalidArgumentError(
             "input: set one of trajectories or embeddings"));
     }
+    if (auto s = EmbeddingsOf(trajectory_input, embedding_input, &mu,
+                              &embeddings, &rows);
+        !s.ok())
+      return Finish(s);
     FillSpec(request_->model_spec().name(), version(),
              response_->mutable_model_spec());
     std::vector<float> out;
@@ -394,43 +409,26 @@ class SearchTask final : public PoolTask {
           " has no search index (build one with vte-trainer index)")));
     }
     absl::Span<const float> queries;
-    std::vector<float> mu, logvar;
+    std::vector<float> mu;
     absl::Time start = absl::Now();
     int64_t rows = 0;
+    const v1::TrajectoryList* trajectory_input = nullptr;
+    const v1::EmbeddingList* embedding_input = nullptr;
     switch (request_->query_case()) {
-      case v1::SearchRequest::kTrajectories: {
-        std::vector<TrajectoryInput> views;
-        absl::Status s = ValidateTrajectories(
-            request_->trajectories().trajectories(), manifest(), limits(),
-            "trajectories.trajectories", &views);
-        if (s.ok())
-          s = CallBundle("Embed",
-                         [&] { return bundle().Embed(views, &mu, &logvar); });
-        if (s.ok() && static_cast<int64_t>(mu.size()) !=
-                          static_cast<int64_t>(views.size()) *
-                              manifest().embedding_dim()) {
-          s = absl::InternalError(
-              "Embed: the model answered the wrong number of values");
-        }
-        if (!s.ok()) return Finish(s);
-        queries = mu;
-        rows = views.size();
+      case v1::SearchRequest::kTrajectories:
+        trajectory_input = &request_->trajectories();
         break;
-      }
-      case v1::SearchRequest::kEmbeddings: {
-        const v1::EmbeddingList& e = request_->embeddings();
-        if (auto s = ValidateEmbeddings(e, manifest(), limits(), "embeddings");
-            !s.ok()) {
-          return Finish(s);
-        }
-        queries = absl::Span<const float>(e.values().data(), e.values_size());
-        rows = e.count();
+      case v1::SearchRequest::kEmbeddings:
+        embedding_input = &request_->embeddings();
         break;
-      }
       default:
         return Finish(absl::InvalidArgumentError(
             "query: set one of trajectories or embeddings"));
     }
+    if (auto s = EmbeddingsOf(trajectory_input, embedding_input, &mu, &queries,
+                              &rows);
+        !s.ok())
+      return Finish(s);
     const auto found = index->Search(queries, request_->k());
     RecordInference(Rpc::kSearch, rows, 1, start);
     FillSpec(request_->model_spec().name(), version(),
