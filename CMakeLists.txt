@@ -19,10 +19,12 @@ if(VTE_USE_CCACHE)
     # ccache skips every compile that uses the torch precompiled header
     # unless told that the PCH's defines and timestamps may be trusted, and
     # GCC must name the PCH in its preprocessed output (-fpch-preprocess);
-    # CCACHE_BASEDIR makes hits independent of where the tree is checked out.
+    # CCACHE_BASEDIR and CCACHE_NOHASHDIR make hits independent of where the
+    # tree and its build folder are (worktrees share one cache; only the
+    # working directory recorded in the debug info may then be another's).
     set(VTE_CCACHE_ENV
         CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime
-        CCACHE_BASEDIR=${PROJECT_SOURCE_DIR})
+        CCACHE_BASEDIR=${PROJECT_SOURCE_DIR} CCACHE_NOHASHDIR=1)
     set(CMAKE_CXX_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env ${VTE_CCACHE_ENV} ${CCACHE_PROGRAM})
     set(CMAKE_C_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env ${VTE_CCACHE_ENV} ${CCACHE_PROGRAM})
     if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
