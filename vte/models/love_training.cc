@@ -2,8 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
-#include <filesystem>
 #include <limits>
 
 #include "absl/strings/ascii.h"
@@ -13,6 +11,7 @@
 #include "vte/env/tasks.h"
 #include "vte/math/clustering.h"
 #include "vte/models/trajectory_batch.h"
+#include "vte/rl/checkpoint_folder.h"
 #include "vte/util/compute_threads.h"
 #include "vte/util/csv_writer.h"
 #include "vte/util/file_util.h"
@@ -26,7 +25,6 @@
 namespace vte {
 namespace {
 
-namespace fs = std::filesystem;
 using vte::v1::LoveConfig;
 using vte::v1::LoveTrainingCheckpoint;
 using vte::v1::PipelineConfig;
@@ -72,73 +70,6 @@ double Temperature(const LoveConfig& c, int64_t step) {
       std::min(1.0, static_cast<double>(step) / c.temperature_anneal_steps());
   return c.temperature_start() *
          std::pow(c.temperature_end() / c.temperature_start(), f);
-}
-
-std::string GeneratorState(at::Generator& gen) {
-  auto t = gen.get_state();
-  return std::string(reinterpret_cast<const char*>(t.data_ptr<uint8_t>()),
-                     t.numel());
-}
-
-void SetGeneratorState(at::Generator& gen, const std::string& bytes) {
-  auto t = torch::empty({static_cast<int64_t>(bytes.size())}, torch::kUInt8);
-  std::memcpy(t.data_ptr<uint8_t>(), bytes.data(), bytes.size());
-  gen.set_state(t);
-}
-
-absl::Status AddDigest(const std::string& dir, const std::string& name,
-                       LoveTrainingCheckpoint* ckpt) {
-  VTE_ASSIGN_OR_RETURN(std::string bytes, ReadFile(dir + "/" + name));
-  auto* d = ckpt->add_files();
-  d->set_name(name);
-  d->set_size(static_cast<int64_t>(bytes.size()));
-  d->set_fnv1a64(Fnv1a64(bytes));
-  return absl::OkStatus();
-}
-
-absl::Status VerifyCheckpoint(const std::string& dir,
-                              LoveTrainingCheckpoint* out) {
-  VTE_ASSIGN_OR_RETURN(
-      *out, ReadTextProto<LoveTrainingCheckpoint>(dir + "/state.pbtxt"));
-  if (out->files_size() == 0)
-    return absl::DataLossError(absl::StrCat(dir, ": no file digests"));
-  for (const auto& f : out->files()) {
-    VTE_ASSIGN_OR_RETURN(std::string bytes, ReadFile(dir + "/" + f.name()));
-    if (static_cast<int64_t>(bytes.size()) != f.size() ||
-        Fnv1a64(bytes) != f.fnv1a64()) {
-      return absl::DataLossError(
-          absl::StrCat(dir, "/", f.name(), " does not match its digest"));
-    }
-  }
-  return absl::OkStatus();
-}
-
-std::vector<std::string> CheckpointDirsNewestFirst(const std::string& out_dir) {
-  std::vector<std::string> dirs;
-  std::error_code ec;
-  for (const auto& e :
-       fs::directory_iterator(fs::path(out_dir) / "checkpoints", ec)) {
-    const std::string name = e.path().filename().string();
-    if (e.is_directory() && name.rfind("ckpt-", 0) == 0 &&
-        name.find(".tmp") == std::string::npos) {
-      dirs.push_back(e.path().string());
-    }
-  }
-  std::sort(dirs.rbegin(), dirs.rend());
-  return dirs;
-}
-
-// The newest checkpoint whose files match their digests (torn ones skipped).
-absl::StatusOr<std::string> LatestValidCheckpoint(
-    const std::string& out_dir, LoveTrainingCheckpoint* state) {
-  for (const std::string& dir : CheckpointDirsNewestFirst(out_dir)) {
-    const absl::Status s = VerifyCheckpoint(dir, state);
-    if (s.ok()) return dir;
-    std::fprintf(stderr, "skipping torn checkpoint: %s\n",
-                 std::string(s.message()).c_str());
-  }
-  return absl::NotFoundError(
-      absl::StrCat("no complete checkpoint under ", out_dir));
 }
 
 // Weights and optimiser moments in one archive.
@@ -477,7 +408,7 @@ absl::StatusOr<LoveTrainingResult> TrainLove(const TrajectoryDataset& data,
   std::vector<double> restored_window;
   int64_t restored_window_steps = 0;
   LoveTrainingCheckpoint state;
-  auto latest = LatestValidCheckpoint(out, &state);
+  auto latest = NewestValidCheckpoint(out, &state);
   if (latest.ok() && !options.resume) {
     return absl::FailedPreconditionError(
         absl::StrCat(out,
@@ -634,12 +565,8 @@ absl::StatusOr<LoveTrainingResult> TrainLove(const TrajectoryDataset& data,
 
     // bookkeeping: atomic checkpoint (a .tmp folder renamed when complete)
     if (step % checkpoint_every == 0 || step == total_steps || stopped) {
-      const std::string final_dir =
-          out + "/checkpoints/" + absl::StrFormat("ckpt-%010d", step);
-      const std::string tmp_dir = final_dir + ".tmp";
-      std::error_code ec;
-      fs::remove_all(tmp_dir, ec);
-      VTE_RETURN_IF_ERROR(MakeDirectories(tmp_dir));
+      VTE_ASSIGN_OR_RETURN(const std::string tmp_dir,
+                           BeginCheckpoint(out, step));
       VTE_RETURN_IF_ERROR(SaveTrainingState(love, opt, tmp_dir + "/model.pt"));
       LoveTrainingCheckpoint ckpt;
       ckpt.set_step(step);
@@ -652,20 +579,18 @@ absl::StatusOr<LoveTrainingResult> TrainLove(const TrajectoryDataset& data,
       ckpt.set_last_neg_elbo(last_neg_elbo);
       *ckpt.mutable_log_window_sums() = {acc.begin(), acc.end()};
       ckpt.set_log_window_steps(acc_steps);
-      VTE_RETURN_IF_ERROR(AddDigest(tmp_dir, "model.pt", &ckpt));
+      VTE_RETURN_IF_ERROR(
+          AddFileDigest(tmp_dir, "model.pt", ckpt.mutable_files()));
       if (best_step >= 0) {
         VTE_ASSIGN_OR_RETURN(std::string bytes, ReadFile(out + "/love.pt"));
         VTE_RETURN_IF_ERROR(WriteFileAtomically(tmp_dir + "/best.pt", bytes));
-        VTE_RETURN_IF_ERROR(AddDigest(tmp_dir, "best.pt", &ckpt));
+        VTE_RETURN_IF_ERROR(
+            AddFileDigest(tmp_dir, "best.pt", ckpt.mutable_files()));
       }
       google::protobuf::TextFormat::PrintToString(config,
                                                   ckpt.mutable_config_text());
-      VTE_RETURN_IF_ERROR(WriteTextProto(tmp_dir + "/state.pbtxt", ckpt));
-      fs::remove_all(final_dir, ec);
-      VTE_RETURN_IF_ERROR(CommitTemporaryFile(tmp_dir, final_dir));
-      auto dirs = CheckpointDirsNewestFirst(out);
-      for (size_t i = kKeepCheckpoints; i < dirs.size(); ++i)
-        fs::remove_all(dirs[i], ec);
+      VTE_RETURN_IF_ERROR(
+          CommitCheckpoint(out, step, ckpt, kKeepCheckpoints).status());
     }
 
     if (options.progress) {

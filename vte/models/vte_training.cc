@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <filesystem>
 #include <mutex>
 #include <numeric>
 
@@ -12,6 +11,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
 #include "vte/models/love_training.h"
+#include "vte/rl/checkpoint_folder.h"
 #include "vte/util/build_info.h"
 #include "vte/util/compute_threads.h"
 #include "vte/util/csv_writer.h"
@@ -26,7 +26,6 @@
 namespace vte {
 namespace {
 
-namespace fs = std::filesystem;
 using vte::v1::ModelManifest;
 using vte::v1::PipelineConfig;
 using vte::v1::SequencePreprocessing;
@@ -41,36 +40,18 @@ const std::vector<std::string> kColumns = {
 constexpr uint64_t kMonitorSeedSalt = 0x4D4F'4E49'544F'52ULL;  // "MONITOR"
 
 // ---------------------------------------------------------------------------
-// bookkeeping helpers: generator state, checkpoint digests, folders
+// bookkeeping helpers: the default generator, file digests
 
-std::string GeneratorState() {
+// The default CPU generator drives dropout and the reparameterisation noise.
+std::string DefaultGeneratorState() {
   at::Generator gen = at::detail::getDefaultCPUGenerator();
-  auto t = gen.get_state();
-  return std::string(reinterpret_cast<const char*>(t.data_ptr<uint8_t>()),
-                     t.numel());
+  return GeneratorState(gen);
 }
 
-void SetGeneratorState(const std::string& bytes) {
-  auto t = torch::empty({static_cast<int64_t>(bytes.size())}, torch::kUInt8);
-  std::memcpy(t.data_ptr<uint8_t>(), bytes.data(), bytes.size());
+void SetDefaultGeneratorState(const std::string& bytes) {
   at::Generator gen = at::detail::getDefaultCPUGenerator();  // shares the state
   std::lock_guard<std::mutex> lock(gen.mutex());
-  gen.set_state(t);
-}
-
-void ToProto(const Rng::State& s, vte::v1::RngState* p) {
-  p->clear_words();
-  for (uint64_t w : s.s) p->add_words(w);
-  p->set_has_spare_normal(s.has_spare_normal);
-  p->set_spare_normal(s.spare_normal);
-}
-
-Rng::State FromProto(const vte::v1::RngState& p) {
-  Rng::State s{};
-  for (int i = 0; i < 4 && i < p.words_size(); ++i) s.s[i] = p.words(i);
-  s.has_spare_normal = p.has_spare_normal();
-  s.spare_normal = p.spare_normal();
-  return s;
+  SetGeneratorState(gen, bytes);
 }
 
 absl::StatusOr<vte::v1::FileRef> DigestFile(const std::string& dir,
@@ -81,51 +62,6 @@ absl::StatusOr<vte::v1::FileRef> DigestFile(const std::string& dir,
   ref.set_size(static_cast<int64_t>(bytes.size()));
   ref.set_fnv1a64(Fnv1a64(bytes));
   return ref;
-}
-
-absl::Status VerifyCheckpoint(const std::string& dir,
-                              VteTrainingCheckpoint* out) {
-  VTE_ASSIGN_OR_RETURN(
-      *out, ReadTextProto<VteTrainingCheckpoint>(dir + "/state.pbtxt"));
-  if (out->files_size() == 0)
-    return absl::DataLossError(absl::StrCat(dir, ": no file digests"));
-  for (const auto& f : out->files()) {
-    VTE_ASSIGN_OR_RETURN(std::string bytes, ReadFile(dir + "/" + f.name()));
-    if (static_cast<int64_t>(bytes.size()) != f.size() ||
-        Fnv1a64(bytes) != f.fnv1a64()) {
-      return absl::DataLossError(
-          absl::StrCat(dir, "/", f.name(), " does not match its digest"));
-    }
-  }
-  return absl::OkStatus();
-}
-
-std::vector<std::string> CheckpointDirsNewestFirst(const std::string& out_dir) {
-  std::vector<std::string> dirs;
-  std::error_code ec;
-  for (const auto& e :
-       fs::directory_iterator(fs::path(out_dir) / "checkpoints", ec)) {
-    const std::string name = e.path().filename().string();
-    if (e.is_directory() && name.rfind("ckpt-", 0) == 0 &&
-        !absl::StrContains(name, ".tmp")) {
-      dirs.push_back(e.path().string());
-    }
-  }
-  std::sort(dirs.rbegin(), dirs.rend());
-  return dirs;
-}
-
-absl::StatusOr<std::string> LatestValidCheckpoint(const std::string& out_dir) {
-  for (const std::string& dir : CheckpointDirsNewestFirst(out_dir)) {
-    VteTrainingCheckpoint ckpt;
-    if (auto s = VerifyCheckpoint(dir, &ckpt); s.ok())
-      return dir;
-    else
-      std::fprintf(stderr, "skipping torn checkpoint: %s\n",
-                   std::string(s.message()).c_str());
-  }
-  return absl::NotFoundError(
-      absl::StrCat("no complete checkpoint under ", out_dir));
 }
 
 absl::Status SaveState(Vte& model, torch::optim::Adam& opt,
@@ -472,7 +408,8 @@ absl::Status TrainVte(const VteTrainingInputs& in,
   std::vector<float> prev_mu;
 
   // bookkeeping: resume or start
-  auto latest = LatestValidCheckpoint(out);
+  VteTrainingCheckpoint resumed;
+  auto latest = NewestValidCheckpoint(out, &resumed);
   if (latest.ok() && !options.resume) {
     return absl::FailedPreconditionError(
         absl::StrCat(out,
@@ -480,17 +417,15 @@ absl::Status TrainVte(const VteTrainingInputs& in,
                      "or use a new --out"));
   }
   if (latest.ok()) {
-    VteTrainingCheckpoint ckpt;
-    VTE_RETURN_IF_ERROR(VerifyCheckpoint(*latest, &ckpt));
     VTE_RETURN_IF_ERROR(LoadState(model, opt, *latest + "/state.pt"));
-    rng.set_state(FromProto(ckpt.rng()));
-    SetGeneratorState(ckpt.torch_generator());
-    epoch = ckpt.epoch();
-    step = ckpt.step();
-    wall_before = ckpt.wall_seconds();
-    prev_mu.assign(ckpt.monitor_mu().begin(), ckpt.monitor_mu().end());
-    calm_epochs = ckpt.calm_epochs();
-    stopped = ckpt.stopped();
+    rng.set_state(FromProto(resumed.rng()));
+    SetDefaultGeneratorState(resumed.torch_generator());
+    epoch = resumed.epoch();
+    step = resumed.step();
+    wall_before = resumed.wall_seconds();
+    prev_mu.assign(resumed.monitor_mu().begin(), resumed.monitor_mu().end());
+    calm_epochs = resumed.calm_epochs();
+    stopped = resumed.stopped();
     VTE_RETURN_IF_ERROR(CsvWriter::TruncateAfter(out + "/train.csv", epoch));
     if (options.progress) {
       std::fprintf(stderr, "resuming VTE from epoch %d (%s)\n", epoch,
@@ -585,35 +520,24 @@ absl::Status TrainVte(const VteTrainingInputs& in,
     WriteLossCurve(out, label);
 
     // bookkeeping: atomic checkpoint (a .tmp folder renamed when complete)
-    const std::string final_dir =
-        out + "/checkpoints/" + absl::StrFormat("ckpt-%06d", epoch);
-    const std::string tmp_dir = final_dir + ".tmp";
-    std::error_code ec;
-    fs::remove_all(tmp_dir, ec);
-    VTE_RETURN_IF_ERROR(MakeDirectories(tmp_dir));
+    VTE_ASSIGN_OR_RETURN(const std::string tmp_dir,
+                         BeginCheckpoint(out, epoch));
     VTE_RETURN_IF_ERROR(SaveState(model, opt, tmp_dir + "/state.pt"));
     VteTrainingCheckpoint ckpt;
     ckpt.set_epoch(epoch);
     ckpt.set_step(step);
     ToProto(rng.state(), ckpt.mutable_rng());
-    ckpt.set_torch_generator(GeneratorState());
+    ckpt.set_torch_generator(DefaultGeneratorState());
     ckpt.set_wall_seconds(wall);
     *ckpt.mutable_monitor_mu() = {prev_mu.begin(), prev_mu.end()};
     ckpt.set_calm_epochs(calm_epochs);
     ckpt.set_stopped(stopped);
-    VTE_ASSIGN_OR_RETURN(vte::v1::FileRef ref, DigestFile(tmp_dir, "state.pt"));
-    auto* d = ckpt.add_files();
-    d->set_name(ref.path());
-    d->set_size(ref.size());
-    d->set_fnv1a64(ref.fnv1a64());
+    VTE_RETURN_IF_ERROR(
+        AddFileDigest(tmp_dir, "state.pt", ckpt.mutable_files()));
     google::protobuf::TextFormat::PrintToString(pc, ckpt.mutable_config_text());
-    VTE_RETURN_IF_ERROR(WriteTextProto(tmp_dir + "/state.pbtxt", ckpt));
-    fs::remove_all(final_dir, ec);
-    VTE_RETURN_IF_ERROR(CommitTemporaryFile(tmp_dir, final_dir));
-    const size_t keep =
+    const int keep =
         config.keep_checkpoints() > 0 ? config.keep_checkpoints() : 2;
-    auto dirs = CheckpointDirsNewestFirst(out);
-    for (size_t i = keep; i < dirs.size(); ++i) fs::remove_all(dirs[i], ec);
+    VTE_RETURN_IF_ERROR(CommitCheckpoint(out, epoch, ckpt, keep).status());
   }
   if (!stopped && epoch < config.epochs()) {
     if (options.progress)
