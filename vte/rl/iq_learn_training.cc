@@ -16,6 +16,7 @@
 #include "vte/rl/checkpoint_folder.h"
 #include "vte/rl/imitation_evaluation.h"
 #include "vte/rl/iq_learn.h"
+#include "vte/rl/off_policy_config_checks.h"
 #include "vte/rl/sac.h"
 #include "vte/util/compute_threads.h"
 #include "vte/util/csv_writer.h"
@@ -144,46 +145,24 @@ absl::Status CheckRunInfoMatches(const IqLearnRunInfo& stored,
 }  // namespace
 
 absl::Status ValidateIqLearnConfig(const IqLearnConfig& c) {
+  VTE_RETURN_IF_ERROR(ValidateOffPolicyFields(c, "IqLearnConfig"));
   auto bad = [](const char* field, const std::string& why) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("IqLearnConfig.", field, " ", why));
+    return BadConfigField("IqLearnConfig", field, why);
   };
-  if (auto id = CanonicalEnvId(c.env()); !id.ok())
-    return bad("env", std::string(id.status().message()));
-  if (c.total_steps() <= 0) return bad("total_steps", "must be positive");
-  if (c.learning_starts() < 0) return bad("learning_starts", "must be >= 0");
-  if (c.hidden_width() <= 0) return bad("hidden_width", "must be positive");
-  if (c.hidden_layers() <= 0) return bad("hidden_layers", "must be positive");
-  if (c.batch_size() <= 0) return bad("batch_size", "must be positive");
-  if (!(c.actor_lr() > 0)) return bad("actor_lr", "must be positive");
-  if (!(c.critic_lr() > 0)) return bad("critic_lr", "must be positive");
   if (!(c.temperature() >= 0) || !std::isfinite(c.temperature()))
     return bad("temperature", "must be finite and >= 0");
-  if (!(c.gamma() > 0 && c.gamma() < 1))
-    return bad("gamma", "must be in (0, 1)");
-  if (!(c.tau() > 0 && c.tau() <= 1)) return bad("tau", "must be in (0, 1]");
   if (c.critic_loss() != IqLearnConfig::V0 &&
       c.critic_loss() != IqLearnConfig::VALUE)
     return bad("critic_loss", "must be V0 or VALUE");
   if (!(c.regularizer_alpha() > 0))
     return bad("regularizer_alpha", "must be positive");
-  if (c.buffer_capacity() <= 0)
-    return bad("buffer_capacity", "must be positive");
-  if (!(c.updates_per_step() > 0))
-    return bad("updates_per_step", "must be positive");
   if (c.actor_update_frequency() <= 0)
     return bad("actor_update_frequency", "must be positive");
   if (c.expert_episodes() == IqLearnConfig::EXPERT_EPISODES_UNSPECIFIED)
     return bad("expert_episodes",
                "must be ALL_EPISODES, DEMONSTRATIONS or TRAINING_EPISODES");
-  if (c.eval_every() <= 0) return bad("eval_every", "must be positive");
   if (c.eval_episodes_per_demo() <= 0)
     return bad("eval_episodes_per_demo", "must be positive");
-  if (c.checkpoint_every() <= 0)
-    return bad("checkpoint_every", "must be positive");
-  if (c.keep_checkpoints() <= 0)
-    return bad("keep_checkpoints", "must be positive");
-  if (c.torch_threads() < 0) return bad("torch_threads", "must be >= 0");
   return absl::OkStatus();
 }
 

@@ -10,6 +10,7 @@
 #include "absl/time/clock.h"
 #include "vte/env/tasks.h"
 #include "vte/rl/checkpoint_folder.h"
+#include "vte/rl/off_policy_config_checks.h"
 #include "vte/rl/policy_evaluation.h"
 #include "vte/rl/sac.h"
 #include "vte/util/compute_threads.h"
@@ -87,37 +88,15 @@ void WriteLearningCurve(const std::string& out_dir, const std::string& env_id) {
 }  // namespace
 
 absl::Status ValidateSacConfig(const SacConfig& c) {
+  VTE_RETURN_IF_ERROR(ValidateOffPolicyFields(c, "SacConfig"));
   auto bad = [](const char* field, const std::string& why) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("SacConfig.", field, " ", why));
+    return BadConfigField("SacConfig", field, why);
   };
-  if (auto id = CanonicalEnvId(c.env()); !id.ok())
-    return bad("env", std::string(id.status().message()));
-  if (c.total_steps() <= 0) return bad("total_steps", "must be positive");
-  if (c.learning_starts() < 0) return bad("learning_starts", "must be >= 0");
-  if (c.hidden_width() <= 0) return bad("hidden_width", "must be positive");
-  if (c.hidden_layers() <= 0) return bad("hidden_layers", "must be positive");
-  if (c.batch_size() <= 0) return bad("batch_size", "must be positive");
-  if (!(c.actor_lr() > 0) || !(c.critic_lr() > 0))
-    return bad("actor_lr/critic_lr", "must be positive");
   if (c.autotune_alpha() && !(c.alpha_lr() > 0))
     return bad("alpha_lr", "must be positive with autotune_alpha");
-  if (!(c.gamma() > 0 && c.gamma() < 1))
-    return bad("gamma", "must be in (0, 1)");
-  if (!(c.tau() > 0 && c.tau() <= 1)) return bad("tau", "must be in (0, 1]");
-  if (c.buffer_capacity() <= 0)
-    return bad("buffer_capacity", "must be positive");
-  if (!(c.updates_per_step() > 0))
-    return bad("updates_per_step", "must be positive");
   if (c.policy_frequency() < 0) return bad("policy_frequency", "must be >= 0");
   if (!(c.init_alpha() > 0)) return bad("init_alpha", "must be positive");
-  if (c.eval_every() <= 0) return bad("eval_every", "must be positive");
   if (c.eval_episodes() <= 0) return bad("eval_episodes", "must be positive");
-  if (c.checkpoint_every() <= 0)
-    return bad("checkpoint_every", "must be positive");
-  if (c.keep_checkpoints() <= 0)
-    return bad("keep_checkpoints", "must be positive");
-  if (c.torch_threads() < 0) return bad("torch_threads", "must be >= 0");
   return absl::OkStatus();
 }
 

@@ -1,0 +1,54 @@
+// The checks every off-policy training config shares (SacConfig,
+// IqLearnConfig): both messages spell these fields the same way, so one
+// template reads them. Each config's own validator adds its own fields.
+#ifndef VTE_RL_OFF_POLICY_CONFIG_CHECKS_H_
+#define VTE_RL_OFF_POLICY_CONFIG_CHECKS_H_
+
+#include <string>
+
+#include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
+#include "vte/env/tasks.h"
+
+namespace vte {
+
+// InvalidArgument "<message>.<field> <why>", the form every validator uses.
+inline absl::Status BadConfigField(const char* message, const char* field,
+                                   const std::string& why) {
+  return absl::InvalidArgumentError(
+      absl::StrCat(message, ".", field, " ", why));
+}
+
+template <typename Config>
+absl::Status ValidateOffPolicyFields(const Config& c, const char* message) {
+  auto bad = [message](const char* field, const std::string& why) {
+    return BadConfigField(message, field, why);
+  };
+  if (auto id = CanonicalEnvId(c.env()); !id.ok())
+    return bad("env", std::string(id.status().message()));
+  if (c.total_steps() <= 0) return bad("total_steps", "must be positive");
+  if (c.learning_starts() < 0) return bad("learning_starts", "must be >= 0");
+  if (c.hidden_width() <= 0) return bad("hidden_width", "must be positive");
+  if (c.hidden_layers() <= 0) return bad("hidden_layers", "must be positive");
+  if (c.batch_size() <= 0) return bad("batch_size", "must be positive");
+  if (!(c.actor_lr() > 0)) return bad("actor_lr", "must be positive");
+  if (!(c.critic_lr() > 0)) return bad("critic_lr", "must be positive");
+  if (!(c.gamma() > 0 && c.gamma() < 1))
+    return bad("gamma", "must be in (0, 1)");
+  if (!(c.tau() > 0 && c.tau() <= 1)) return bad("tau", "must be in (0, 1]");
+  if (c.buffer_capacity() <= 0)
+    return bad("buffer_capacity", "must be positive");
+  if (!(c.updates_per_step() > 0))
+    return bad("updates_per_step", "must be positive");
+  if (c.eval_every() <= 0) return bad("eval_every", "must be positive");
+  if (c.checkpoint_every() <= 0)
+    return bad("checkpoint_every", "must be positive");
+  if (c.keep_checkpoints() <= 0)
+    return bad("keep_checkpoints", "must be positive");
+  if (c.torch_threads() < 0) return bad("torch_threads", "must be >= 0");
+  return absl::OkStatus();
+}
+
+}  // namespace vte
+
+#endif  // VTE_RL_OFF_POLICY_CONFIG_CHECKS_H_
