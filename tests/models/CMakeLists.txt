@@ -1,5 +1,5 @@
 vte_add_test(trajectory_batch_test SOURCES trajectory_batch_test.cc LIBS vte_nn LABELS unit)
-vte_add_test(love_test SOURCES love_test.cc LIBS vte_nn LABELS unit TIMEOUT 300)
+vte_add_test(love_test SOURCES love_test.cc LIBS vte_nn vte_bundle_fixture LABELS unit TIMEOUT 300)
 target_precompile_headers(trajectory_batch_test REUSE_FROM vte_torch_pch)
 target_precompile_headers(love_test REUSE_FROM vte_torch_pch)
 vte_add_test(vte_test SOURCES vte_test.cc LIBS vte_nn LABELS unit TIMEOUT 300)
@@ -16,3 +16,5 @@ vte_add_test(bundle_test SOURCES bundle_test.cc LIBS vte_nn vte_bundle_fixture L
 target_precompile_headers(bundle_test REUSE_FROM vte_torch_pch)
 vte_add_test(iq_policy_export_test SOURCES iq_policy_export_test.cc LIBS vte_nn vte_bundle_fixture LABELS unit TIMEOUT 300)
 target_precompile_headers(iq_policy_export_test REUSE_FROM vte_torch_pch)
+vte_add_test(bundle_evaluation_test SOURCES bundle_evaluation_test.cc LIBS vte_nn vte_bundle_fixture LABELS unit TIMEOUT 300)
+target_precompile_headers(bundle_evaluation_test REUSE_FROM vte_torch_pch)

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "tests/models/bundle_fixture.h"
 #include "vte/data/trajectory_dataset.h"
 #include "vte/models/love_training.h"
 #include "vte/util/compute_threads.h"
@@ -81,37 +82,11 @@ TrajectoryDataset ToyDataset(int per_level, int heldout_per_level,
   return ds;
 }
 
+// The bundle fixture's tiny LOVE, wider, with a held-out split for the
+// clustering early stop.
 vte::v1::LoveConfig SmallConfig() {
-  vte::v1::LoveConfig c;
+  vte::v1::LoveConfig c = vte::testing::TinyLoveConfig({});
   c.set_hidden(32);
-  c.set_num_skills(4);
-  c.set_state_size(4);
-  c.set_boundary_conv_layers(2);
-  c.set_boundary_kernel(3);
-  c.set_max_segments(0);
-  c.set_max_segment_length(8);
-  c.set_min_segment_length(3);
-  c.set_kl_z_weight(0.01);
-  c.set_kl_s_weight(0.01);
-  c.set_kl_m_weight(0.01);
-  c.set_vq_weight(1.0);
-  c.set_infocost_init(0.001);
-  c.set_infocost_lr(1e-4);
-  c.set_infocost_max(0.05);
-  c.set_elbo_budget(0.1);
-  c.set_temperature_start(1.0);
-  c.set_temperature_end(0.1);
-  c.set_temperature_anneal_steps(100);
-  c.set_skill_temperature(0.1);
-  c.set_lr(3e-3);
-  c.set_grad_clip(10);
-  c.set_batch_size(8);
-  c.set_epochs(4);
-  c.set_eval_every(4);
-  c.set_stop_clustering_error(0.0);
-  c.set_seed(5);
-  c.set_log_every(2);
-  c.set_checkpoint_every(3);
   c.set_heldout_fraction(0.2);
   return c;
 }

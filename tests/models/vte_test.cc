@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "absl/time/clock.h"
+#include "tests/rl/scripted_dataset.h"
 #include "vte/data/trajectory_dataset.h"
 #include "vte/env/tasks.h"
 #include "vte/models/love.h"
@@ -66,56 +67,12 @@ std::string FreshDir(const std::string& name) {
   return d;
 }
 
-// Two scripted Hopper policies: constant +0.5 torques or -0.5 torques, each
-// with N(0, 0.1) noise, for at most `max_steps` steps (the hopper often
-// falls first, so lengths vary). Level 0 = "plus", level 1 = "minus"; the
-// first `held_out` episodes of each are demonstrations (split 1).
+// Two scripted Hopper policies, constant +0.5 or -0.5 torques with noise:
+// level 0 = "plus", level 1 = "minus" (see tests/rl/scripted_dataset.h).
 TrajectoryDataset ScriptedHopperDataset(int per_policy, int held_out,
                                         int max_steps) {
-  auto env = MakeEnv("Hopper-v4");
-  EXPECT_TRUE(env.ok()) << env.status();
-  const EnvSpec spec = (*env)->spec();
-  TrajectoryDataset ds;
-  ds.attrs.env_id = spec.id;
-  ds.attrs.obs_dim = spec.obs_dim;
-  ds.attrs.act_dim = spec.act_dim;
-  ds.attrs.level_names = {"plus", "minus"};
-  Rng rng(11);
-  for (int i = 0; i < per_policy; ++i) {
-    for (int level = 0; level < 2; ++level) {
-      const double sign = level == 0 ? 0.5 : -0.5;
-      (*env)->Reset(1000 + 2 * i + level);
-      std::vector<float> obs, next, act, rew;
-      std::vector<uint8_t> term, timeout;
-      std::vector<double> a(spec.act_dim);
-      for (int t = 0; t < max_steps; ++t) {
-        for (double v : (*env)->observation())
-          obs.push_back(static_cast<float>(v));
-        for (double& v : a)
-          v = std::clamp(sign + 0.1 * rng.Normal(), -1.0, 1.0);
-        auto r = (*env)->Step(a);
-        EXPECT_TRUE(r.ok()) << r.status();
-        for (double v : (*env)->observation())
-          next.push_back(static_cast<float>(v));
-        for (double v : a) act.push_back(static_cast<float>(v));
-        rew.push_back(static_cast<float>(r->reward));
-        term.push_back(r->terminated ? 1 : 0);
-        timeout.push_back(!r->terminated && t + 1 == max_steps ? 1 : 0);
-        if (r->terminated) break;
-      }
-      EpisodeInfo meta;
-      meta.length = static_cast<int64_t>(rew.size());
-      meta.ret = std::numeric_limits<double>::quiet_NaN();
-      meta.level = level;
-      meta.split = i < held_out ? 1 : 0;
-      meta.seed = 1000 + 2 * i + level;
-      meta.policy = level == 0 ? "plus" : "minus";
-      const absl::Status s =
-          ds.AppendEpisode(obs, next, act, rew, term, timeout, meta);
-      EXPECT_TRUE(s.ok()) << s;
-    }
-  }
-  return ds;
+  return vte::testing::ScriptedHopperDataset({0.5, -0.5}, {"plus", "minus"},
+                                             per_policy, held_out, max_steps);
 }
 
 VteDims DimsOf(const TrajectoryDataset& ds, int64_t num_skills = 0) {
