@@ -176,6 +176,17 @@ std::string Section(const std::string& env_id, const std::string& command,
             PaperPct(paper.rel_error), Pct(e.eval.demo_accuracy),
             e.eval.demo_trajectories, Pct(e.eval.demo_regression_rel_error)));
   }
+  absl::StrAppend(
+      &md,
+      absl::StrFormat(
+          "\nReference for the regression error: answering each test "
+          "episode with the mean training return of its true level gives "
+          "%s relative error: the spread of this dataset's level bands. "
+          "For the paper's datasets (METHOD.md section 2: mean and std per "
+          "level, E|x - mean| = 0.8 std for a normal) it is about 1.9 / "
+          "0.8 / 0.8 %% for Hopper / Walker2d / HalfCheetah, where the "
+          "paper's regression errors (3.1 / 0.7 / 0.8 %%) sit.\n",
+          Pct(all.front().eval.level_mean_rel_error)));
   absl::StrAppend(&md,
                   "\nCollapse check (raw embeddings of the training "
                   "episodes; the paper finds skill pooling collapsed to "

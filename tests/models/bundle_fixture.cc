@@ -101,6 +101,14 @@ BundleModules MakeAndExportBundle(ModelManifest::Encoder encoder,
     m.mutable_embedding_stats()->add_std(0.7f + 0.1f * d);
   }
   m.mutable_heads()->add_hidden(8);
+  if (dims.heads_test_trajectories > 0) {
+    m.mutable_heads()->set_test_trajectories(dims.heads_test_trajectories);
+    m.mutable_heads()->set_validation_fraction(0.25);
+    m.mutable_heads()->set_seed(3);
+    m.mutable_heads()->set_lr(1e-3);
+    m.mutable_heads()->set_batch_size(8);
+    m.mutable_heads()->set_epochs(1);
+  }
 
   const std::string staging = root + "/staging_" + name;
   fs::create_directories(staging);

@@ -21,6 +21,8 @@ struct TinyDims {
   int act = 2;
   int skills = 4;  // LOVE codebook
   int emb = 3;     // VTE embedding
+  // The manifest's heads.test_trajectories (0: no test split recorded).
+  int heads_test_trajectories = 0;
 };
 
 vte::v1::LoveConfig TinyLoveConfig(const TinyDims& dims);

@@ -121,6 +121,20 @@ absl::StatusOr<BundleEvaluation> EvaluateBundle(
   ev.test_trajectories = static_cast<int>(test.size());
   ev.accuracy = test_scores.accuracy;
   ev.regression_rel_error = test_scores.rel_error;
+  std::vector<double> level_sum(num_levels, 0.0);
+  std::vector<int> level_count(num_levels, 0);
+  for (int i : split.train) {
+    const EpisodeInfo& e = ds.episodes[emb.episodes[rows[i]]];
+    level_sum[e.level] += e.ret;
+    ++level_count[e.level];
+  }
+  double level_mean_err = 0;
+  for (int r : test) {
+    const EpisodeInfo& e = ds.episodes[emb.episodes[r]];
+    const double mean = level_sum[e.level] / std::max(level_count[e.level], 1);
+    level_mean_err += std::abs(mean - e.ret) / std::max(std::abs(e.ret), 1e-8);
+  }
+  ev.level_mean_rel_error = test.empty() ? 0 : level_mean_err / test.size();
   VTE_ASSIGN_OR_RETURN(Scores demo_scores, Score(bundle, ds, emb, demos));
   ev.demo_trajectories = static_cast<int>(demos.size());
   ev.demo_accuracy = demo_scores.accuracy;

@@ -46,6 +46,11 @@ struct BundleEvaluation {
   int test_trajectories = 0;
   double accuracy = 0;
   double regression_rel_error = 0;
+  // Reference for the regression error, independent of the embedding: the
+  // relative error of answering each test episode with the mean training
+  // return of its true level. Sets the scale of regression_rel_error: the
+  // wider a dataset's level bands, the larger it is.
+  double level_mean_rel_error = 0;
   // The held-out demonstrations (split 1); count 0 if the dataset has none.
   int demo_trajectories = 0;
   double demo_accuracy = 0;
