@@ -86,6 +86,22 @@ double Recall(const std::vector<std::vector<SearchHit>>& truth,
   return total == 0 ? 0 : found / total;
 }
 
+// Tie-aware recall: the share of returned hits no farther than the true
+// k-th neighbour (a hit that swaps places with an equally distant point
+// counts as found; near-duplicate embeddings make such ties common).
+double DistanceRecall(const std::vector<std::vector<SearchHit>>& truth,
+                      const std::vector<std::vector<SearchHit>>& got) {
+  double found = 0, total = 0;
+  for (size_t i = 0; i < truth.size(); ++i) {
+    if (truth[i].empty()) continue;
+    const float kth = truth[i].back().distance;
+    for (const SearchHit& h : got[i])
+      found += h.distance <= kth * (1 + 1e-5f) + 1e-7f;
+    total += truth[i].size();
+  }
+  return total == 0 ? 0 : found / total;
+}
+
 void Run(const std::string& what, const std::vector<float>& points,
          const std::vector<float>& queries, int dim, int k,
          const HnswOptions& base, const std::vector<int64_t>& ef_search) {
@@ -95,7 +111,7 @@ void Run(const std::string& what, const std::vector<float>& points,
   const double exact_build = Seconds(t0, Clock::now());
   std::vector<std::vector<SearchHit>> truth, got;
   const Latency le = Measure(*exact, queries, dim, k, &truth);
-  std::printf("| %s | %lld | exact | %.3f | %.1f | %.1f | 1.000 |\n",
+  std::printf("| %s | %lld | exact | %.3f | %.1f | %.1f | 1.000 | 1.000 |\n",
               what.c_str(), static_cast<long long>(n), exact_build,
               le.median_us, le.p99_us);
   std::fflush(stdout);
@@ -103,7 +119,7 @@ void Run(const std::string& what, const std::vector<float>& points,
   auto hnsw = MakeHnswSearch(points, dim, base);
   const double hnsw_build = Seconds(t0, Clock::now());
   if (!hnsw.ok()) {
-    std::printf("| %s | %lld | hnsw | failed: %s | | | |\n", what.c_str(),
+    std::printf("| %s | %lld | hnsw | failed: %s | | | | |\n", what.c_str(),
                 static_cast<long long>(n),
                 std::string(hnsw.status().message()).c_str());
     return;
@@ -114,10 +130,10 @@ void Run(const std::string& what, const std::vector<float>& points,
     const Latency lh = Measure(*s, queries, dim, k, &got);
     std::printf(
         "| %s | %lld | hnsw M=%d efC=%d ef=%lld | %.3f | %.1f | %.1f | %.3f "
-        "|\n",
+        "| %.3f |\n",
         what.c_str(), static_cast<long long>(n), base.m, base.ef_construction,
         static_cast<long long>(ef), hnsw_build, lh.median_us, lh.p99_us,
-        Recall(truth, got));
+        Recall(truth, got), DistanceRecall(truth, got));
     std::fflush(stdout);
   }
 }
@@ -157,7 +173,7 @@ int Main(int argc, char** argv) {
       k, queries);
   std::printf(
       "| index | entries | method | build s | median us | p99 us | "
-      "recall@%d |\n|---|---|---|---|---|---|---|\n",
+      "recall@%d | by distance |\n|---|---|---|---|---|---|---|---|\n",
       k);
   Rng rng(static_cast<uint64_t>(seed));
   for (const std::string& file : std::vector<std::string>(
