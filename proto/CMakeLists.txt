@@ -4,6 +4,7 @@ set(VTE_PROTOS
   vte/v1/checkpoint.proto
   vte/v1/policy_manifest.proto
   vte/v1/model_config.proto
+  vte/v1/gcpc_config.proto
   vte/v1/model_manifest.proto
   vte/v1/iq_learn_config.proto
   vte/v1/server_config.proto

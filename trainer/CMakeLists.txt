@@ -6,6 +6,7 @@ add_executable(vte-trainer
   collect_commands.cc
   love_commands.cc
   vte_commands.cc
+  gcpc_commands.cc
   pipeline_commands.cc
   eval_commands.cc
   iq_learn_commands.cc

@@ -18,6 +18,7 @@ int Collect(const Args& args);
 int Love(const Args& args);
 int Vte(const Args& args);
 int Heads(const Args& args);
+int Gcpc(const Args& args);
 int Pipeline(const Args& args);
 int Eval(const Args& args);
 int IqLearn(const Args& args);

@@ -281,8 +281,8 @@ int Eval(const Args& args) {
   flags.String("models", &models_root, "model repository root");
   flags.String("names", &names,
                "comma-separated model names to evaluate, newest version of "
-               "each; empty: <env>,<env>-vte-mlp,<env>-skill-pooling ("
-               "missing ones are skipped)");
+               "each; empty: <env>,<env>-vte-mlp,<env>-skill-pooling,"
+               "<env>-gcpc,<env>-gcpc-nr (missing ones are skipped)");
   flags.String("report", &report,
                "markdown file whose section for the env is replaced");
   flags.String("figures", &figures, "folder for the SVG figures");
@@ -307,7 +307,8 @@ int Eval(const Args& args) {
   if (dataset_path.empty()) dataset_path = "data/" + short_name + ".h5";
   if (names.empty()) {
     names = absl::StrCat(short_name, ",", short_name, "-vte-mlp,", short_name,
-                         "-skill-pooling");
+                         "-skill-pooling,", short_name, "-gcpc,", short_name,
+                         "-gcpc-nr");
   }
   auto ds = ReadDataset(dataset_path);
   if (!ds.ok()) {

@@ -29,6 +29,10 @@ int main(int argc, char** argv) {
   app.AddCommand("vte",
                  "train the VTE encoder or the VTE-MLP baseline (resumable)",
                  vte::trainer::Vte);
+  app.AddCommand("gcpc",
+                 "train the GCPC (or, --no-return, GCPC-NR) baseline and its "
+                 "policy (resumable)",
+                 vte::trainer::Gcpc);
   app.AddCommand("heads", "train and test the classification and return heads",
                  vte::trainer::Heads);
   app.AddCommand("pipeline",

@@ -1,5 +1,7 @@
 // vte-trainer pipeline: love -> vte -> heads on one environment's dataset,
-// then the bundle export (models/<name>/<version>/).
+// then the bundle export (models/<name>/<version>/). With --baseline gcpc or
+// gcpc-nr: gcpc -> heads -> export (the heads config is still the
+// PipelineConfig's, so every encoder gets the same heads).
 //
 // Each stage is that stage's own subcommand, run in this process on the same
 // config and dataset, so the pipeline and the single-stage commands cannot
@@ -128,10 +130,16 @@ absl::StatusOr<BundleParts> CollectParts(const std::string& encoder_dir,
     m.clear_act_conditioning();
     m.clear_act_hidden();
     m.clear_act_layers();
+  } else if (m.encoder() == ModelManifest::GCPC ||
+             m.encoder() == ModelManifest::GCPC_NR) {
+    // the encoder and its behaviour-cloned policy, no LOVE
+    parts.weight_files["gcpc"] = encoder_dir + "/gcpc.pt";
+    parts.weight_files["policy"] = encoder_dir + "/policy.pt";
   } else {
     parts.weight_files["vte"] = encoder_dir + "/vte.pt";
   }
-  if (m.encoder() != ModelManifest::VTE_MLP)
+  if (m.encoder() == ModelManifest::VTE ||
+      m.encoder() == ModelManifest::SKILL_POOLING)
     parts.weight_files["love"] = love_dir + "/love.pt";
   parts.weight_files["classifier"] = heads_dir + "/classifier.pt";
   parts.weight_files["regressor"] = heads_dir + "/regressor.pt";
@@ -172,30 +180,34 @@ std::string ExportedEarlier(const BundleParts& parts,
 }  // namespace
 
 int Pipeline(const Args& args) {
-  std::string env, config_path, dataset_path, runs, models_root = "models",
-                                                    name, baseline;
+  std::string env, config_path, gcpc_config_path, dataset_path, runs,
+      models_root = "models", name, baseline;
   int64_t version = 0;
   FlagSet flags;
   flags.String("env", &env,
                "Hopper-v4, Walker2d-v4, HalfCheetah-v4 (or alias)");
   flags.String("config", &config_path,
                "PipelineConfig; empty: configs/pipeline_<env>.pbtxt");
+  flags.String("gcpc_config", &gcpc_config_path,
+               "GcpcRunConfig for --baseline gcpc|gcpc-nr; empty: "
+               "configs/gcpc_<env>.pbtxt");
   flags.String("dataset", &dataset_path,
                "trajectory dataset; empty: data/<env>.h5");
   flags.String("runs", &runs,
                "folder of the stage runs; empty: ~/vte-runs/pipeline_<env>");
   flags.String("models", &models_root, "model repository root to export into");
   flags.String("name", &name,
-               "model name; empty: <env>, <env>-vte-mlp or "
-               "<env>-skill-pooling");
+               "model name; empty: <env>, <env>-vte-mlp, <env>-skill-pooling, "
+               "<env>-gcpc or <env>-gcpc-nr");
   flags.Int("version", &version,
             "bundle version to write (0: one more than the newest)");
   flags.String("baseline", &baseline,
-               "\"vte-mlp\" or \"skill-pooling\" instead of VTE");
+               "\"vte-mlp\", \"skill-pooling\", \"gcpc\" or \"gcpc-nr\" "
+               "instead of VTE");
   if (int rc = ParseCommandFlags(
           "vte-trainer pipeline",
           "--env ENV [--config FILE] [--dataset FILE] [--runs DIR] "
-          "[--models DIR] [--baseline vte-mlp|skill-pooling]",
+          "[--models DIR] [--baseline vte-mlp|skill-pooling|gcpc|gcpc-nr]",
           args, flags);
       rc >= 0) {
     return rc;
@@ -206,16 +218,19 @@ int Pipeline(const Args& args) {
               << "\n";
     return 2;
   }
+  const bool gcpc = baseline == "gcpc" || baseline == "gcpc-nr";
   if (!baseline.empty() && baseline != "vte-mlp" &&
-      baseline != "skill-pooling") {
-    std::cerr << "vte-trainer pipeline: --baseline must be vte-mlp or "
-                 "skill-pooling, got "
+      baseline != "skill-pooling" && !gcpc) {
+    std::cerr << "vte-trainer pipeline: --baseline must be vte-mlp, "
+                 "skill-pooling, gcpc or gcpc-nr, got "
               << baseline << "\n";
     return 2;
   }
   const std::string env_name = ShortName(*env_id);
   if (config_path.empty())
     config_path = absl::StrCat("configs/pipeline_", env_name, ".pbtxt");
+  if (gcpc_config_path.empty())
+    gcpc_config_path = absl::StrCat("configs/gcpc_", env_name, ".pbtxt");
   if (dataset_path.empty())
     dataset_path = absl::StrCat("data/", env_name, ".h5");
   if (runs.empty()) {
@@ -225,13 +240,15 @@ int Pipeline(const Args& args) {
   if (name.empty())
     name = baseline.empty() ? env_name : absl::StrCat(env_name, "-", baseline);
   const std::string love_dir = runs + "/love";
-  const std::string vte_dir =
-      runs + (baseline == "vte-mlp" ? "/vte_mlp" : "/vte");
-  const std::string heads_dir =
-      absl::StrCat(runs, "/heads_",
-                   baseline.empty()        ? "vte"
-                   : baseline == "vte-mlp" ? "vte_mlp"
-                                           : "skill_pooling");
+  // the encoder run's folder and stage name: vte, vte_mlp, gcpc, gcpc_nr
+  const std::string encoder_stage = baseline == "vte-mlp"   ? "vte_mlp"
+                                    : baseline == "gcpc"    ? "gcpc"
+                                    : baseline == "gcpc-nr" ? "gcpc_nr"
+                                                            : "vte";
+  const std::string vte_dir = runs + "/" + encoder_stage;
+  const std::string heads_dir = absl::StrCat(
+      runs, "/heads_",
+      baseline == "skill-pooling" ? "skill_pooling" : encoder_stage);
   std::error_code ec;
   fs::create_directories(runs, ec);
 
@@ -242,9 +259,14 @@ int Pipeline(const Args& args) {
     return a;
   };
   std::vector<Stage> stages;
-  if (baseline != "vte-mlp")
+  if (baseline != "vte-mlp" && !gcpc)
     stages.push_back({"love", Love, with({"--out", love_dir, "--resume"})});
-  if (baseline == "vte-mlp") {
+  if (gcpc) {
+    Args a = {"--env",      *env_id, "--config", gcpc_config_path, "--dataset",
+              dataset_path, "--out", vte_dir,    "--resume"};
+    if (baseline == "gcpc-nr") a.push_back("--no-return");
+    stages.push_back({encoder_stage, Gcpc, a});
+  } else if (baseline == "vte-mlp") {
     stages.push_back(
         {"vte_mlp", Vte,
          with({"--baseline", "vte-mlp", "--out", vte_dir, "--resume"})});

@@ -192,7 +192,8 @@ int Heads(const Args& args) {
   flags.String("dataset", &dataset_path,
                "the trajectory dataset the VTE run embedded (level names, "
                "checks)");
-  flags.String("vte", &vte_dir, "a finished vte-trainer vte output folder");
+  flags.String("vte", &vte_dir,
+               "a finished vte-trainer vte (or gcpc) output folder");
   flags.String("out", &out_dir,
                "output folder (classifier.pt, regressor.pt, heads.pbtxt, "
                "logs)");
@@ -261,6 +262,8 @@ int Heads(const Args& args) {
       data.attrs.env_id, " ",
       kind == vte::v1::ModelManifest::SKILL_POOLING ? "skill pooling"
       : kind == vte::v1::ModelManifest::VTE_MLP     ? "VTE-MLP"
+      : kind == vte::v1::ModelManifest::GCPC        ? "GCPC"
+      : kind == vte::v1::ModelManifest::GCPC_NR     ? "GCPC-NR"
                                                     : "VTE");
   auto report =
       RunHeads(*table, data.attrs.level_names, config.heads(), out_dir, title);

@@ -124,6 +124,8 @@ set(VTE_NN_SOURCES
   models/transformer.cc
   models/vte.cc
   models/vte_training.cc
+  models/gcpc.cc
+  models/gcpc_training.cc
   models/heads.cc
   models/heads_split.cc
   models/heads_training.cc

@@ -6,6 +6,8 @@ vte_add_test(vte_test SOURCES vte_test.cc LIBS vte_nn LABELS unit TIMEOUT 300)
 vte_add_test(heads_test SOURCES heads_test.cc LIBS vte_nn LABELS unit TIMEOUT 300)
 target_precompile_headers(vte_test REUSE_FROM vte_torch_pch)
 target_precompile_headers(heads_test REUSE_FROM vte_torch_pch)
+vte_add_test(gcpc_test SOURCES gcpc_test.cc LIBS vte_nn LABELS unit TIMEOUT 300)
+target_precompile_headers(gcpc_test REUSE_FROM vte_torch_pch)
 # Tiny exported bundles shared by the bundle and export tests.
 add_library(vte_bundle_fixture STATIC bundle_fixture.cc)
 target_include_directories(vte_bundle_fixture PUBLIC ${PROJECT_SOURCE_DIR})

@@ -72,6 +72,31 @@ vte::v1::VteConfig TinyVteConfig(vte::v1::VteConfig::Input input,
   return c;
 }
 
+vte::v1::GcpcConfig TinyGcpcConfig(bool use_return) {
+  vte::v1::GcpcConfig c;
+  c.set_model_width(16);
+  c.set_layers(1);
+  c.set_heads(2);
+  c.set_ffn_width(32);
+  c.set_dropout(0.0);
+  c.set_decoder_layers(1);
+  c.set_num_slots(2);
+  c.set_slot_dim(2);
+  c.set_mask_ratio(0.5);
+  c.set_use_return(use_return);
+  c.set_lr(3e-3);
+  c.set_batch_trajectories(8);
+  c.set_epochs(2);
+  c.set_patience(3);
+  c.set_seed(5);
+  c.set_policy_hidden(16);
+  c.set_policy_layers(2);
+  c.set_policy_lr(1e-3);
+  c.set_policy_steps(10);
+  c.set_policy_batch(16);
+  return c;
+}
+
 BundleModules MakeAndExportBundle(ModelManifest::Encoder encoder,
                                   bool iq_policy, const std::string& root,
                                   const std::string& name, int64_t* version,
@@ -86,8 +111,11 @@ BundleModules MakeAndExportBundle(ModelManifest::Encoder encoder,
   m.set_act_dim(kAct);
   for (const char* n : {"low", "medium", "expert"}) m.add_level_names(n);
   m.set_encoder(encoder);
-  const int64_t e_dim =
-      encoder == ModelManifest::SKILL_POOLING ? kSkills : kEmb;
+  const bool gcpc =
+      encoder == ModelManifest::GCPC || encoder == ModelManifest::GCPC_NR;
+  const int64_t e_dim = encoder == ModelManifest::SKILL_POOLING ? kSkills
+                        : gcpc ? GcpcEmbeddingDim(TinyGcpcConfig(true))
+                               : kEmb;
   m.set_embedding_dim(static_cast<int32_t>(e_dim));
   m.mutable_preprocessing()->set_time_stride(2);
   m.mutable_preprocessing()->set_max_steps(6);
@@ -105,7 +133,15 @@ BundleModules MakeAndExportBundle(ModelManifest::Encoder encoder,
   const std::string staging = root + "/staging_" + name;
   fs::create_directories(staging);
   BundleParts parts;
-  if (encoder != ModelManifest::VTE_MLP) {
+  if (gcpc) {
+    const auto cfg = TinyGcpcConfig(encoder == ModelManifest::GCPC);
+    *m.mutable_gcpc() = cfg;
+    mod.gcpc = Gcpc(cfg, GcpcDims{kObs, kAct});
+    mod.gcpc->SetReturnStats(500.0, 100.0);
+    mod.gcpc->eval();
+    EXPECT_TRUE(SaveGcpc(mod.gcpc, staging + "/gcpc.pt").ok());
+    parts.weight_files["gcpc"] = staging + "/gcpc.pt";
+  } else if (encoder != ModelManifest::VTE_MLP) {
     *m.mutable_love() = TinyLoveConfig(dims);
     auto love = MakeLove(kObs, kAct, TinyLoveConfig(dims));
     EXPECT_TRUE(love.ok()) << love.status();
@@ -114,7 +150,7 @@ BundleModules MakeAndExportBundle(ModelManifest::Encoder encoder,
     EXPECT_TRUE(SaveLove(mod.love, staging + "/love.pt").ok());
     parts.weight_files["love"] = staging + "/love.pt";
   }
-  if (encoder != ModelManifest::SKILL_POOLING) {
+  if (encoder != ModelManifest::SKILL_POOLING && !gcpc) {
     const auto cfg = TinyVteConfig(encoder == ModelManifest::VTE
                                        ? vte::v1::VteConfig::SKILL_LOGITS
                                        : vte::v1::VteConfig::OBS_ACTION_MLP,
@@ -140,8 +176,9 @@ BundleModules MakeAndExportBundle(ModelManifest::Encoder encoder,
   EXPECT_TRUE(SaveHead(mod.regressor, staging + "/regressor.pt").ok());
   parts.weight_files["classifier"] = staging + "/classifier.pt";
   parts.weight_files["regressor"] = staging + "/regressor.pt";
-  if (iq_policy) {
-    m.set_act_policy(ModelManifest::CONDITIONAL_IQ);
+  if (iq_policy || gcpc) {
+    m.set_act_policy(gcpc ? ModelManifest::BEHAVIOUR_CLONING
+                          : ModelManifest::CONDITIONAL_IQ);
     m.set_act_conditioning("embedding");
     m.set_act_hidden(16);
     m.set_act_layers(2);

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <string>
 
+#include "vte/models/gcpc.h"
 #include "vte/models/heads.h"
 #include "vte/models/love.h"
 #include "vte/models/vte.h"
@@ -26,11 +27,14 @@ struct TinyDims {
 vte::v1::LoveConfig TinyLoveConfig(const TinyDims& dims);
 vte::v1::VteConfig TinyVteConfig(vte::v1::VteConfig::Input input,
                                  const TinyDims& dims);
+// 2 slots x 2 dims: a 4-dim embedding.
+vte::v1::GcpcConfig TinyGcpcConfig(bool use_return);
 
 // The modules behind one exported bundle, kept for direct comparisons.
 struct BundleModules {
   Love love{nullptr};
   Vte vte{nullptr};
+  Gcpc gcpc{nullptr};
   Head classifier{nullptr};
   Head regressor{nullptr};
   SquashedGaussianActor policy{nullptr};
@@ -38,9 +42,11 @@ struct BundleModules {
 };
 
 // Builds freshly seeded modules for `encoder` (with a conditional policy of
-// 2 x 16 if `iq_policy`), standardising observations with made-up
-// statistics, saves them and exports them to root/name; returns the modules
-// and sets *version. Failures are reported as gtest failures.
+// 2 x 16 if `iq_policy`; GCPC and GCPC_NR always get one, as
+// BEHAVIOUR_CLONING, and return statistics 500 +- 100), standardising
+// observations with made-up statistics, saves them and exports them to
+// root/name; returns the modules and sets *version. Failures are reported as
+// gtest failures.
 BundleModules MakeAndExportBundle(vte::v1::ModelManifest::Encoder encoder,
                                   bool iq_policy, const std::string& root,
                                   const std::string& name, int64_t* version,

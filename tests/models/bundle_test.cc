@@ -57,9 +57,9 @@ Modules MakeAndExport(ModelManifest::Encoder encoder, bool iq_policy,
 }
 
 struct Traj {
-  std::vector<float> obs, act;
+  std::vector<float> obs, act, rewards;
   int64_t steps = 0;
-  TrajectoryInput input() const { return {obs, act, steps}; }
+  TrajectoryInput input() const { return {obs, act, steps, rewards}; }
   TrajectoryView view() const { return {obs, act, steps}; }
 };
 
@@ -71,6 +71,8 @@ Traj RandomTraj(int64_t steps, uint64_t seed) {
   auto a = torch::rand({steps, kAct}) * 2 - 1;
   t.obs.assign(o.data_ptr<float>(), o.data_ptr<float>() + o.numel());
   t.act.assign(a.data_ptr<float>(), a.data_ptr<float>() + a.numel());
+  auto r = torch::rand({steps}) * 3;
+  t.rewards.assign(r.data_ptr<float>(), r.data_ptr<float>() + r.numel());
   return t;
 }
 
@@ -87,6 +89,17 @@ std::pair<torch::Tensor, torch::Tensor> DirectEmbed(
   const auto b =
       PackTrajectories(views, kObs, kAct, mod.manifest.preprocessing(),
                        &mod.manifest.observation_stats());
+  if (mod.gcpc) {
+    // the goal input: each trajectory's return (GCPC-NR ignores it)
+    std::vector<float> returns;
+    for (const auto& t : trajs) {
+      double sum = 0;
+      for (float r : t.rewards) sum += r;
+      returns.push_back(static_cast<float>(sum));
+    }
+    auto mu = mod.gcpc->Embed(b.obs, b.mask, torch::tensor(returns));
+    return {mu, torch::zeros_like(mu)};
+  }
   if (mod.manifest.encoder() == ModelManifest::SKILL_POOLING) {
     const auto s = mod.love->Extract(b);
     auto mu = SkillPoolingEmbedding(s.skill_logits, b.mask);
@@ -225,15 +238,46 @@ TEST_P(BundleTest, LoadedBundleAnswersAsTheModules) {
             absl::StatusCode::kInvalidArgument);
   EXPECT_EQ((*bundle)->Classify(std::vector<float>(e_dim + 1), &probs).code(),
             absl::StatusCode::kInvalidArgument);
+
+  // rewards: GCPC needs them and reads them, every other encoder ignores them
+  Traj other_rewards = trajs[0];
+  for (float& r : other_rewards.rewards) r += 50.0f;
+  Traj no_rewards = trajs[0];
+  no_rewards.rewards.clear();
+  std::vector<float> mu_other, mu_none;
+  ASSERT_TRUE(
+      (*bundle)->Embed({other_rewards.input()}, &mu_other, &logvar).ok());
+  const absl::Status without =
+      (*bundle)->Embed({no_rewards.input()}, &mu_none, &logvar);
+  if (m.encoder() == ModelManifest::GCPC) {
+    EXPECT_EQ(without.code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_NE(without.message().find("rewards"), std::string::npos);
+    double diff = 0;
+    for (int64_t d = 0; d < e_dim; ++d)
+      diff = std::max<double>(diff, std::abs(mu_other[d] - mu1[d]));
+    EXPECT_GT(diff, 1e-5);
+  } else {
+    ASSERT_TRUE(without.ok()) << without;
+    for (int64_t d = 0; d < e_dim; ++d) {
+      EXPECT_EQ(mu_other[d], mu1[d]);
+      EXPECT_EQ(mu_none[d], mu1[d]);
+    }
+  }
+  if (mod.gcpc) {
+    EXPECT_EQ(m.act_policy(), ModelManifest::BEHAVIOUR_CLONING);
+    // a GCPC model has no action decoder
+    std::vector<float> ll;
+    EXPECT_EQ((*bundle)->ActionLogLikelihood({inputs[0]}, mu1, &ll).code(),
+              absl::StatusCode::kUnimplemented);
+  }
 }
 
-INSTANTIATE_TEST_SUITE_P(Encoders, BundleTest,
-                         ::testing::Values(ModelManifest::VTE,
-                                           ModelManifest::VTE_MLP,
-                                           ModelManifest::SKILL_POOLING),
-                         [](const auto& info) {
-                           return ModelManifest::Encoder_Name(info.param);
-                         });
+INSTANTIATE_TEST_SUITE_P(
+    Encoders, BundleTest,
+    ::testing::Values(ModelManifest::VTE, ModelManifest::VTE_MLP,
+                      ModelManifest::SKILL_POOLING, ModelManifest::GCPC,
+                      ModelManifest::GCPC_NR),
+    [](const auto& info) { return ModelManifest::Encoder_Name(info.param); });
 
 class BundleRefusalTest : public ::testing::Test {
  protected:
@@ -246,6 +290,46 @@ class BundleRefusalTest : public ::testing::Test {
   static inline std::string root_;
   static inline std::string good_;
 };
+
+TEST(GcpcBundleRefusalTest,
+     ManifestDisagreeingWithTheGcpcWeightsNamesTheField) {
+  const std::string root = FreshDir("gcpc_refusal");
+  int64_t version = 0;
+  MakeAndExport(ModelManifest::GCPC, false, root, "hopper", &version);
+  const std::string good = VersionDir(root, "hopper", version);
+  ASSERT_TRUE(Bundle::Load(good).ok());
+  struct Case {
+    std::function<void(ModelManifest*)> edit;
+    std::string field;
+  };
+  const std::vector<Case> cases = {
+      {[](ModelManifest* m) { m->mutable_gcpc()->set_use_return(false); },
+       "gcpc.use_return"},
+      {[](ModelManifest* m) { m->set_encoder(ModelManifest::GCPC_NR); },
+       "gcpc.use_return"},
+      {[](ModelManifest* m) { m->clear_gcpc(); }, "gcpc must be set"},
+      {[](ModelManifest* m) { m->mutable_gcpc()->set_slot_dim(3); },
+       "embedding_dim"},
+      {[](ModelManifest* m) {
+         m->mutable_gcpc()->set_slot_dim(1);
+         m->mutable_gcpc()->set_num_slots(4);
+       },
+       "gcpc.num_slots"},
+      {[](ModelManifest* m) { m->set_act_policy(ModelManifest::VTE_DECODER); },
+       "act_policy"},
+      {[](ModelManifest* m) { m->mutable_files()->erase("gcpc"); },
+       "files[gcpc]"},
+  };
+  for (const Case& c : cases) {
+    const std::string dir = EditedCopy(good, root, c.edit);
+    auto b = Bundle::Load(dir);
+    ASSERT_FALSE(b.ok()) << c.field;
+    EXPECT_EQ(b.status().code(), absl::StatusCode::kInvalidArgument)
+        << b.status();
+    EXPECT_NE(b.status().message().find(c.field), std::string::npos)
+        << b.status();
+  }
+}
 
 TEST_F(BundleRefusalTest, TamperedWeightFileIsDataLossNamingTheFile) {
   const std::string dir = EditedCopy(good_, root_, [](ModelManifest*) {});

@@ -137,6 +137,42 @@ TEST(ValidateTrajectoriesTest, NanAndInfinityAreLocated) {
                "trajectories[0].actions[1]: -infinity (step 0, dimension 1)"));
 }
 
+TEST(ValidateTrajectoriesTest, GcpcNeedsEachStepsRewardOthersIgnoreThem) {
+  google::protobuf::RepeatedPtrField<v1::Trajectory> ts;
+  AddTrajectory(&ts, 3);
+  std::vector<TrajectoryInput> views;
+  v1::ModelManifest gcpc = Manifest();
+  gcpc.set_encoder(v1::ModelManifest::GCPC);
+  EXPECT_THAT(
+      ValidateTrajectories(ts, gcpc, Limits(), "trajectories", &views),
+      StatusIs(Code::kInvalidArgument,
+               "trajectories[0].rewards: 0 values, expected steps (3)"));
+  ts[0].add_rewards(1.0f);
+  ts[0].add_rewards(2.0f);
+  EXPECT_THAT(
+      ValidateTrajectories(ts, gcpc, Limits(), "trajectories", &views),
+      StatusIs(Code::kInvalidArgument, "trajectories[0].rewards: 2 values"));
+  ts[0].add_rewards(std::numeric_limits<float>::quiet_NaN());
+  EXPECT_THAT(
+      ValidateTrajectories(ts, gcpc, Limits(), "trajectories", &views),
+      StatusIs(Code::kInvalidArgument, "trajectories[0].rewards[2]: NaN"));
+  ts[0].set_rewards(2, 3.0f);
+  ASSERT_THAT(ValidateTrajectories(ts, gcpc, Limits(), "trajectories", &views),
+              IsOk());
+  ASSERT_EQ(views.size(), 1u);
+  EXPECT_EQ(views[0].rewards.data(), ts[0].rewards().data());
+  EXPECT_EQ(views[0].rewards.size(), 3u);
+  // GCPC-NR and VTE: rewards are neither needed nor checked nor passed on
+  ts[0].set_rewards(2, std::numeric_limits<float>::infinity());
+  for (auto encoder : {v1::ModelManifest::GCPC_NR, v1::ModelManifest::VTE}) {
+    v1::ModelManifest m = Manifest();
+    m.set_encoder(encoder);
+    ASSERT_THAT(ValidateTrajectories(ts, m, Limits(), "trajectories", &views),
+                IsOk());
+    EXPECT_TRUE(views[0].rewards.empty());
+  }
+}
+
 TEST(ValidateEmbeddingsTest, CountValuesAndFiniteness) {
   v1::EmbeddingList e;
   EXPECT_THAT(ValidateEmbeddings(e, Manifest(), Limits(), "embeddings"),

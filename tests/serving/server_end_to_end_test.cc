@@ -324,6 +324,35 @@ std::function<absl::Status(const client::VteClient&)> ActWith(Mutate mutate) {
   };
 }
 
+TEST_F(ServerEndToEndTest, GcpcModelNeedsTheRewardsAndNamesTheField) {
+  TestBundleSpec gcpc = SpecFor("hopper", 1);
+  gcpc.encoder = v1::ModelManifest::GCPC;
+  TestBundleSpec nr = SpecFor("walker2d", 1);
+  nr.encoder = v1::ModelManifest::GCPC_NR;
+  WriteRepository({gcpc, nr});
+  StartServer();
+  v1::EmbedRequest embed;
+  embed.mutable_model_spec()->set_name("hopper");
+  *embed.add_trajectories() = MakeTrajectory(6, 11, 3, 1);
+  EXPECT_THAT(
+      client_->Embed(embed),
+      StatusIs(Code::kInvalidArgument,
+               "trajectories[0].rewards: 0 values, expected steps (6)"));
+  v1::ClassifyRequest classify;
+  classify.mutable_model_spec()->set_name("hopper");
+  *classify.mutable_trajectories()->add_trajectories() = embed.trajectories(0);
+  EXPECT_THAT(client_->Classify(classify),
+              StatusIs(Code::kInvalidArgument,
+                       "trajectories.trajectories[0].rewards: 0 values"));
+  for (int t = 0; t < 6; ++t) embed.mutable_trajectories(0)->add_rewards(1.5f);
+  EXPECT_THAT(client_->Embed(embed), IsOk());
+  // GCPC-NR reads no reward: the same request without them is answered
+  v1::EmbedRequest no_rewards;
+  no_rewards.mutable_model_spec()->set_name("walker2d");
+  *no_rewards.add_trajectories() = MakeTrajectory(6, 17, 6, 2);
+  EXPECT_THAT(client_->Embed(no_rewards), IsOk());
+}
+
 TEST_F(ServerEndToEndTest, EveryMalformedRequestGetsItsCodeAndNamesTheField) {
   TestBundleSpec no_policy = SpecFor("walker2d", 1);
   no_policy.with_policy = false;

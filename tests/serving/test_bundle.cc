@@ -181,7 +181,7 @@ absl::Status WriteTestBundle(const std::string& dir,
   m.set_act_dim(spec.act_dim);
   m.set_embedding_dim(spec.embedding_dim);
   for (const std::string& l : spec.level_names) m.add_level_names(l);
-  m.set_encoder(v1::ModelManifest::VTE_MLP);
+  m.set_encoder(spec.encoder);
   m.set_act_policy(spec.with_policy
                        ? v1::ModelManifest::VTE_DECODER
                        : v1::ModelManifest::ACT_POLICY_UNSPECIFIED);

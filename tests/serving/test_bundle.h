@@ -34,6 +34,9 @@ struct TestBundleSpec {
   int delay_ms =
       0;  // slept at the start of Embed, Classify, PredictReturn, Act
   bool with_policy = true;  // false: Act answers FailedPrecondition
+  // What the manifest says the encoder is (the weights stay the test
+  // network's); GCPC makes the server require trajectory rewards.
+  v1::ModelManifest::Encoder encoder = v1::ModelManifest::VTE_MLP;
 };
 
 // The spec for one of the three environments, by short name

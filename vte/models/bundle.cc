@@ -18,6 +18,7 @@
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "vte/models/bundle_export.h"
+#include "vte/models/gcpc.h"
 #include "vte/models/heads.h"
 #include "vte/models/love.h"
 #include "vte/models/trajectory_batch.h"
@@ -111,6 +112,42 @@ absl::Status CheckStats(const vte::v1::Standardization& s, int dim,
   return absl::OkStatus();
 }
 
+bool IsGcpc(const ModelManifest& m) {
+  return m.encoder() == ModelManifest::GCPC ||
+         m.encoder() == ModelManifest::GCPC_NR;
+}
+
+// Act is answered by files["policy"] (conditional IQ-Learn, or GCPC's
+// behaviour-cloned policy; both pi(a | x, conditioning)).
+bool UsesPolicyFile(const ModelManifest& m) {
+  return m.act_policy() == ModelManifest::CONDITIONAL_IQ ||
+         m.act_policy() == ModelManifest::BEHAVIOUR_CLONING;
+}
+
+// GCPC / GCPC-NR: the gcpc config fits the encoder and the embedding size.
+absl::Status CheckGcpcManifest(const ModelManifest& m) {
+  if (!m.has_gcpc()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(kManifest, ": gcpc must be set for encoder ",
+                     ModelManifest::Encoder_Name(m.encoder())));
+  }
+  if (absl::Status s = ValidateGcpcConfig(m.gcpc()); !s.ok())
+    return absl::InvalidArgumentError(
+        absl::StrCat(kManifest, ": ", s.message()));
+  if (m.gcpc().use_return() != (m.encoder() == ModelManifest::GCPC)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        kManifest, ": gcpc.use_return must be ",
+        m.encoder() == ModelManifest::GCPC ? "true" : "false", " for encoder ",
+        ModelManifest::Encoder_Name(m.encoder())));
+  }
+  if (GcpcEmbeddingDim(m.gcpc()) != m.embedding_dim()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        kManifest, ": embedding_dim is ", m.embedding_dim(),
+        " but gcpc.num_slots x gcpc.slot_dim is ", GcpcEmbeddingDim(m.gcpc())));
+  }
+  return absl::OkStatus();
+}
+
 absl::Status CheckManifest(const ModelManifest& m, const std::string& folder) {
   auto missing = [](const std::string& field) {
     return absl::InvalidArgumentError(
@@ -137,9 +174,8 @@ absl::Status CheckManifest(const ModelManifest& m, const std::string& folder) {
       break;
     case ModelManifest::GCPC:
     case ModelManifest::GCPC_NR:
-      return absl::UnimplementedError(absl::StrCat(
-          kManifest, ": encoder ", ModelManifest::Encoder_Name(m.encoder()),
-          " is not served yet"));
+      VTE_RETURN_IF_ERROR(CheckGcpcManifest(m));
+      break;
     default:
       return missing("encoder");
   }
@@ -156,7 +192,9 @@ absl::Status CheckManifest(const ModelManifest& m, const std::string& folder) {
     VTE_RETURN_IF_ERROR(
         CheckStats(m.embedding_stats(), m.embedding_dim(), "embedding_stats"));
   }
-  if (m.encoder() != ModelManifest::SKILL_POOLING) {
+  if (IsGcpc(m)) {
+    // checked above
+  } else if (m.encoder() != ModelManifest::SKILL_POOLING) {
     const auto want = m.encoder() == ModelManifest::VTE
                           ? vte::v1::VteConfig::SKILL_LOGITS
                           : vte::v1::VteConfig::OBS_ACTION_MLP;
@@ -178,7 +216,7 @@ absl::Status CheckManifest(const ModelManifest& m, const std::string& folder) {
                      m.love().num_skills(), " dimensions"));
   }
   if (m.act_policy() == ModelManifest::VTE_DECODER &&
-      m.encoder() == ModelManifest::SKILL_POOLING) {
+      (m.encoder() == ModelManifest::SKILL_POOLING || IsGcpc(m))) {
     return absl::InvalidArgumentError(absl::StrCat(
         kManifest, ": act_policy VTE_DECODER needs a VTE encoder"));
   }
@@ -193,12 +231,12 @@ absl::Status CheckManifest(const ModelManifest& m, const std::string& folder) {
           absl::StrCat(kManifest, ": ", s.message()));
     }
     if (m.ood().score() == vte::v1::OodCalibration::ACTION_NLL &&
-        m.encoder() == ModelManifest::SKILL_POOLING) {
+        (m.encoder() == ModelManifest::SKILL_POOLING || IsGcpc(m))) {
       return absl::InvalidArgumentError(absl::StrCat(
           kManifest, ": ood.score ACTION_NLL needs a VTE decoder"));
     }
   }
-  if (m.act_policy() == ModelManifest::CONDITIONAL_IQ) {
+  if (UsesPolicyFile(m)) {
     if (m.act_conditioning() != kEmbeddingConditioning &&
         m.act_conditioning() != kOneHotLevelConditioning &&
         !m.act_conditioning().empty()) {
@@ -290,6 +328,11 @@ class TorchBundle : public Bundle {
   std::string FilePath(const std::string& dir, const std::string& role) const {
     return dir + "/" + manifest_.files().at(role).path();
   }
+  // GCPC's goal input: each trajectory's return, the sum of its rewards (all
+  // given steps, before preprocessing: the return-to-go at step 0). GCPC-NR
+  // reads none (zeros).
+  absl::StatusOr<torch::Tensor> Returns(
+      absl::Span<const TrajectoryInput> trajs) const;
   // [N, embedding_dim] from a flat span; InvalidArgument if it does not fit.
   absl::StatusOr<torch::Tensor> EmbeddingTensor(
       absl::Span<const float> embeddings) const;
@@ -299,6 +342,7 @@ class TorchBundle : public Bundle {
   // under InferenceMode they do not change the modules (thread-safe).
   mutable Love love_{nullptr};
   mutable Vte vte_{nullptr};
+  mutable Gcpc gcpc_{nullptr};
   mutable Head classifier_{nullptr};
   mutable Head regressor_{nullptr};
   mutable SquashedGaussianActor policy_{nullptr};
@@ -310,12 +354,14 @@ class TorchBundle : public Bundle {
 absl::Status TorchBundle::LoadModules(const std::string& dir) {
   const ModelManifest& m = manifest_;
   std::vector<std::string> roles = {"classifier", "regressor"};
-  const bool with_love = m.encoder() != ModelManifest::VTE_MLP;
-  const bool with_vte = m.encoder() != ModelManifest::SKILL_POOLING;
+  const bool with_gcpc = IsGcpc(m);
+  const bool with_love = m.encoder() != ModelManifest::VTE_MLP && !with_gcpc;
+  const bool with_vte =
+      m.encoder() != ModelManifest::SKILL_POOLING && !with_gcpc;
   if (with_love) roles.push_back("love");
   if (with_vte) roles.push_back("vte");
-  if (m.act_policy() == ModelManifest::CONDITIONAL_IQ)
-    roles.push_back("policy");
+  if (with_gcpc) roles.push_back("gcpc");
+  if (UsesPolicyFile(m)) roles.push_back("policy");
   for (const auto& role : roles) {
     if (m.files().count(role) == 0) {
       return absl::InvalidArgumentError(
@@ -365,6 +411,21 @@ absl::Status TorchBundle::LoadModules(const std::string& dir) {
           absl::StrCat(kManifest, ": act_dim disagrees with ", path));
     }
   }
+  if (with_gcpc) {
+    const std::string path = FilePath(dir, "gcpc");
+    VTE_RETURN_IF_ERROR(
+        CheckSavedDim(path, "obs_embed.weight", 1, m.obs_dim(), 0, "obs_dim"));
+    VTE_RETURN_IF_ERROR(CheckSavedDim(path, "slots", 0, m.gcpc().num_slots(), 0,
+                                      "gcpc.num_slots"));
+    VTE_RETURN_IF_ERROR(CheckSavedDim(path, "bottleneck.weight", 0,
+                                      m.gcpc().slot_dim(), 0, "gcpc.slot_dim"));
+    auto gcpc = LoadGcpc(path, m.gcpc(), GcpcDims{m.obs_dim(), m.act_dim()});
+    if (!gcpc.ok()) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "files[gcpc] does not fit the manifest: ", gcpc.status().message()));
+    }
+    gcpc_ = *gcpc;
+  }
   const std::vector<int64_t> hidden(m.heads().hidden().begin(),
                                     m.heads().hidden().end());
   for (const auto& [role, out_dim, head] :
@@ -386,7 +447,7 @@ absl::Status TorchBundle::LoadModules(const std::string& dir) {
     }
     *head = *loaded;
   }
-  if (m.act_policy() == ModelManifest::CONDITIONAL_IQ) {
+  if (UsesPolicyFile(m)) {
     const std::string path = FilePath(dir, "policy");
     const int64_t cond_dim = PolicyConditioningDim(m);
     VTE_RETURN_IF_ERROR(CheckSavedDim(path, "net.0.weight", 1, m.obs_dim(),
@@ -505,6 +566,13 @@ absl::Status TorchBundle::Embed(absl::Span<const TrajectoryInput> trajs,
         lv = q.logvar;
         break;
       }
+      case ModelManifest::GCPC:
+      case ModelManifest::GCPC_NR: {
+        VTE_ASSIGN_OR_RETURN(const torch::Tensor returns, Returns(trajs));
+        m = gcpc_->Embed(batch.obs, batch.mask, returns);
+        lv = torch::zeros_like(m);  // a point embedding
+        break;
+      }
       default: {  // SKILL_POOLING: a point embedding
         const SkillLogits s = love_->Extract(batch);
         m = SkillPoolingEmbedding(s.skill_logits, batch.mask);
@@ -546,6 +614,24 @@ absl::Status TorchBundle::ActionLogLikelihood(
         absl::StrCat("ActionLogLikelihood: ", e.what_without_backtrace()));
   }
   return absl::OkStatus();
+}
+
+absl::StatusOr<torch::Tensor> TorchBundle::Returns(
+    absl::Span<const TrajectoryInput> trajs) const {
+  std::vector<float> returns(trajs.size(), 0.0f);
+  if (manifest_.encoder() != ModelManifest::GCPC) return torch::tensor(returns);
+  for (size_t i = 0; i < trajs.size(); ++i) {
+    const TrajectoryInput& t = trajs[i];
+    if (static_cast<int64_t>(t.rewards.size()) != t.steps) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "trajectory ", i, ": rewards has ", t.rewards.size(),
+          " values; a GCPC model needs one per step (", t.steps, ")"));
+    }
+    double sum = 0;
+    for (float r : t.rewards) sum += r;
+    returns[i] = static_cast<float>(sum);
+  }
+  return torch::tensor(returns);
 }
 
 absl::StatusOr<torch::Tensor> TorchBundle::EmbeddingTensor(
@@ -646,7 +732,8 @@ absl::Status TorchBundle::WarmUp() const {
       for (int d = 0; d < obs_dim; ++d)
         obs[t * obs_dim + d] = manifest_.observation_stats().mean(d);
   }
-  const TrajectoryInput traj{obs, act, steps};
+  const std::vector<float> rewards(steps, 0.0f);
+  const TrajectoryInput traj{obs, act, steps, rewards};
   std::vector<float> mu, logvar, out;
   VTE_RETURN_IF_ERROR(Embed({traj}, &mu, &logvar));
   VTE_RETURN_IF_ERROR(Classify(mu, &out));

@@ -22,11 +22,14 @@ namespace vte {
 
 class SearchIndex;  // vte/search/search_index.h
 
-// A trajectory for inference: row-major steps x obs_dim and steps x act_dim.
+// A trajectory for inference: row-major steps x obs_dim and steps x act_dim,
+// and the steps rewards (empty = not given; only a GCPC encoder reads them,
+// as its goal token is the return, and needs them).
 struct TrajectoryInput {
   absl::Span<const float> obs;
   absl::Span<const float> act;
   int64_t steps = 0;
+  absl::Span<const float> rewards;
 };
 
 class Bundle {
@@ -42,8 +45,9 @@ class Bundle {
   virtual const vte::v1::ModelManifest& manifest() const = 0;
 
   // Posterior mean and log-variance per trajectory, N x embedding_dim each,
-  // in the model's raw (not z-scored) embedding space. Inputs are assumed
-  // validated (dims, finite, 0 < steps); returns InvalidArgument otherwise.
+  // in the model's raw (not z-scored) embedding space (a GCPC embedding is a
+  // point: log-variance 0). Inputs are assumed validated (dims, finite,
+  // 0 < steps, rewards for GCPC); returns InvalidArgument otherwise.
   virtual absl::Status Embed(absl::Span<const TrajectoryInput> trajs,
                              std::vector<float>* mu,
                              std::vector<float>* logvar) const = 0;

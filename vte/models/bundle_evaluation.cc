@@ -82,7 +82,7 @@ absl::StatusOr<DatasetEmbeddings> EmbedDataset(
     const int last = std::min(n, first + batch_size);
     for (int i = first; i < last; ++i) {
       batch.push_back({ds.EpisodeObservations(i), ds.EpisodeActions(i),
-                       ds.episodes[i].length});
+                       ds.episodes[i].length, ds.EpisodeRewards(i)});
       out.episodes.push_back(i);
     }
     VTE_RETURN_IF_ERROR(bundle.Embed(batch, &mu, &logvar));

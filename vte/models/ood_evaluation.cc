@@ -28,7 +28,7 @@ RowSet Gather(const TrajectoryDataset& ds, const DatasetEmbeddings& emb,
   for (int r : rows) {
     const int e = emb.episodes[r];
     s.trajs.push_back({ds.EpisodeObservations(e), ds.EpisodeActions(e),
-                       ds.episodes[e].length});
+                       ds.episodes[e].length, ds.EpisodeRewards(e)});
     s.mu.insert(s.mu.end(), emb.mu.begin() + int64_t{r} * dim,
                 emb.mu.begin() + int64_t{r + 1} * dim);
     s.logvar.insert(s.logvar.end(), emb.logvar.begin() + int64_t{r} * dim,

@@ -221,32 +221,6 @@ void Shuffle(std::vector<int>& v, Rng& rng) {
 // ---------------------------------------------------------------------------
 // outputs
 
-absl::Status WriteEmbeddingCsv(
-    const std::string& path, const TrajectoryDataset& ds,
-    const std::vector<int>& episodes,
-    const std::vector<std::pair<std::string, torch::Tensor>>& blocks) {
-  std::string text = "episode,level,split,return,length";
-  for (const auto& [prefix, t] : blocks) {
-    for (int64_t d = 0; d < t.size(1); ++d)
-      absl::StrAppend(&text, ",", prefix, d);
-  }
-  text += "\n";
-  for (size_t i = 0; i < episodes.size(); ++i) {
-    const EpisodeInfo& e = ds.episodes[episodes[i]];
-    absl::StrAppend(&text, episodes[i], ",", e.level, ",",
-                    static_cast<int>(e.split), ",",
-                    absl::StrFormat("%.17g", e.ret), ",", e.length);
-    for (const auto& [prefix, t] : blocks) {
-      const auto row = t[static_cast<int64_t>(i)].contiguous();
-      const float* p = row.data_ptr<float>();
-      for (int64_t d = 0; d < t.size(1); ++d)
-        absl::StrAppend(&text, ",", absl::StrFormat("%.9g", p[d]));
-    }
-    text += "\n";
-  }
-  return WriteFileAtomically(path, text);
-}
-
 void WriteLossCurve(const std::string& out_dir, const std::string& title) {
   auto table = CsvWriter::Read(out_dir + "/train.csv");
   if (!table.ok() || table->rows.empty()) return;
@@ -284,6 +258,32 @@ void WriteLossCurve(const std::string& out_dir, const std::string& title) {
 
 // ---------------------------------------------------------------------------
 // public helpers
+
+absl::Status WriteEmbeddingCsv(
+    const std::string& path, const TrajectoryDataset& ds,
+    const std::vector<int>& episodes,
+    const std::vector<std::pair<std::string, torch::Tensor>>& blocks) {
+  std::string text = "episode,level,split,return,length";
+  for (const auto& [prefix, t] : blocks) {
+    for (int64_t d = 0; d < t.size(1); ++d)
+      absl::StrAppend(&text, ",", prefix, d);
+  }
+  text += "\n";
+  for (size_t i = 0; i < episodes.size(); ++i) {
+    const EpisodeInfo& e = ds.episodes[episodes[i]];
+    absl::StrAppend(&text, episodes[i], ",", e.level, ",",
+                    static_cast<int>(e.split), ",",
+                    absl::StrFormat("%.17g", e.ret), ",", e.length);
+    for (const auto& [prefix, t] : blocks) {
+      const auto row = t[static_cast<int64_t>(i)].contiguous();
+      const float* p = row.data_ptr<float>();
+      for (int64_t d = 0; d < t.size(1); ++d)
+        absl::StrAppend(&text, ",", absl::StrFormat("%.9g", p[d]));
+    }
+    text += "\n";
+  }
+  return WriteFileAtomically(path, text);
+}
 
 absl::StatusOr<FeatureCache> ComputeFeatures(const TrajectoryDataset& ds,
                                              const std::vector<int>& episodes,

@@ -79,6 +79,15 @@ std::pair<torch::Tensor, torch::Tensor> EmbedCached(Vte& model,
                                                     const FeatureCache& cache,
                                                     int batch_size = 32);
 
+// Writes one row per dataset episode `episodes[i]` (episode, level, split,
+// return, length) followed by the columns of each block, <prefix><d> for
+// row i of its [N, dim] tensor (embeddings.csv, skill_pooling.csv; the GCPC
+// run's embeddings.csv too).
+absl::Status WriteEmbeddingCsv(
+    const std::string& path, const TrajectoryDataset& ds,
+    const std::vector<int>& episodes,
+    const std::vector<std::pair<std::string, torch::Tensor>>& blocks);
+
 struct VteTrainingInputs {
   const TrajectoryDataset* dataset = nullptr;
   std::string dataset_path;  // provenance (digest recorded when readable)

@@ -131,8 +131,8 @@ absl::Status ValidateBundle(const Bundle& bundle, absl::string_view model,
   // every method once, on synthetic inputs
   const int64_t steps = 4;
   std::vector<float> obs(steps * m.obs_dim(), 0.0f),
-      act(steps * m.act_dim(), 0.0f);
-  TrajectoryInput traj{obs, act, steps};
+      act(steps * m.act_dim(), 0.0f), rewards(steps, 0.0f);
+  TrajectoryInput traj{obs, act, steps, rewards};
   std::vector<float> mu, logvar;
   if (auto s = bundle.Embed({&traj, 1}, &mu, &logvar); !s.ok()) {
     return absl::Status(s.code(), absl::StrCat("Embed: ", s.message()));

@@ -110,7 +110,25 @@ absl::Status ValidateTrajectories(
         !s.ok()) {
       return s;
     }
-    views->push_back(TrajectoryInput{obs, act, t.steps()});
+    // only GCPC reads rewards (its goal token is the return); every other
+    // encoder ignores them
+    absl::Span<const float> rewards;
+    if (manifest.encoder() == v1::ModelManifest::GCPC) {
+      if (t.rewards_size() != t.steps()) {
+        return absl::InvalidArgumentError(
+            absl::StrCat(at, ".rewards: ", t.rewards_size(),
+                         " values, expected steps (", t.steps(),
+                         "): a GCPC model needs each step's reward (its goal "
+                         "token is the return)"));
+      }
+      rewards = absl::MakeConstSpan(t.rewards().data(), t.rewards_size());
+      if (auto s =
+              CheckFinite(absl::StrCat(at, ".rewards"), rewards, 1, "step");
+          !s.ok()) {
+        return s;
+      }
+    }
+    views->push_back(TrajectoryInput{obs, act, t.steps(), rewards});
   }
   return absl::OkStatus();
 }

@@ -28,6 +28,8 @@ namespace vte::serving {
 absl::Status ValidateModelSpec(const v1::ModelSpec& spec);
 
 // `field` prefixes the messages ("trajectories", "trajectories.trajectories").
+// Rewards are checked (steps values, finite) and passed on only for a GCPC
+// model, which needs them; they are ignored otherwise.
 absl::Status ValidateTrajectories(
     const google::protobuf::RepeatedPtrField<v1::Trajectory>& trajectories,
     const v1::ModelManifest& manifest, const v1::ServerLimits& limits,

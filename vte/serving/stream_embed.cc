@@ -212,6 +212,13 @@ absl::Status StreamEmbedReactor::Accept(const grpc::ByteBuffer& wire,
           "with_ood_score: ", manifest.name(), " version ", servable_.version,
           " has no out-of-distribution calibration (manifest.ood)"));
     }
+    // a stream carries no rewards, and a GCPC goal token is the return
+    if (manifest.encoder() == v1::ModelManifest::GCPC) {
+      return absl::FailedPreconditionError(absl::StrCat(
+          "model_spec: ", manifest.name(), " version ", servable_.version,
+          " is a GCPC model, which needs each step's reward; StreamEmbed "
+          "carries none (use Embed with trajectory.rewards)"));
+    }
   }
   const v1::ModelManifest& manifest = servable_.bundle->manifest();
   if (auto s = ValidateStreamSteps(m, manifest, limits, steps_); !s.ok())
