@@ -172,6 +172,81 @@ TEST_F(PipelineTest, BaselinesExportTheirOwnBundles) {
   }
 }
 
+constexpr char kTinyGcpcConfig[] = R"pb(
+  env: "hopper"
+  torch_threads: 1
+  preprocessing { time_stride: 2 max_steps: 32 standardize_observations: true }
+  gcpc {
+    model_width: 16
+    layers: 1
+    heads: 2
+    ffn_width: 32
+    dropout: 0.1
+    decoder_layers: 1
+    num_slots: 4
+    slot_dim: 2
+    mask_ratio: 0.5
+    lr: 3e-3
+    grad_clip: 1.0
+    batch_trajectories: 8
+    epochs: 2
+    patience: 5
+    seed: 1
+    policy_hidden: 16
+    policy_layers: 2
+    policy_lr: 1e-3
+    policy_steps: 30
+    policy_batch: 32
+  }
+)pb";
+
+TEST_F(PipelineTest, GcpcBaselinesExportBundlesTheServedPathAndEvalRead) {
+  ASSERT_TRUE(WriteFileAtomically(dir_ + "/gcpc.pbtxt", kTinyGcpcConfig).ok());
+  auto ds = ReadDataset(dir_ + "/levels.h5");
+  ASSERT_TRUE(ds.ok());
+  for (const std::string baseline : {"gcpc", "gcpc-nr"}) {
+    const Outcome run = RunTrainer(Flags(absl::StrCat(
+        "--baseline ", baseline, " --gcpc_config ", dir_, "/gcpc.pbtxt")));
+    ASSERT_EQ(run.rc, 0) << run.output;
+    auto b = Bundle::Load(dir_ + "/models/hopper-" + baseline + "/1");
+    ASSERT_TRUE(b.ok()) << b.status();
+    const ModelManifest& m = (*b)->manifest();
+    EXPECT_EQ(m.encoder(), baseline == "gcpc" ? ModelManifest::GCPC
+                                              : ModelManifest::GCPC_NR);
+    EXPECT_EQ(m.embedding_dim(), 8);
+    EXPECT_EQ(m.act_policy(), ModelManifest::BEHAVIOUR_CLONING);
+    for (const char* role : {"gcpc", "policy", "classifier", "regressor"})
+      EXPECT_TRUE(m.files().contains(role)) << role;
+    EXPECT_FALSE(m.files().contains("love"));
+    EXPECT_TRUE(m.metrics().contains("accuracy"));
+    // Embed (with the rewards), Classify and Act through the served path
+    TrajectoryInput t{ds->EpisodeObservations(0), ds->EpisodeActions(0),
+                      ds->episodes[0].length, ds->EpisodeRewards(0)};
+    std::vector<float> mu, logvar, probs, actions;
+    ASSERT_TRUE((*b)->Embed({t}, &mu, &logvar).ok());
+    ASSERT_EQ(mu.size(), 8u);
+    ASSERT_TRUE((*b)->Classify(mu, &probs).ok());
+    EXPECT_NEAR(probs[0] + probs[1] + probs[2], 1.0, 1e-5);
+    const std::vector<float> state(
+        ds->EpisodeObservations(0).begin(),
+        ds->EpisodeObservations(0).begin() + ds->attrs.obs_dim);
+    ASSERT_TRUE((*b)->Act(state, mu, true, 0, &actions).ok());
+    EXPECT_EQ(actions.size(), static_cast<size_t>(ds->attrs.act_dim));
+  }
+  const std::string report = dir_ + "/results_gcpc.md";
+  ASSERT_TRUE(WriteFileAtomically(report, "# Results\n").ok());
+  const Outcome ev = RunTrainer(
+      absl::StrCat("eval --env hopper --dataset ", dir_, "/levels.h5 --models ",
+                   dir_, "/models --names hopper-gcpc,hopper-gcpc-nr --report ",
+                   report, " --figures ", dir_, "/figures"));
+  ASSERT_EQ(ev.rc, 0) << ev.output;
+  auto text = ReadFile(report);
+  ASSERT_TRUE(text.ok());
+  for (const char* row :
+       {"| GCPC | hopper-gcpc/", "| GCPC-NR | hopper-gcpc-nr/"})
+    EXPECT_NE(text->find(row), std::string::npos) << row << "\n" << *text;
+}
+
 TEST(TrainerFlagsTest, BadFlagsAreRefusedWithTheFlagNamed) {
   const Outcome bad = RunTrainer("pipeline --env hopper --baseline nope");
   EXPECT_EQ(bad.rc, 2);
