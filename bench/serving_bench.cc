@@ -263,7 +263,9 @@ absl::StatusOr<Inputs> MakeInputs(const Config& c, const Model& m) {
                           in.trajectory.observations_size()),
       absl::MakeConstSpan(in.trajectory.actions().data(),
                           in.trajectory.actions_size()),
-      c.steps};
+      c.steps,
+      absl::MakeConstSpan(in.trajectory.rewards().data(),
+                          in.trajectory.rewards_size())};
   std::vector<float> logvar;
   VTE_RETURN_IF_ERROR(
       m.bundle->Embed(absl::MakeConstSpan(&view, 1), &in.embedding, &logvar));
@@ -653,7 +655,9 @@ int Main(int argc, char** argv) {
                           inputs->trajectory.observations_size()),
       absl::MakeConstSpan(inputs->trajectory.actions().data(),
                           inputs->trajectory.actions_size()),
-      c.steps};
+      c.steps,
+      absl::MakeConstSpan(inputs->trajectory.rewards().data(),
+                          inputs->trajectory.rewards_size())};
   auto act_once = [&] {
     return model->bundle->Act(inputs->state, inputs->embedding, true, 0,
                               &actions);

@@ -42,7 +42,8 @@ absl::Status Update(const Bundle& b, const TrajectoryDataset& ds, int e,
                     int64_t steps, int* level) {
   const int obs = ds.attrs.obs_dim, act = ds.attrs.act_dim;
   const TrajectoryInput t{ds.EpisodeObservations(e).subspan(0, steps * obs),
-                          ds.EpisodeActions(e).subspan(0, steps * act), steps};
+                          ds.EpisodeActions(e).subspan(0, steps * act), steps,
+                          ds.EpisodeRewards(e).subspan(0, steps)};
   std::vector<float> mu, logvar, probs, ret;
   if (auto s = b.Embed({t}, &mu, &logvar); !s.ok()) return s;
   if (auto s = b.Classify(mu, &probs); !s.ok()) return s;

@@ -105,7 +105,8 @@ TEST_F(ClientEndToEndTest, RolloutAgainstTheServerWorksInAllThreeEnvironments) {
     std::unique_ptr<Bundle> local = InProcess(model, version);
     ASSERT_NE(local, nullptr);
     TrajectoryInput t{demo_ds->EpisodeObservations(1),
-                      demo_ds->EpisodeActions(1), demo_ds->episodes[1].length};
+                      demo_ds->EpisodeActions(1), demo_ds->episodes[1].length,
+                      demo_ds->EpisodeRewards(1)};
     std::vector<float> mu, logvar, expected;
     ASSERT_THAT(local->Embed({&t, 1}, &mu, &logvar), IsOk());
     const int obs_dim = rollouts->attrs.obs_dim;
@@ -138,7 +139,7 @@ TEST_F(ClientEndToEndTest,
   std::vector<TrajectoryInput> views;
   for (int e = 0; e < ds->num_episodes(); ++e) {
     views.push_back({ds->EpisodeObservations(e), ds->EpisodeActions(e),
-                     ds->episodes[e].length});
+                     ds->episodes[e].length, ds->EpisodeRewards(e)});
   }
   std::vector<float> mu, logvar, probs, returns;
   ASSERT_THAT(local->Embed(views, &mu, &logvar), IsOk());

@@ -38,7 +38,8 @@ inline v1::Trajectory MakeTrajectory(int steps, int obs_dim, int act_dim,
 // The request trajectory as a bundle input (pointing into `t`).
 inline TrajectoryInput View(const v1::Trajectory& t) {
   return {absl::MakeConstSpan(t.observations().data(), t.observations_size()),
-          absl::MakeConstSpan(t.actions().data(), t.actions_size()), t.steps()};
+          absl::MakeConstSpan(t.actions().data(), t.actions_size()), t.steps(),
+          absl::MakeConstSpan(t.rewards().data(), t.rewards_size())};
 }
 
 class EndToEndTest : public ::testing::Test {

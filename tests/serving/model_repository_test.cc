@@ -128,7 +128,7 @@ TEST_F(ModelRepositoryTest, NewVersionSwapsInWhileHeldVersionFinishes) {
 
   // the request that holds version 1 still runs on it
   std::vector<float> obs(11 * 2, 0.1f), act(3 * 2, 0.2f), mu, logvar;
-  TrajectoryInput t{obs, act, 2};
+  TrajectoryInput t{obs, act, 2, {}};
   EXPECT_THAT(held->bundle->Embed({&t, 1}, &mu, &logvar), IsOk());
   EXPECT_EQ(mu.size(), 4u);
   EXPECT_FALSE(watch.expired());

@@ -95,7 +95,7 @@ TEST_F(PipelineTest, ExportsABundleTheServerLoads) {
   ASSERT_TRUE(ds.ok());
   std::vector<float> mu, logvar, probs;
   TrajectoryInput t{ds->EpisodeObservations(0), ds->EpisodeActions(0),
-                    ds->episodes[0].length};
+                    ds->episodes[0].length, ds->EpisodeRewards(0)};
   ASSERT_TRUE((*bundle)->Embed({t}, &mu, &logvar).ok());
   ASSERT_EQ(mu.size(), 4u);
   ASSERT_TRUE((*bundle)->Classify(mu, &probs).ok());

@@ -252,7 +252,8 @@ absl::Status StreamEmbedReactor::ComputeUpdate(v1::StreamEmbedResponse* u) {
   const int64_t encoded = bundle.EncodedSteps(steps_);
   if (encoded != cached_encoded_steps_) {
     const absl::Time start = absl::Now();
-    const TrajectoryInput traj{obs_, act_, steps_};
+    // no rewards: a stream of a GCPC model is refused at its start
+    const TrajectoryInput traj{obs_, act_, steps_, {}};
     std::vector<float> mu, logvar, probabilities, returns, scores;
     const int dim = manifest.embedding_dim();
     const int levels = manifest.level_names_size();
