@@ -11,6 +11,7 @@
 #include "google/protobuf/descriptor.pb.h"
 #include "google/protobuf/unknown_field_set.h"
 #include "tests/serving/end_to_end_fixture.h"
+#include "vte/client/embed_stream.h"
 
 namespace vte::testing {
 namespace {
@@ -351,6 +352,13 @@ TEST_F(ServerEndToEndTest, GcpcModelNeedsTheRewardsAndNamesTheField) {
   no_rewards.mutable_model_spec()->set_name("walker2d");
   *no_rewards.add_trajectories() = MakeTrajectory(6, 17, 6, 2);
   EXPECT_THAT(client_->Embed(no_rewards), IsOk());
+  // a stream carries no rewards: refused for GCPC at its first message
+  client::EmbedStream::Options options;
+  options.model = "hopper";
+  auto stream = client::EmbedStream::Open(*client_, options);
+  ASSERT_THAT(stream, IsOk());
+  EXPECT_THAT((*stream)->Close(),
+              StatusIs(Code::kFailedPrecondition, "needs each step's reward"));
 }
 
 TEST_F(ServerEndToEndTest, EveryMalformedRequestGetsItsCodeAndNamesTheField) {
