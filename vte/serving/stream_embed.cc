@@ -212,6 +212,13 @@ absl::Status StreamEmbedReactor::Accept(const grpc::ByteBuffer& wire,
           "with_ood_score: ", manifest.name(), " version ", servable_.version,
           " has no out-of-distribution calibration (manifest.ood)"));
     }
+    // a stream carries no rewards, and a GCPC goal token is the return
+    if (manifest.encoder() == v1::ModelManifest::GCPC) {
+      return absl::FailedPreconditionError(absl::StrCat(
+          "model_spec: ", manifest.name(), " version ", servable_.version,
+          " is a GCPC model, which needs each step's reward; StreamEmbed "
+          "carries none (use Embed with trajectory.rewards)"));
+    }
   }
   const v1::ModelManifest& manifest = servable_.bundle->manifest();
   if (auto s = ValidateStreamSteps(m, manifest, limits, steps_); !s.ok())
@@ -245,7 +252,8 @@ absl::Status StreamEmbedReactor::ComputeUpdate(v1::StreamEmbedResponse* u) {
   const int64_t encoded = bundle.EncodedSteps(steps_);
   if (encoded != cached_encoded_steps_) {
     const absl::Time start = absl::Now();
-    const TrajectoryInput traj{obs_, act_, steps_};
+    // no rewards: a stream of a GCPC model is refused at its start
+    const TrajectoryInput traj{obs_, act_, steps_, {}};
     std::vector<float> mu, logvar, probabilities, returns, scores;
     const int dim = manifest.embedding_dim();
     const int levels = manifest.level_names_size();
