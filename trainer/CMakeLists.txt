@@ -10,6 +10,7 @@ add_executable(vte-trainer
   pipeline_commands.cc
   eval_commands.cc
   iq_learn_commands.cc
+  perturbation_commands.cc
   beyond_commands.cc
 
 )

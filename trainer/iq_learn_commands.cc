@@ -16,6 +16,7 @@
 #include "vte/env/tasks.h"
 #include "vte/models/bundle.h"
 #include "vte/models/bundle_evaluation.h"
+#include "vte/models/bundle_policy.h"
 #include "vte/models/iq_policy_export.h"
 #include "vte/models/policy_conditioning.h"
 #include "vte/rl/conditioning_table.h"
@@ -260,24 +261,7 @@ int ImitationEval(const Args& args) {
       const auto row = raw->mu.begin() + static_cast<size_t>(d.episode) * dim;
       d.cond.assign(row, row + dim);
     }
-    const Bundle* b = bundle.get();
-    const int act_dim = m.act_dim();
-    // an Act error is kept and reported after the episodes (zero actions
-    // meanwhile)
-    policy = [b, act_dim, &act_error](const torch::Tensor& obs,
-                                      const torch::Tensor& cond) {
-      const torch::Tensor o = obs.contiguous(), c = cond.contiguous();
-      std::vector<float> actions;
-      const absl::Status s =
-          b->Act(absl::MakeConstSpan(o.data_ptr<float>(), o.numel()),
-                 absl::MakeConstSpan(c.data_ptr<float>(), c.numel()),
-                 /*deterministic=*/true, /*seed=*/0, &actions);
-      if (!s.ok()) {
-        if (act_error.ok()) act_error = s;
-        return torch::zeros({o.size(0), act_dim});
-      }
-      return torch::tensor(actions).reshape({o.size(0), act_dim});
-    };
+    policy = BundleActPolicy(*bundle, &act_error);
     what = absl::StrCat(m.name(), " version ", m.version(), ", ",
                         vte::v1::ModelManifest::ActPolicy_Name(m.act_policy()),
                         m.act_policy() == vte::v1::ModelManifest::CONDITIONAL_IQ

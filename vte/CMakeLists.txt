@@ -110,6 +110,7 @@ add_library(vte_rl STATIC
   rl/conditioning_table.cc
   rl/imitation_evaluation.cc
   rl/policy_evaluation.cc
+  rl/perturbation_study.cc
   rl/collection.cc
 )
 target_link_libraries(vte_rl PUBLIC vte_env vte_data vte_util ${TORCH_LIBRARIES} ${CMAKE_DL_LIBS})
@@ -132,6 +133,7 @@ set(VTE_NN_SOURCES
   models/bundle.cc
   models/bundle_export.cc
   models/bundle_evaluation.cc
+  models/bundle_policy.cc
   models/policy_conditioning.cc
   models/iq_policy_export.cc
   models/ood_evaluation.cc

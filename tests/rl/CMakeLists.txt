@@ -8,3 +8,5 @@ vte_add_test(iq_learn_test SOURCES iq_learn_test.cc LIBS vte_rl LABELS unit TIME
 target_precompile_headers(iq_learn_test REUSE_FROM vte_torch_pch)
 vte_add_test(mlp_test SOURCES mlp_test.cc LIBS vte_rl LABELS unit)
 target_precompile_headers(mlp_test REUSE_FROM vte_torch_pch)
+vte_add_test(perturbation_study_test SOURCES perturbation_study_test.cc LIBS vte_rl LABELS unit)
+target_precompile_headers(perturbation_study_test REUSE_FROM vte_torch_pch)

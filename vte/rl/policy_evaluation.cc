@@ -1,5 +1,6 @@
 #include "vte/rl/policy_evaluation.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
@@ -40,6 +41,8 @@ absl::StatusOr<EpisodeStats> RunEpisodes(const std::string& env_id,
   EpisodeStats stats;
   stats.returns.assign(episodes, 0.0);
   stats.lengths.assign(episodes, 0);
+  stats.mean_x_velocity.assign(episodes, 0.0);
+  stats.mean_torso_pitch.assign(episodes, 0.0);
   std::vector<bool> done(episodes, false);
   int remaining = episodes;
   torch::Tensor obs = torch::empty({episodes, obs_dim});
@@ -62,11 +65,17 @@ absl::StatusOr<EpisodeStats> RunEpisodes(const std::string& env_id,
       if (done[i]) continue;
       stats.returns[i] += steps[i].result.reward;
       stats.lengths[i] += 1;
+      stats.mean_x_velocity[i] += steps[i].result.info.x_velocity;
+      stats.mean_torso_pitch[i] += o[static_cast<size_t>(i) * obs_dim + 1];
       if (steps[i].episode_ended) {
         done[i] = true;
         --remaining;
       }
     }
+  }
+  for (int i = 0; i < episodes; ++i) {
+    stats.mean_x_velocity[i] /= std::max(stats.lengths[i], 1);
+    stats.mean_torso_pitch[i] /= std::max(stats.lengths[i], 1);
   }
   return stats;
 }

@@ -16,6 +16,11 @@ namespace vte {
 struct EpisodeStats {
   std::vector<double> returns;
   std::vector<int> lengths;
+  // Per episode, averaged over its steps: the forward speed (the x velocity
+  // the reward is paid for) and the torso pitch, observation[1] in all three
+  // tasks (the rooty joint: 0 upright, positive leaning back), in radians.
+  std::vector<double> mean_x_velocity;
+  std::vector<double> mean_torso_pitch;
   double mean_return() const;
   double std_return() const;
   double mean_length() const;
