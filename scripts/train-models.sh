@@ -5,6 +5,7 @@
 #   VTE            -> models/<env>/<version>/
 #   VTE-MLP        -> models/<env>-vte-mlp/<version>/
 #   skill pooling  -> models/<env>-skill-pooling/<version>/
+#   GCPC, GCPC-NR  -> models/<env>-gcpc/<version>/, models/<env>-gcpc-nr/<version>/
 # Stage runs live in $VTE_RUNS/pipeline_<env> (default ~/vte-runs) and resume
 # after an interruption: re-run the same command to continue.
 #   scripts/train-models.sh hopper [--baselines]
@@ -29,5 +30,7 @@ trainer=("$build/trainer/vte-trainer")
 if [ "$baselines" = "--baselines" ]; then
   "${trainer[@]}" pipeline --env "$env_name" --runs "$runs" --baseline skill-pooling
   "${trainer[@]}" pipeline --env "$env_name" --runs "$runs" --baseline vte-mlp
+  "${trainer[@]}" pipeline --env "$env_name" --runs "$runs" --baseline gcpc
+  "${trainer[@]}" pipeline --env "$env_name" --runs "$runs" --baseline gcpc-nr
 fi
 "${trainer[@]}" eval --env "$env_name"
