@@ -11,6 +11,7 @@ add_executable(vte-trainer
   eval_commands.cc
   iq_learn_commands.cc
   perturbation_commands.cc
+  bc_policy_commands.cc
   beyond_commands.cc
 
 )

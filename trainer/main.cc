@@ -51,6 +51,10 @@ int main(int argc, char** argv) {
                  "imitation error of a bundle's or a run's policy on the "
                  "held-out demonstrations",
                  vte::trainer::ImitationEval);
+  app.AddCommand("bc-policy",
+                 "write a bundle version whose Act is behaviour-cloned on "
+                 "its frozen embeddings",
+                 vte::trainer::BcPolicy);
   app.AddCommand("perturbation-study",
                  "what shifting one embedding dimension does to the served "
                  "policy (return, speed, torso pitch)",

@@ -110,6 +110,7 @@ add_library(vte_rl STATIC
   rl/conditioning_table.cc
   rl/imitation_evaluation.cc
   rl/policy_evaluation.cc
+  rl/bc_policy.cc
   rl/perturbation_study.cc
   rl/collection.cc
 )
@@ -134,6 +135,7 @@ set(VTE_NN_SOURCES
   models/bundle_export.cc
   models/bundle_evaluation.cc
   models/bundle_policy.cc
+  models/bc_policy_export.cc
   models/policy_conditioning.cc
   models/iq_policy_export.cc
   models/ood_evaluation.cc

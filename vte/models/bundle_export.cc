@@ -69,7 +69,10 @@ absl::StatusOr<int64_t> ExportBundle(const BundleParts& parts,
           bytes.status().code(),
           absl::StrCat("weights for ", role, ": ", bytes.status().message())));
     }
-    const std::string file = role + ".pt";
+    // <role> + the source's extension (".pt" for torch archives, ".bin"
+    // for a search index carried over from an older version)
+    const std::string ext = std::filesystem::path(source).extension().string();
+    const std::string file = role + (ext.empty() ? ".pt" : ext);
     if (absl::Status s = WriteFileAtomically(tmp_dir + "/" + file, *bytes);
         !s.ok())
       return fail(s);

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <numeric>
 
@@ -11,8 +10,8 @@
 #include "absl/time/clock.h"
 #include "vte/models/love_training.h"
 #include "vte/models/vte_training.h"
+#include "vte/rl/bc_policy.h"
 #include "vte/rl/checkpoint_folder.h"
-#include "vte/rl/mlp.h"
 #include "vte/rl/squashed_gaussian_actor.h"
 #include "vte/util/build_info.h"
 #include "vte/util/compute_threads.h"
@@ -40,7 +39,6 @@ const std::vector<std::string> kColumns = {
     "monitor_mse",     "best_monitor_mse",
     "steps_per_second"};
 constexpr uint64_t kMonitorSeedSalt = 0x4D4F'4E49'544F'52ULL;  // "MONITOR"
-constexpr int64_t kPolicyLogEvery = 100;
 
 // ---------------------------------------------------------------------------
 // bookkeeping: model + optimiser state, loss curves
@@ -111,83 +109,6 @@ std::vector<int> Rows(int64_t n) {
 void Shuffle(std::vector<int>& v, Rng& rng) {
   for (size_t i = v.size(); i > 1; --i)
     std::swap(v[i - 1], v[rng.UniformInt(i)]);
-}
-
-// ---------------------------------------------------------------------------
-// the conditional policy: behaviour cloning on the frozen embeddings
-
-// Trains pi(a | x, (e - mean) / std) on uniformly drawn training steps.
-absl::StatusOr<SquashedGaussianActor> TrainPolicy(
-    const TrajectoryDataset& ds, const std::vector<int>& train_eps,
-    const torch::Tensor& conditioning,  // [num_episodes, E] z-scored
-    const Standardization* obs_stats, const GcpcConfig& config,
-    const std::string& out, bool progress_on, const std::string& label) {
-  const int od = ds.attrs.obs_dim, ad = ds.attrs.act_dim;
-  const int64_t e_dim = conditioning.size(1);
-  std::vector<float> shift(od, 0.0f), scale(od, 1.0f);
-  if (obs_stats != nullptr) {
-    for (int i = 0; i < od; ++i) {
-      shift[i] = obs_stats->mean(i);
-      scale[i] = 1.0f / obs_stats->std(i);
-    }
-  }
-  // every training step once: its episode and step index
-  std::vector<std::pair<int, int64_t>> steps;
-  for (int ep : train_eps) {
-    for (int64_t t = 0; t < ds.episodes[ep].length; ++t)
-      steps.emplace_back(ep, t);
-  }
-  torch::manual_seed(config.seed() + 1);
-  SquashedGaussianActor policy(
-      od + e_dim, ad, Hidden(config.policy_layers(), config.policy_hidden()));
-  torch::optim::Adam opt(policy->parameters(),
-                         torch::optim::AdamOptions(config.policy_lr()));
-  Rng rng(config.seed() ^ 0xB0B0'B0B0'B0B0'B0B0ULL);
-  // the policy is retrained from scratch after any interruption
-  if (FileExists(out + "/policy.csv"))
-    VTE_RETURN_IF_ERROR(CsvWriter::TruncateAfter(out + "/policy.csv", 0));
-  VTE_ASSIGN_OR_RETURN(auto csv,
-                       CsvWriter::Open(out + "/policy.csv", {"step", "nll"}));
-  const int64_t n = config.policy_batch();
-  const float* cond = conditioning.data_ptr<float>();
-  ProgressLine progress(label + " policy", config.policy_steps());
-  double window = 0;
-  for (int64_t step = 1; step <= config.policy_steps(); ++step) {
-    auto x = torch::empty({n, od + e_dim});
-    auto a = torch::empty({n, ad});
-    float* px = x.data_ptr<float>();
-    float* pa = a.data_ptr<float>();
-    for (int64_t i = 0; i < n; ++i) {
-      const auto [ep, t] = steps[rng.UniformInt(steps.size())];
-      const float* o = ds.EpisodeObservations(ep).data() + t * od;
-      float* row = px + i * (od + e_dim);
-      for (int d = 0; d < od; ++d) row[d] = (o[d] - shift[d]) * scale[d];
-      std::memcpy(row + od, cond + ep * e_dim, e_dim * sizeof(float));
-      std::memcpy(pa + i * ad, ds.EpisodeActions(ep).data() + t * ad,
-                  ad * sizeof(float));
-    }
-    // ALGO: behaviour cloning, maximise log pi(a_t | x_t, e)
-    auto loss = -policy->LogProb(x, a).mean();
-    opt.zero_grad();
-    loss.backward();
-    opt.step();
-    window += loss.item<double>();
-    if (step % kPolicyLogEvery == 0 || step == config.policy_steps()) {
-      const int64_t in_window = (step - 1) % kPolicyLogEvery + 1;
-      VTE_RETURN_IF_ERROR(
-          csv->Append({static_cast<double>(step),
-                       window / static_cast<double>(in_window)}));
-      window = 0;
-    }
-    if (progress_on)
-      progress.Update(step, absl::StrFormat("nll %.4g", loss.item<double>()));
-  }
-  if (progress_on) progress.Finish("done");
-  WriteCurve(out + "/policy.csv", out + "/policy_curve.svg", "step",
-             {{"BC -log pi(a | x, e)", "nll"}},
-             label + ": conditional policy (behaviour cloning)", "nll");
-  policy->eval();
-  return policy;
 }
 
 absl::Status SaveModule(torch::nn::Module& m, const std::string& path) {
@@ -480,9 +401,18 @@ absl::Status TrainGcpc(const GcpcTrainingInputs& in,
 
   // final: the conditional policy on the frozen, z-scored embeddings
   const absl::Time policy_start = absl::Now();
+  BcPolicyOptions bc;
+  bc.layers = config.policy_layers();
+  bc.hidden = config.policy_hidden();
+  bc.lr = config.policy_lr();
+  bc.steps = config.policy_steps();
+  bc.batch = config.policy_batch();
+  bc.seed = config.seed();
+  bc.out_dir = out;
+  bc.label = label;
+  bc.progress = options.progress;
   VTE_ASSIGN_OR_RETURN(SquashedGaussianActor policy,
-                       TrainPolicy(ds, train_eps, z, stats, config, out,
-                                   options.progress, label));
+                       TrainBcPolicy(ds, train_eps, z, stats, bc));
   const double policy_seconds =
       absl::ToDoubleSeconds(absl::Now() - policy_start);
 

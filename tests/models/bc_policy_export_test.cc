@@ -1,0 +1,118 @@
+// A behaviour-cloned policy exported into a tiny real bundle: the new
+// version answers Act with it (act_policy BEHAVIOUR_CLONING), the policy
+// has learned the scripted levels' actions, its loss fell, and a dataset
+// of another environment is refused.
+#include "vte/models/bc_policy_export.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "tests/models/bundle_fixture.h"
+#include "tests/rl/scripted_dataset.h"
+#include "vte/models/bundle.h"
+#include "vte/util/csv_writer.h"
+
+namespace vte {
+namespace {
+
+namespace fs = std::filesystem;
+using vte::v1::ModelManifest;
+
+TEST(BcPolicyExportTest, NewVersionActsWithTheClonedPolicy) {
+  const std::string root =
+      ::testing::TempDir() + "/bc_policy_export_" + std::to_string(::getpid());
+  std::error_code ec;
+  fs::remove_all(root, ec);
+  testing::TinyDims dims;
+  dims.obs = 11;
+  dims.act = 3;
+  int64_t version = 0;
+  testing::MakeAndExportBundle(ModelManifest::VTE, false, root, "hopper",
+                               &version, dims);
+  const TrajectoryDataset ds =
+      testing::ScriptedHopperDataset({0.5, -0.5}, {"plus", "minus"}, 6, 1, 30);
+
+  BcPolicyExportOptions o;
+  o.bundle_dir = absl::StrCat(root, "/hopper/", version);
+  o.models_root = root;
+  o.work_dir = root + "/work";
+  o.policy.layers = 2;
+  o.policy.hidden = 32;
+  o.policy.steps = 400;
+  o.policy.batch = 64;
+  o.policy.lr = 3e-3;
+  auto v = ExportBcPolicy(o, ds);
+  ASSERT_TRUE(v.ok()) << v.status();
+  EXPECT_EQ(*v, version + 1);
+
+  auto b = Bundle::Load(absl::StrCat(root, "/hopper/", *v));
+  ASSERT_TRUE(b.ok()) << b.status();
+  const ModelManifest& m = (*b)->manifest();
+  EXPECT_EQ(m.act_policy(), ModelManifest::BEHAVIOUR_CLONING);
+  EXPECT_EQ(m.act_conditioning(), "embedding");
+  EXPECT_EQ(m.act_hidden(), 32);
+  EXPECT_TRUE(m.files().contains("policy"));
+  EXPECT_TRUE(m.files().contains("vte"));
+
+  // Act on each level's first steps, conditioned on that episode's
+  // embedding: the cloned actions follow the scripted +0.5 / -0.5 torques
+  std::vector<float> emb;
+  std::vector<TrajectoryInput> trajs;
+  for (int e : {0, 1}) {
+    trajs.push_back({ds.EpisodeObservations(e),
+                     ds.EpisodeActions(e),
+                     ds.episodes[e].length,
+                     {}});
+  }
+  std::vector<float> mu, logvar;
+  ASSERT_TRUE((*b)->Embed(trajs, &mu, &logvar).ok());
+  double mean_action[2] = {0, 0};
+  for (int e : {0, 1}) {
+    const int steps = 5;
+    std::vector<float> states(ds.EpisodeObservations(e).begin(),
+                              ds.EpisodeObservations(e).begin() + steps * 11);
+    std::vector<float> cond;
+    for (int t = 0; t < steps; ++t)
+      cond.insert(cond.end(), mu.begin() + e * 3, mu.begin() + e * 3 + 3);
+    std::vector<float> actions;
+    ASSERT_TRUE((*b)->Act(states, cond, true, 0, &actions).ok());
+    ASSERT_EQ(actions.size(), static_cast<size_t>(steps * 3));
+    for (float a : actions) mean_action[e] += a / actions.size();
+  }
+  EXPECT_GT(mean_action[0], 0.2);
+  EXPECT_LT(mean_action[1], -0.2);
+
+  auto log = CsvWriter::Read(o.work_dir + "/policy.csv");
+  ASSERT_TRUE(log.ok()) << log.status();
+  ASSERT_GE(log->rows.size(), 2u);
+  const int nll = log->Column("nll");
+  EXPECT_LT(log->rows.back()[nll], log->rows.front()[nll]);
+  fs::remove_all(root, ec);
+}
+
+TEST(BcPolicyExportTest, RefusesADatasetOfAnotherEnvironment) {
+  const std::string root =
+      ::testing::TempDir() + "/bc_policy_refuse_" + std::to_string(::getpid());
+  std::error_code ec;
+  fs::remove_all(root, ec);
+  int64_t version = 0;
+  testing::MakeAndExportBundle(ModelManifest::VTE, false, root, "tiny",
+                               &version);  // 5 / 2 dims
+  const TrajectoryDataset ds =
+      testing::ScriptedHopperDataset({0.5}, {"plus"}, 2, 0, 10);
+  BcPolicyExportOptions o;
+  o.bundle_dir = absl::StrCat(root, "/tiny/", version);
+  o.models_root = root;
+  o.work_dir = root + "/work";
+  auto v = ExportBcPolicy(o, ds);
+  EXPECT_EQ(v.status().code(), absl::StatusCode::kInvalidArgument);
+  fs::remove_all(root, ec);
+}
+
+}  // namespace
+}  // namespace vte

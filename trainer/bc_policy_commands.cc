@@ -1,0 +1,69 @@
+// vte-trainer bc-policy: a new version of a bundle whose Act is a policy
+// behaviour-cloned on the bundle's frozen embeddings (instead of the VTE
+// decoder trained jointly with the encoder).
+#include <iostream>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "trainer/commands.h"
+#include "vte/data/trajectory_dataset.h"
+#include "vte/models/bc_policy_export.h"
+#include "vte/util/cli.h"
+#include "vte/util/compute_threads.h"
+
+namespace vte::trainer {
+
+int BcPolicy(const Args& args) {
+  BcPolicyExportOptions o;
+  o.models_root = "models";
+  std::string dataset_path;
+  int64_t steps = o.policy.steps, seed = 1;
+  FlagSet flags;
+  flags.String("bundle", &o.bundle_dir,
+               "the model version folder to start from");
+  flags.String("dataset", &dataset_path, "the bundle's training dataset");
+  flags.String("out_root", &o.models_root,
+               "model repository for the new version");
+  flags.String("name", &o.name, "model name (default: the bundle's)");
+  flags.String("work_dir", &o.work_dir,
+               "folder for policy.pt, policy.csv and its curve");
+  flags.Int("steps", &steps, "behaviour-cloning steps (batch 256)");
+  flags.Int("seed", &seed, "seed of the policy's initialisation and batches");
+  if (int rc = ParseCommandFlags(
+          "vte-trainer bc-policy",
+          "--bundle DIR --dataset FILE --work_dir DIR [--out_root models]",
+          args, flags);
+      rc >= 0) {
+    return rc;
+  }
+  if (o.bundle_dir.empty() || dataset_path.empty() || o.work_dir.empty() ||
+      steps <= 0) {
+    std::cerr << "vte-trainer bc-policy: --bundle, --dataset and --work_dir "
+                 "are required, --steps must be positive\n";
+    return 2;
+  }
+  SetComputeThreads(1);
+  auto ds = ReadDataset(dataset_path);
+  if (!ds.ok()) {
+    std::cerr << "vte-trainer bc-policy: " << ds.status().message() << "\n";
+    return 2;
+  }
+  o.dataset_path = dataset_path;
+  o.policy.steps = steps;
+  o.policy.seed = static_cast<uint64_t>(seed);
+  o.policy.label = o.bundle_dir;
+  o.policy.progress = true;
+  o.command_line =
+      absl::StrCat("vte-trainer bc-policy ", absl::StrJoin(args, " "));
+  auto version = ExportBcPolicy(o, *ds);
+  if (!version.ok()) {
+    std::cerr << "vte-trainer bc-policy: " << version.status().message()
+              << "\n";
+    return 1;
+  }
+  std::cout << "exported version " << *version << " under " << o.models_root
+            << "\n";
+  return 0;
+}
+
+}  // namespace vte::trainer

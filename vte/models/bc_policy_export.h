@@ -1,0 +1,37 @@
+// A behaviour-cloned conditional policy for an existing bundle: embeds the
+// dataset through the bundle (as served), trains pi(a | x, e) by behaviour
+// cloning on the frozen, z-scored embeddings of its training episodes
+// (vte/rl/bc_policy.h), and writes a new version of the bundle's model =
+// the old weights and manifest + the policy as files["policy"] with
+// act_policy BEHAVIOUR_CLONING, so Act answers with it instead of the
+// VTE decoder.
+#ifndef VTE_MODELS_BC_POLICY_EXPORT_H_
+#define VTE_MODELS_BC_POLICY_EXPORT_H_
+
+#include <cstdint>
+#include <string>
+
+#include "absl/status/statusor.h"
+#include "vte/data/trajectory_dataset.h"
+#include "vte/rl/bc_policy.h"
+
+namespace vte {
+
+struct BcPolicyExportOptions {
+  std::string bundle_dir;    // models/<name>/<version>: the starting point
+  std::string models_root;   // the new version goes to models_root/<name>/
+  std::string name;          // default: the bundle's name
+  std::string work_dir;      // policy.pt, policy.csv and its curve
+  std::string dataset_path;  // provenance (digested into the manifest)
+  std::string command_line;
+  BcPolicyOptions policy;  // its out_dir is set to work_dir
+};
+
+// Trains on the split-0 episodes of `ds` (which must be the bundle's
+// environment); returns the new version number.
+absl::StatusOr<int64_t> ExportBcPolicy(const BcPolicyExportOptions& options,
+                                       const TrajectoryDataset& ds);
+
+}  // namespace vte
+
+#endif  // VTE_MODELS_BC_POLICY_EXPORT_H_

@@ -1,0 +1,124 @@
+#include "vte/rl/bc_policy.h"
+
+#include <cstring>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "vte/rl/mlp.h"
+#include "vte/util/csv_writer.h"
+#include "vte/util/file_util.h"
+#include "vte/util/plot.h"
+#include "vte/util/progress.h"
+#include "vte/util/random.h"
+#include "vte/util/status_macros.h"
+
+namespace vte {
+namespace {
+
+constexpr int64_t kLogEvery = 100;
+
+void WriteCurve(const std::string& dir, const std::string& label) {
+  auto t = CsvWriter::Read(dir + "/policy.csv");
+  if (!t.ok()) return;
+  const int step = t->Column("step"), nll = t->Column("nll");
+  if (step < 0 || nll < 0) return;
+  Series s;
+  s.name = "BC -log pi(a | x, c)";
+  for (const auto& row : t->rows) {
+    s.x.push_back(row[step]);
+    s.y.push_back(row[nll]);
+  }
+  ChartOptions opt;
+  opt.title = label + ": conditional policy (behaviour cloning)";
+  opt.x_label = "step";
+  opt.y_label = "nll";
+  WriteSvg(dir + "/policy_curve.svg", LinePlotSvg({s}, opt)).IgnoreError();
+}
+
+}  // namespace
+
+absl::StatusOr<SquashedGaussianActor> TrainBcPolicy(
+    const TrajectoryDataset& ds, const std::vector<int>& train_episodes,
+    const torch::Tensor& conditioning,
+    const vte::v1::Standardization* obs_stats, const BcPolicyOptions& o) {
+  const int od = ds.attrs.obs_dim, ad = ds.attrs.act_dim;
+  if (conditioning.dim() != 2 || conditioning.size(0) != ds.num_episodes() ||
+      conditioning.scalar_type() != torch::kFloat32) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("conditioning must be float32 [", ds.num_episodes(),
+                     ", C], one row per episode"));
+  }
+  if (o.steps <= 0 || o.batch <= 0 || o.layers <= 0 || o.hidden <= 0)
+    return absl::InvalidArgumentError(
+        "steps, batch, layers and hidden must be positive");
+  const int64_t c_dim = conditioning.size(1);
+  std::vector<float> shift(od, 0.0f), scale(od, 1.0f);
+  if (obs_stats != nullptr) {
+    if (obs_stats->mean_size() != od || obs_stats->std_size() != od)
+      return absl::InvalidArgumentError("obs_stats must have obs_dim values");
+    for (int i = 0; i < od; ++i) {
+      shift[i] = obs_stats->mean(i);
+      scale[i] = 1.0f / obs_stats->std(i);
+    }
+  }
+  // every training step once: its episode and step index
+  std::vector<std::pair<int, int64_t>> steps;
+  for (int ep : train_episodes) {
+    for (int64_t t = 0; t < ds.episodes[ep].length; ++t)
+      steps.emplace_back(ep, t);
+  }
+  if (steps.empty()) return absl::InvalidArgumentError("no training steps");
+  torch::manual_seed(o.seed + 1);
+  SquashedGaussianActor policy(od + c_dim, ad, Hidden(o.layers, o.hidden));
+  torch::optim::Adam opt(policy->parameters(), torch::optim::AdamOptions(o.lr));
+  Rng rng(o.seed ^ 0xB0B0'B0B0'B0B0'B0B0ULL);
+  std::unique_ptr<CsvWriter> csv;
+  if (!o.out_dir.empty()) {
+    VTE_RETURN_IF_ERROR(MakeDirectories(o.out_dir));
+    // retrained from scratch after any interruption
+    if (FileExists(o.out_dir + "/policy.csv"))
+      VTE_RETURN_IF_ERROR(
+          CsvWriter::TruncateAfter(o.out_dir + "/policy.csv", 0));
+    VTE_ASSIGN_OR_RETURN(
+        csv, CsvWriter::Open(o.out_dir + "/policy.csv", {"step", "nll"}));
+  }
+  const float* cond = conditioning.data_ptr<float>();
+  ProgressLine progress(o.label + " policy", o.steps);
+  double window = 0;
+  auto x = torch::empty({o.batch, od + c_dim});
+  auto a = torch::empty({o.batch, ad});
+  for (int64_t step = 1; step <= o.steps; ++step) {
+    float* px = x.data_ptr<float>();
+    float* pa = a.data_ptr<float>();
+    for (int64_t i = 0; i < o.batch; ++i) {
+      const auto [ep, t] = steps[rng.UniformInt(steps.size())];
+      const float* obs = ds.EpisodeObservations(ep).data() + t * od;
+      float* row = px + i * (od + c_dim);
+      for (int d = 0; d < od; ++d) row[d] = (obs[d] - shift[d]) * scale[d];
+      std::memcpy(row + od, cond + ep * c_dim, c_dim * sizeof(float));
+      std::memcpy(pa + i * ad, ds.EpisodeActions(ep).data() + t * ad,
+                  ad * sizeof(float));
+    }
+    // ALGO: behaviour cloning, maximise log pi(a_t | x_t, c)
+    auto loss = -policy->LogProb(x, a).mean();
+    opt.zero_grad();
+    loss.backward();
+    opt.step();
+    window += loss.item<double>();
+    if (csv && (step % kLogEvery == 0 || step == o.steps)) {
+      const int64_t in_window = (step - 1) % kLogEvery + 1;
+      VTE_RETURN_IF_ERROR(
+          csv->Append({static_cast<double>(step),
+                       window / static_cast<double>(in_window)}));
+    }
+    if (step % kLogEvery == 0) window = 0;
+    if (o.progress)
+      progress.Update(step, absl::StrFormat("nll %.4g", loss.item<double>()));
+  }
+  if (o.progress) progress.Finish("done");
+  if (!o.out_dir.empty()) WriteCurve(o.out_dir, o.label);
+  policy->eval();
+  return policy;
+}
+
+}  // namespace vte

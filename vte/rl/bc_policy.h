@@ -1,0 +1,47 @@
+// Behaviour cloning of a conditional policy pi(a | x, c) on a dataset's
+// steps, with a fixed conditioning c per episode (e.g. the frozen, z-scored
+// embedding of the episode): the tanh-squashed Gaussian actor of SAC and
+// IQ-Learn, trained to maximise log pi(a_t | x_t, c_episode) on uniformly
+// drawn training steps. Used for the GCPC baselines' Act and for a VTE
+// bundle's behaviour-cloned policy.
+#ifndef VTE_RL_BC_POLICY_H_
+#define VTE_RL_BC_POLICY_H_
+
+#include <torch/torch.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "vte/data/trajectory_dataset.h"
+#include "vte/rl/squashed_gaussian_actor.h"
+#include "vte/v1/model_manifest.pb.h"
+
+namespace vte {
+
+struct BcPolicyOptions {
+  int layers = 2;
+  int64_t hidden = 256;
+  double lr = 3e-4;
+  int64_t steps = 20000;
+  int64_t batch = 256;
+  uint64_t seed = 1;
+  // Written into out_dir: policy.csv (step, nll every 100 steps) and
+  // policy_curve.svg; nothing written if empty.
+  std::string out_dir;
+  std::string label;  // progress line and plot title
+  bool progress = false;
+};
+
+// `conditioning` [num_episodes, C] float32, row e for dataset episode e;
+// observations standardised with `obs_stats` when it is non-null. The
+// policy's input is concat(standardised x, c). Returns it in eval mode.
+absl::StatusOr<SquashedGaussianActor> TrainBcPolicy(
+    const TrajectoryDataset& ds, const std::vector<int>& train_episodes,
+    const torch::Tensor& conditioning,
+    const vte::v1::Standardization* obs_stats, const BcPolicyOptions& options);
+
+}  // namespace vte
+
+#endif  // VTE_RL_BC_POLICY_H_
