@@ -45,34 +45,12 @@ constexpr uint64_t kMonitorSeedSalt = 0x4D4F'4E49'544F'52ULL;  // "MONITOR"
 
 absl::Status SaveState(Gcpc& model, torch::optim::Adam& opt,
                        const std::string& path) {
-  try {
-    torch::serialize::OutputArchive archive, m, o;
-    model->save(m);
-    opt.save(o);
-    archive.write("model", m);
-    archive.write("optimizer", o);
-    archive.save_to(path);
-  } catch (const c10::Error& e) {
-    return absl::UnavailableError(
-        absl::StrCat("cannot save ", path, ": ", e.what_without_backtrace()));
-  }
-  return absl::OkStatus();
+  return SaveModuleAndOptimizer(*model, opt, "model", path);
 }
 
 absl::Status LoadState(Gcpc& model, torch::optim::Adam& opt,
                        const std::string& path) {
-  try {
-    torch::serialize::InputArchive archive, m, o;
-    archive.load_from(path);
-    archive.read("model", m);
-    archive.read("optimizer", o);
-    model->load(m);
-    opt.load(o);
-  } catch (const c10::Error& e) {
-    return absl::DataLossError(
-        absl::StrCat("cannot load ", path, ": ", e.what_without_backtrace()));
-  }
-  return absl::OkStatus();
+  return LoadModuleAndOptimizer(*model, opt, "model", path);
 }
 
 void WriteCurve(const std::string& csv, const std::string& svg,

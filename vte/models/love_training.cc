@@ -75,34 +75,12 @@ double Temperature(const LoveConfig& c, int64_t step) {
 // Weights and optimiser moments in one archive.
 absl::Status SaveTrainingState(Love& love, torch::optim::Adam& opt,
                                const std::string& path) {
-  try {
-    torch::serialize::OutputArchive archive, model, optim;
-    love->save(model);
-    opt.save(optim);
-    archive.write("love", model);
-    archive.write("optimizer", optim);
-    archive.save_to(path);
-  } catch (const c10::Error& e) {
-    return absl::UnavailableError(
-        absl::StrCat("cannot save ", path, ": ", e.what_without_backtrace()));
-  }
-  return absl::OkStatus();
+  return SaveModuleAndOptimizer(*love, opt, "love", path);
 }
 
 absl::Status LoadTrainingState(Love& love, torch::optim::Adam& opt,
                                const std::string& path) {
-  try {
-    torch::serialize::InputArchive archive, model, optim;
-    archive.load_from(path);
-    archive.read("love", model);
-    archive.read("optimizer", optim);
-    love->load(model);
-    opt.load(optim);
-  } catch (const c10::Error& e) {
-    return absl::DataLossError(
-        absl::StrCat("cannot load ", path, ": ", e.what_without_backtrace()));
-  }
-  return absl::OkStatus();
+  return LoadModuleAndOptimizer(*love, opt, "love", path);
 }
 
 // Held-out loss terms in eval mode (deterministic), averaged over batches

@@ -66,34 +66,12 @@ absl::StatusOr<vte::v1::FileRef> DigestFile(const std::string& dir,
 
 absl::Status SaveState(Vte& model, torch::optim::Adam& opt,
                        const std::string& path) {
-  try {
-    torch::serialize::OutputArchive archive, m, o;
-    model->save(m);
-    opt.save(o);
-    archive.write("model", m);
-    archive.write("optimizer", o);
-    archive.save_to(path);
-  } catch (const c10::Error& e) {
-    return absl::UnavailableError(
-        absl::StrCat("cannot save ", path, ": ", e.what_without_backtrace()));
-  }
-  return absl::OkStatus();
+  return SaveModuleAndOptimizer(*model, opt, "model", path);
 }
 
 absl::Status LoadState(Vte& model, torch::optim::Adam& opt,
                        const std::string& path) {
-  try {
-    torch::serialize::InputArchive archive, m, o;
-    archive.load_from(path);
-    archive.read("model", m);
-    archive.read("optimizer", o);
-    model->load(m);
-    opt.load(o);
-  } catch (const c10::Error& e) {
-    return absl::DataLossError(
-        absl::StrCat("cannot load ", path, ": ", e.what_without_backtrace()));
-  }
-  return absl::OkStatus();
+  return LoadModuleAndOptimizer(*model, opt, "model", path);
 }
 
 // ---------------------------------------------------------------------------
