@@ -476,6 +476,18 @@ TEST_F(BeyondTest, StreamMessagesAreValidated) {
   EXPECT_THAT(StreamError(*client_, first), IsOk());
 }
 
+TEST_F(BeyondTest, AStreamThatEndedFreesItsSlotBeforeItsClientSeesTheEnd) {
+  // a client that saw its stream end opens the next one at once; the slot
+  // must already be free (it was not when OnDone released it: CI flaked)
+  v1::StreamEmbedRequest first;
+  first.mutable_model_spec()->set_name("hopper");
+  first.set_update_every(4);
+  for (int i = 0; i < 10 * kMaxStreams; ++i) {
+    ASSERT_THAT(StreamError(*client_, first), IsOk()) << "stream " << i;
+  }
+  EXPECT_EQ(Metric("vte_streams_open"), 0);
+}
+
 TEST_F(BeyondTest, ClientSearchAndStreamingRollout) {
   const CommandResult search =
       RunCommand({VTE_CLIENT_BINARY, "search", "--server", server_->address(),

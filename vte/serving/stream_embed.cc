@@ -142,6 +142,7 @@ void StreamEmbedReactor::End(const absl::Status& status, const char* reason) {
     status_ = status;
     reason_ = reason;
   }
+  if (registered_) registry_->Release();
   Finish(ToGrpcStatus(status));
 }
 
@@ -373,7 +374,7 @@ StreamRegistry::Open(grpc::CallbackServerContext* context) {
   absl::Status refusal;
   const int max = service_->config().streaming().max_streams();
   std::unique_lock<std::mutex> lock(mu_);
-  if (static_cast<int>(streams_.size()) >= max) {
+  if (admitted_.load() >= max) {
     refusal = absl::ResourceExhaustedError(absl::StrCat(
         "streams: ", max,
         " streams are open, the server limit max_streams; retry later"));
@@ -385,23 +386,24 @@ StreamRegistry::Open(grpc::CallbackServerContext* context) {
   auto* stream = new StreamEmbedReactor(this, context, refusal);
   if (refusal.ok()) {
     streams_.insert(stream);
-    if (ServingMetrics* m = service_->metrics())
-      m->SetOpenStreams(static_cast<int64_t>(streams_.size()));
+    const int64_t open = ++admitted_;
+    if (ServingMetrics* m = service_->metrics()) m->SetOpenStreams(open);
   }
   return stream;
+}
+
+void StreamRegistry::Release() {
+  // (no mu_: the reaper holds it when it closes an idle stream)
+  const int64_t open = --admitted_;
+  if (ServingMetrics* m = service_->metrics()) m->SetOpenStreams(open);
 }
 
 void StreamRegistry::Remove(StreamEmbedReactor* stream) {
   std::lock_guard<std::mutex> lock(mu_);
   streams_.erase(stream);
-  if (ServingMetrics* m = service_->metrics())
-    m->SetOpenStreams(static_cast<int64_t>(streams_.size()));
 }
 
-int64_t StreamRegistry::open_streams() const {
-  std::lock_guard<std::mutex> lock(mu_);
-  return static_cast<int64_t>(streams_.size());
-}
+int64_t StreamRegistry::open_streams() const { return admitted_.load(); }
 
 void StreamRegistry::ReaperMain() {
   // a quarter of the timeout between checks: a stream is closed within

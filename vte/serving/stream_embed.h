@@ -14,13 +14,17 @@
 // The registry admits at most streaming.max_streams streams (the next is
 // refused with RESOURCE_EXHAUSTED), and its reaper thread closes a stream
 // that waited longer than streaming.idle_timeout_seconds for its client
-// with DEADLINE_EXCEEDED. A stream's state is freed in OnDone, which gRPC
-// calls once the stream finished, the client dropped or was cancelled.
+// with DEADLINE_EXCEEDED. A stream gives its admission slot back when it
+// finishes, before its status reaches the client, so a client that saw
+// its stream end can open the next one at once; its state is freed in
+// OnDone, which gRPC calls once the stream finished, the client dropped
+// or was cancelled.
 #ifndef VTE_SERVING_STREAM_EMBED_H_
 #define VTE_SERVING_STREAM_EMBED_H_
 
 #include <grpcpp/grpcpp.h>
 
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <mutex>
@@ -51,6 +55,8 @@ class StreamRegistry {
 
  private:
   friend class StreamEmbedReactor;
+  // A finished stream's admission slot (once per admitted stream).
+  void Release();
   void Remove(StreamEmbedReactor* stream);
   void ReaperMain();
 
@@ -59,7 +65,8 @@ class StreamRegistry {
   mutable std::mutex mu_;
   std::condition_variable wake_;
   absl::flat_hash_set<StreamEmbedReactor*> streams_;  // guarded by mu_
-  bool stopping_ = false;                             // guarded by mu_
+  std::atomic<int64_t> admitted_{0};  // admitted and not finished
+  bool stopping_ = false;             // guarded by mu_
   std::thread reaper_;
 };
 
