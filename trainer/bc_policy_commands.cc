@@ -1,6 +1,8 @@
 // vte-trainer bc-policy: a new version of a bundle whose Act is a policy
 // behaviour-cloned on the bundle's frozen embeddings (instead of the VTE
-// decoder trained jointly with the encoder).
+// decoder trained jointly with the encoder); or, with --conditioning
+// one_hot_level, Known-Abl by the same learner as a run folder for
+// imitation-eval --run.
 #include <iostream>
 
 #include "absl/strings/str_cat.h"
@@ -8,6 +10,7 @@
 #include "trainer/commands.h"
 #include "vte/data/trajectory_dataset.h"
 #include "vte/models/bc_policy_export.h"
+#include "vte/rl/conditioning_table.h"
 #include "vte/util/cli.h"
 #include "vte/util/compute_threads.h"
 
@@ -17,6 +20,7 @@ int BcPolicy(const Args& args) {
   BcPolicyExportOptions o;
   o.models_root = "models";
   std::string dataset_path;
+  std::string conditioning = kEmbeddingConditioning;
   int64_t steps = o.policy.steps, seed = 1;
   FlagSet flags;
   flags.String("bundle", &o.bundle_dir,
@@ -29,9 +33,13 @@ int BcPolicy(const Args& args) {
                "folder for policy.pt, policy.csv and its curve");
   flags.Int("steps", &steps, "behaviour-cloning steps (batch 256)");
   flags.Int("seed", &seed, "seed of the policy's initialisation and batches");
+  flags.String("conditioning", &conditioning,
+               "\"embedding\" (a new bundle version) or \"one_hot_level\" "
+               "(Known-Abl: a run folder in --work_dir, no export)");
   if (int rc = ParseCommandFlags(
           "vte-trainer bc-policy",
-          "--bundle DIR --dataset FILE --work_dir DIR [--out_root models]",
+          "--bundle DIR --dataset FILE --work_dir DIR [--out_root models] "
+          "[--conditioning embedding|one_hot_level]",
           args, flags);
       rc >= 0) {
     return rc;
@@ -40,6 +48,13 @@ int BcPolicy(const Args& args) {
       steps <= 0) {
     std::cerr << "vte-trainer bc-policy: --bundle, --dataset and --work_dir "
                  "are required, --steps must be positive\n";
+    return 2;
+  }
+  if (conditioning != kEmbeddingConditioning &&
+      conditioning != kOneHotLevelConditioning) {
+    std::cerr << "vte-trainer bc-policy: --conditioning must be embedding or "
+                 "one_hot_level, got "
+              << conditioning << "\n";
     return 2;
   }
   SetComputeThreads(1);
@@ -51,10 +66,22 @@ int BcPolicy(const Args& args) {
   o.dataset_path = dataset_path;
   o.policy.steps = steps;
   o.policy.seed = static_cast<uint64_t>(seed);
-  o.policy.label = o.bundle_dir;
+  o.policy.label = conditioning == kOneHotLevelConditioning
+                       ? absl::StrCat("Known-Abl (", dataset_path, ")")
+                       : o.bundle_dir;
   o.policy.progress = true;
   o.command_line =
       absl::StrCat("vte-trainer bc-policy ", absl::StrJoin(args, " "));
+  if (conditioning == kOneHotLevelConditioning) {
+    if (auto s = TrainKnownLevelBcPolicy(o, *ds); !s.ok()) {
+      std::cerr << "vte-trainer bc-policy: " << s.message() << "\n";
+      return 1;
+    }
+    std::cout << "wrote the Known-Abl policy run " << o.work_dir
+              << "; evaluate it with vte-trainer imitation-eval --run "
+              << o.work_dir << " --dataset " << dataset_path << " --out DIR\n";
+    return 0;
+  }
   auto version = ExportBcPolicy(o, *ds);
   if (!version.ok()) {
     std::cerr << "vte-trainer bc-policy: " << version.status().message()

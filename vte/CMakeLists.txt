@@ -103,6 +103,7 @@ add_library(vte_rl STATIC
   rl/twin_critic.cc
   rl/replay_buffer.cc
   rl/checkpoint_folder.cc
+  rl/module_archive.cc
   rl/sac.cc
   rl/sac_training.cc
   rl/iq_learn.cc
@@ -120,6 +121,7 @@ target_precompile_headers(vte_rl REUSE_FROM vte_torch_pch)
 
 # nn: the libtorch representation models (models/): LOVE, VTE, heads, bundle.
 set(VTE_NN_SOURCES
+  models/file_ref.cc
   models/trajectory_batch.cc
   models/love.cc
   models/love_training.cc

@@ -1,7 +1,8 @@
 // A behaviour-cloned policy exported into a tiny real bundle: the new
 // version answers Act with it (act_policy BEHAVIOUR_CLONING), the policy
 // has learned the scripted levels' actions, its loss fell, and a dataset
-// of another environment is refused.
+// of another environment is refused. Known-Abl, the same learner on the
+// one-hot true level, writes a run folder that imitation-eval can read.
 #include "vte/models/bc_policy_export.h"
 
 #include <gtest/gtest.h>
@@ -15,6 +16,9 @@
 #include "tests/models/bundle_fixture.h"
 #include "tests/rl/scripted_dataset.h"
 #include "vte/models/bundle.h"
+#include "vte/rl/conditioning_table.h"
+#include "vte/rl/iq_learn_training.h"
+#include "vte/rl/sac.h"
 #include "vte/util/csv_writer.h"
 
 namespace vte {
@@ -92,6 +96,67 @@ TEST(BcPolicyExportTest, NewVersionActsWithTheClonedPolicy) {
   ASSERT_GE(log->rows.size(), 2u);
   const int nll = log->Column("nll");
   EXPECT_LT(log->rows.back()[nll], log->rows.front()[nll]);
+  fs::remove_all(root, ec);
+}
+
+TEST(BcPolicyExportTest, KnownAblRunFolderActsByTheTrueLevel) {
+  const std::string root =
+      ::testing::TempDir() + "/bc_policy_known_" + std::to_string(::getpid());
+  std::error_code ec;
+  fs::remove_all(root, ec);
+  testing::TinyDims dims;
+  dims.obs = 11;
+  dims.act = 3;
+  int64_t version = 0;
+  testing::MakeAndExportBundle(ModelManifest::VTE, false, root, "hopper",
+                               &version, dims);
+  const TrajectoryDataset ds =
+      testing::ScriptedHopperDataset({0.5, -0.5}, {"plus", "minus"}, 6, 1, 30);
+  BcPolicyExportOptions o;
+  o.bundle_dir = absl::StrCat(root, "/hopper/", version);
+  o.models_root = root;
+  o.work_dir = root + "/known";
+  o.dataset_path = "scripted.h5";
+  o.policy.hidden = 32;
+  o.policy.steps = 400;
+  o.policy.batch = 64;
+  o.policy.lr = 3e-3;
+  ASSERT_TRUE(TrainKnownLevelBcPolicy(o, ds).ok());
+  // no new bundle version: the policy is not servable
+  EXPECT_FALSE(fs::exists(absl::StrCat(root, "/hopper/", version + 1)));
+
+  auto info = ReadIqLearnRunInfo(o.work_dir);
+  ASSERT_TRUE(info.ok()) << info.status();
+  EXPECT_EQ(info->conditioning(), kOneHotLevelConditioning);
+  EXPECT_EQ(info->cond_dim(), 2);
+  EXPECT_EQ(info->obs_dim(), 11);
+  EXPECT_EQ(info->hidden_width(), 32);
+  EXPECT_EQ(info->bundle_version(), version);
+  EXPECT_EQ(info->dataset_path(), "scripted.h5");
+  auto table = ReadConditioningCsv(o.work_dir + "/conditioning.csv",
+                                   info->conditioning());
+  ASSERT_TRUE(table.ok()) << table.status();
+  EXPECT_TRUE(ValidateConditioning(*table, ds).ok());
+
+  auto actor = LoadActor(o.work_dir + "/policy.pt", 11 + 2, 3,
+                         info->hidden_layers(), info->hidden_width());
+  ASSERT_TRUE(actor.ok()) << actor.status();
+  torch::NoGradGuard no_grad;
+  const auto& st = info->observation_stats();
+  torch::Tensor x =
+      torch::tensor(std::vector<float>(ds.EpisodeObservations(0).begin(),
+                                       ds.EpisodeObservations(0).begin() + 11));
+  if (info->standardize_observations()) {
+    x = (x - torch::tensor(
+                 std::vector<float>(st.mean().begin(), st.mean().end()))) /
+        torch::tensor(std::vector<float>(st.std().begin(), st.std().end()));
+  }
+  const torch::Tensor plus =
+      (*actor)->Deterministic(torch::cat({x, torch::tensor({1.0f, 0.0f})}));
+  const torch::Tensor minus =
+      (*actor)->Deterministic(torch::cat({x, torch::tensor({0.0f, 1.0f})}));
+  EXPECT_GT(plus.mean().item<float>(), 0.2);
+  EXPECT_LT(minus.mean().item<float>(), -0.2);
   fs::remove_all(root, ec);
 }
 

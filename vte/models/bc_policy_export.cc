@@ -10,58 +10,67 @@
 #include "vte/models/bundle.h"
 #include "vte/models/bundle_evaluation.h"
 #include "vte/models/bundle_export.h"
+#include "vte/models/policy_conditioning.h"
+#include "vte/rl/conditioning_table.h"
 #include "vte/rl/sac.h"
 #include "vte/util/file_util.h"
+#include "vte/util/proto_text.h"
 #include "vte/util/status_macros.h"
 
 namespace vte {
 
 using vte::v1::ModelManifest;
 
-absl::StatusOr<int64_t> ExportBcPolicy(const BcPolicyExportOptions& o,
-                                       const TrajectoryDataset& ds) {
+namespace {
+
+absl::StatusOr<std::unique_ptr<Bundle>> LoadBundleFor(
+    const std::string& bundle_dir, const TrajectoryDataset& ds) {
   VTE_ASSIGN_OR_RETURN(std::unique_ptr<Bundle> bundle,
-                       Bundle::Load(o.bundle_dir));
-  const ModelManifest& old = bundle->manifest();
-  if (old.env_id() != ds.attrs.env_id || old.obs_dim() != ds.attrs.obs_dim ||
-      old.act_dim() != ds.attrs.act_dim) {
+                       Bundle::Load(bundle_dir));
+  const ModelManifest& m = bundle->manifest();
+  if (m.env_id() != ds.attrs.env_id || m.obs_dim() != ds.attrs.obs_dim ||
+      m.act_dim() != ds.attrs.act_dim) {
     return absl::InvalidArgumentError(
-        absl::StrCat(o.bundle_dir, " is a model of ", old.env_id(),
+        absl::StrCat(bundle_dir, " is a model of ", m.env_id(),
                      ", the dataset is of ", ds.attrs.env_id));
   }
-  const int dim = old.embedding_dim();
-  if (old.embedding_stats().mean_size() != dim ||
-      old.embedding_stats().std_size() != dim) {
-    return absl::FailedPreconditionError(
-        absl::StrCat(o.bundle_dir,
-                     ": the manifest has no embedding_stats, which the "
-                     "policy's conditioning is z-scored with"));
-  }
-  // the conditioning exactly as Act will compute it: raw posterior mean,
-  // z-scored with the manifest's statistics
-  VTE_ASSIGN_OR_RETURN(DatasetEmbeddings raw,
-                       EmbedDataset(*bundle, ds, /*batch_size=*/16));
-  torch::Tensor z =
-      torch::from_blob(raw.mu.data(), {ds.num_episodes(), dim}).clone();
-  const auto& st = old.embedding_stats();
-  z = ((z -
-        torch::tensor(std::vector<float>(st.mean().begin(), st.mean().end()))) /
-       torch::tensor(std::vector<float>(st.std().begin(), st.std().end())))
-          .contiguous();
+  return bundle;
+}
+
+std::vector<int> TrainingEpisodes(const TrajectoryDataset& ds) {
   std::vector<int> train;
   for (int e = 0; e < ds.num_episodes(); ++e)
     if (ds.episodes[e].split == 0) train.push_back(e);
+  return train;
+}
 
+const vte::v1::Standardization* ObservationStats(const ModelManifest& m) {
+  return m.preprocessing().standardize_observations() ? &m.observation_stats()
+                                                      : nullptr;
+}
+
+torch::Tensor AsTensor(const ConditioningTable& table) {
+  return torch::tensor(table.values).reshape({table.rows(), table.dim});
+}
+
+}  // namespace
+
+absl::StatusOr<int64_t> ExportBcPolicy(const BcPolicyExportOptions& o,
+                                       const TrajectoryDataset& ds) {
+  VTE_ASSIGN_OR_RETURN(std::unique_ptr<Bundle> bundle,
+                       LoadBundleFor(o.bundle_dir, ds));
+  const ModelManifest& old = bundle->manifest();
+  // the conditioning exactly as Act will compute it: raw posterior mean,
+  // z-scored with the manifest's statistics
+  VTE_ASSIGN_OR_RETURN(const ConditioningTable table,
+                       EmbeddingConditioning(*bundle, ds));
+  const torch::Tensor z = AsTensor(table);
   BcPolicyOptions po = o.policy;
   po.out_dir = o.work_dir;
   const absl::Time start = absl::Now();
   VTE_ASSIGN_OR_RETURN(
       SquashedGaussianActor policy,
-      TrainBcPolicy(ds, train, z,
-                    old.preprocessing().standardize_observations()
-                        ? &old.observation_stats()
-                        : nullptr,
-                    po));
+      TrainBcPolicy(ds, TrainingEpisodes(ds), z, ObservationStats(old), po));
   const double seconds = absl::ToDoubleSeconds(absl::Now() - start);
   const std::string policy_path = o.work_dir + "/policy.pt";
   VTE_RETURN_IF_ERROR(SaveActor(policy, policy_path));
@@ -85,6 +94,36 @@ absl::StatusOr<int64_t> ExportBcPolicy(const BcPolicyExportOptions& o,
   parts.stage_seconds["bc_policy"] = seconds;
   return ExportBundle(parts, o.models_root,
                       o.name.empty() ? old.name() : o.name, 0);
+}
+
+absl::Status TrainKnownLevelBcPolicy(const BcPolicyExportOptions& o,
+                                     const TrajectoryDataset& ds) {
+  VTE_ASSIGN_OR_RETURN(std::unique_ptr<Bundle> bundle,
+                       LoadBundleFor(o.bundle_dir, ds));
+  VTE_ASSIGN_OR_RETURN(const ConditioningTable table,
+                       OneHotLevelConditioning(ds));
+  BcPolicyOptions po = o.policy;
+  po.out_dir = o.work_dir;
+  VTE_RETURN_IF_ERROR(MakeDirectories(o.work_dir));
+  VTE_ASSIGN_OR_RETURN(SquashedGaussianActor policy,
+                       TrainBcPolicy(ds, TrainingEpisodes(ds), AsTensor(table),
+                                     ObservationStats(bundle->manifest()), po));
+  VTE_RETURN_IF_ERROR(SaveActor(policy, o.work_dir + "/policy.pt"));
+  VTE_RETURN_IF_ERROR(
+      WriteConditioningCsv(o.work_dir + "/conditioning.csv", ds, table));
+  vte::v1::IqLearnRunInfo info = RunInfoFromBundle(*bundle, o.bundle_dir);
+  info.set_env_id(ds.attrs.env_id);
+  info.set_obs_dim(ds.attrs.obs_dim);
+  info.set_act_dim(ds.attrs.act_dim);
+  info.set_conditioning(table.kind);
+  info.set_cond_dim(table.dim);
+  for (const std::string& name : ds.attrs.level_names)
+    info.add_level_names(name);
+  info.set_hidden_width(static_cast<int32_t>(po.hidden));
+  info.set_hidden_layers(po.layers);
+  info.set_dataset_path(o.dataset_path);
+  info.set_command_line(o.command_line);
+  return WriteTextProto(o.work_dir + "/run.pbtxt", info);
 }
 
 }  // namespace vte

@@ -4,7 +4,8 @@
 // (vte/rl/bc_policy.h), and writes a new version of the bundle's model =
 // the old weights and manifest + the policy as files["policy"] with
 // act_policy BEHAVIOUR_CLONING, so Act answers with it instead of the
-// VTE decoder.
+// VTE decoder. Also Known-Abl by the same learner: the policy cloned on
+// the one-hot true level instead of the embedding.
 #ifndef VTE_MODELS_BC_POLICY_EXPORT_H_
 #define VTE_MODELS_BC_POLICY_EXPORT_H_
 
@@ -31,6 +32,15 @@ struct BcPolicyExportOptions {
 // environment); returns the new version number.
 absl::StatusOr<int64_t> ExportBcPolicy(const BcPolicyExportOptions& options,
                                        const TrajectoryDataset& ds);
+
+// Known-Abl: the same policy trained on the same steps, conditioned on each
+// episode's one-hot true level (the bundle supplies only the observation
+// statistics, so both policies see the same inputs). Act is given
+// embeddings, so this policy cannot be served; it is written as a policy
+// run folder, work_dir/{run.pbtxt, conditioning.csv, policy.pt}, which
+// `vte-trainer imitation-eval --run` evaluates as it does an IQ-Learn run.
+absl::Status TrainKnownLevelBcPolicy(const BcPolicyExportOptions& options,
+                                     const TrajectoryDataset& ds);
 
 }  // namespace vte
 

@@ -8,6 +8,7 @@
 
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "vte/models/file_ref.h"
 #include "vte/util/build_info.h"
 #include "vte/util/file_util.h"
 #include "vte/util/proto_text.h"
@@ -76,10 +77,7 @@ absl::StatusOr<int64_t> ExportBundle(const BundleParts& parts,
     if (absl::Status s = WriteFileAtomically(tmp_dir + "/" + file, *bytes);
         !s.ok())
       return fail(s);
-    vte::v1::FileRef& ref = (*m.mutable_files())[role];
-    ref.set_path(file);
-    ref.set_size(static_cast<int64_t>(bytes->size()));
-    ref.set_fnv1a64(Fnv1a64(*bytes));
+    (*m.mutable_files())[role] = FileRefFor(file, *bytes);
   }
   for (const auto& [k, v] : parts.metrics) (*m.mutable_metrics())[k] = v;
   auto* prov = m.mutable_provenance();

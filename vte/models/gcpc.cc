@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "vte/rl/module_archive.h"
 #include "vte/util/file_util.h"
 
 namespace vte {
@@ -200,16 +201,7 @@ torch::Tensor GcpcImpl::SampleVisible(const torch::Tensor& mask,
 }
 
 absl::Status SaveGcpc(Gcpc& model, const std::string& path) {
-  const std::string tmp = TemporaryPathFor(path);
-  try {
-    torch::serialize::OutputArchive archive;
-    model->save(archive);
-    archive.save_to(tmp);
-  } catch (const c10::Error& e) {
-    return absl::UnavailableError(absl::StrCat(
-        "cannot save GCPC to ", path, ": ", e.what_without_backtrace()));
-  }
-  return CommitTemporaryFile(tmp, path);
+  return SaveModuleAtomically(*model, "GCPC", path);
 }
 
 absl::StatusOr<Gcpc> LoadGcpc(const std::string& path, const GcpcConfig& config,

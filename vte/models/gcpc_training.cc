@@ -8,10 +8,12 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
+#include "vte/models/file_ref.h"
 #include "vte/models/love_training.h"
 #include "vte/models/vte_training.h"
 #include "vte/rl/bc_policy.h"
 #include "vte/rl/checkpoint_folder.h"
+#include "vte/rl/module_archive.h"
 #include "vte/rl/squashed_gaussian_actor.h"
 #include "vte/util/build_info.h"
 #include "vte/util/compute_threads.h"
@@ -87,29 +89,6 @@ std::vector<int> Rows(int64_t n) {
 void Shuffle(std::vector<int>& v, Rng& rng) {
   for (size_t i = v.size(); i > 1; --i)
     std::swap(v[i - 1], v[rng.UniformInt(i)]);
-}
-
-absl::Status SaveModule(torch::nn::Module& m, const std::string& path) {
-  const std::string tmp = TemporaryPathFor(path);
-  try {
-    torch::serialize::OutputArchive archive;
-    m.save(archive);
-    archive.save_to(tmp);
-  } catch (const c10::Error& e) {
-    return absl::UnavailableError(
-        absl::StrCat("cannot save ", path, ": ", e.what_without_backtrace()));
-  }
-  return CommitTemporaryFile(tmp, path);
-}
-
-absl::StatusOr<vte::v1::FileRef> FileRefOf(const std::string& dir,
-                                           const std::string& name) {
-  VTE_ASSIGN_OR_RETURN(std::string bytes, ReadFile(dir + "/" + name));
-  vte::v1::FileRef ref;
-  ref.set_path(name);
-  ref.set_size(static_cast<int64_t>(bytes.size()));
-  ref.set_fnv1a64(Fnv1a64(bytes));
-  return ref;
 }
 
 }  // namespace
@@ -396,7 +375,8 @@ absl::Status TrainGcpc(const GcpcTrainingInputs& in,
 
   // final: weights, embedding table, manifest
   VTE_RETURN_IF_ERROR(SaveGcpc(model, out + "/gcpc.pt"));
-  VTE_RETURN_IF_ERROR(SaveModule(*policy, out + "/policy.pt"));
+  VTE_RETURN_IF_ERROR(
+      SaveModuleAtomically(*policy, "GCPC policy", out + "/policy.pt"));
   VTE_RETURN_IF_ERROR(WriteEmbeddingCsv(out + "/embeddings.csv", ds, all_eps,
                                         {{"mu_", e_all}}));
   ModelManifest m;
@@ -419,9 +399,10 @@ absl::Status TrainGcpc(const GcpcTrainingInputs& in,
   m.set_act_conditioning("embedding");
   m.set_act_hidden(config.policy_hidden());
   m.set_act_layers(config.policy_layers());
-  VTE_ASSIGN_OR_RETURN((*m.mutable_files())["gcpc"], FileRefOf(out, "gcpc.pt"));
+  VTE_ASSIGN_OR_RETURN((*m.mutable_files())["gcpc"],
+                       ReadFileRef(out, "gcpc.pt"));
   VTE_ASSIGN_OR_RETURN((*m.mutable_files())["policy"],
-                       FileRefOf(out, "policy.pt"));
+                       ReadFileRef(out, "policy.pt"));
   auto* prov = m.mutable_provenance();
   prov->set_dataset_path(in.dataset_path);
   if (!in.dataset_path.empty()) {

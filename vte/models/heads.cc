@@ -8,6 +8,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "vte/rl/mlp.h"
+#include "vte/rl/module_archive.h"
 #include "vte/util/file_util.h"
 
 namespace vte {
@@ -46,16 +47,7 @@ void HeadImpl::SetTargetStats(const torch::Tensor& mean,
 }
 
 absl::Status SaveHead(Head& head, const std::string& path) {
-  const std::string tmp = TemporaryPathFor(path);
-  try {
-    torch::serialize::OutputArchive archive;
-    head->save(archive);
-    archive.save_to(tmp);
-  } catch (const c10::Error& e) {
-    return absl::UnavailableError(absl::StrCat(
-        "cannot save head to ", path, ": ", e.what_without_backtrace()));
-  }
-  return CommitTemporaryFile(tmp, path);
+  return SaveModuleAtomically(*head, "head", path);
 }
 
 absl::StatusOr<Head> LoadHead(const std::string& path, int64_t in_dim,

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "absl/strings/str_cat.h"
+#include "vte/models/file_ref.h"
 #include "vte/util/csv_writer.h"
 #include "vte/util/file_util.h"
 #include "vte/util/plot.h"
@@ -268,12 +269,8 @@ absl::StatusOr<HeadsReport> RunHeads(
   m.set_return_mean(report.regressor.head->target_mean()[0].item<double>());
   m.set_return_std(report.regressor.head->target_std()[0].item<double>());
   for (const char* role : {"classifier", "regressor"}) {
-    VTE_ASSIGN_OR_RETURN(std::string bytes,
-                         ReadFile(absl::StrCat(out_dir, "/", role, ".pt")));
-    auto& ref = (*m.mutable_files())[role];
-    ref.set_path(absl::StrCat(role, ".pt"));
-    ref.set_size(static_cast<int64_t>(bytes.size()));
-    ref.set_fnv1a64(Fnv1a64(bytes));
+    VTE_ASSIGN_OR_RETURN((*m.mutable_files())[role],
+                         ReadFileRef(out_dir, absl::StrCat(role, ".pt")));
   }
   auto& metrics = *m.mutable_metrics();
   metrics["accuracy"] = report.accuracy;

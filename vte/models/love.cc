@@ -5,6 +5,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "vte/rl/module_archive.h"
 #include "vte/util/file_util.h"
 
 namespace vte {
@@ -545,16 +546,7 @@ absl::StatusOr<Love> MakeLove(int64_t obs_dim, int64_t act_dim,
 }
 
 absl::Status SaveLove(Love& love, const std::string& path) {
-  const std::string tmp = TemporaryPathFor(path);
-  try {
-    torch::serialize::OutputArchive archive;
-    love->save(archive);
-    archive.save_to(tmp);
-  } catch (const c10::Error& e) {
-    return absl::UnavailableError(absl::StrCat(
-        "cannot save LOVE to ", path, ": ", e.what_without_backtrace()));
-  }
-  return CommitTemporaryFile(tmp, path);
+  return SaveModuleAtomically(*love, "LOVE", path);
 }
 
 absl::StatusOr<Love> LoadLove(const std::string& path, int64_t obs_dim,

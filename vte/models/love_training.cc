@@ -10,8 +10,10 @@
 #include "absl/time/clock.h"
 #include "vte/env/tasks.h"
 #include "vte/math/clustering.h"
+#include "vte/models/file_ref.h"
 #include "vte/models/trajectory_batch.h"
 #include "vte/rl/checkpoint_folder.h"
+#include "vte/rl/module_archive.h"
 #include "vte/util/compute_threads.h"
 #include "vte/util/csv_writer.h"
 #include "vte/util/file_util.h"
@@ -360,12 +362,8 @@ absl::StatusOr<LoveTrainingResult> TrainLove(const TrajectoryDataset& data,
   }
   (*manifest.mutable_provenance()->mutable_seeds())["love"] = lc.seed();
   auto export_best = [&](double selection, int64_t step) -> absl::Status {
-    VTE_ASSIGN_OR_RETURN(std::string bytes, ReadFile(out + "/love.pt"));
-    vte::v1::FileRef ref;
-    ref.set_path("love.pt");
-    ref.set_fnv1a64(Fnv1a64(bytes));
-    ref.set_size(static_cast<int64_t>(bytes.size()));
-    (*manifest.mutable_files())["love"] = ref;
+    VTE_ASSIGN_OR_RETURN((*manifest.mutable_files())["love"],
+                         ReadFileRef(out, "love.pt"));
     (*manifest.mutable_metrics())["love_selection"] = selection;
     (*manifest.mutable_metrics())["love_best_step"] = static_cast<double>(step);
     return WriteTextProto(out + "/love_manifest.pbtxt", manifest);

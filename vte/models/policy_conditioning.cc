@@ -50,8 +50,11 @@ vte::v1::IqLearnRunInfo RunInfoFromBundle(const Bundle& bundle,
   info.set_bundle_dir(bundle_dir);
   info.set_bundle_name(m.name());
   info.set_bundle_version(m.version());
-  const char* encoder_role =
-      m.encoder() == ModelManifest::SKILL_POOLING ? "love" : "vte";
+  const char* encoder_role = "vte";
+  if (m.encoder() == ModelManifest::SKILL_POOLING) encoder_role = "love";
+  if (m.encoder() == ModelManifest::GCPC ||
+      m.encoder() == ModelManifest::GCPC_NR)
+    encoder_role = "gcpc";
   if (auto it = m.files().find(encoder_role); it != m.files().end())
     info.set_encoder_fnv1a64(it->second.fnv1a64());
   if (m.has_embedding_stats())

@@ -6,6 +6,7 @@
 #include "vte/data/trajectory_dataset.h"
 #include "vte/models/bundle.h"
 #include "vte/models/bundle_evaluation.h"
+#include "vte/models/file_ref.h"
 #include "vte/search/search_index.h"
 #include "vte/util/file_util.h"
 #include "vte/util/proto_text.h"
@@ -67,10 +68,7 @@ absl::StatusOr<vte::v1::SearchIndexInfo> AddSearchIndex(
   info.set_hnsw_ef_construction(options.hnsw.ef_construction);
   info.set_hnsw_ef_search(options.hnsw.ef_search);
   VTE_RETURN_IF_ERROR(UpdateManifest(dir, [&](vte::v1::ModelManifest* out) {
-    vte::v1::FileRef& ref = (*out->mutable_files())["search_index"];
-    ref.set_path(kIndexFile);
-    ref.set_size(static_cast<int64_t>(bytes.size()));
-    ref.set_fnv1a64(Fnv1a64(bytes));
+    (*out->mutable_files())["search_index"] = FileRefFor(kIndexFile, bytes);
     *out->mutable_search_index() = info;
     return absl::OkStatus();
   }));

@@ -6,6 +6,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "vte/rl/mlp.h"
+#include "vte/rl/module_archive.h"
 #include "vte/util/file_util.h"
 
 namespace vte {
@@ -195,16 +196,7 @@ VteLossTerms VteImpl::Loss(const torch::Tensor& features,
 }
 
 absl::Status SaveVte(Vte& model, const std::string& path) {
-  const std::string tmp = TemporaryPathFor(path);
-  try {
-    torch::serialize::OutputArchive archive;
-    model->save(archive);
-    archive.save_to(tmp);
-  } catch (const c10::Error& e) {
-    return absl::UnavailableError(absl::StrCat(
-        "cannot save VTE to ", path, ": ", e.what_without_backtrace()));
-  }
-  return CommitTemporaryFile(tmp, path);
+  return SaveModuleAtomically(*model, "VTE", path);
 }
 
 absl::StatusOr<Vte> LoadVte(const std::string& path, const VteConfig& config,

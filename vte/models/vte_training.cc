@@ -10,8 +10,10 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
+#include "vte/models/file_ref.h"
 #include "vte/models/love_training.h"
 #include "vte/rl/checkpoint_folder.h"
+#include "vte/rl/module_archive.h"
 #include "vte/util/build_info.h"
 #include "vte/util/compute_threads.h"
 #include "vte/util/csv_writer.h"
@@ -52,16 +54,6 @@ void SetDefaultGeneratorState(const std::string& bytes) {
   at::Generator gen = at::detail::getDefaultCPUGenerator();  // shares the state
   std::lock_guard<std::mutex> lock(gen.mutex());
   SetGeneratorState(gen, bytes);
-}
-
-absl::StatusOr<vte::v1::FileRef> DigestFile(const std::string& dir,
-                                            const std::string& name) {
-  VTE_ASSIGN_OR_RETURN(std::string bytes, ReadFile(dir + "/" + name));
-  vte::v1::FileRef ref;
-  ref.set_path(name);
-  ref.set_size(static_cast<int64_t>(bytes.size()));
-  ref.set_fnv1a64(Fnv1a64(bytes));
-  return ref;
 }
 
 absl::Status SaveState(Vte& model, torch::optim::Adam& opt,
@@ -562,7 +554,7 @@ absl::Status TrainVte(const VteTrainingInputs& in,
   // final: weights, embedding tables, manifest
   VTE_RETURN_IF_ERROR(SaveVte(model, out + "/vte.pt"));
   VTE_ASSIGN_OR_RETURN((*manifest.mutable_files())["vte"],
-                       DigestFile(out, "vte.pt"));
+                       ReadFileRef(out, "vte.pt"));
   if (config.input() == VteConfig::SKILL_LOGITS && !in.love_path.empty()) {
     vte::v1::FileRef love;
     love.set_path(in.love_path);

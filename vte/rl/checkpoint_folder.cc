@@ -100,42 +100,6 @@ Rng::State FromProto(const vte::v1::RngState& p) {
   return s;
 }
 
-absl::Status SaveModuleAndOptimizer(torch::nn::Module& module,
-                                    torch::optim::Optimizer& optimizer,
-                                    const std::string& module_key,
-                                    const std::string& path) {
-  try {
-    torch::serialize::OutputArchive archive, m, o;
-    module.save(m);
-    optimizer.save(o);
-    archive.write(module_key, m);
-    archive.write("optimizer", o);
-    archive.save_to(path);
-  } catch (const c10::Error& e) {
-    return absl::UnavailableError(
-        absl::StrCat("cannot save ", path, ": ", e.what_without_backtrace()));
-  }
-  return absl::OkStatus();
-}
-
-absl::Status LoadModuleAndOptimizer(torch::nn::Module& module,
-                                    torch::optim::Optimizer& optimizer,
-                                    const std::string& module_key,
-                                    const std::string& path) {
-  try {
-    torch::serialize::InputArchive archive, m, o;
-    archive.load_from(path);
-    archive.read(module_key, m);
-    archive.read("optimizer", o);
-    module.load(m);
-    optimizer.load(o);
-  } catch (const c10::Error& e) {
-    return absl::DataLossError(
-        absl::StrCat("cannot load ", path, ": ", e.what_without_backtrace()));
-  }
-  return absl::OkStatus();
-}
-
 std::string GeneratorState(at::Generator& gen) {
   auto t = gen.get_state();
   return std::string(reinterpret_cast<const char*>(t.data_ptr<uint8_t>()),

@@ -28,15 +28,6 @@
 #include "vte/util/status_macros.h"
 #include "vte/v1/checkpoint.pb.h"
 
-namespace torch {
-namespace nn {
-class Module;
-}  // namespace nn
-namespace optim {
-class Optimizer;
-}  // namespace optim
-}  // namespace torch
-
 namespace vte {
 
 using FileDigests = google::protobuf::RepeatedPtrField<vte::v1::FileDigest>;
@@ -97,17 +88,6 @@ absl::StatusOr<std::string> CommitCheckpoint(const std::string& out_dir,
       WriteTextProto(CheckpointDir(out_dir, step) + ".tmp/state.pbtxt", state));
   return FinishCheckpoint(out_dir, step, keep);
 }
-
-// A training run's module and optimiser state in one archive at `path`
-// (keys `module_key` and "optimizer"). Unavailable / DataLoss on failure.
-absl::Status SaveModuleAndOptimizer(torch::nn::Module& module,
-                                    torch::optim::Optimizer& optimizer,
-                                    const std::string& module_key,
-                                    const std::string& path);
-absl::Status LoadModuleAndOptimizer(torch::nn::Module& module,
-                                    torch::optim::Optimizer& optimizer,
-                                    const std::string& module_key,
-                                    const std::string& path);
 
 // Generator states for checkpoints.
 void ToProto(const Rng::State& s, vte::v1::RngState* p);

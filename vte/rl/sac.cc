@@ -2,6 +2,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "vte/rl/mlp.h"
+#include "vte/rl/module_archive.h"
 #include "vte/util/file_util.h"
 
 namespace vte {
@@ -182,16 +183,7 @@ absl::Status Sac::Load(const std::string& path) {
 }
 
 absl::Status SaveActor(SquashedGaussianActor& actor, const std::string& path) {
-  const std::string tmp = TemporaryPathFor(path);
-  try {
-    torch::serialize::OutputArchive archive;
-    actor->save(archive);
-    archive.save_to(tmp);
-  } catch (const c10::Error& e) {
-    return absl::UnavailableError(absl::StrCat(
-        "cannot save actor to ", path, ": ", e.what_without_backtrace()));
-  }
-  return CommitTemporaryFile(tmp, path);
+  return SaveModuleAtomically(*actor, "actor", path);
 }
 
 absl::StatusOr<SquashedGaussianActor> LoadActor(const std::string& path,
