@@ -10,6 +10,7 @@ add_executable(vte-trainer
   pipeline_commands.cc
   eval_commands.cc
   iq_learn_commands.cc
+  imitation_summary_commands.cc
   perturbation_commands.cc
   bc_policy_commands.cc
   beyond_commands.cc

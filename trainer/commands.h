@@ -24,6 +24,7 @@ int Eval(const Args& args);
 int IqLearn(const Args& args);
 int IqLearnExport(const Args& args);
 int ImitationEval(const Args& args);
+int ImitationSummary(const Args& args);
 int BcPolicy(const Args& args);
 int PerturbationStudy(const Args& args);
 int Index(const Args& args);

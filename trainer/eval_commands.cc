@@ -21,6 +21,7 @@
 #include "vte/util/file_util.h"
 #include "vte/util/plot.h"
 #include "vte/util/progress.h"
+#include "vte/util/report_section.h"
 
 namespace vte::trainer {
 namespace {
@@ -257,26 +258,6 @@ std::string Section(const std::string& env_id, const std::string& command,
   return md;
 }
 
-// Replaces the text between the markers of `key` in `report`, or appends
-// the marked section.
-absl::Status ReplaceSection(const std::string& report, const std::string& key,
-                            const std::string& body) {
-  const std::string begin = absl::StrCat("<!-- ", key, ": begin -->");
-  const std::string end = absl::StrCat("<!-- ", key, ": end -->");
-  std::string text;
-  if (auto old = ReadFile(report); old.ok()) text = *old;
-  const std::string block = absl::StrCat(begin, "\n", body, end);
-  const size_t b = text.find(begin);
-  const size_t e = text.find(end);
-  if (b != std::string::npos && e != std::string::npos && e > b) {
-    text.replace(b, e + end.size() - b, block);
-  } else {
-    if (!text.empty() && text.back() != '\n') text += "\n";
-    absl::StrAppend(&text, "\n", block, "\n");
-  }
-  return WriteFileAtomically(report, text);
-}
-
 }  // namespace
 
 int Eval(const Args& args) {
@@ -396,7 +377,7 @@ int Eval(const Args& args) {
       fs::relative(figures, fs::path(report).parent_path(), ec).string();
   const std::string command =
       absl::StrCat("vte-trainer eval ", absl::StrJoin(args, " "));
-  if (auto s = ReplaceSection(
+  if (auto s = ReplaceReportSection(
           report, absl::StrCat("eval ", short_name),
           Section(*env_id, command, dataset_path, digest, all,
                   figures_rel.empty() ? figures : figures_rel, *ds));

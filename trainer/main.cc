@@ -51,6 +51,10 @@ int main(int argc, char** argv) {
                  "imitation error of a bundle's or a run's policy on the "
                  "held-out demonstrations",
                  vte::trainer::ImitationEval);
+  app.AddCommand("imitation-summary",
+                 "the imitation tables of docs/results.md from the recorded "
+                 "imitation-eval runs",
+                 vte::trainer::ImitationSummary);
   app.AddCommand("bc-policy",
                  "write a bundle version whose Act is behaviour-cloned on "
                  "its frozen embeddings",

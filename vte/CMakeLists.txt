@@ -20,6 +20,7 @@ add_library(vte_util STATIC
   util/csv_writer.cc
   util/plot.cc
   util/malloc_tuning.cc
+  util/report_section.cc
 )
 target_include_directories(vte_util PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vte_util PUBLIC absl::status absl::statusor absl::strings
@@ -110,6 +111,7 @@ add_library(vte_rl STATIC
   rl/iq_learn_training.cc
   rl/conditioning_table.cc
   rl/imitation_evaluation.cc
+  rl/imitation_summary.cc
   rl/policy_evaluation.cc
   rl/bc_policy.cc
   rl/perturbation_study.cc

@@ -1,0 +1,85 @@
+// The imitation summary reads <env>.<method> record folders as
+// imitation-eval writes them and tabulates the error and the per-level
+// returns beside the paper's numbers; a folder that does not follow the
+// naming is refused by name.
+#include "vte/rl/imitation_summary.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "vte/util/csv_writer.h"
+
+namespace vte {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+// One record: per level two episodes with the given errors.
+void WriteRecord(const std::string& dir, const std::vector<double>& errors) {
+  fs::create_directories(dir);
+  auto csv = CsvWriter::Open(dir + "/imitation.csv",
+                             {"demo_episode", "level", "demo_return", "seed",
+                              "return", "length", "error"});
+  ASSERT_TRUE(csv.ok());
+  for (size_t i = 0; i < errors.size(); ++i) {
+    const int level = static_cast<int>(i / 2);
+    const double demo = 1000.0 * (level + 1);
+    ASSERT_TRUE(
+        (*csv)
+            ->Append({static_cast<double>(i), double(level), demo, double(i),
+                      demo * (1 - errors[i]), 1000, errors[i]})
+            .ok());
+  }
+}
+
+std::string TempRoot(const std::string& name) {
+  const std::string root =
+      ::testing::TempDir() + "/" + name + "_" + std::to_string(::getpid());
+  fs::remove_all(root);
+  return root;
+}
+
+TEST(ImitationSummaryTest, TabulatesErrorsAndReturnsBesideThePaper) {
+  const std::string root = TempRoot("imitation_summary");
+  WriteRecord(root + "/hopper.vte-bc", {0.1, 0.3, 0.1, 0.3, 0.1, 0.3});
+  WriteRecord(root + "/walker2d.vte-bc", {0, 0, 0, 0, 0, 0});
+  WriteRecord(root + "/hopper.known-abl-bc", {0.5, 0.5, 0.5, 0.5, 0.5, 0.5});
+  auto records = ReadImitationRecords(root);
+  ASSERT_TRUE(records.ok()) << records.status();
+  ASSERT_EQ(records->size(), 3u);
+  EXPECT_EQ((*records)[0].method, "known-abl-bc");
+  EXPECT_EQ((*records)[1].env, "hopper");
+  EXPECT_EQ((*records)[2].env, "walker2d");
+
+  const std::string md = ImitationSummaryMarkdown(*records);
+  // mean 20 %, std 10 %; the paper's VTE row for Hopper and Walker2d
+  EXPECT_THAT(md, HasSubstr("| vte | behaviour cloning | 20.0 +- 10.0 | "
+                            "0.9 +- 2.8 | 0.0 +- 0.0 | 13.1 +- 20.3 | | "
+                            "1.5 +- 1.2 |"));
+  EXPECT_THAT(md, HasSubstr("| known-abl | behaviour cloning | 50.0 +- 0.0 | "
+                            "9.2 +- 16.7 |"));
+  // returns per level: low demos 1000, achieved 900 and 700
+  EXPECT_THAT(md, HasSubstr("| Hopper | demonstrations | - | 1000 | 2000 | "
+                            "3000 |"));
+  EXPECT_THAT(md, HasSubstr("| Hopper | vte | behaviour cloning | 800 +- 100 "
+                            "| 1600 +- 200 | 2400 +- 300 |"));
+  fs::remove_all(root);
+}
+
+TEST(ImitationSummaryTest, RefusesAFolderNotNamedEnvDotMethod) {
+  const std::string root = TempRoot("imitation_summary_bad");
+  WriteRecord(root + "/pong.vte-bc", {0.1, 0.1});
+  auto records = ReadImitationRecords(root);
+  EXPECT_EQ(records.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(records.status().message(), HasSubstr("pong.vte-bc"));
+  fs::remove_all(root);
+}
+
+}  // namespace
+}  // namespace vte

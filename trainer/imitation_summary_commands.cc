@@ -1,0 +1,45 @@
+// vte-trainer imitation-summary: the imitation tables of docs/results.md
+// from the recorded imitation-eval runs (vte/rl/imitation_summary.h).
+#include <iostream>
+
+#include "trainer/commands.h"
+#include "vte/rl/imitation_summary.h"
+#include "vte/util/cli.h"
+#include "vte/util/report_section.h"
+
+namespace vte::trainer {
+
+int ImitationSummary(const Args& args) {
+  std::string dir = "docs/imitation_runs", report = "docs/results.md";
+  FlagSet flags;
+  flags.String("dir", &dir,
+               "folder of <env>.<method>/imitation.csv records "
+               "(imitation-eval --out)");
+  flags.String("report", &report,
+               "markdown file whose \"imitation summary\" section is "
+               "replaced; empty: print only");
+  if (int rc = ParseCommandFlags("vte-trainer imitation-summary",
+                                 "[--dir docs/imitation_runs] [--report FILE]",
+                                 args, flags);
+      rc >= 0) {
+    return rc;
+  }
+  auto records = ReadImitationRecords(dir);
+  if (!records.ok()) {
+    std::cerr << "vte-trainer imitation-summary: " << records.status().message()
+              << "\n";
+    return 2;
+  }
+  const std::string md = ImitationSummaryMarkdown(*records);
+  std::cout << md;
+  if (!report.empty()) {
+    if (auto s = ReplaceReportSection(report, "imitation summary", md);
+        !s.ok()) {
+      std::cerr << "vte-trainer imitation-summary: " << s.message() << "\n";
+      return 1;
+    }
+  }
+  return 0;
+}
+
+}  // namespace vte::trainer
