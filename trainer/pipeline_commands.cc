@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
@@ -151,30 +152,41 @@ absl::StatusOr<BundleParts> CollectParts(const std::string& encoder_dir,
 
 // The newest version folder of models_root/name whose weights are exactly
 // `parts`' weight files (same roles, same digests), or "".
+// The newest version of models_root/name that already holds these weights
+// (every role with the same digest; files added later, such as a search
+// index or a cloned policy, do not count), or "" if none does.
 std::string ExportedEarlier(const BundleParts& parts,
                             const std::string& models_root,
                             const std::string& name) {
   std::error_code ec;
-  int64_t newest = 0;
+  std::vector<int64_t> versions;
   for (const auto& entry :
        fs::directory_iterator(fs::path(models_root) / name, ec)) {
     const std::string f = entry.path().filename().string();
     if (!f.empty() && std::all_of(f.begin(), f.end(), ::isdigit))
-      newest = std::max<int64_t>(newest, std::stoll(f));
+      versions.push_back(std::stoll(f));
   }
-  if (newest == 0) return "";
-  const std::string dir =
-      (fs::path(models_root) / name / std::to_string(newest)).string();
-  auto m = ReadTextProto<ModelManifest>(dir + "/manifest.pbtxt");
-  if (!m.ok() || m->files_size() != static_cast<int>(parts.weight_files.size()))
-    return "";
+  std::sort(versions.rbegin(), versions.rend());
+  std::map<std::string, uint64_t> digests;
   for (const auto& [role, path] : parts.weight_files) {
     auto bytes = ReadFile(path);
-    if (!bytes.ok() || !m->files().contains(role) ||
-        m->files().at(role).fnv1a64() != Fnv1a64(*bytes))
-      return "";
+    if (!bytes.ok()) return "";
+    digests[role] = Fnv1a64(*bytes);
   }
-  return dir;
+  for (int64_t v : versions) {
+    const std::string dir =
+        (fs::path(models_root) / name / std::to_string(v)).string();
+    auto m = ReadTextProto<ModelManifest>(dir + "/manifest.pbtxt");
+    if (!m.ok()) continue;
+    const bool same = std::all_of(
+        digests.begin(), digests.end(), [&](const auto& role_digest) {
+          auto it = m->files().find(role_digest.first);
+          return it != m->files().end() &&
+                 it->second.fnv1a64() == role_digest.second;
+        });
+    if (same) return dir;
+  }
+  return "";
 }
 
 }  // namespace

@@ -20,6 +20,7 @@
 #include "vte/rl/iq_learn_training.h"
 #include "vte/rl/sac.h"
 #include "vte/util/csv_writer.h"
+#include "vte/util/proto_text.h"
 
 namespace vte {
 namespace {
@@ -157,6 +158,51 @@ TEST(BcPolicyExportTest, KnownAblRunFolderActsByTheTrueLevel) {
       (*actor)->Deterministic(torch::cat({x, torch::tensor({0.0f, 1.0f})}));
   EXPECT_GT(plus.mean().item<float>(), 0.2);
   EXPECT_LT(minus.mean().item<float>(), -0.2);
+  fs::remove_all(root, ec);
+}
+
+TEST(BcPolicyExportTest, ASkillPoolingBundleGetsItsTrainingEmbeddingStats) {
+  const std::string root =
+      ::testing::TempDir() + "/bc_policy_pool_" + std::to_string(::getpid());
+  std::error_code ec;
+  fs::remove_all(root, ec);
+  testing::TinyDims dims;
+  dims.obs = 11;
+  dims.act = 3;
+  int64_t version = 0;
+  testing::MakeAndExportBundle(ModelManifest::SKILL_POOLING, false, root,
+                               "pool", &version, dims);
+  // as the pipeline exports skill pooling: without embedding statistics
+  const std::string manifest =
+      absl::StrCat(root, "/pool/", version, "/manifest.pbtxt");
+  auto pm = ReadTextProto<ModelManifest>(manifest);
+  ASSERT_TRUE(pm.ok()) << pm.status();
+  pm->clear_embedding_stats();
+  ASSERT_TRUE(WriteTextProto(manifest, *pm).ok());
+  ASSERT_TRUE(Bundle::Load(absl::StrCat(root, "/pool/", version)).ok());
+  const TrajectoryDataset ds =
+      testing::ScriptedHopperDataset({0.5, -0.5}, {"plus", "minus"}, 6, 1, 30);
+  BcPolicyExportOptions o;
+  o.bundle_dir = absl::StrCat(root, "/pool/", version);
+  o.models_root = root;
+  o.work_dir = root + "/work";
+  o.policy.hidden = 32;
+  o.policy.steps = 50;
+  auto v = ExportBcPolicy(o, ds);
+  ASSERT_TRUE(v.ok()) << v.status();
+  auto b = Bundle::Load(absl::StrCat(root, "/pool/", *v));
+  ASSERT_TRUE(b.ok()) << b.status();
+  const ModelManifest& m = (*b)->manifest();
+  EXPECT_EQ(m.act_policy(), ModelManifest::BEHAVIOUR_CLONING);
+  ASSERT_EQ(m.embedding_stats().std_size(), m.embedding_dim());
+  for (float sd : m.embedding_stats().std()) EXPECT_GT(sd, 0.0f);
+  std::vector<float> actions;
+  const std::vector<float> state(ds.EpisodeObservations(0).begin(),
+                                 ds.EpisodeObservations(0).begin() + 11);
+  const std::vector<float> cond(m.embedding_stats().mean().begin(),
+                                m.embedding_stats().mean().end());
+  ASSERT_TRUE((*b)->Act(state, cond, true, 0, &actions).ok());
+  EXPECT_EQ(actions.size(), 3u);
   fs::remove_all(root, ec);
 }
 

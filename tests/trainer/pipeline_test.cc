@@ -14,7 +14,9 @@
 #include "tests/trainer/tiny_pipeline.h"
 #include "vte/data/trajectory_dataset.h"
 #include "vte/models/bundle.h"
+#include "vte/models/file_ref.h"
 #include "vte/util/file_util.h"
+#include "vte/util/proto_text.h"
 
 namespace vte {
 namespace {
@@ -124,6 +126,19 @@ TEST_F(PipelineTest, RerunSkipsFinishedStagesAndDoesNotReexport) {
   const Outcome taken = RunTrainer(Flags("--version 5"));
   EXPECT_NE(taken.rc, 0);
   EXPECT_NE(taken.output.find("5"), std::string::npos) << taken.output;
+
+  // files added to an exported version later (a search index, a cloned
+  // policy) do not make a rerun export the same weights again
+  const std::string v5_manifest = dir_ + "/models/hopper/5/manifest.pbtxt";
+  auto m = ReadTextProto<ModelManifest>(v5_manifest);
+  ASSERT_TRUE(m.ok()) << m.status();
+  (*m->mutable_files())["search_index"] = FileRefFor("search_index.bin", "x");
+  ASSERT_TRUE(WriteTextProto(v5_manifest, *m).ok());
+  const Outcome after_index = RunTrainer(Flags(""));
+  ASSERT_EQ(after_index.rc, 0) << after_index.output;
+  EXPECT_NE(after_index.output.find("exported earlier as"), std::string::npos)
+      << after_index.output;
+  EXPECT_FALSE(fs::exists(dir_ + "/models/hopper/6"));
 }
 
 TEST_F(PipelineTest, BaselinesExportTheirOwnBundles) {

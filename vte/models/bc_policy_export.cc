@@ -49,6 +49,25 @@ const vte::v1::Standardization* ObservationStats(const ModelManifest& m) {
                                                       : nullptr;
 }
 
+// Per-dimension mean and std (floored at 1e-6, as VTE's) of the embeddings
+// `mu` (episodes x dim) of the `train` episodes.
+vte::v1::Standardization TrainingEmbeddingStats(const std::vector<float>& mu,
+                                                int dim,
+                                                const std::vector<int>& train) {
+  const torch::Tensor all =
+      torch::tensor(mu).reshape({static_cast<int64_t>(mu.size()) / dim, dim});
+  const torch::Tensor rows = all.index_select(
+      0, torch::tensor(std::vector<int64_t>(train.begin(), train.end())));
+  const torch::Tensor mean = rows.mean(0);
+  const torch::Tensor sd = rows.std(0, /*unbiased=*/false).clamp_min(1e-6);
+  vte::v1::Standardization st;
+  for (int d = 0; d < dim; ++d) {
+    st.add_mean(mean[d].item<float>());
+    st.add_std(sd[d].item<float>());
+  }
+  return st;
+}
+
 torch::Tensor AsTensor(const ConditioningTable& table) {
   return torch::tensor(table.values).reshape({table.rows(), table.dim});
 }
@@ -60,10 +79,21 @@ absl::StatusOr<int64_t> ExportBcPolicy(const BcPolicyExportOptions& o,
   VTE_ASSIGN_OR_RETURN(std::unique_ptr<Bundle> bundle,
                        LoadBundleFor(o.bundle_dir, ds));
   const ModelManifest& old = bundle->manifest();
-  // the conditioning exactly as Act will compute it: raw posterior mean,
-  // z-scored with the manifest's statistics
-  VTE_ASSIGN_OR_RETURN(const ConditioningTable table,
-                       EmbeddingConditioning(*bundle, ds));
+  const int dim = old.embedding_dim();
+  VTE_ASSIGN_OR_RETURN(DatasetEmbeddings raw,
+                       EmbedDataset(*bundle, ds, /*batch_size=*/16));
+  // the conditioning exactly as Act will compute it: raw embedding z-scored
+  // with the manifest's statistics; a bundle without them (skill pooling)
+  // gets those of its training episodes, stored in the new version
+  ModelManifest stats = old;
+  if (stats.embedding_stats().mean_size() != dim) {
+    *stats.mutable_embedding_stats() =
+        TrainingEmbeddingStats(raw.mu, dim, TrainingEpisodes(ds));
+  }
+  ConditioningTable table;
+  table.kind = kEmbeddingConditioning;
+  table.dim = dim;
+  table.values = ZScoreEmbeddings(stats, raw.mu);
   const torch::Tensor z = AsTensor(table);
   BcPolicyOptions po = o.policy;
   po.out_dir = o.work_dir;
@@ -78,6 +108,7 @@ absl::StatusOr<int64_t> ExportBcPolicy(const BcPolicyExportOptions& o,
   BundleParts parts;
   parts.manifest = old;
   ModelManifest& m = parts.manifest;
+  *m.mutable_embedding_stats() = stats.embedding_stats();
   m.set_act_policy(ModelManifest::BEHAVIOUR_CLONING);
   m.set_act_conditioning("embedding");
   m.set_act_hidden(static_cast<int32_t>(po.hidden));
