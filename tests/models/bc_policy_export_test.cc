@@ -28,29 +28,46 @@ namespace {
 namespace fs = std::filesystem;
 using vte::v1::ModelManifest;
 
-TEST(BcPolicyExportTest, NewVersionActsWithTheClonedPolicy) {
-  const std::string root =
-      ::testing::TempDir() + "/bc_policy_export_" + std::to_string(::getpid());
+// A tiny real Hopper-sized bundle of `encoder` under a fresh temporary root,
+// the scripted two-level dataset, and options that clone a small policy
+// from it in a second.
+struct ClonedPolicyCase {
+  std::string root;
+  int64_t version = 0;
+  TrajectoryDataset ds;
+  BcPolicyExportOptions options;
+};
+
+ClonedPolicyCase MakeCase(const std::string& name,
+                          ModelManifest::Encoder encoder) {
+  ClonedPolicyCase s;
+  s.root = ::testing::TempDir() + "/" + name + "_" + std::to_string(::getpid());
   std::error_code ec;
-  fs::remove_all(root, ec);
+  fs::remove_all(s.root, ec);
   testing::TinyDims dims;
   dims.obs = 11;
   dims.act = 3;
-  int64_t version = 0;
-  testing::MakeAndExportBundle(ModelManifest::VTE, false, root, "hopper",
-                               &version, dims);
-  const TrajectoryDataset ds =
+  testing::MakeAndExportBundle(encoder, false, s.root, "hopper", &s.version,
+                               dims);
+  s.ds =
       testing::ScriptedHopperDataset({0.5, -0.5}, {"plus", "minus"}, 6, 1, 30);
+  s.options.bundle_dir = absl::StrCat(s.root, "/hopper/", s.version);
+  s.options.models_root = s.root;
+  s.options.work_dir = s.root + "/work";
+  s.options.policy.layers = 2;
+  s.options.policy.hidden = 32;
+  s.options.policy.steps = 400;
+  s.options.policy.batch = 64;
+  s.options.policy.lr = 3e-3;
+  return s;
+}
 
-  BcPolicyExportOptions o;
-  o.bundle_dir = absl::StrCat(root, "/hopper/", version);
-  o.models_root = root;
-  o.work_dir = root + "/work";
-  o.policy.layers = 2;
-  o.policy.hidden = 32;
-  o.policy.steps = 400;
-  o.policy.batch = 64;
-  o.policy.lr = 3e-3;
+TEST(BcPolicyExportTest, NewVersionActsWithTheClonedPolicy) {
+  ClonedPolicyCase setup = MakeCase("bc_policy_export", ModelManifest::VTE);
+  const std::string& root = setup.root;
+  const TrajectoryDataset& ds = setup.ds;
+  const int64_t version = setup.version;
+  BcPolicyExportOptions& o = setup.options;
   auto v = ExportBcPolicy(o, ds);
   ASSERT_TRUE(v.ok()) << v.status();
   EXPECT_EQ(*v, version + 1);
@@ -97,31 +114,17 @@ TEST(BcPolicyExportTest, NewVersionActsWithTheClonedPolicy) {
   ASSERT_GE(log->rows.size(), 2u);
   const int nll = log->Column("nll");
   EXPECT_LT(log->rows.back()[nll], log->rows.front()[nll]);
-  fs::remove_all(root, ec);
+  fs::remove_all(root);
 }
 
 TEST(BcPolicyExportTest, KnownAblRunFolderActsByTheTrueLevel) {
-  const std::string root =
-      ::testing::TempDir() + "/bc_policy_known_" + std::to_string(::getpid());
-  std::error_code ec;
-  fs::remove_all(root, ec);
-  testing::TinyDims dims;
-  dims.obs = 11;
-  dims.act = 3;
-  int64_t version = 0;
-  testing::MakeAndExportBundle(ModelManifest::VTE, false, root, "hopper",
-                               &version, dims);
-  const TrajectoryDataset ds =
-      testing::ScriptedHopperDataset({0.5, -0.5}, {"plus", "minus"}, 6, 1, 30);
-  BcPolicyExportOptions o;
-  o.bundle_dir = absl::StrCat(root, "/hopper/", version);
-  o.models_root = root;
+  ClonedPolicyCase setup = MakeCase("bc_policy_known", ModelManifest::VTE);
+  const std::string& root = setup.root;
+  const TrajectoryDataset& ds = setup.ds;
+  const int64_t version = setup.version;
+  BcPolicyExportOptions& o = setup.options;
   o.work_dir = root + "/known";
   o.dataset_path = "scripted.h5";
-  o.policy.hidden = 32;
-  o.policy.steps = 400;
-  o.policy.batch = 64;
-  o.policy.lr = 3e-3;
   ASSERT_TRUE(TrainKnownLevelBcPolicy(o, ds).ok());
   // no new bundle version: the policy is not servable
   EXPECT_FALSE(fs::exists(absl::StrCat(root, "/hopper/", version + 1)));
@@ -158,39 +161,26 @@ TEST(BcPolicyExportTest, KnownAblRunFolderActsByTheTrueLevel) {
       (*actor)->Deterministic(torch::cat({x, torch::tensor({0.0f, 1.0f})}));
   EXPECT_GT(plus.mean().item<float>(), 0.2);
   EXPECT_LT(minus.mean().item<float>(), -0.2);
-  fs::remove_all(root, ec);
+  fs::remove_all(root);
 }
 
 TEST(BcPolicyExportTest, ASkillPoolingBundleGetsItsTrainingEmbeddingStats) {
-  const std::string root =
-      ::testing::TempDir() + "/bc_policy_pool_" + std::to_string(::getpid());
-  std::error_code ec;
-  fs::remove_all(root, ec);
-  testing::TinyDims dims;
-  dims.obs = 11;
-  dims.act = 3;
-  int64_t version = 0;
-  testing::MakeAndExportBundle(ModelManifest::SKILL_POOLING, false, root,
-                               "pool", &version, dims);
+  ClonedPolicyCase setup =
+      MakeCase("bc_policy_pool", ModelManifest::SKILL_POOLING);
+  const std::string& root = setup.root;
+  const TrajectoryDataset& ds = setup.ds;
+  BcPolicyExportOptions& o = setup.options;
+  o.policy.steps = 50;
   // as the pipeline exports skill pooling: without embedding statistics
-  const std::string manifest =
-      absl::StrCat(root, "/pool/", version, "/manifest.pbtxt");
+  const std::string manifest = o.bundle_dir + "/manifest.pbtxt";
   auto pm = ReadTextProto<ModelManifest>(manifest);
   ASSERT_TRUE(pm.ok()) << pm.status();
   pm->clear_embedding_stats();
   ASSERT_TRUE(WriteTextProto(manifest, *pm).ok());
-  ASSERT_TRUE(Bundle::Load(absl::StrCat(root, "/pool/", version)).ok());
-  const TrajectoryDataset ds =
-      testing::ScriptedHopperDataset({0.5, -0.5}, {"plus", "minus"}, 6, 1, 30);
-  BcPolicyExportOptions o;
-  o.bundle_dir = absl::StrCat(root, "/pool/", version);
-  o.models_root = root;
-  o.work_dir = root + "/work";
-  o.policy.hidden = 32;
-  o.policy.steps = 50;
+  ASSERT_TRUE(Bundle::Load(o.bundle_dir).ok());
   auto v = ExportBcPolicy(o, ds);
   ASSERT_TRUE(v.ok()) << v.status();
-  auto b = Bundle::Load(absl::StrCat(root, "/pool/", *v));
+  auto b = Bundle::Load(absl::StrCat(root, "/hopper/", *v));
   ASSERT_TRUE(b.ok()) << b.status();
   const ModelManifest& m = (*b)->manifest();
   EXPECT_EQ(m.act_policy(), ModelManifest::BEHAVIOUR_CLONING);
@@ -203,7 +193,7 @@ TEST(BcPolicyExportTest, ASkillPoolingBundleGetsItsTrainingEmbeddingStats) {
                                 m.embedding_stats().mean().end());
   ASSERT_TRUE((*b)->Act(state, cond, true, 0, &actions).ok());
   EXPECT_EQ(actions.size(), 3u);
-  fs::remove_all(root, ec);
+  fs::remove_all(root);
 }
 
 TEST(BcPolicyExportTest, RefusesADatasetOfAnotherEnvironment) {
