@@ -88,9 +88,16 @@ int RunStages(const std::vector<Stage>& stages, const std::string& state_path) {
                 << " failed (exit " << rc << ")\n";
       return rc;
     }
-    (*state.mutable_stage_seconds())[stage.name] =
+    const double seconds =
         StageSeconds((fs::path(state_path).parent_path() / stage.name).string(),
                      absl::ToDoubleSeconds(absl::Now() - start));
+    (*state.mutable_stage_seconds())[stage.name] = seconds;
+    // another pipeline (a baseline run beside this one) may have finished
+    // stages in the same runs folder meanwhile: keep what it recorded
+    if (auto now = ReadTextProto<ProvenanceInfo>(state_path); now.ok()) {
+      for (const auto& [name, sec] : now->stage_seconds())
+        state.mutable_stage_seconds()->insert({name, sec});
+    }
     if (auto s = WriteTextProto(state_path, state); !s.ok()) {
       std::cerr << "vte-trainer pipeline: " << s.message() << "\n";
       return 1;
