@@ -125,6 +125,7 @@ target_precompile_headers(vte_rl REUSE_FROM vte_torch_pch)
 set(VTE_NN_SOURCES
   models/file_ref.cc
   models/trajectory_batch.cc
+  models/training_statistics.cc
   models/love.cc
   models/love_training.cc
   models/transformer.cc

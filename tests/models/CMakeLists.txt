@@ -1,4 +1,6 @@
 vte_add_test(trajectory_batch_test SOURCES trajectory_batch_test.cc LIBS vte_nn LABELS unit)
+vte_add_test(training_statistics_test SOURCES training_statistics_test.cc LIBS vte_nn LABELS unit)
+target_precompile_headers(training_statistics_test REUSE_FROM vte_torch_pch)
 vte_add_test(love_test SOURCES love_test.cc LIBS vte_nn vte_bundle_fixture LABELS unit TIMEOUT 300)
 target_precompile_headers(trajectory_batch_test REUSE_FROM vte_torch_pch)
 target_precompile_headers(love_test REUSE_FROM vte_torch_pch)

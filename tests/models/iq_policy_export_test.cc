@@ -153,7 +153,8 @@ TEST_F(IqPolicyExportTest, NewVersionActsWithTheRunsPolicyOnTheEmbedding) {
   ASSERT_TRUE((*b)->Act(absl::MakeConstSpan(x.data_ptr<float>(), 44), raw_mu,
                         true, 0, &served)
                   .ok());
-  const auto z = torch::tensor(ZScoreEmbeddings(m, raw_mu)).reshape({4, 3});
+  const auto z = torch::tensor(ZScoreEmbeddings(m.embedding_stats(), raw_mu))
+                     .reshape({4, 3});
   const auto direct = DirectActions(run, x, z);
   for (int i = 0; i < 12; ++i)
     EXPECT_NEAR(served[i], direct.reshape({-1})[i].item<float>(), 1e-5) << i;

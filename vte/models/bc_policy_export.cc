@@ -11,6 +11,7 @@
 #include "vte/models/bundle_evaluation.h"
 #include "vte/models/bundle_export.h"
 #include "vte/models/policy_conditioning.h"
+#include "vte/models/training_statistics.h"
 #include "vte/rl/conditioning_table.h"
 #include "vte/rl/sac.h"
 #include "vte/util/file_util.h"
@@ -49,25 +50,6 @@ const vte::v1::Standardization* ObservationStats(const ModelManifest& m) {
                                                       : nullptr;
 }
 
-// Per-dimension mean and std (floored at 1e-6, as VTE's) of the embeddings
-// `mu` (episodes x dim) of the `train` episodes.
-vte::v1::Standardization TrainingEmbeddingStats(const std::vector<float>& mu,
-                                                int dim,
-                                                const std::vector<int>& train) {
-  const torch::Tensor all =
-      torch::tensor(mu).reshape({static_cast<int64_t>(mu.size()) / dim, dim});
-  const torch::Tensor rows = all.index_select(
-      0, torch::tensor(std::vector<int64_t>(train.begin(), train.end())));
-  const torch::Tensor mean = rows.mean(0);
-  const torch::Tensor sd = rows.std(0, /*unbiased=*/false).clamp_min(1e-6);
-  vte::v1::Standardization st;
-  for (int d = 0; d < dim; ++d) {
-    st.add_mean(mean[d].item<float>());
-    st.add_std(sd[d].item<float>());
-  }
-  return st;
-}
-
 torch::Tensor AsTensor(const ConditioningTable& table) {
   return torch::tensor(table.values).reshape({table.rows(), table.dim});
 }
@@ -85,10 +67,12 @@ absl::StatusOr<int64_t> ExportBcPolicy(const BcPolicyExportOptions& o,
   // the conditioning exactly as Act will compute it: raw embedding z-scored
   // with the manifest's statistics; a bundle without them (skill pooling)
   // gets those of its training episodes, stored in the new version
-  ModelManifest stats = old;
-  if (stats.embedding_stats().mean_size() != dim) {
-    *stats.mutable_embedding_stats() =
-        TrainingEmbeddingStats(raw.mu, dim, TrainingEpisodes(ds));
+  vte::v1::Standardization stats = old.embedding_stats();
+  if (stats.mean_size() != dim) {
+    const torch::Tensor all =
+        torch::tensor(raw.mu).reshape({ds.num_episodes(), dim});
+    stats =
+        ToStandardization(TrainingColumnStatistics(all, TrainingEpisodes(ds)));
   }
   ConditioningTable table;
   table.kind = kEmbeddingConditioning;
@@ -108,7 +92,7 @@ absl::StatusOr<int64_t> ExportBcPolicy(const BcPolicyExportOptions& o,
   BundleParts parts;
   parts.manifest = old;
   ModelManifest& m = parts.manifest;
-  *m.mutable_embedding_stats() = stats.embedding_stats();
+  *m.mutable_embedding_stats() = stats;
   m.set_act_policy(ModelManifest::BEHAVIOUR_CLONING);
   m.set_act_conditioning("embedding");
   m.set_act_hidden(static_cast<int32_t>(po.hidden));

@@ -10,6 +10,7 @@
 #include "absl/time/clock.h"
 #include "vte/models/file_ref.h"
 #include "vte/models/love_training.h"
+#include "vte/models/training_statistics.h"
 #include "vte/models/vte_training.h"
 #include "vte/rl/bc_policy.h"
 #include "vte/rl/checkpoint_folder.h"
@@ -349,12 +350,8 @@ absl::Status TrainGcpc(const GcpcTrainingInputs& in,
   // final: embeddings of every episode, their statistics over training
   const std::vector<int> all_eps = Rows(ds.num_episodes());
   const torch::Tensor e_all = EmbedEpisodes(model, ds, all_eps, pre, stats);
-  auto train_index =
-      torch::tensor(std::vector<int64_t>(train_eps.begin(), train_eps.end()));
-  auto train_e = e_all.index_select(0, train_index);
-  auto mean = train_e.mean(0);
-  auto sd = train_e.std(0, /*unbiased=*/false).clamp_min(1e-6);
-  const torch::Tensor z = ((e_all - mean) / sd).contiguous();
+  const ColumnStatistics e_stats = TrainingColumnStatistics(e_all, train_eps);
+  const torch::Tensor z = ((e_all - e_stats.mean) / e_stats.std).contiguous();
 
   // final: the conditional policy on the frozen, z-scored embeddings
   const absl::Time policy_start = absl::Now();
@@ -390,10 +387,7 @@ absl::Status TrainGcpc(const GcpcTrainingInputs& in,
   m.set_embedding_dim(static_cast<int32_t>(model->embedding_dim()));
   *m.mutable_preprocessing() = pre;
   if (standardize) *m.mutable_observation_stats() = obs_stats;
-  for (int64_t d = 0; d < model->embedding_dim(); ++d) {
-    m.mutable_embedding_stats()->add_mean(mean[d].item<float>());
-    m.mutable_embedding_stats()->add_std(sd[d].item<float>());
-  }
+  *m.mutable_embedding_stats() = ToStandardization(e_stats);
   *m.mutable_gcpc() = config;
   m.set_act_policy(ModelManifest::BEHAVIOUR_CLONING);
   m.set_act_conditioning("embedding");

@@ -7,6 +7,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "vte/models/file_ref.h"
+#include "vte/models/training_statistics.h"
 #include "vte/util/csv_writer.h"
 #include "vte/util/file_util.h"
 #include "vte/util/plot.h"
@@ -108,9 +109,8 @@ HeadTrainingResult Fit(Head head, const torch::Tensor& x,
 // (a collapsed embedding) do not divide by zero.
 void SetTrainInputStats(Head& head, const torch::Tensor& x,
                         const HeadsSplit& split) {
-  const auto xt = x.index_select(0, Index(split.train));
-  head->SetInputStats(xt.mean(0),
-                      xt.std(0, /*unbiased=*/false).clamp_min(1e-6));
+  const ColumnStatistics s = TrainingColumnStatistics(x, split.train);
+  head->SetInputStats(s.mean, s.std);
 }
 
 absl::Status CheckInputs(const torch::Tensor& x, size_t n,
@@ -178,9 +178,8 @@ absl::StatusOr<HeadTrainingResult> TrainRegressor(
           .to(torch::kFloat32)
           .unsqueeze(1);
   // standardised targets: the network predicts (y - mean) / std
-  const auto yt = y.index_select(0, Index(split.train));
-  const auto mean = yt.mean(0),
-             sd = yt.std(0, /*unbiased=*/false).clamp_min(1e-6);
+  const ColumnStatistics y_stats = TrainingColumnStatistics(y, split.train);
+  const torch::Tensor mean = y_stats.mean, sd = y_stats.std;
   head->SetTargetStats(mean, sd);
   // ALGO: loss and metric are both the relative error of the prediction in
   // return units

@@ -7,14 +7,13 @@ namespace vte {
 
 using vte::v1::ModelManifest;
 
-std::vector<float> ZScoreEmbeddings(const ModelManifest& m,
+std::vector<float> ZScoreEmbeddings(const vte::v1::Standardization& stats,
                                     absl::Span<const float> raw) {
-  const int dim = m.embedding_dim();
+  const int dim = stats.mean_size();
   std::vector<float> out(raw.begin(), raw.end());
   for (size_t i = 0; i < out.size(); ++i) {
     const int d = static_cast<int>(i % dim);
-    out[i] =
-        (out[i] - m.embedding_stats().mean(d)) / m.embedding_stats().std(d);
+    out[i] = (out[i] - stats.mean(d)) / stats.std(d);
   }
   return out;
 }
@@ -39,7 +38,7 @@ absl::StatusOr<ConditioningTable> EmbeddingConditioning(
   ConditioningTable t;
   t.kind = kEmbeddingConditioning;
   t.dim = m.embedding_dim();
-  t.values = ZScoreEmbeddings(m, raw.mu);
+  t.values = ZScoreEmbeddings(m.embedding_stats(), raw.mu);
   return t;
 }
 

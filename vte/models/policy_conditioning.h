@@ -18,8 +18,8 @@
 
 namespace vte {
 
-// (raw - mean) / std per dimension with the manifest's embedding_stats.
-std::vector<float> ZScoreEmbeddings(const vte::v1::ModelManifest& manifest,
+// (raw - mean) / std per dimension; raw holds rows of stats.mean_size().
+std::vector<float> ZScoreEmbeddings(const vte::v1::Standardization& stats,
                                     absl::Span<const float> raw);
 
 // The conditioning table of every dataset episode (EmbedDataset, then

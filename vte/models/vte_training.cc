@@ -12,6 +12,7 @@
 #include "absl/time/clock.h"
 #include "vte/models/file_ref.h"
 #include "vte/models/love_training.h"
+#include "vte/models/training_statistics.h"
 #include "vte/rl/checkpoint_folder.h"
 #include "vte/rl/module_archive.h"
 #include "vte/util/build_info.h"
@@ -521,11 +522,8 @@ absl::Status TrainVte(const VteTrainingInputs& in,
 
   // final: posterior means of every episode, their statistics over training
   auto [mu_all, logvar_all] = EmbedCached(model, cache);
-  auto train_index =
-      torch::tensor(std::vector<int64_t>(train_rows.begin(), train_rows.end()));
-  auto train_mu = mu_all.index_select(0, train_index);
-  auto mean = train_mu.mean(0);
-  auto sd = train_mu.std(0, /*unbiased=*/false).clamp_min(1e-6);
+  const ColumnStatistics mu_stats =
+      TrainingColumnStatistics(mu_all, train_rows);
   ModelManifest manifest;
   manifest.set_name(pc.env());
   manifest.set_env_id(ds.attrs.env_id);
@@ -538,10 +536,7 @@ absl::Status TrainVte(const VteTrainingInputs& in,
   manifest.set_embedding_dim(config.embedding_dim());
   *manifest.mutable_preprocessing() = pc.preprocessing();
   if (standardize) *manifest.mutable_observation_stats() = obs_stats;
-  for (int64_t d = 0; d < config.embedding_dim(); ++d) {
-    manifest.mutable_embedding_stats()->add_mean(mean[d].item<float>());
-    manifest.mutable_embedding_stats()->add_std(sd[d].item<float>());
-  }
+  *manifest.mutable_embedding_stats() = ToStandardization(mu_stats);
   *manifest.mutable_vte() = config;
   if (pc.has_love()) *manifest.mutable_love() = pc.love();
   if (config.input() == VteConfig::SKILL_LOGITS)
