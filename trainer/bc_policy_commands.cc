@@ -21,7 +21,8 @@ int BcPolicy(const Args& args) {
   o.models_root = "models";
   std::string dataset_path;
   std::string conditioning = kEmbeddingConditioning;
-  int64_t steps = o.policy.steps, seed = 1;
+  int64_t steps = o.policy.steps, seed = 1, select_every = 0,
+          validation_demos = 0;
   FlagSet flags;
   flags.String("bundle", &o.bundle_dir,
                "the model version folder to start from");
@@ -33,6 +34,14 @@ int BcPolicy(const Args& args) {
                "folder for policy.pt, policy.csv and its curve");
   flags.Int("steps", &steps, "behaviour-cloning steps (batch 256)");
   flags.Int("seed", &seed, "seed of the policy's initialisation and batches");
+  flags.Int("validation_demos", &validation_demos,
+            "model selection: hold this many training episodes per level out "
+            "of the cloning as validation demonstrations and keep the weights "
+            "whose closed-loop imitation error on them is lowest (0: keep the "
+            "last weights)");
+  flags.Int("select_every", &select_every,
+            "with --validation_demos: score the policy every this many steps "
+            "(default: once, after the last)");
   flags.String("conditioning", &conditioning,
                "\"embedding\" (a new bundle version) or \"one_hot_level\" "
                "(Known-Abl: a run folder in --work_dir, no export)");
@@ -48,6 +57,13 @@ int BcPolicy(const Args& args) {
       steps <= 0) {
     std::cerr << "vte-trainer bc-policy: --bundle, --dataset and --work_dir "
                  "are required, --steps must be positive\n";
+    return 2;
+  }
+  if (validation_demos < 0 || select_every < 0 ||
+      (select_every > 0 && validation_demos == 0)) {
+    std::cerr << "vte-trainer bc-policy: --validation_demos and "
+                 "--select_every must be >= 0, and --select_every needs "
+                 "--validation_demos\n";
     return 2;
   }
   if (conditioning != kEmbeddingConditioning &&
@@ -66,6 +82,8 @@ int BcPolicy(const Args& args) {
   o.dataset_path = dataset_path;
   o.policy.steps = steps;
   o.policy.seed = static_cast<uint64_t>(seed);
+  o.policy.select_every = select_every;
+  o.validation_demos_per_level = static_cast<int>(validation_demos);
   o.policy.label = conditioning == kOneHotLevelConditioning
                        ? absl::StrCat("Known-Abl (", dataset_path, ")")
                        : o.bundle_dir;

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -16,6 +17,7 @@
 #include "tests/models/bundle_fixture.h"
 #include "tests/rl/scripted_dataset.h"
 #include "vte/models/bundle.h"
+#include "vte/rl/bc_policy.h"
 #include "vte/rl/conditioning_table.h"
 #include "vte/rl/iq_learn_training.h"
 #include "vte/rl/sac.h"
@@ -194,6 +196,71 @@ TEST(BcPolicyExportTest, ASkillPoolingBundleGetsItsTrainingEmbeddingStats) {
   ASSERT_TRUE((*b)->Act(state, cond, true, 0, &actions).ok());
   EXPECT_EQ(actions.size(), 3u);
   fs::remove_all(root);
+}
+
+TEST(BcPolicyExportTest, ModelSelectionReturnsTheBestScoredWeights) {
+  const TrajectoryDataset ds =
+      testing::ScriptedHopperDataset({0.5, -0.5}, {"plus", "minus"}, 3, 0, 20);
+  const torch::Tensor cond = torch::eye(2).index_select(
+      0, torch::tensor({0, 0, 0, 1, 1, 1}, torch::kInt64));
+  ASSERT_EQ(cond.size(0), ds.num_episodes());
+  const torch::Tensor probe = torch::ones({1, 13});
+  // scores 3, 1, 2 for the policies after steps 50, 100, 150: the second
+  // must come back, recognised by its action on a fixed input
+  std::vector<torch::Tensor> seen;
+  BcPolicyOptions po;
+  po.hidden = 16;
+  po.steps = 150;
+  po.batch = 32;
+  po.lr = 1e-2;
+  po.select_every = 50;
+  po.score = [&](SquashedGaussianActor& p) -> absl::StatusOr<double> {
+    EXPECT_FALSE(p->is_training());
+    seen.push_back(p->Deterministic(probe).detach().clone());
+    constexpr double kScores[] = {3.0, 1.0, 2.0};
+    return kScores[seen.size() - 1];
+  };
+  BcSelection selection;
+  auto policy =
+      TrainBcPolicy(ds, {0, 1, 2, 3, 4, 5}, cond, nullptr, po, &selection);
+  ASSERT_TRUE(policy.ok()) << policy.status();
+  ASSERT_EQ(seen.size(), 3u);
+  EXPECT_EQ(selection.step, 100);
+  EXPECT_DOUBLE_EQ(selection.score, 1.0);
+  torch::NoGradGuard no_grad;
+  const torch::Tensor back = (*policy)->Deterministic(probe);
+  EXPECT_TRUE(torch::allclose(back, seen[1]));
+  EXPECT_FALSE(torch::allclose(seen[1], seen[2]));  // the weights moved on
+}
+
+TEST(BcPolicyExportTest, ValidationDemosSelectByClosedLoopImitation) {
+  ClonedPolicyCase setup = MakeCase("bc_policy_select", ModelManifest::VTE);
+  BcPolicyExportOptions& o = setup.options;
+  o.policy.steps = 200;
+  o.policy.select_every = 100;
+  o.validation_demos_per_level = 2;
+  auto v = ExportBcPolicy(o, setup.ds);
+  ASSERT_TRUE(v.ok()) << v.status();
+  auto b = Bundle::Load(absl::StrCat(setup.root, "/hopper/", *v));
+  ASSERT_TRUE(b.ok()) << b.status();
+  const auto& metrics = (*b)->manifest().metrics();
+  ASSERT_TRUE(metrics.contains("bc_selected_step"));
+  ASSERT_TRUE(metrics.contains("bc_validation_imitation_error"));
+  const double step = metrics.at("bc_selected_step");
+  EXPECT_TRUE(step == 100 || step == 200) << step;
+  EXPECT_GE(metrics.at("bc_validation_imitation_error"), 0.0);
+  auto log = CsvWriter::Read(o.work_dir + "/policy_selection.csv");
+  ASSERT_TRUE(log.ok()) << log.status();
+  ASSERT_EQ(log->rows.size(), 2u);
+  const int score = log->Column("score");
+  EXPECT_NEAR(metrics.at("bc_validation_imitation_error"),
+              std::min(log->rows[0][score], log->rows[1][score]), 1e-6);
+
+  // holding out every training episode leaves nothing to clone
+  o.validation_demos_per_level = 6;
+  EXPECT_EQ(ExportBcPolicy(o, setup.ds).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  fs::remove_all(setup.root);
 }
 
 TEST(BcPolicyExportTest, RefusesADatasetOfAnotherEnvironment) {

@@ -72,6 +72,30 @@ TEST(ImitationSummaryTest, TabulatesErrorsAndReturnsBesideThePaper) {
   fs::remove_all(root);
 }
 
+TEST(ImitationSummaryTest, OrdersTheLearnersOfAConditioningServedFirst) {
+  const std::string root = TempRoot("imitation_summary_learners");
+  WriteRecord(root + "/hopper.vte-iq", {0.4, 0.4, 0.4, 0.4, 0.4, 0.4});
+  WriteRecord(root + "/hopper.vte-bc100k", {0.2, 0.2, 0.2, 0.2, 0.2, 0.2});
+  WriteRecord(root + "/hopper.vte-bc", {0.3, 0.3, 0.3, 0.3, 0.3, 0.3});
+  WriteRecord(root + "/hopper.vte-bcsel", {0.1, 0.1, 0.1, 0.1, 0.1, 0.1});
+  auto records = ReadImitationRecords(root);
+  ASSERT_TRUE(records.ok()) << records.status();
+  const std::string md = ImitationSummaryMarkdown(*records);
+  const size_t bc = md.find("| vte | behaviour cloning | 30.0");
+  const size_t bcsel =
+      md.find("| vte | behaviour cloning, selected on validation demos | 10.0");
+  const size_t bc100k = md.find("| vte | behaviour cloning, 100k steps | 20.0");
+  const size_t iq = md.find("| vte | conditional IQ-Learn | 40.0");
+  ASSERT_NE(bc, std::string::npos) << md;
+  ASSERT_NE(bcsel, std::string::npos) << md;
+  ASSERT_NE(bc100k, std::string::npos) << md;
+  ASSERT_NE(iq, std::string::npos) << md;
+  EXPECT_LT(bc, bcsel);
+  EXPECT_LT(bcsel, bc100k);
+  EXPECT_LT(bc100k, iq);
+  fs::remove_all(root);
+}
+
 TEST(ImitationSummaryTest, RefusesAFolderNotNamedEnvDotMethod) {
   const std::string root = TempRoot("imitation_summary_bad");
   WriteRecord(root + "/pong.vte-bc", {0.1, 0.1});

@@ -2,7 +2,9 @@
 
 #include <torch/torch.h>
 
+#include <map>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "absl/strings/str_cat.h"
@@ -13,6 +15,7 @@
 #include "vte/models/policy_conditioning.h"
 #include "vte/models/training_statistics.h"
 #include "vte/rl/conditioning_table.h"
+#include "vte/rl/imitation_evaluation.h"
 #include "vte/rl/sac.h"
 #include "vte/util/file_util.h"
 #include "vte/util/proto_text.h"
@@ -50,6 +53,91 @@ const vte::v1::Standardization* ObservationStats(const ModelManifest& m) {
                                                       : nullptr;
 }
 
+// Reset seeds of the validation episodes: apart from the collection's
+// (small) and the test protocol's (3e9 + ...).
+constexpr uint64_t kValidationSeedBase = 7'000'000'000ULL;
+
+// Holds the last `per_level` training episodes of each level out of
+// `train` as validation demonstrations conditioned on their rows of
+// `cond`, and sets po's score to the mean imitation error of one
+// deterministic episode per demonstration. Returns the cloning episodes.
+absl::StatusOr<std::vector<int>> UseValidation(
+    const TrajectoryDataset& ds, const std::vector<int>& train,
+    const torch::Tensor& cond, const vte::v1::Standardization* obs_stats,
+    int per_level, BcPolicyOptions* po) {
+  const int levels = static_cast<int>(ds.attrs.level_names.size());
+  std::vector<int> taken(levels, 0);
+  std::vector<bool> is_validation(ds.num_episodes(), false);
+  std::vector<Demonstration> demos;
+  for (auto it = train.rbegin(); it != train.rend(); ++it) {
+    const int lv = ds.episodes[*it].level;
+    if (lv < 0 || lv >= levels || taken[lv] == per_level) continue;
+    ++taken[lv];
+    is_validation[*it] = true;
+    const float* row = cond.data_ptr<float>() + *it * cond.size(1);
+    demos.push_back({*it, lv, ds.episodes[*it].ret,
+                     std::vector<float>(row, row + cond.size(1))});
+  }
+  std::vector<int> rest;
+  for (int e : train)
+    if (!is_validation[e]) rest.push_back(e);
+  if (rest.empty() || demos.empty()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "validation_demos_per_level ", per_level, " leaves ", rest.size(),
+        " training and ", demos.size(), " validation episodes"));
+  }
+  torch::Tensor mean, inv_std;
+  if (obs_stats != nullptr) {
+    mean = torch::tensor(
+        std::vector<float>(obs_stats->mean().begin(), obs_stats->mean().end()));
+    inv_std = 1.0 / torch::tensor(std::vector<float>(obs_stats->std().begin(),
+                                                     obs_stats->std().end()));
+  }
+  const std::string env_id = ds.attrs.env_id;
+  po->score = [demos, mean, inv_std, env_id, levels](
+                  SquashedGaussianActor& policy) -> absl::StatusOr<double> {
+    const ConditionalPolicy act = [&](const torch::Tensor& obs,
+                                      const torch::Tensor& c) {
+      torch::NoGradGuard no_grad;
+      const torch::Tensor x = mean.defined() ? (obs - mean) * inv_std : obs;
+      return policy->Deterministic(torch::cat({x, c}, -1));
+    };
+    VTE_ASSIGN_OR_RETURN(
+        const ImitationResult r,
+        EvaluateImitation(env_id, demos, 1, kValidationSeedBase, levels, act));
+    return r.overall.error_mean;
+  };
+  return rest;
+}
+
+// Trains the policy on the training episodes, with model selection when
+// the options ask for it; records what was selected into `metrics`.
+absl::StatusOr<SquashedGaussianActor> TrainSelectedBcPolicy(
+    const BcPolicyExportOptions& o, const TrajectoryDataset& ds,
+    const torch::Tensor& cond, const vte::v1::Standardization* obs_stats,
+    std::map<std::string, double>* metrics) {
+  BcPolicyOptions po = o.policy;
+  po.out_dir = o.work_dir;
+  std::vector<int> train = TrainingEpisodes(ds);
+  if (o.validation_demos_per_level > 0) {
+    if (po.select_every <= 0) po.select_every = po.steps;
+    VTE_ASSIGN_OR_RETURN(train,
+                         UseValidation(ds, train, cond, obs_stats,
+                                       o.validation_demos_per_level, &po));
+  } else {
+    po.select_every = 0;
+  }
+  BcSelection selection;
+  VTE_ASSIGN_OR_RETURN(
+      SquashedGaussianActor policy,
+      TrainBcPolicy(ds, train, cond, obs_stats, po, &selection));
+  if (selection.step >= 0 && metrics != nullptr) {
+    (*metrics)["bc_selected_step"] = static_cast<double>(selection.step);
+    (*metrics)["bc_validation_imitation_error"] = selection.score;
+  }
+  return policy;
+}
+
 torch::Tensor AsTensor(const ConditioningTable& table) {
   return torch::tensor(table.values).reshape({table.rows(), table.dim});
 }
@@ -79,12 +167,12 @@ absl::StatusOr<int64_t> ExportBcPolicy(const BcPolicyExportOptions& o,
   table.dim = dim;
   table.values = ZScoreEmbeddings(stats, raw.mu);
   const torch::Tensor z = AsTensor(table);
-  BcPolicyOptions po = o.policy;
-  po.out_dir = o.work_dir;
+  const BcPolicyOptions& po = o.policy;
+  std::map<std::string, double> selection;
   const absl::Time start = absl::Now();
   VTE_ASSIGN_OR_RETURN(
       SquashedGaussianActor policy,
-      TrainBcPolicy(ds, TrainingEpisodes(ds), z, ObservationStats(old), po));
+      TrainSelectedBcPolicy(o, ds, z, ObservationStats(old), &selection));
   const double seconds = absl::ToDoubleSeconds(absl::Now() - start);
   const std::string policy_path = o.work_dir + "/policy.pt";
   VTE_RETURN_IF_ERROR(SaveActor(policy, policy_path));
@@ -105,6 +193,7 @@ absl::StatusOr<int64_t> ExportBcPolicy(const BcPolicyExportOptions& o,
   parts.command_line = o.command_line;
   parts.dataset_path = o.dataset_path;
   parts.metrics = {old.metrics().begin(), old.metrics().end()};
+  for (const auto& [key, value] : selection) parts.metrics[key] = value;
   parts.seeds["bc_policy"] = po.seed;
   parts.stage_seconds["bc_policy"] = seconds;
   return ExportBundle(parts, o.models_root,
@@ -117,12 +206,12 @@ absl::Status TrainKnownLevelBcPolicy(const BcPolicyExportOptions& o,
                        LoadBundleFor(o.bundle_dir, ds));
   VTE_ASSIGN_OR_RETURN(const ConditioningTable table,
                        OneHotLevelConditioning(ds));
-  BcPolicyOptions po = o.policy;
-  po.out_dir = o.work_dir;
+  const BcPolicyOptions& po = o.policy;
   VTE_RETURN_IF_ERROR(MakeDirectories(o.work_dir));
-  VTE_ASSIGN_OR_RETURN(SquashedGaussianActor policy,
-                       TrainBcPolicy(ds, TrainingEpisodes(ds), AsTensor(table),
-                                     ObservationStats(bundle->manifest()), po));
+  VTE_ASSIGN_OR_RETURN(
+      SquashedGaussianActor policy,
+      TrainSelectedBcPolicy(o, ds, AsTensor(table),
+                            ObservationStats(bundle->manifest()), nullptr));
   VTE_RETURN_IF_ERROR(SaveActor(policy, o.work_dir + "/policy.pt"));
   VTE_RETURN_IF_ERROR(
       WriteConditioningCsv(o.work_dir + "/conditioning.csv", ds, table));

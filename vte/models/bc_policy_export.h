@@ -26,6 +26,12 @@ struct BcPolicyExportOptions {
   std::string dataset_path;  // provenance (digested into the manifest)
   std::string command_line;
   BcPolicyOptions policy;  // its out_dir is set to work_dir
+  // Closed-loop model selection (0: none): the last k training episodes of
+  // each level are held out of the cloning as validation demonstrations,
+  // and every policy.select_every steps the policy runs one deterministic
+  // episode conditioned on each; the weights with the lowest mean imitation
+  // error are kept. The test demonstrations (split 1) are never looked at.
+  int validation_demos_per_level = 0;
 };
 
 // Trains on the split-0 episodes of `ds` (which must be the bundle's

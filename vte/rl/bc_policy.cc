@@ -35,12 +35,30 @@ void WriteCurve(const std::string& dir, const std::string& label) {
   WriteSvg(dir + "/policy_curve.svg", LinePlotSvg({s}, opt)).IgnoreError();
 }
 
+// A copy of every parameter and buffer, to return the best-scored weights.
+std::vector<torch::Tensor> Snapshot(SquashedGaussianActor& policy) {
+  torch::NoGradGuard no_grad;
+  std::vector<torch::Tensor> out;
+  for (const auto& p : policy->parameters()) out.push_back(p.clone());
+  for (const auto& b : policy->buffers()) out.push_back(b.clone());
+  return out;
+}
+
+void Restore(SquashedGaussianActor& policy,
+             const std::vector<torch::Tensor>& saved) {
+  torch::NoGradGuard no_grad;
+  size_t i = 0;
+  for (auto& p : policy->parameters()) p.copy_(saved[i++]);
+  for (auto& b : policy->buffers()) b.copy_(saved[i++]);
+}
+
 }  // namespace
 
 absl::StatusOr<SquashedGaussianActor> TrainBcPolicy(
     const TrajectoryDataset& ds, const std::vector<int>& train_episodes,
     const torch::Tensor& conditioning,
-    const vte::v1::Standardization* obs_stats, const BcPolicyOptions& o) {
+    const vte::v1::Standardization* obs_stats, const BcPolicyOptions& o,
+    BcSelection* selection) {
   const int od = ds.attrs.obs_dim, ad = ds.attrs.act_dim;
   if (conditioning.dim() != 2 || conditioning.size(0) != ds.num_episodes() ||
       conditioning.scalar_type() != torch::kFloat32) {
@@ -51,6 +69,9 @@ absl::StatusOr<SquashedGaussianActor> TrainBcPolicy(
   if (o.steps <= 0 || o.batch <= 0 || o.layers <= 0 || o.hidden <= 0)
     return absl::InvalidArgumentError(
         "steps, batch, layers and hidden must be positive");
+  if (o.select_every < 0 || (o.select_every > 0 && !o.score))
+    return absl::InvalidArgumentError(
+        "select_every must be >= 0, and a positive one needs a score");
   const int64_t c_dim = conditioning.size(1);
   std::vector<float> shift(od, 0.0f), scale(od, 1.0f);
   if (obs_stats != nullptr) {
@@ -82,6 +103,31 @@ absl::StatusOr<SquashedGaussianActor> TrainBcPolicy(
     VTE_ASSIGN_OR_RETURN(
         csv, CsvWriter::Open(o.out_dir + "/policy.csv", {"step", "nll"}));
   }
+  std::unique_ptr<CsvWriter> selection_csv;
+  if (!o.out_dir.empty() && o.select_every > 0) {
+    const std::string path = o.out_dir + "/policy_selection.csv";
+    if (FileExists(path))
+      VTE_RETURN_IF_ERROR(CsvWriter::TruncateAfter(path, 0));
+    VTE_ASSIGN_OR_RETURN(selection_csv,
+                         CsvWriter::Open(path, {"step", "score"}));
+  }
+  BcSelection best;
+  std::vector<torch::Tensor> best_weights;
+  // ALGO: model selection, the best-scored weights so far
+  auto select = [&](int64_t step) -> absl::Status {
+    policy->eval();
+    absl::StatusOr<double> score = o.score(policy);
+    policy->train();
+    if (!score.ok()) return score.status();
+    if (selection_csv)
+      VTE_RETURN_IF_ERROR(
+          selection_csv->Append({static_cast<double>(step), *score}));
+    if (best.step < 0 || *score < best.score) {
+      best = {step, *score};
+      best_weights = Snapshot(policy);
+    }
+    return absl::OkStatus();
+  };
   const float* cond = conditioning.data_ptr<float>();
   ProgressLine progress(o.label + " policy", o.steps);
   double window = 0;
@@ -112,10 +158,24 @@ absl::StatusOr<SquashedGaussianActor> TrainBcPolicy(
                        window / static_cast<double>(in_window)}));
     }
     if (step % kLogEvery == 0) window = 0;
-    if (o.progress)
-      progress.Update(step, absl::StrFormat("nll %.4g", loss.item<double>()));
+    if (o.select_every > 0 && (step % o.select_every == 0 || step == o.steps))
+      VTE_RETURN_IF_ERROR(select(step));
+    if (o.progress) {
+      progress.Update(
+          step,
+          best.step < 0
+              ? absl::StrFormat("nll %.4g", loss.item<double>())
+              : absl::StrFormat("nll %.4g | best score %.4g at %d",
+                                loss.item<double>(), best.score, best.step));
+    }
   }
-  if (o.progress) progress.Finish("done");
+  if (!best_weights.empty()) Restore(policy, best_weights);
+  if (selection != nullptr) *selection = best;
+  if (o.progress) {
+    progress.Finish(best.step < 0
+                        ? std::string("done")
+                        : absl::StrFormat("done, kept step %d", best.step));
+  }
   if (!o.out_dir.empty()) WriteCurve(o.out_dir, o.label);
   policy->eval();
   return policy;

@@ -10,6 +10,7 @@
 #include <torch/torch.h>
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,19 @@ struct BcPolicyOptions {
   std::string out_dir;
   std::string label;  // progress line and plot title
   bool progress = false;
+  // Model selection (select_every 0: none, the last weights are returned).
+  // Every select_every steps and after the last one, `score` rates the
+  // policy in eval mode (lower is better: e.g. its closed-loop imitation
+  // error on validation demonstrations) and the best-rated weights are
+  // returned. Rows (step, score) go to out_dir/policy_selection.csv.
+  int64_t select_every = 0;
+  std::function<absl::StatusOr<double>(SquashedGaussianActor&)> score;
+};
+
+// What model selection chose (both -1 without it).
+struct BcSelection {
+  int64_t step = -1;
+  double score = -1.0;
 };
 
 // `conditioning` [num_episodes, C] float32, row e for dataset episode e;
@@ -40,7 +54,8 @@ struct BcPolicyOptions {
 absl::StatusOr<SquashedGaussianActor> TrainBcPolicy(
     const TrajectoryDataset& ds, const std::vector<int>& train_episodes,
     const torch::Tensor& conditioning,
-    const vte::v1::Standardization* obs_stats, const BcPolicyOptions& options);
+    const vte::v1::Standardization* obs_stats, const BcPolicyOptions& options,
+    BcSelection* selection = nullptr);
 
 }  // namespace vte
 

@@ -47,17 +47,35 @@ constexpr PaperRow kPaper[] = {
     {"vte", {{0.9, 2.8}, {13.1, 20.3}, {1.5, 1.2}}},
 };
 
+// The learners a method name may end with, in table order: behaviour
+// cloning on the frozen embeddings (20k steps; with model selection on
+// validation demonstrations; 100k steps), IQ-Learn, VTE's own decoder.
+struct Learner {
+  const char* suffix;
+  const char* name;
+};
+constexpr Learner kLearners[] = {
+    {"bc", "behaviour cloning"},
+    {"bcsel", "behaviour cloning, selected on validation demos"},
+    {"bc100k", "behaviour cloning, 100k steps"},
+    {"iq", "conditional IQ-Learn"},
+    {"decoder", "VTE decoder (joint)"},
+};
+
+// Position of a learner suffix in kLearners; -1 if it is none of them.
+int LearnerIndex(const std::string& suffix) {
+  for (int i = 0; i < static_cast<int>(std::size(kLearners)); ++i)
+    if (suffix == kLearners[i].suffix) return i;
+  return -1;
+}
+
 // Conditioning and learner of a method name "<conditioning>-<learner>".
 std::pair<std::string, std::string> SplitMethod(const std::string& method) {
   const size_t dash = method.rfind('-');
   if (dash == std::string::npos) return {method, ""};
-  const std::string learner = method.substr(dash + 1);
-  const char* name = learner == "bc"        ? "behaviour cloning"
-                     : learner == "iq"      ? "conditional IQ-Learn"
-                     : learner == "decoder" ? "VTE decoder (joint)"
-                                            : nullptr;
-  if (name == nullptr) return {method, ""};
-  return {method.substr(0, dash), name};
+  const int learner = LearnerIndex(method.substr(dash + 1));
+  if (learner < 0) return {method, ""};
+  return {method.substr(0, dash), kLearners[learner].name};
 }
 
 std::optional<MeanStd> PaperError(const std::string& conditioning,
@@ -67,16 +85,20 @@ std::optional<MeanStd> PaperError(const std::string& conditioning,
   return std::nullopt;
 }
 
-// Table order: VTE first, then the baselines; per conditioning the served
-// learner (behaviour cloning) first.
-std::pair<int, std::string> MethodRank(const std::string& method) {
+// Table order: VTE first, then the baselines; per conditioning the
+// learners in kLearners order.
+std::pair<int, int> MethodRank(const std::string& method) {
   constexpr const char* kOrder[] = {"vte",           "vte-mlp", "known-abl",
                                     "skill-pooling", "gcpc",    "gcpc-nr"};
-  const auto [conditioning, learner] = SplitMethod(method);
+  const size_t dash = method.rfind('-');
+  const int learner =
+      dash == std::string::npos ? -1 : LearnerIndex(method.substr(dash + 1));
+  const std::string conditioning =
+      learner < 0 ? method : method.substr(0, dash);
   int rank = std::size(kOrder);
   for (int i = 0; i < static_cast<int>(std::size(kOrder)); ++i)
     if (conditioning == kOrder[i]) rank = i;
-  return {rank, learner == "behaviour cloning" ? "" : learner};
+  return {rank, learner < 0 ? static_cast<int>(std::size(kLearners)) : learner};
 }
 
 int EnvIndex(const std::string& env) {
