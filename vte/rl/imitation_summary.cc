@@ -179,7 +179,12 @@ std::string ImitationSummaryMarkdown(
       "(10 deterministic episodes per held-out demonstration, 30 "
       "demonstrations). Imitation error |R_demo - R| / R_demo in %, mean +- "
       "std over episodes; the paper's number is for the same conditioning "
-      "with conditional IQ-Learn.\n\n| conditioning | learner |";
+      "with conditional IQ-Learn. Learners: behaviour cloning = a policy "
+      "cloned for 20k steps on the frozen, z-scored embeddings (or the "
+      "one-hot level); selected on validation demos = cloned up to 100k "
+      "steps, the length chosen on training episodes held out of the "
+      "cloning (what the VTE bundles serve); an empty cell is not measured "
+      "yet.\n\n| conditioning | learner |";
   for (const char* t : kEnvTitles) absl::StrAppend(&md, " ", t, " | paper |");
   absl::StrAppend(&md, "\n|---|---|", "---|---|---|---|---|---|\n");
   for (const auto& [method, envs] : by_method) {
