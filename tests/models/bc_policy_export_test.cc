@@ -66,10 +66,7 @@ ClonedPolicyCase MakeCase(const std::string& name,
 
 TEST(BcPolicyExportTest, NewVersionActsWithTheClonedPolicy) {
   ClonedPolicyCase setup = MakeCase("bc_policy_export", ModelManifest::VTE);
-  const std::string& root = setup.root;
-  const TrajectoryDataset& ds = setup.ds;
-  const int64_t version = setup.version;
-  BcPolicyExportOptions& o = setup.options;
+  auto& [root, version, ds, o] = setup;
   auto v = ExportBcPolicy(o, ds);
   ASSERT_TRUE(v.ok()) << v.status();
   EXPECT_EQ(*v, version + 1);
@@ -121,10 +118,7 @@ TEST(BcPolicyExportTest, NewVersionActsWithTheClonedPolicy) {
 
 TEST(BcPolicyExportTest, KnownAblRunFolderActsByTheTrueLevel) {
   ClonedPolicyCase setup = MakeCase("bc_policy_known", ModelManifest::VTE);
-  const std::string& root = setup.root;
-  const TrajectoryDataset& ds = setup.ds;
-  const int64_t version = setup.version;
-  BcPolicyExportOptions& o = setup.options;
+  auto& [root, version, ds, o] = setup;
   o.work_dir = root + "/known";
   o.dataset_path = "scripted.h5";
   ASSERT_TRUE(TrainKnownLevelBcPolicy(o, ds).ok());

@@ -69,13 +69,24 @@ int LearnerIndex(const std::string& suffix) {
   return -1;
 }
 
-// Conditioning and learner of a method name "<conditioning>-<learner>".
-std::pair<std::string, std::string> SplitMethod(const std::string& method) {
+// A method name "<conditioning>-<learner>" split at its learner suffix;
+// learner -1 (and the whole name as conditioning) without a known one.
+struct ParsedMethod {
+  std::string conditioning;
+  int learner = -1;
+};
+ParsedMethod ParseMethod(const std::string& method) {
   const size_t dash = method.rfind('-');
-  if (dash == std::string::npos) return {method, ""};
-  const int learner = LearnerIndex(method.substr(dash + 1));
-  if (learner < 0) return {method, ""};
-  return {method.substr(0, dash), kLearners[learner].name};
+  const int learner =
+      dash == std::string::npos ? -1 : LearnerIndex(method.substr(dash + 1));
+  if (learner < 0) return {method, -1};
+  return {method.substr(0, dash), learner};
+}
+
+// Conditioning and learner name of a method.
+std::pair<std::string, std::string> SplitMethod(const std::string& method) {
+  const ParsedMethod p = ParseMethod(method);
+  return {p.conditioning, p.learner < 0 ? "" : kLearners[p.learner].name};
 }
 
 std::optional<MeanStd> PaperError(const std::string& conditioning,
@@ -90,15 +101,12 @@ std::optional<MeanStd> PaperError(const std::string& conditioning,
 std::pair<int, int> MethodRank(const std::string& method) {
   constexpr const char* kOrder[] = {"vte",           "vte-mlp", "known-abl",
                                     "skill-pooling", "gcpc",    "gcpc-nr"};
-  const size_t dash = method.rfind('-');
-  const int learner =
-      dash == std::string::npos ? -1 : LearnerIndex(method.substr(dash + 1));
-  const std::string conditioning =
-      learner < 0 ? method : method.substr(0, dash);
+  const ParsedMethod p = ParseMethod(method);
   int rank = std::size(kOrder);
   for (int i = 0; i < static_cast<int>(std::size(kOrder)); ++i)
-    if (conditioning == kOrder[i]) rank = i;
-  return {rank, learner < 0 ? static_cast<int>(std::size(kLearners)) : learner};
+    if (p.conditioning == kOrder[i]) rank = i;
+  return {rank,
+          p.learner < 0 ? static_cast<int>(std::size(kLearners)) : p.learner};
 }
 
 int EnvIndex(const std::string& env) {
