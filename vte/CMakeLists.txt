@@ -114,6 +114,7 @@ add_library(vte_rl STATIC
   rl/imitation_summary.cc
   rl/policy_evaluation.cc
   rl/bc_policy.cc
+  rl/obs_standardizer.cc
   rl/perturbation_study.cc
   rl/collection.cc
 )

@@ -5,6 +5,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "absl/strings/str_cat.h"
@@ -16,6 +17,7 @@
 #include "vte/models/training_statistics.h"
 #include "vte/rl/conditioning_table.h"
 #include "vte/rl/imitation_evaluation.h"
+#include "vte/rl/obs_standardizer.h"
 #include "vte/rl/sac.h"
 #include "vte/util/file_util.h"
 #include "vte/util/proto_text.h"
@@ -86,21 +88,15 @@ absl::StatusOr<std::vector<int>> UseValidation(
         "validation_demos_per_level ", per_level, " leaves ", rest.size(),
         " training and ", demos.size(), " validation episodes"));
   }
-  torch::Tensor mean, inv_std;
-  if (obs_stats != nullptr) {
-    mean = torch::tensor(
-        std::vector<float>(obs_stats->mean().begin(), obs_stats->mean().end()));
-    inv_std = 1.0 / torch::tensor(std::vector<float>(obs_stats->std().begin(),
-                                                     obs_stats->std().end()));
-  }
+  VTE_ASSIGN_OR_RETURN(ObsStandardizer standardize,
+                       ObsStandardizer::Create(obs_stats, ds.attrs.obs_dim));
   const std::string env_id = ds.attrs.env_id;
-  po->score = [demos, mean, inv_std, env_id, levels](
+  po->score = [demos, standardize = std::move(standardize), env_id, levels](
                   SquashedGaussianActor& policy) -> absl::StatusOr<double> {
     const ConditionalPolicy act = [&](const torch::Tensor& obs,
                                       const torch::Tensor& c) {
       torch::NoGradGuard no_grad;
-      const torch::Tensor x = mean.defined() ? (obs - mean) * inv_std : obs;
-      return policy->Deterministic(torch::cat({x, c}, -1));
+      return policy->Deterministic(torch::cat({standardize.Apply(obs), c}, -1));
     };
     VTE_ASSIGN_OR_RETURN(
         const ImitationResult r,

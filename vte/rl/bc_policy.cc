@@ -5,6 +5,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "vte/rl/mlp.h"
+#include "vte/rl/obs_standardizer.h"
 #include "vte/util/csv_writer.h"
 #include "vte/util/file_util.h"
 #include "vte/util/plot.h"
@@ -73,15 +74,8 @@ absl::StatusOr<SquashedGaussianActor> TrainBcPolicy(
     return absl::InvalidArgumentError(
         "select_every must be >= 0, and a positive one needs a score");
   const int64_t c_dim = conditioning.size(1);
-  std::vector<float> shift(od, 0.0f), scale(od, 1.0f);
-  if (obs_stats != nullptr) {
-    if (obs_stats->mean_size() != od || obs_stats->std_size() != od)
-      return absl::InvalidArgumentError("obs_stats must have obs_dim values");
-    for (int i = 0; i < od; ++i) {
-      shift[i] = obs_stats->mean(i);
-      scale[i] = 1.0f / obs_stats->std(i);
-    }
-  }
+  VTE_ASSIGN_OR_RETURN(const ObsStandardizer standardize,
+                       ObsStandardizer::Create(obs_stats, od));
   // every training step once: its episode and step index
   std::vector<std::pair<int, int64_t>> steps;
   for (int ep : train_episodes) {
@@ -138,9 +132,8 @@ absl::StatusOr<SquashedGaussianActor> TrainBcPolicy(
     float* pa = a.data_ptr<float>();
     for (int64_t i = 0; i < o.batch; ++i) {
       const auto [ep, t] = steps[rng.UniformInt(steps.size())];
-      const float* obs = ds.EpisodeObservations(ep).data() + t * od;
       float* row = px + i * (od + c_dim);
-      for (int d = 0; d < od; ++d) row[d] = (obs[d] - shift[d]) * scale[d];
+      standardize.Apply(ds.EpisodeObservations(ep).subspan(t * od, od), row);
       std::memcpy(row + od, cond + ep * c_dim, c_dim * sizeof(float));
       std::memcpy(pa + i * ad, ds.EpisodeActions(ep).data() + t * ad,
                   ad * sizeof(float));

@@ -16,6 +16,7 @@
 #include "vte/rl/checkpoint_folder.h"
 #include "vte/rl/imitation_evaluation.h"
 #include "vte/rl/iq_learn.h"
+#include "vte/rl/obs_standardizer.h"
 #include "vte/rl/off_policy_config_checks.h"
 #include "vte/rl/sac.h"
 #include "vte/util/compute_threads.h"
@@ -43,30 +44,6 @@ double ThreadCpuSeconds() {
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
   return t.tv_sec + 1e-9 * t.tv_nsec;
 }
-
-// Observation standardisation (identity when the inputs have none).
-class ObsStandardizer {
- public:
-  ObsStandardizer(const IqLearnRunInfo& info, int obs_dim)
-      : mean_(obs_dim, 0.0f), inv_std_(obs_dim, 1.0f) {
-    if (!info.standardize_observations()) return;
-    for (int d = 0; d < obs_dim; ++d) {
-      mean_[d] = info.observation_stats().mean(d);
-      inv_std_[d] = 1.0f / info.observation_stats().std(d);
-    }
-  }
-  template <typename T>
-  void Apply(absl::Span<const T> x, float* out) const {
-    for (size_t d = 0; d < mean_.size(); ++d)
-      out[d] = (static_cast<float>(x[d]) - mean_[d]) * inv_std_[d];
-  }
-  torch::Tensor Apply(const torch::Tensor& x) const {
-    return (x - torch::tensor(mean_)) * torch::tensor(inv_std_);
-  }
-
- private:
-  std::vector<float> mean_, inv_std_;
-};
 
 std::vector<std::string> EvalColumns(const std::vector<std::string>& levels) {
   std::vector<std::string> c = {"step", "wall_seconds", "error_mean",
@@ -208,12 +185,11 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
   const auto& levels = ds.attrs.level_names;
   const int num_levels = static_cast<int>(levels.size());
   IqLearnRunInfo info = in.info;
-  if (info.standardize_observations() &&
-      (info.observation_stats().mean_size() != obs_dim ||
-       info.observation_stats().std_size() != obs_dim)) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("observation_stats must have ", obs_dim, " entries"));
-  }
+  VTE_ASSIGN_OR_RETURN(
+      const ObsStandardizer standardize,
+      ObsStandardizer::Create(
+          info.standardize_observations() ? &info.observation_stats() : nullptr,
+          obs_dim));
   info.set_env_id(spec.id);
   info.set_obs_dim(obs_dim);
   info.set_act_dim(act_dim);
@@ -270,7 +246,6 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
     }
   }
   const int cond_dim = cond.dim;
-  const ObsStandardizer standardize(info, obs_dim);
 
   // ALGO: the expert buffer: demonstrations with their own conditioning
   std::vector<int> expert_eps;
