@@ -602,101 +602,62 @@ bool VteServiceImpl::Resolve(Call& call, const v1::ModelSpec& spec,
   return true;
 }
 
-grpc::ServerUnaryReactor* VteServiceImpl::Embed(
-    grpc::CallbackServerContext* context, const grpc::ByteBuffer* wire_request,
-    grpc::ByteBuffer* wire_response) {
-  auto call = std::make_unique<Call>(this, Rpc::kEmbed, context);
+template <typename Task, typename Request, typename Response>
+grpc::ServerUnaryReactor* VteServiceImpl::SubmitToPool(
+    Rpc rpc, grpc::CallbackServerContext* context,
+    const grpc::ByteBuffer* wire_request, grpc::ByteBuffer* wire_response) {
+  auto call = std::make_unique<Call>(this, rpc, context);
   grpc::ServerUnaryReactor* reactor = call->reactor();
-  const v1::EmbedRequest* request;
-  v1::EmbedResponse* response;
+  const Request* request;
+  Response* response;
   if (!Parse(*call, wire_request, wire_response, &request, &response))
     return reactor;
   ServableRef servable;
   if (Resolve(*call, request->model_spec(), &servable)) {
     options_.pool
-        ->Submit(std::make_unique<EmbedTask>(
-            std::move(call), std::move(servable), request, response))
+        ->Submit(std::make_unique<Task>(std::move(call), std::move(servable),
+                                        request, response))
         .IgnoreError();  // a refused call was finished with the reason
   }
   return reactor;
+}
+
+grpc::ServerUnaryReactor* VteServiceImpl::Embed(
+    grpc::CallbackServerContext* context, const grpc::ByteBuffer* wire_request,
+    grpc::ByteBuffer* wire_response) {
+  return SubmitToPool<EmbedTask, v1::EmbedRequest, v1::EmbedResponse>(
+      Rpc::kEmbed, context, wire_request, wire_response);
 }
 
 grpc::ServerUnaryReactor* VteServiceImpl::Classify(
     grpc::CallbackServerContext* context, const grpc::ByteBuffer* wire_request,
     grpc::ByteBuffer* wire_response) {
-  auto call = std::make_unique<Call>(this, Rpc::kClassify, context);
-  grpc::ServerUnaryReactor* reactor = call->reactor();
-  const v1::ClassifyRequest* request;
-  v1::ClassifyResponse* response;
-  if (!Parse(*call, wire_request, wire_response, &request, &response))
-    return reactor;
-  ServableRef servable;
-  if (Resolve(*call, request->model_spec(), &servable)) {
-    options_.pool
-        ->Submit(std::make_unique<
-                 HeadTask<v1::ClassifyRequest, v1::ClassifyResponse>>(
-            std::move(call), std::move(servable), request, response))
-        .IgnoreError();  // a refused call was finished with the reason
-  }
-  return reactor;
+  using Task = HeadTask<v1::ClassifyRequest, v1::ClassifyResponse>;
+  return SubmitToPool<Task, v1::ClassifyRequest, v1::ClassifyResponse>(
+      Rpc::kClassify, context, wire_request, wire_response);
 }
 
 grpc::ServerUnaryReactor* VteServiceImpl::PredictReturn(
     grpc::CallbackServerContext* context, const grpc::ByteBuffer* wire_request,
     grpc::ByteBuffer* wire_response) {
-  auto call = std::make_unique<Call>(this, Rpc::kPredictReturn, context);
-  grpc::ServerUnaryReactor* reactor = call->reactor();
-  const v1::PredictReturnRequest* request;
-  v1::PredictReturnResponse* response;
-  if (!Parse(*call, wire_request, wire_response, &request, &response))
-    return reactor;
-  ServableRef servable;
-  if (Resolve(*call, request->model_spec(), &servable)) {
-    options_.pool
-        ->Submit(std::make_unique<
-                 HeadTask<v1::PredictReturnRequest, v1::PredictReturnResponse>>(
-            std::move(call), std::move(servable), request, response))
-        .IgnoreError();  // a refused call was finished with the reason
-  }
-  return reactor;
+  using Task = HeadTask<v1::PredictReturnRequest, v1::PredictReturnResponse>;
+  return SubmitToPool<Task, v1::PredictReturnRequest,
+                      v1::PredictReturnResponse>(Rpc::kPredictReturn, context,
+                                                 wire_request, wire_response);
 }
 
 grpc::ServerUnaryReactor* VteServiceImpl::Act(
     grpc::CallbackServerContext* context, const grpc::ByteBuffer* wire_request,
     grpc::ByteBuffer* wire_response) {
-  auto call = std::make_unique<Call>(this, Rpc::kAct, context);
-  grpc::ServerUnaryReactor* reactor = call->reactor();
-  const v1::ActRequest* request;
-  v1::ActResponse* response;
-  if (!Parse(*call, wire_request, wire_response, &request, &response))
-    return reactor;
-  ServableRef servable;
-  if (Resolve(*call, request->model_spec(), &servable)) {
-    options_.pool
-        ->Submit(std::make_unique<ActTask>(std::move(call), std::move(servable),
-                                           request, response))
-        .IgnoreError();  // a refused call was finished with the reason
-  }
-  return reactor;
+  return SubmitToPool<ActTask, v1::ActRequest, v1::ActResponse>(
+      Rpc::kAct, context, wire_request, wire_response);
 }
 
 grpc::ServerUnaryReactor* VteServiceImpl::Search(
     grpc::CallbackServerContext* context, const grpc::ByteBuffer* wire_request,
     grpc::ByteBuffer* wire_response) {
-  auto call = std::make_unique<Call>(this, Rpc::kSearch, context);
-  grpc::ServerUnaryReactor* reactor = call->reactor();
-  const v1::SearchRequest* request;
-  v1::SearchResponse* response;
-  if (!Parse(*call, wire_request, wire_response, &request, &response))
-    return reactor;
-  ServableRef servable;
-  if (Resolve(*call, request->model_spec(), &servable)) {
-    options_.pool
-        ->Submit(std::make_unique<SearchTask>(
-            std::move(call), std::move(servable), request, response))
-        .IgnoreError();  // a refused call was finished with the reason
-  }
-  return reactor;
+  return SubmitToPool<SearchTask, v1::SearchRequest, v1::SearchResponse>(
+      Rpc::kSearch, context, wire_request, wire_response);
 }
 
 grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>*

@@ -148,6 +148,13 @@ class VteServiceImpl final : public RawVteService {
   // Resolves the model version or finishes the call; returns whether to go on.
   bool Resolve(Call& call, const v1::ModelSpec& spec,
                ServableRef* servable) const;
+  // The inference RPCs: parses the payload, resolves the model and hands a
+  // Task(call, servable, request, response) to the inference pool.
+  template <typename Task, typename Request, typename Response>
+  grpc::ServerUnaryReactor* SubmitToPool(Rpc rpc,
+                                         grpc::CallbackServerContext* context,
+                                         const grpc::ByteBuffer* wire_request,
+                                         grpc::ByteBuffer* wire_response);
 
   const Options options_;
   mutable LogRateLimiter error_log_limiter_;
