@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# Trains (or resumes) conditional IQ-Learn runs one after another, then
+# records each finished one: the full imitation protocol on its final actor
+# (imitation-eval --run), its training curve data, config and plots under
+# docs/imitation_runs/<env>.<method>-iq and docs/figures, and the summary
+# table in docs/results.md. One torch + one OpenBLAS thread per run; state
+# in $VTE_RUNS (default ~/vte-runs), so a killed run continues from its
+# newest checkpoint when the same command is given again. Run two of these
+# (each with its own list) to use both cores.
+#   scripts/train-iq.sh walker2d:known-abl hopper:vte-mlp ...
+# method: vte (the bundle's embedding), known-abl (the one-hot true level)
+# or vte-mlp (the VTE-MLP baseline's embedding).
+set -euo pipefail
+[ $# -gt 0 ] || { sed -n 2,12p "$0"; exit 2; }
+here=$(cd "$(dirname "$0")/.." && pwd)
+runs=${VTE_RUNS:-$HOME/vte-runs}
+build=${BUILD_DIR:-$here/build}
+export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1
+mkdir -p "$runs/bin"
+cd "$here"
+
+for job in "$@"; do
+  env_name=${job%%:*} method=${job#*:}
+  case $env_name in
+    hopper) env_id=Hopper-v4;;
+    walker2d) env_id=Walker2d-v4;;
+    halfcheetah) env_id=HalfCheetah-v4;;
+    *) echo "train-iq.sh: unknown environment '$env_name' in '$job'" >&2
+       exit 2;;
+  esac
+  case $method in
+    vte) bundle=models/$env_name/1 cond=embedding out=$runs/iq_$env_name
+         what="VTE embedding" figure=iq_$env_name;;
+    known-abl) bundle=models/$env_name/1 cond=one_hot_level
+         out=$runs/iq_known_$env_name what="Known-Abl: one-hot true level"
+         figure=iq_${env_name}_known_abl;;
+    vte-mlp) bundle=models/$env_name-vte-mlp/1 cond=embedding
+         out=$runs/iq_mlp_$env_name what="VTE-MLP embedding"
+         figure=iq_${env_name}_vte_mlp;;
+    *) echo "train-iq.sh: unknown method '$method' in '$job'" >&2; exit 2;;
+  esac
+  # a private copy, so rebuilding the work tree never touches a running job
+  bin=$runs/bin/vte-trainer-iq-$env_name-$method
+  [ -x "$bin" ] || cp "$build/trainer/vte-trainer" "$bin"
+  resume=()
+  [ -d "$out/checkpoints" ] && resume=(--resume)
+  echo "== iq-learn $env_name ($what) -> $out"
+  "$bin" iq-learn --config "configs/iq_learn_$env_name.pbtxt" \
+    --bundle "$bundle" --dataset "data/$env_name.h5" --out "$out" \
+    --conditioning "$cond" "${resume[@]}"
+
+  record=docs/imitation_runs/$env_name.$method-iq
+  steps=$(sed -n 's/^total_steps: *//p' "$out/config.pbtxt")
+  label=$(awk -v n="$steps" 'BEGIN {
+    if (n % 1000000 == 0) print n / 1000000 "M"; else print n / 1000 "k" }')
+  echo "== imitation-eval of the final actor -> $record"
+  "$bin" imitation-eval --run "$out" --dataset "data/$env_name.h5" \
+    --out "$record" \
+    --title "$env_id: conditional IQ-Learn ($what), final actor ($label steps)"
+  cp "$out/eval.csv" "$record/training_eval.csv"
+  cp "$out/config.pbtxt" "$out/run.pbtxt" "$record/"
+  cp "$out/returns.svg" "docs/figures/${figure}_returns.svg"
+  cp "$out/imitation_error.svg" "docs/figures/${figure}_imitation_error.svg"
+  "$bin" imitation-summary
+done
