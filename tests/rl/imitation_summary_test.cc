@@ -96,6 +96,50 @@ TEST(ImitationSummaryTest, OrdersTheLearnersOfAConditioningServedFirst) {
   fs::remove_all(root);
 }
 
+// A training log as iq-learn's eval.csv has it (the columns read here).
+void WriteTrainingLog(const std::string& dir,
+                      const std::vector<std::vector<double>>& rows) {
+  auto csv =
+      CsvWriter::Open(dir + "/training_eval.csv",
+                      {"step", "wall_seconds", "error_mean", "update_cpu_ms"});
+  ASSERT_TRUE(csv.ok());
+  for (const auto& row : rows) ASSERT_TRUE((*csv)->Append(row).ok());
+}
+
+TEST(ImitationSummaryTest, TabulatesTheTrainingCostOfRunsThatLoggedIt) {
+  const std::string root = TempRoot("imitation_summary_cost");
+  WriteRecord(root + "/walker2d.vte-iq", {0.1, 0.1, 0.1, 0.1, 0.1, 0.1});
+  // the first window timed no update (before learning starts): not averaged
+  WriteTrainingLog(root + "/walker2d.vte-iq", {{500000, 3600, 0.5, 0},
+                                               {1000000, 7200, 0.2, 5},
+                                               {1500000, 9000, 0.1, 6}});
+  WriteRecord(root + "/walker2d.vte-bc", {0.2, 0.2, 0.2, 0.2, 0.2, 0.2});
+  auto records = ReadImitationRecords(root);
+  ASSERT_TRUE(records.ok()) << records.status();
+  const std::string md = ImitationSummaryMarkdown(*records);
+  // the last row's step and wall time; 1.5M / 9000 s; (5 + 6) / 2 ms
+  EXPECT_THAT(md, HasSubstr("| Walker2d | vte | conditional IQ-Learn | 1500k "
+                            "| 2.5 h | 167 | 5.5 ms | 10.0 +- 0.0 |"));
+  // the cloned policy logged no training: no cost row
+  EXPECT_THAT(md, ::testing::Not(HasSubstr("| Walker2d | vte | behaviour "
+                                           "cloning | 1")));
+  fs::remove_all(root);
+}
+
+TEST(ImitationSummaryTest, RefusesATrainingLogWithoutItsColumns) {
+  const std::string root = TempRoot("imitation_summary_bad_log");
+  WriteRecord(root + "/hopper.vte-iq", {0.1, 0.1});
+  auto csv = CsvWriter::Open(root + "/hopper.vte-iq/training_eval.csv",
+                             {"step", "error_mean"});
+  ASSERT_TRUE(csv.ok());
+  ASSERT_TRUE((*csv)->Append({1000, 0.5}).ok());
+  csv->reset();
+  auto records = ReadImitationRecords(root);
+  EXPECT_EQ(records.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(records.status().message(), HasSubstr("training_eval.csv"));
+  fs::remove_all(root);
+}
+
 TEST(ImitationSummaryTest, RefusesAFolderNotNamedEnvDotMethod) {
   const std::string root = TempRoot("imitation_summary_bad");
   WriteRecord(root + "/pong.vte-bc", {0.1, 0.1});

@@ -115,6 +115,37 @@ int EnvIndex(const std::string& env) {
   return -1;
 }
 
+absl::StatusOr<ImitationRecord::TrainingCost> ReadTrainingCost(
+    const std::string& path) {
+  auto table = CsvWriter::Read(path);
+  if (!table.ok()) return table.status();
+  const int step = table->Column("step"), wall = table->Column("wall_seconds"),
+            cpu = table->Column("update_cpu_ms");
+  if (step < 0 || wall < 0 || cpu < 0 || table->rows.empty()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        path,
+        ": not a training log (step, wall_seconds, update_cpu_ms and at "
+        "least one row)"));
+  }
+  ImitationRecord::TrainingCost c;
+  c.steps = static_cast<int64_t>(table->rows.back()[step]);
+  c.wall_seconds = table->rows.back()[wall];
+  int timed = 0;
+  for (const auto& row : table->rows) {
+    if (row[cpu] <= 0) continue;  // a window without updates
+    c.update_cpu_ms += row[cpu];
+    ++timed;
+  }
+  if (timed > 0) c.update_cpu_ms /= timed;
+  return c;
+}
+
+std::string StepCount(int64_t steps) {
+  if (steps % 1000000 == 0) return absl::StrCat(steps / 1000000, "M");
+  if (steps % 1000 == 0) return absl::StrCat(steps / 1000, "k");
+  return absl::StrCat(steps);
+}
+
 }  // namespace
 
 absl::StatusOr<std::vector<ImitationRecord>> ReadImitationRecords(
@@ -158,6 +189,12 @@ absl::StatusOr<std::vector<ImitationRecord>> ReadImitationRecords(
       r.demo_return.push_back(row[demo]);
       r.ret.push_back(row[ret]);
       r.error.push_back(row[error]);
+    }
+    const fs::path log = entry.path() / "training_eval.csv";
+    if (fs::exists(log)) {
+      auto cost = ReadTrainingCost(log.string());
+      if (!cost.ok()) return cost.status();
+      r.training = *cost;
     }
     out.push_back(std::move(r));
   }
@@ -255,6 +292,39 @@ std::string ImitationSummaryMarkdown(
                   "dataset 3064 / 4360 / 5912; skill pooling 1058 +- 752 / "
                   "776 +- 439 / 797 +- 562; VTE 2046 +- 1102 / 3783 +- 1044 / "
                   "5053 +- 1834.\n");
+
+  std::string cost_rows;
+  for (int e = 0; e < 3; ++e) {
+    for (const auto& [method, envs] : by_method) {
+      auto it = envs.find(e);
+      if (it == envs.end() || !it->second->training) continue;
+      const ImitationRecord::TrainingCost& c = *it->second->training;
+      const auto [conditioning, learner] = SplitMethod(method);
+      const MeanStd err = Summarise(it->second->error);
+      absl::StrAppend(
+          &cost_rows,
+          absl::StrFormat(
+              "| %s | %s | %s | %s | %.1f h | %.0f | %.1f ms | %.1f +- %.1f "
+              "|\n",
+              kEnvTitles[e], conditioning, learner.empty() ? "-" : learner,
+              StepCount(c.steps), c.wall_seconds / 3600.0,
+              c.wall_seconds > 0 ? c.steps / c.wall_seconds : 0.0,
+              c.update_cpu_ms, 100 * err.mean, 100 * err.std));
+    }
+  }
+  if (!cost_rows.empty()) {
+    absl::StrAppend(
+        &md,
+        "\nTraining cost of the runs that logged it (training_eval.csv: one "
+        "torch and one OpenBLAS thread; wall time summed over the sessions a "
+        "resumed run spanned, on cores shared with other jobs; steps per "
+        "wall second include the periodic evaluations; CPU per update is "
+        "the mean over the evaluation windows):\n\n"
+        "| env | conditioning | learner | steps | wall time | steps / wall s "
+        "| CPU per update | imitation error (%) |\n"
+        "|---|---|---|---|---|---|---|---|\n",
+        cost_rows);
+  }
   return md;
 }
 
