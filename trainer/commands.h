@@ -23,6 +23,7 @@ int Pipeline(const Args& args);
 int Eval(const Args& args);
 int IqLearn(const Args& args);
 int IqLearnExport(const Args& args);
+int IqSelect(const Args& args);
 int ImitationEval(const Args& args);
 int ImitationSummary(const Args& args);
 int BcPolicy(const Args& args);

@@ -21,6 +21,7 @@
 #include "vte/models/policy_conditioning.h"
 #include "vte/rl/conditioning_table.h"
 #include "vte/rl/imitation_evaluation.h"
+#include "vte/rl/iq_actor_selection.h"
 #include "vte/rl/iq_learn_training.h"
 #include "vte/rl/sac.h"
 #include "vte/util/cli.h"
@@ -181,6 +182,49 @@ int IqLearnExport(const Args& args) {
   if (!version.ok()) return Fail("iq-learn-export", version.status(), 1);
   std::cout << "wrote " << o.models_root << "/" << o.name << "/" << *version
             << " (act_policy CONDITIONAL_IQ)\n";
+  return 0;
+}
+
+int IqSelect(const Args& args) {
+  IqActorSelectionOptions o;
+  std::string dataset_path;
+  FlagSet flags;
+  flags.String("run", &o.run_dir,
+               "an iq-learn output folder with actors/ (save_eval_actors)");
+  flags.String("dataset", &dataset_path, "the dataset the run was trained on");
+  flags.Int("validation_demos", &o.validation_demos_per_level,
+            "validation demonstrations per level: the last training "
+            "episodes of each level");
+  flags.Int("every", &o.every,
+            "score only actors whose step is a multiple of this (0: all)");
+  if (int rc = ParseCommandFlags("vte-trainer iq-select",
+                                 "--run DIR --dataset FILE "
+                                 "[--validation_demos 10] [--every 0]",
+                                 args, flags);
+      rc >= 0) {
+    return rc;
+  }
+  if (o.run_dir.empty() || dataset_path.empty()) {
+    std::cerr << "vte-trainer iq-select: --run and --dataset are required\n";
+    return 2;
+  }
+  SetComputeThreads(1);
+  auto data = ReadDataset(dataset_path);
+  if (!data.ok()) return Fail("iq-select", data.status(), 2);
+  o.progress = true;
+  auto chosen = SelectIqActor(*data, o);
+  if (!chosen.ok()) {
+    const bool bad_input =
+        chosen.status().code() == absl::StatusCode::kInvalidArgument ||
+        chosen.status().code() == absl::StatusCode::kNotFound;
+    return Fail("iq-select", chosen.status(), bad_input ? 2 : 1);
+  }
+  std::cout << absl::StrFormat(
+      "selected the actor of step %lld (validation imitation error %.1f %% "
+      "over %d demonstrations per level); copied to %s/selected_policy.pt, "
+      "scores in %s/actor_selection.csv\n",
+      static_cast<long long>(chosen->step), 100 * chosen->score,
+      o.validation_demos_per_level, o.run_dir, o.run_dir);
   return 0;
 }
 

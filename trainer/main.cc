@@ -47,6 +47,10 @@ int main(int argc, char** argv) {
   app.AddCommand("iq-learn-export",
                  "write a bundle version with an iq-learn run's policy",
                  vte::trainer::IqLearnExport);
+  app.AddCommand("iq-select",
+                 "choose an iq-learn run's actor on validation "
+                 "demonstrations (training episodes, never the test ones)",
+                 vte::trainer::IqSelect);
   app.AddCommand("imitation-eval",
                  "imitation error of a bundle's or a run's policy on the "
                  "held-out demonstrations",

@@ -109,6 +109,7 @@ add_library(vte_rl STATIC
   rl/sac_training.cc
   rl/iq_learn.cc
   rl/iq_learn_training.cc
+  rl/iq_actor_selection.cc
   rl/conditioning_table.cc
   rl/imitation_evaluation.cc
   rl/imitation_summary.cc

@@ -2,18 +2,23 @@
 // signs, gradients, no bootstrap through terminations), the update raising
 // the expert's Q above the policy's, a short conditional run on scripted
 // Hopper levels whose policy acts differently under the two conditionings,
-// and a resumed run ending bit-exactly like an uninterrupted one.
+// a resumed run ending bit-exactly like an uninterrupted one, and the
+// choice of a run's actor on validation demonstrations.
 #include "vte/rl/iq_learn.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
 #include "tests/rl/scripted_dataset.h"
 #include "vte/rl/checkpoint_folder.h"
 #include "vte/rl/conditioning_table.h"
+#include "vte/rl/imitation_evaluation.h"
+#include "vte/rl/iq_actor_selection.h"
 #include "vte/rl/iq_learn_training.h"
 #include "vte/rl/sac.h"
 #include "vte/util/compute_threads.h"
@@ -407,6 +412,86 @@ TEST(IqLearnTest, RunStoppedBeforeItsFirstCheckpointRestartsWithItsTable) {
   auto info = ReadIqLearnRunInfo(dir);
   ASSERT_TRUE(info.ok());
   EXPECT_EQ(info->conditioning(), kOneHotLevelConditioning);
+  fs::remove_all(dir);
+}
+
+TEST(IqActorSelectionTest, KeepsTheActorWithTheLowestValidationError) {
+  const TrajectoryDataset ds = testing::ScriptedHopperDataset(
+      {0.5, -0.5}, {"plus", "minus"}, /*per_level=*/5, /*held_out=*/2,
+      /*max_steps=*/40);
+  auto config = SmallConfig(1200);
+  config.set_eval_every(400);
+  config.set_checkpoint_every(1200);
+  IqLearnInputs in;
+  in.dataset = &ds;
+  auto table = OneHotLevelConditioning(ds);
+  ASSERT_TRUE(table.ok());
+  in.conditioning = *table;
+  const std::string dir = FreshDir("select");
+  ASSERT_TRUE(TrainIqLearn(config, in, Options(dir, false, -1)).ok());
+
+  IqActorSelectionOptions o;
+  o.run_dir = dir;
+  o.validation_demos_per_level = 2;
+  auto chosen = SelectIqActor(ds, o);
+  ASSERT_TRUE(chosen.ok()) << chosen.status();
+  ASSERT_EQ(chosen->scores.size(), 3u);  // actors of steps 400, 800, 1200
+  EXPECT_EQ(chosen->scores[0].first, 400);
+  EXPECT_EQ(chosen->scores[2].first, 1200);
+  double lowest = 1e9;
+  for (const auto& [step, score] : chosen->scores) {
+    lowest = std::min(lowest, score);
+    ASSERT_TRUE(std::isfinite(score)) << step;
+  }
+  EXPECT_EQ(chosen->score, lowest);
+
+  // the score is the closed-loop error on the last two training episodes
+  // of each level (never a held-out one), recomputed here independently
+  const std::vector<int> validation =
+      ValidationEpisodes(ds, TrainingEpisodes(ds), 2);
+  ASSERT_EQ(validation.size(), 4u);
+  std::vector<Demonstration> demos;
+  for (int e : validation) {
+    EXPECT_EQ(ds.episodes[e].split, 0);
+    const auto row = table->Row(e);
+    demos.push_back({e, ds.episodes[e].level, ds.episodes[e].ret,
+                     std::vector<float>(row.begin(), row.end())});
+  }
+  auto actor = LoadActor(dir + "/selected_policy.pt", 11 + 2, 3, 2, 32);
+  ASSERT_TRUE(actor.ok()) << actor.status();
+  auto r = EvaluateImitation(
+      "Hopper-v4", demos, 1, kValidationSeedBase, 2,
+      [&](const torch::Tensor& obs, const torch::Tensor& c) {
+        torch::NoGradGuard no_grad;
+        return (*actor)->Deterministic(torch::cat({obs, c}, -1));
+      });
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_DOUBLE_EQ(r->overall.error_mean, chosen->score);
+  // the copy is the chosen actor's file, byte for byte
+  auto copied = ReadFile(dir + "/selected_policy.pt");
+  auto original =
+      ReadFile(dir + "/actors/" + StepName("actor", chosen->step, ".pt"));
+  ASSERT_TRUE(copied.ok() && original.ok());
+  EXPECT_EQ(*copied, *original);
+  auto csv = CsvWriter::Read(dir + "/actor_selection.csv");
+  ASSERT_TRUE(csv.ok()) << csv.status();
+  EXPECT_EQ(csv->rows.size(), 3u);
+
+  // only the multiples of `every`; bad options and missing actors are named
+  o.every = 800;
+  chosen = SelectIqActor(ds, o);
+  ASSERT_TRUE(chosen.ok()) << chosen.status();
+  ASSERT_EQ(chosen->scores.size(), 1u);
+  EXPECT_EQ(chosen->step, 800);
+  o.every = 0;
+  o.validation_demos_per_level = 0;
+  EXPECT_EQ(SelectIqActor(ds, o).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  o.validation_demos_per_level = 2;
+  fs::remove_all(dir + "/actors");
+  auto none = SelectIqActor(ds, o);
+  EXPECT_EQ(none.status().code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(none.status().message(), ::testing::HasSubstr("actors"));
   fs::remove_all(dir);
 }
 

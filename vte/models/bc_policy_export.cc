@@ -43,21 +43,10 @@ absl::StatusOr<std::unique_ptr<Bundle>> LoadBundleFor(
   return bundle;
 }
 
-std::vector<int> TrainingEpisodes(const TrajectoryDataset& ds) {
-  std::vector<int> train;
-  for (int e = 0; e < ds.num_episodes(); ++e)
-    if (ds.episodes[e].split == 0) train.push_back(e);
-  return train;
-}
-
 const vte::v1::Standardization* ObservationStats(const ModelManifest& m) {
   return m.preprocessing().standardize_observations() ? &m.observation_stats()
                                                       : nullptr;
 }
-
-// Reset seeds of the validation episodes: apart from the collection's
-// (small) and the test protocol's (3e9 + ...).
-constexpr uint64_t kValidationSeedBase = 7'000'000'000ULL;
 
 // Holds the last `per_level` training episodes of each level out of
 // `train` as validation demonstrations conditioned on their rows of
@@ -68,16 +57,12 @@ absl::StatusOr<std::vector<int>> UseValidation(
     const torch::Tensor& cond, const vte::v1::Standardization* obs_stats,
     int per_level, BcPolicyOptions* po) {
   const int levels = static_cast<int>(ds.attrs.level_names.size());
-  std::vector<int> taken(levels, 0);
   std::vector<bool> is_validation(ds.num_episodes(), false);
   std::vector<Demonstration> demos;
-  for (auto it = train.rbegin(); it != train.rend(); ++it) {
-    const int lv = ds.episodes[*it].level;
-    if (lv < 0 || lv >= levels || taken[lv] == per_level) continue;
-    ++taken[lv];
-    is_validation[*it] = true;
-    const float* row = cond.data_ptr<float>() + *it * cond.size(1);
-    demos.push_back({*it, lv, ds.episodes[*it].ret,
+  for (int e : ValidationEpisodes(ds, train, per_level)) {
+    is_validation[e] = true;
+    const float* row = cond.data_ptr<float>() + e * cond.size(1);
+    demos.push_back({e, ds.episodes[e].level, ds.episodes[e].ret,
                      std::vector<float>(row, row + cond.size(1))});
   }
   std::vector<int> rest;

@@ -107,4 +107,26 @@ std::vector<int> DemonstrationEpisodes(const TrajectoryDataset& ds) {
   return out;
 }
 
+std::vector<int> TrainingEpisodes(const TrajectoryDataset& ds) {
+  std::vector<int> out;
+  for (int e = 0; e < ds.num_episodes(); ++e) {
+    if (ds.episodes[e].split == 0) out.push_back(e);
+  }
+  return out;
+}
+
+std::vector<int> ValidationEpisodes(const TrajectoryDataset& ds,
+                                    const std::vector<int>& episodes,
+                                    int per_level) {
+  const int levels = static_cast<int>(ds.attrs.level_names.size());
+  std::vector<int> taken(levels, 0), out;
+  for (auto it = episodes.rbegin(); it != episodes.rend(); ++it) {
+    const int lv = ds.episodes[*it].level;
+    if (lv < 0 || lv >= levels || taken[lv] >= per_level) continue;
+    ++taken[lv];
+    out.push_back(*it);
+  }
+  return out;
+}
+
 }  // namespace vte

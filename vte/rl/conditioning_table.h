@@ -52,6 +52,13 @@ absl::StatusOr<ConditioningTable> ReadConditioningCsv(const std::string& path,
 
 // The held-out demonstrations (split 1), in dataset order.
 std::vector<int> DemonstrationEpisodes(const TrajectoryDataset& ds);
+// The training episodes (split 0), in dataset order.
+std::vector<int> TrainingEpisodes(const TrajectoryDataset& ds);
+// Validation demonstrations for model selection: of `episodes`, the last
+// `per_level` of each level (fewer where a level has fewer), latest first.
+std::vector<int> ValidationEpisodes(const TrajectoryDataset& ds,
+                                    const std::vector<int>& episodes,
+                                    int per_level);
 
 }  // namespace vte
 

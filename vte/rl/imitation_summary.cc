@@ -49,7 +49,8 @@ constexpr PaperRow kPaper[] = {
 
 // The learners a method name may end with, in table order: behaviour
 // cloning on the frozen embeddings (20k steps; with model selection on
-// validation demonstrations; 100k steps), IQ-Learn, VTE's own decoder.
+// validation demonstrations; 100k steps), IQ-Learn (its final actor; the
+// actor chosen on validation demonstrations), VTE's own decoder.
 struct Learner {
   const char* suffix;
   const char* name;
@@ -59,6 +60,7 @@ constexpr Learner kLearners[] = {
     {"bcsel", "behaviour cloning, selected on validation demos"},
     {"bc100k", "behaviour cloning, 100k steps"},
     {"iq", "conditional IQ-Learn"},
+    {"iqsel", "conditional IQ-Learn, selected on validation demos"},
     {"decoder", "VTE decoder (joint)"},
 };
 
@@ -228,8 +230,11 @@ std::string ImitationSummaryMarkdown(
       "cloned for 20k steps on the frozen, z-scored embeddings (or the "
       "one-hot level); selected on validation demos = cloned up to 100k "
       "steps, the length chosen on training episodes held out of the "
-      "cloning (what the VTE bundles serve); an empty cell is not measured "
-      "yet.\n\n| conditioning | learner |";
+      "cloning (what the VTE bundles serve); conditional IQ-Learn = the "
+      "run's final actor; selected on validation demos (IQ-Learn) = of the "
+      "actors the run saved every 10k steps, the one with the lowest "
+      "closed-loop error on those validation episodes (iq-select); an empty "
+      "cell is not measured yet.\n\n| conditioning | learner |";
   for (const char* t : kEnvTitles) absl::StrAppend(&md, " ", t, " | paper |");
   absl::StrAppend(&md, "\n|---|---|", "---|---|---|---|---|---|\n");
   for (const auto& [method, envs] : by_method) {
