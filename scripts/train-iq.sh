@@ -2,8 +2,9 @@
 # Trains (or resumes) conditional IQ-Learn runs one after another, then
 # records each finished one: the full imitation protocol on its final actor
 # (imitation-eval --run), its training curve data, config and plots under
-# docs/imitation_runs/<env>.<method>-iq and docs/figures, and the summary
-# table in docs/results.md. One torch + one OpenBLAS thread per run; state
+# docs/imitation_runs/<env>.<method>-iq and docs/figures; the same protocol
+# on the actor iq-select chooses on validation demonstrations under
+# <env>.<method>-iqsel; and the summary table in docs/results.md. One torch + one OpenBLAS thread per run; state
 # in $VTE_RUNS (default ~/vte-runs), so a killed run continues from its
 # newest checkpoint when the same command is given again. Run two of these
 # (each with its own list) to use both cores.
@@ -40,8 +41,9 @@ for job in "$@"; do
     *) echo "train-iq.sh: unknown method '$method' in '$job'" >&2; exit 2;;
   esac
   # a private copy, so rebuilding the work tree never touches a running job
+  # (renamed into place: a job still running the old copy keeps its file)
   bin=$runs/bin/vte-trainer-iq-$env_name-$method
-  [ -x "$bin" ] || cp "$build/trainer/vte-trainer" "$bin"
+  cp "$build/trainer/vte-trainer" "$bin.tmp" && mv "$bin.tmp" "$bin"
   resume=()
   [ -d "$out/checkpoints" ] && resume=(--resume)
   echo "== iq-learn $env_name ($what) -> $out"
@@ -61,5 +63,14 @@ for job in "$@"; do
   cp "$out/config.pbtxt" "$out/run.pbtxt" "$record/"
   cp "$out/returns.svg" "docs/figures/${figure}_returns.svg"
   cp "$out/imitation_error.svg" "docs/figures/${figure}_imitation_error.svg"
+
+  # the actor chosen on validation demonstrations (training episodes), by
+  # the same full protocol
+  echo "== iq-select on validation demonstrations, then its imitation-eval"
+  "$bin" iq-select --run "$out" --dataset "data/$env_name.h5"
+  "$bin" imitation-eval --run "$out" --dataset "data/$env_name.h5" \
+    --actor "$out/selected_policy.pt" --out "$record"sel \
+    --title "$env_id: conditional IQ-Learn ($what), the actor chosen on validation demos"
+  cp "$out/actor_selection.csv" "$record"sel/
   "$bin" imitation-summary
 done
