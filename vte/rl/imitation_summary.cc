@@ -230,7 +230,7 @@ std::string ImitationSummaryMarkdown(
       "cloned for 20k steps on the frozen, z-scored embeddings (or the "
       "one-hot level); selected on validation demos = cloned up to 100k "
       "steps, the length chosen on training episodes held out of the "
-      "cloning (what the VTE bundles serve); conditional IQ-Learn = the "
+      "cloning; conditional IQ-Learn = the "
       "run's final actor; selected on validation demos (IQ-Learn) = of the "
       "actors the run saved every 10k steps, the one with the lowest "
       "closed-loop error on those validation episodes (iq-select); an empty "
