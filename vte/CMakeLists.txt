@@ -116,6 +116,7 @@ add_library(vte_rl STATIC
   rl/policy_evaluation.cc
   rl/bc_policy.cc
   rl/obs_standardizer.cc
+  rl/validation_score.cc
   rl/perturbation_study.cc
   rl/collection.cc
 )

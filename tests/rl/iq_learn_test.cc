@@ -21,6 +21,7 @@
 #include "vte/rl/iq_actor_selection.h"
 #include "vte/rl/iq_learn_training.h"
 #include "vte/rl/sac.h"
+#include "vte/rl/validation_score.h"
 #include "vte/util/compute_threads.h"
 #include "vte/util/csv_writer.h"
 #include "vte/util/file_util.h"

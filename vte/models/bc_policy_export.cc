@@ -19,6 +19,7 @@
 #include "vte/rl/imitation_evaluation.h"
 #include "vte/rl/obs_standardizer.h"
 #include "vte/rl/sac.h"
+#include "vte/rl/validation_score.h"
 #include "vte/util/file_util.h"
 #include "vte/util/proto_text.h"
 #include "vte/util/status_macros.h"
@@ -76,17 +77,9 @@ absl::StatusOr<std::vector<int>> UseValidation(
   VTE_ASSIGN_OR_RETURN(ObsStandardizer standardize,
                        ObsStandardizer::Create(obs_stats, ds.attrs.obs_dim));
   const std::string env_id = ds.attrs.env_id;
-  po->score = [demos, standardize = std::move(standardize), env_id, levels](
-                  SquashedGaussianActor& policy) -> absl::StatusOr<double> {
-    const ConditionalPolicy act = [&](const torch::Tensor& obs,
-                                      const torch::Tensor& c) {
-      torch::NoGradGuard no_grad;
-      return policy->Deterministic(torch::cat({standardize.Apply(obs), c}, -1));
-    };
-    VTE_ASSIGN_OR_RETURN(
-        const ImitationResult r,
-        EvaluateImitation(env_id, demos, 1, kValidationSeedBase, levels, act));
-    return r.overall.error_mean;
+  po->score = [demos, standardize = std::move(standardize), env_id,
+               levels](SquashedGaussianActor& policy) {
+    return ValidationImitationError(env_id, demos, levels, standardize, policy);
   };
   return rest;
 }

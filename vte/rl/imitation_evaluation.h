@@ -17,10 +17,6 @@
 
 namespace vte {
 
-// Reset seeds of model-selection episodes on validation demonstrations:
-// apart from the collection's (small) and the test protocol's (3e9 + ...).
-inline constexpr uint64_t kValidationSeedBase = 7'000'000'000ULL;
-
 struct Demonstration {
   int episode = 0;  // index in the dataset
   int level = -1;

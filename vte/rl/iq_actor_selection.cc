@@ -1,7 +1,5 @@
 #include "vte/rl/iq_actor_selection.h"
 
-#include <torch/torch.h>
-
 #include <algorithm>
 #include <filesystem>
 #include <system_error>
@@ -15,6 +13,7 @@
 #include "vte/rl/iq_learn_training.h"
 #include "vte/rl/obs_standardizer.h"
 #include "vte/rl/sac.h"
+#include "vte/rl/validation_score.h"
 #include "vte/util/csv_writer.h"
 #include "vte/util/file_util.h"
 #include "vte/util/progress.h"
@@ -105,16 +104,11 @@ absl::StatusOr<IqActorSelection> SelectIqActor(
         SquashedGaussianActor actor,
         LoadActor(path, info.obs_dim() + info.cond_dim(), info.act_dim(),
                   info.hidden_layers(), info.hidden_width()));
-    const ConditionalPolicy act = [&](const torch::Tensor& obs,
-                                      const torch::Tensor& c) {
-      torch::NoGradGuard no_grad;
-      return actor->Deterministic(torch::cat({standardize.Apply(obs), c}, -1));
-    };
     VTE_ASSIGN_OR_RETURN(
-        const ImitationResult r,
-        EvaluateImitation(info.env_id(), demos, 1, kValidationSeedBase,
-                          static_cast<int>(ds.attrs.level_names.size()), act));
-    const double score = r.overall.error_mean;
+        const double score,
+        ValidationImitationError(info.env_id(), demos,
+                                 static_cast<int>(ds.attrs.level_names.size()),
+                                 standardize, actor));
     best.scores.emplace_back(step, score);
     if (best.step < 0 || score < best.score) {
       best.step = step;

@@ -5,9 +5,9 @@
 // saved actor (actors/actor-<step>.pt, written with save_eval_actors) runs
 // one deterministic episode conditioned on each validation demonstration:
 // the last K training episodes of each level, on the run's own conditioning
-// of them (conditioning.csv), with reset seeds from kValidationSeedBase, the
-// protocol `bc-policy --validation_demos` selects by. The actor with the
-// lowest mean imitation error is kept.
+// of them (conditioning.csv), with reset seeds from kValidationSeedBase
+// (validation_score.h), the protocol `bc-policy --validation_demos` selects by.
+// The actor with the lowest mean imitation error is kept.
 #ifndef VTE_RL_IQ_ACTOR_SELECTION_H_
 #define VTE_RL_IQ_ACTOR_SELECTION_H_
 
