@@ -24,6 +24,7 @@
 #include "vte/models/trajectory_batch.h"
 #include "vte/models/vte.h"
 #include "vte/rl/conditioning_table.h"
+#include "vte/rl/module_archive.h"
 #include "vte/rl/squashed_gaussian_actor.h"
 #include "vte/search/ood_score.h"
 #include "vte/search/search_index.h"
@@ -452,30 +453,12 @@ absl::Status TorchBundle::LoadModules(const std::string& dir) {
     const int64_t cond_dim = PolicyConditioningDim(m);
     VTE_RETURN_IF_ERROR(CheckSavedDim(path, "net.0.weight", 1, m.obs_dim(),
                                       cond_dim, "obs_dim"));
-    try {
-      SquashedGaussianActor policy(m.obs_dim() + cond_dim, m.act_dim(),
-                                   Hidden(m.act_layers(), m.act_hidden()));
-      std::vector<std::vector<int64_t>> expected;
-      for (const auto& p : policy->named_parameters())
-        expected.push_back(p.value().sizes().vec());
-      torch::serialize::InputArchive archive;
-      archive.load_from(path);
-      policy->load(archive);
-      size_t i = 0;
-      for (const auto& p : policy->named_parameters()) {
-        if (p.value().sizes().vec() != expected[i++]) {
-          return absl::InvalidArgumentError(
-              absl::StrCat(path, ": parameter ", p.key(),
-                           " does not fit act_hidden / act_layers / act_dim"));
-        }
-      }
-      policy->eval();
-      policy_ = policy;
-    } catch (const c10::Error& e) {
-      return absl::InvalidArgumentError(
-          absl::StrCat("cannot load the policy from ", path, ": ",
-                       e.what_without_backtrace()));
-    }
+    SquashedGaussianActor policy(m.obs_dim() + cond_dim, m.act_dim(),
+                                 Hidden(m.act_layers(), m.act_hidden()));
+    VTE_RETURN_IF_ERROR(LoadModuleChecked(
+        *policy, "the policy", path,
+        " (act_hidden / act_layers / act_dim of the manifest)"));
+    policy_ = policy;
   }
   if (m.preprocessing().standardize_observations()) {
     obs_mean_ =

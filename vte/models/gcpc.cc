@@ -6,7 +6,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "vte/rl/module_archive.h"
-#include "vte/util/file_util.h"
+#include "vte/util/status_macros.h"
 
 namespace vte {
 namespace {
@@ -207,35 +207,9 @@ absl::Status SaveGcpc(Gcpc& model, const std::string& path) {
 absl::StatusOr<Gcpc> LoadGcpc(const std::string& path, const GcpcConfig& config,
                               const GcpcDims& dims) {
   if (auto s = ValidateGcpcConfig(config); !s.ok()) return s;
-  if (!FileExists(path))
-    return absl::NotFoundError(absl::StrCat(path, ": no such file"));
-  try {
-    Gcpc model(config, dims);
-    std::vector<std::pair<std::string, std::vector<int64_t>>> expected;
-    for (const auto& p : model->named_parameters())
-      expected.emplace_back(p.key(), p.value().sizes().vec());
-    torch::serialize::InputArchive archive;
-    archive.load_from(path);
-    model->load(archive);
-    // torch's loader adopts whatever shape the file holds: refuse a mismatch
-    const auto loaded = model->named_parameters();
-    for (const auto& [name, sizes] : expected) {
-      if (loaded[name].sizes().vec() != sizes) {
-        return absl::InvalidArgumentError(
-            absl::StrCat(path, ": parameter ", name,
-                         " has a different shape than the config's model"));
-      }
-    }
-    if (!(model->return_std() > 0)) {
-      return absl::InvalidArgumentError(
-          absl::StrCat(path, ": return_std must be positive"));
-    }
-    model->eval();
-    return model;
-  } catch (const c10::Error& e) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "cannot load GCPC from ", path, ": ", e.what_without_backtrace()));
-  }
+  Gcpc model(config, dims);
+  VTE_RETURN_IF_ERROR(LoadModuleChecked(*model, "GCPC", path));
+  return model;
 }
 
 }  // namespace vte

@@ -9,7 +9,7 @@
 #include "absl/strings/str_cat.h"
 #include "vte/rl/mlp.h"
 #include "vte/rl/module_archive.h"
-#include "vte/util/file_util.h"
+#include "vte/util/status_macros.h"
 
 namespace vte {
 
@@ -53,29 +53,9 @@ absl::Status SaveHead(Head& head, const std::string& path) {
 absl::StatusOr<Head> LoadHead(const std::string& path, int64_t in_dim,
                               const std::vector<int64_t>& hidden,
                               int64_t out_dim) {
-  if (!FileExists(path))
-    return absl::NotFoundError(absl::StrCat(path, ": no such file"));
-  try {
-    Head head(in_dim, hidden, out_dim);
-    std::vector<std::vector<int64_t>> expected;
-    for (const auto& p : head->named_parameters())
-      expected.push_back(p.value().sizes().vec());
-    torch::serialize::InputArchive archive;
-    archive.load_from(path);
-    head->load(archive);
-    size_t i = 0;
-    for (const auto& p : head->named_parameters()) {
-      if (p.value().sizes().vec() != expected[i++]) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            path, ": parameter ", p.key(), " has a different shape"));
-      }
-    }
-    head->eval();
-    return head;
-  } catch (const c10::Error& e) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "cannot load head from ", path, ": ", e.what_without_backtrace()));
-  }
+  Head head(in_dim, hidden, out_dim);
+  VTE_RETURN_IF_ERROR(LoadModuleChecked(*head, "head", path));
+  return head;
 }
 
 torch::Tensor RelativeError(const torch::Tensor& y_hat,

@@ -6,7 +6,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "vte/rl/module_archive.h"
-#include "vte/util/file_util.h"
+#include "vte/util/status_macros.h"
 
 namespace vte {
 namespace {
@@ -557,35 +557,7 @@ absl::StatusOr<Love> LoadLove(const std::string& path, int64_t obs_dim,
   const std::string expected =
       absl::StrCat(" (expected obs ", obs_dim, ", act ", act_dim, ", hidden ",
                    config.hidden(), ", ", config.num_skills(), " skills)");
-  // loading replaces tensors whatever their shape: remember the shapes
-  std::vector<std::pair<std::string, std::vector<int64_t>>> shapes;
-  for (const auto& p : (*love)->named_parameters()) {
-    shapes.emplace_back(p.key(), p.value().sizes().vec());
-  }
-  for (const auto& b : (*love)->named_buffers()) {
-    shapes.emplace_back(b.key(), b.value().sizes().vec());
-  }
-  try {
-    torch::serialize::InputArchive archive;
-    archive.load_from(path);
-    (*love)->load(archive);
-  } catch (const c10::Error& e) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "cannot load LOVE ", path, expected, ": ", e.what_without_backtrace()));
-  }
-  auto params = (*love)->named_parameters();
-  auto buffers = (*love)->named_buffers();
-  for (const auto& [name, shape] : shapes) {
-    const torch::Tensor* t = params.find(name);
-    if (t == nullptr) t = buffers.find(name);
-    if (t == nullptr || t->sizes().vec() != shape) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "cannot load LOVE ", path, expected, ": ", name, " has shape [",
-          t == nullptr ? "missing" : absl::StrJoin(t->sizes(), ", "),
-          "], expected [", absl::StrJoin(shape, ", "), "]"));
-    }
-  }
-  (*love)->eval();
+  VTE_RETURN_IF_ERROR(LoadModuleChecked(**love, "LOVE", path, expected));
   return love;
 }
 

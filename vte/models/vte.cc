@@ -7,7 +7,7 @@
 #include "absl/strings/str_cat.h"
 #include "vte/rl/mlp.h"
 #include "vte/rl/module_archive.h"
-#include "vte/util/file_util.h"
+#include "vte/util/status_macros.h"
 
 namespace vte {
 namespace {
@@ -202,32 +202,9 @@ absl::Status SaveVte(Vte& model, const std::string& path) {
 absl::StatusOr<Vte> LoadVte(const std::string& path, const VteConfig& config,
                             const VteDims& dims) {
   if (auto s = ValidateVteConfig(config); !s.ok()) return s;
-  if (!FileExists(path))
-    return absl::NotFoundError(absl::StrCat(path, ": no such file"));
-  try {
-    Vte model(config, dims);
-    std::vector<std::pair<std::string, std::vector<int64_t>>> expected;
-    for (const auto& p : model->named_parameters()) {
-      expected.emplace_back(p.key(), p.value().sizes().vec());
-    }
-    torch::serialize::InputArchive archive;
-    archive.load_from(path);
-    model->load(archive);
-    // torch's loader adopts whatever shape the file holds: refuse a mismatch
-    const auto loaded = model->named_parameters();
-    for (const auto& [name, sizes] : expected) {
-      if (loaded[name].sizes().vec() != sizes) {
-        return absl::InvalidArgumentError(
-            absl::StrCat(path, ": parameter ", name,
-                         " has a different shape than the config's model"));
-      }
-    }
-    model->eval();
-    return model;
-  } catch (const c10::Error& e) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "cannot load VTE from ", path, ": ", e.what_without_backtrace()));
-  }
+  Vte model(config, dims);
+  VTE_RETURN_IF_ERROR(LoadModuleChecked(*model, "VTE", path));
+  return model;
 }
 
 }  // namespace vte

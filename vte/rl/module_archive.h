@@ -27,6 +27,18 @@ absl::Status SaveModuleAtomically(torch::nn::Module& module,
                                   absl::string_view what,
                                   const std::string& path);
 
+// Loads the module saved at `path` into `module`, which the caller has
+// built to the shapes its config gives, and puts it in eval mode. Torch's
+// loader adopts whatever shape the file holds, so every parameter and
+// buffer is checked against the shape it had before loading: a file saved
+// for another config is refused, naming the tensor and both shapes.
+// `what` names the model in messages ("VTE"), `expected` optionally
+// describes the config (" (obs 11, act 3)"). NotFound without the file,
+// InvalidArgument when it does not load or does not fit.
+absl::Status LoadModuleChecked(torch::nn::Module& module,
+                               absl::string_view what, const std::string& path,
+                               absl::string_view expected = "");
+
 // A training run's module and optimiser state in one archive at `path`
 // (keys `module_key` and "optimizer"). Unavailable / DataLoss on failure.
 absl::Status SaveModuleAndOptimizer(torch::nn::Module& module,

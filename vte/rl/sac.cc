@@ -3,7 +3,7 @@
 #include "absl/strings/str_cat.h"
 #include "vte/rl/mlp.h"
 #include "vte/rl/module_archive.h"
-#include "vte/util/file_util.h"
+#include "vte/util/status_macros.h"
 
 namespace vte {
 
@@ -192,17 +192,10 @@ absl::StatusOr<SquashedGaussianActor> LoadActor(const std::string& path,
                                                 int64_t hidden_width) {
   SquashedGaussianActor actor(in_dim, act_dim,
                               Hidden(hidden_layers, hidden_width));
-  try {
-    torch::serialize::InputArchive archive;
-    archive.load_from(path);
-    actor->load(archive);
-  } catch (const c10::Error& e) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("cannot load actor ", path, " (expected in ", in_dim,
-                     ", act ", act_dim, ", ", hidden_layers, " x ",
-                     hidden_width, "): ", e.what_without_backtrace()));
-  }
-  actor->eval();
+  VTE_RETURN_IF_ERROR(LoadModuleChecked(
+      *actor, "actor", path,
+      absl::StrCat(" (expected in ", in_dim, ", act ", act_dim, ", ",
+                   hidden_layers, " x ", hidden_width, ")")));
   return actor;
 }
 
