@@ -104,6 +104,7 @@ add_library(vte_rl STATIC
   rl/twin_critic.cc
   rl/replay_buffer.cc
   rl/checkpoint_folder.cc
+  rl/online_run_state.cc
   rl/module_archive.cc
   rl/sac.cc
   rl/sac_training.cc

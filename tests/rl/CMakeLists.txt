@@ -15,3 +15,5 @@ vte_add_test(obs_standardizer_test SOURCES obs_standardizer_test.cc LIBS vte_rl 
 target_precompile_headers(obs_standardizer_test REUSE_FROM vte_torch_pch)
 vte_add_test(module_archive_test SOURCES module_archive_test.cc LIBS vte_rl LABELS unit)
 target_precompile_headers(module_archive_test REUSE_FROM vte_torch_pch)
+vte_add_test(online_run_state_test SOURCES online_run_state_test.cc LIBS vte_rl LABELS unit)
+target_precompile_headers(online_run_state_test REUSE_FROM vte_torch_pch)

@@ -211,12 +211,7 @@ absl::Status TrainGcpc(const GcpcTrainingInputs& in,
   // bookkeeping: resume or start
   GcpcTrainingCheckpoint ckpt;
   auto latest = NewestValidCheckpoint(out, &ckpt);
-  if (latest.ok() && !options.resume) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        out,
-        " already holds checkpoints; pass --resume to continue, or use a new "
-        "--out"));
-  }
+  VTE_RETURN_IF_ERROR(RefuseToOverwrite(out, latest.ok(), options.resume));
   if (latest.ok()) {
     VTE_RETURN_IF_ERROR(LoadState(model, opt, *latest + "/state.pt"));
     rng.set_state(FromProto(ckpt.rng()));

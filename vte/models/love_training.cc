@@ -385,12 +385,7 @@ absl::StatusOr<LoveTrainingResult> TrainLove(const TrajectoryDataset& data,
   int64_t restored_window_steps = 0;
   LoveTrainingCheckpoint state;
   auto latest = NewestValidCheckpoint(out, &state);
-  if (latest.ok() && !options.resume) {
-    return absl::FailedPreconditionError(
-        absl::StrCat(out,
-                     " already holds checkpoints; pass --resume to continue, "
-                     "or use a new --out"));
-  }
+  VTE_RETURN_IF_ERROR(RefuseToOverwrite(out, latest.ok(), options.resume));
   if (latest.ok()) {
     VTE_RETURN_IF_ERROR(LoadTrainingState(love, opt, *latest + "/model.pt"));
     SetGeneratorState(gen, state.torch_generator());

@@ -381,12 +381,7 @@ absl::Status TrainVte(const VteTrainingInputs& in,
   // bookkeeping: resume or start
   VteTrainingCheckpoint resumed;
   auto latest = NewestValidCheckpoint(out, &resumed);
-  if (latest.ok() && !options.resume) {
-    return absl::FailedPreconditionError(
-        absl::StrCat(out,
-                     " already holds checkpoints; pass --resume to continue, "
-                     "or use a new --out"));
-  }
+  VTE_RETURN_IF_ERROR(RefuseToOverwrite(out, latest.ok(), options.resume));
   if (latest.ok()) {
     VTE_RETURN_IF_ERROR(LoadState(model, opt, *latest + "/state.pt"));
     rng.set_state(FromProto(resumed.rng()));

@@ -100,6 +100,15 @@ Rng::State FromProto(const vte::v1::RngState& p) {
   return s;
 }
 
+absl::Status RefuseToOverwrite(const std::string& out_dir, bool has_checkpoint,
+                               bool resume) {
+  if (!has_checkpoint || resume) return absl::OkStatus();
+  return absl::FailedPreconditionError(
+      absl::StrCat(out_dir,
+                   " already holds checkpoints; pass --resume to continue, "
+                   "or use a new --out"));
+}
+
 std::string GeneratorState(at::Generator& gen) {
   auto t = gen.get_state();
   return std::string(reinterpret_cast<const char*>(t.data_ptr<uint8_t>()),

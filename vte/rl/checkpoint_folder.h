@@ -89,6 +89,11 @@ absl::StatusOr<std::string> CommitCheckpoint(const std::string& out_dir,
   return FinishCheckpoint(out_dir, step, keep);
 }
 
+// FailedPrecondition when `out_dir` already holds a checkpoint and the
+// caller did not ask to resume: a new run never overwrites an old one.
+absl::Status RefuseToOverwrite(const std::string& out_dir, bool has_checkpoint,
+                               bool resume);
+
 // Generator states for checkpoints.
 void ToProto(const Rng::State& s, vte::v1::RngState* p);
 Rng::State FromProto(const vte::v1::RngState& p);

@@ -18,6 +18,7 @@
 #include "vte/rl/iq_learn.h"
 #include "vte/rl/obs_standardizer.h"
 #include "vte/rl/off_policy_config_checks.h"
+#include "vte/rl/online_run_state.h"
 #include "vte/rl/sac.h"
 #include "vte/util/compute_threads.h"
 #include "vte/util/csv_writer.h"
@@ -201,12 +202,7 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
   // conditioning.csv so a fresh and a resumed run use identical vectors
   TrainingCheckpoint ckpt;
   auto latest = NewestValidCheckpoint(out, &ckpt);
-  if (latest.ok() && !options.resume) {
-    return absl::FailedPreconditionError(
-        absl::StrCat(out,
-                     " already holds checkpoints; pass --resume to continue, "
-                     "or use a new --out"));
-  }
+  VTE_RETURN_IF_ERROR(RefuseToOverwrite(out, latest.ok(), options.resume));
   const std::string cond_csv = out + "/conditioning.csv";
   if (latest.ok()) {
     VTE_ASSIGN_OR_RETURN(const IqLearnRunInfo stored, ReadIqLearnRunInfo(out));
@@ -304,32 +300,21 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
   at::Generator gen =
       at::make_generator<at::CPUGeneratorImpl>(config.seed() + 1);
 
-  int64_t step = 0, episodes = 0, episode_length = 0;
-  int demo = 0;
-  double episode_return = 0, last_error = std::nan(""),
-         last_train = std::nan(""), wall_before = 0;
+  OnlineRunState run;  // last_eval: the mean relative imitation error
+  int demo = 0;        // the unfinished episode's demonstration
   if (latest.ok()) {
-    VTE_RETURN_IF_ERROR(iq.Load(*latest + "/agent.pt"));
-    VTE_RETURN_IF_ERROR(buffer.Load(*latest + "/replay.bin"));
-    VTE_RETURN_IF_ERROR(env->SetSimState(FromProto(ckpt.env())));
-    rng.set_state(FromProto(ckpt.rng()));
-    SetGeneratorState(gen, ckpt.torch_generator());
-    step = ckpt.step();
-    episodes = ckpt.episodes();
-    episode_return = ckpt.episode_return();
-    episode_length = ckpt.episode_length();
+    VTE_RETURN_IF_ERROR(ReadOnlineCheckpointFiles(
+        *latest, [&](const std::string& p) { return iq.Load(p); }, &buffer));
+    VTE_RETURN_IF_ERROR(RestoreRunState(ckpt, &run, &rng, gen, env.get()));
     demo = ckpt.episode_demo();
-    last_error = ckpt.last_eval_return();
-    last_train = ckpt.last_train_return();
-    wall_before = ckpt.wall_seconds();
     if (demo < 0 || demo >= static_cast<int>(demos.size())) {
       return absl::DataLossError(
           absl::StrCat(*latest, ": episode_demo ", demo, " out of range"));
     }
-    VTE_RETURN_IF_ERROR(
-        CsvWriter::TruncateAfter(out + "/eval.csv", static_cast<double>(step)));
+    VTE_RETURN_IF_ERROR(CsvWriter::TruncateAfter(
+        out + "/eval.csv", static_cast<double>(run.step)));
     std::fprintf(stderr, "resuming IQ-Learn on %s from step %lld (%s)\n",
-                 spec.id.c_str(), static_cast<long long>(step),
+                 spec.id.c_str(), static_cast<long long>(run.step),
                  latest->c_str());
   } else {
     env->Reset(config.seed());
@@ -341,10 +326,10 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
   const int64_t stop_at =
       options.stop_after_steps >= 0
           ? std::min<int64_t>(config.total_steps(),
-                              step + options.stop_after_steps)
+                              run.step + options.stop_after_steps)
           : config.total_steps();
   ProgressLine progress(absl::StrCat("iq-learn ", spec.id),
-                        config.total_steps(), step);
+                        config.total_steps(), run.step);
   const absl::Time started = absl::Now();
   const int64_t updates_at_start = iq.updates();
   IqUpdateMetrics last_metrics;
@@ -363,11 +348,11 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
   };
   set_episode_cond();
 
-  while (step < stop_at) {
+  while (run.step < stop_at) {
     // ALGO: act (uniform random before learning starts, then sampled from
     // pi(.|x, c) with c the episode's demonstration)
     standardize.Apply(env->observation(), obs_f.data());
-    if (step < config.learning_starts()) {
+    if (run.step < config.learning_starts()) {
       for (double& a : action) a = rng.Uniform(-1.0, 1.0);
     } else {
       std::memcpy(obs_t.data_ptr<float>(), obs_f.data(),
@@ -382,14 +367,14 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
     // ALGO: stored with the episode's conditioning; truncation bootstraps
     buffer.Add(obs_f, act_f, static_cast<float>(r.reward), next_f, r.terminated,
                demos[demo].cond);
-    episode_return += r.reward;
-    ++episode_length;
-    ++step;
+    run.episode_return += r.reward;
+    ++run.episode_length;
+    ++run.step;
     if (r.terminated || r.truncated) {
-      last_train = episode_return;
-      ++episodes;
-      episode_return = 0;
-      episode_length = 0;
+      run.last_train = run.episode_return;
+      ++run.episodes;
+      run.episode_return = 0;
+      run.episode_length = 0;
       env->Reset();
       // ALGO: the next episode imitates a random held-out demonstration
       demo = static_cast<int>(rng.UniformInt(demos.size()));
@@ -398,9 +383,9 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
 
     // ALGO: updates_per_step updates per step, each on an online and an
     // expert batch
-    if (step > config.learning_starts()) {
+    if (run.step > config.learning_starts()) {
       const auto due = static_cast<int64_t>(std::floor(
-          (step - config.learning_starts()) * config.updates_per_step()));
+          (run.step - config.learning_starts()) * config.updates_per_step()));
       while (iq.updates() < due) {
         const ReplayBatch& pb = buffer.Sample(config.batch_size(), rng);
         const ReplayBatch& eb = expert.Sample(config.batch_size(), rng);
@@ -413,18 +398,19 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
 
     // bookkeeping: imitation evaluation, actor snapshot, log, curves
     const double wall =
-        wall_before + absl::ToDoubleSeconds(absl::Now() - started);
-    if (step % config.eval_every() == 0 || step == config.total_steps()) {
+        run.wall_before + absl::ToDoubleSeconds(absl::Now() - started);
+    if (run.step % config.eval_every() == 0 ||
+        run.step == config.total_steps()) {
       auto result = EvaluateImitation(
           spec.id, demos, config.eval_episodes_per_demo(), kEvalSeedBase,
           num_levels, [&](const torch::Tensor& o, const torch::Tensor& c) {
             return iq.Act(standardize.Apply(o), c, /*deterministic=*/true, gen);
           });
       if (!result.ok()) return result.status();
-      last_error = result->overall.error_mean;
+      run.last_eval = result->overall.error_mean;
       const double secs = absl::ToDoubleSeconds(absl::Now() - started);
       std::vector<double> row = {
-          static_cast<double>(step), wall, result->overall.error_mean,
+          static_cast<double>(run.step), wall, result->overall.error_mean,
           result->overall.error_std, result->overall.return_mean};
       for (const auto& s : result->per_level) row.push_back(s.return_mean);
       for (const auto& s : result->per_level) row.push_back(s.error_mean);
@@ -432,7 +418,7 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
       for (double v :
            {m.critic_loss, m.expert_term, m.value_term, m.chi2_term,
             m.actor_loss, m.entropy, m.q_expert, m.q_policy, m.reward_expert,
-            m.reward_policy, last_train,
+            m.reward_policy, run.last_train,
             secs > 0 ? (iq.updates() - updates_at_start) / secs : 0.0,
             updates_timed > 0 ? 1000.0 * update_cpu / updates_timed : 0.0})
         row.push_back(v);
@@ -441,53 +427,38 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
       VTE_RETURN_IF_ERROR(csv->Append(row));
       if (config.save_eval_actors()) {
         VTE_RETURN_IF_ERROR(SaveActor(
-            iq.actor(), out + "/actors/" + StepName("actor", step, ".pt")));
+            iq.actor(), out + "/actors/" + StepName("actor", run.step, ".pt")));
       }
       WriteCurves(out, spec.id, levels, demo_level_return);
     }
 
     // bookkeeping: atomic checkpoint (a .tmp folder renamed when complete)
-    if (step % config.checkpoint_every() == 0 || step == config.total_steps()) {
-      VTE_ASSIGN_OR_RETURN(const std::string tmp_dir,
-                           BeginCheckpoint(out, step));
-      VTE_RETURN_IF_ERROR(iq.Save(tmp_dir + "/agent.pt"));
-      VTE_RETURN_IF_ERROR(buffer.Save(tmp_dir + "/replay.bin"));
-      TrainingCheckpoint c;
-      c.set_step(step);
-      c.set_episodes(episodes);
-      ToProto(rng.state(), c.mutable_rng());
-      c.set_torch_generator(GeneratorState(gen));
-      ToProto(env->GetSimState(), c.mutable_env());
-      c.set_episode_return(episode_return);
-      c.set_episode_length(episode_length);
+    if (run.step % config.checkpoint_every() == 0 ||
+        run.step == config.total_steps()) {
+      TrainingCheckpoint c = CaptureRunState(run, rng, gen, *env, wall);
       c.set_episode_demo(demo);
-      c.set_last_eval_return(last_error);  // the mean relative error here
-      c.set_last_train_return(last_train);
-      c.set_wall_seconds(wall);
-      VTE_RETURN_IF_ERROR(
-          AddFileDigest(tmp_dir, "agent.pt", c.mutable_files()));
-      VTE_RETURN_IF_ERROR(
-          AddFileDigest(tmp_dir, "replay.bin", c.mutable_files()));
-      google::protobuf::TextFormat::PrintToString(config,
-                                                  c.mutable_config_text());
-      VTE_RETURN_IF_ERROR(
-          CommitCheckpoint(out, step, c, config.keep_checkpoints()).status());
+      VTE_RETURN_IF_ERROR(WriteOnlineCheckpoint(
+                              out, &c,
+                              [&](const std::string& p) { return iq.Save(p); },
+                              buffer, config, config.keep_checkpoints())
+                              .status());
     }
 
     if (options.progress) {
       progress.Update(
-          step, absl::StrFormat("error %.1f%% | train ep %.1f | Q exp %.3g "
-                                "pol %.3g | %lld eps",
-                                100.0 * last_error, last_train,
-                                last_metrics.q_expert, last_metrics.q_policy,
-                                static_cast<long long>(episodes)));
+          run.step,
+          absl::StrFormat("error %.1f%% | train ep %.1f | Q exp %.3g "
+                          "pol %.3g | %lld eps",
+                          100.0 * run.last_eval, run.last_train,
+                          last_metrics.q_expert, last_metrics.q_policy,
+                          static_cast<long long>(run.episodes)));
     }
   }
-  if (step >= config.total_steps()) {
+  if (run.step >= config.total_steps()) {
     VTE_RETURN_IF_ERROR(SaveActor(iq.actor(), out + "/policy.pt"));
   }
   if (options.progress)
-    progress.Finish(absl::StrFormat("error %.1f%%", 100.0 * last_error));
+    progress.Finish(absl::StrFormat("error %.1f%%", 100.0 * run.last_eval));
   return absl::OkStatus();
 }
 

@@ -11,6 +11,7 @@
 #include "vte/env/tasks.h"
 #include "vte/rl/checkpoint_folder.h"
 #include "vte/rl/off_policy_config_checks.h"
+#include "vte/rl/online_run_state.h"
 #include "vte/rl/policy_evaluation.h"
 #include "vte/rl/sac.h"
 #include "vte/util/compute_threads.h"
@@ -132,43 +133,26 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
   at::Generator gen =
       at::make_generator<at::CPUGeneratorImpl>(config.seed() + 1);
 
-  int64_t step = 0, episodes = 0, episode_length = 0;
-  double episode_return = 0, last_eval = std::nan(""),
-         last_train = std::nan("");
-  double wall_before = 0;
+  OnlineRunState run;
   int64_t origin_step = config.learning_starts(), origin_count = 0;
 
   // bookkeeping: resume or start
   auto latest = LatestValidCheckpoint(out);
-  if (latest.ok() && !options.resume) {
-    return absl::FailedPreconditionError(
-        absl::StrCat(out,
-                     " already holds checkpoints; pass --resume to continue, "
-                     "or use a new --out"));
-  }
+  VTE_RETURN_IF_ERROR(RefuseToOverwrite(out, latest.ok(), options.resume));
   if (latest.ok()) {
     TrainingCheckpoint ckpt;
     VTE_RETURN_IF_ERROR(ReadVerifiedCheckpoint(*latest, &ckpt));
-    VTE_RETURN_IF_ERROR(sac.Load(*latest + "/agent.pt"));
-    VTE_RETURN_IF_ERROR(buffer.Load(*latest + "/replay.bin"));
-    VTE_RETURN_IF_ERROR(env->SetSimState(FromProto(ckpt.env())));
-    rng.set_state(FromProto(ckpt.rng()));
-    SetGeneratorState(gen, ckpt.torch_generator());
-    step = ckpt.step();
-    episodes = ckpt.episodes();
-    episode_return = ckpt.episode_return();
-    episode_length = ckpt.episode_length();
-    last_eval = ckpt.last_eval_return();
-    last_train = ckpt.last_train_return();
-    wall_before = ckpt.wall_seconds();
+    VTE_RETURN_IF_ERROR(ReadOnlineCheckpointFiles(
+        *latest, [&](const std::string& p) { return sac.Load(p); }, &buffer));
+    VTE_RETURN_IF_ERROR(RestoreRunState(ckpt, &run, &rng, gen, env.get()));
     if (ckpt.update_origin_step() != 0 || ckpt.update_origin_count() != 0) {
       origin_step = ckpt.update_origin_step();
       origin_count = ckpt.update_origin_count();
     }
-    VTE_RETURN_IF_ERROR(
-        CsvWriter::TruncateAfter(out + "/eval.csv", static_cast<double>(step)));
+    VTE_RETURN_IF_ERROR(CsvWriter::TruncateAfter(
+        out + "/eval.csv", static_cast<double>(run.step)));
     std::fprintf(stderr, "resuming %s from step %lld (%s)\n", spec.id.c_str(),
-                 static_cast<long long>(step), latest->c_str());
+                 static_cast<long long>(run.step), latest->c_str());
   } else if (!options.warm_start_dir.empty()) {
     TrainingCheckpoint ckpt;
     VTE_ASSIGN_OR_RETURN(ckpt, ReadTextProto<TrainingCheckpoint>(
@@ -178,24 +162,24 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
     VTE_RETURN_IF_ERROR(sac.Load(options.warm_start_dir + "/agent.pt"));
     rng.set_state(FromProto(ckpt.rng()));
     SetGeneratorState(gen, ckpt.torch_generator());
-    step = ckpt.step();
-    episodes = ckpt.episodes();
-    last_eval = ckpt.last_eval_return();
-    last_train = ckpt.last_train_return();
-    wall_before = ckpt.wall_seconds();
-    origin_step = step + config.learning_starts();
+    run.step = ckpt.step();
+    run.episodes = ckpt.episodes();
+    run.last_eval = ckpt.last_eval_return();
+    run.last_train = ckpt.last_train_return();
+    run.wall_before = ckpt.wall_seconds();
+    origin_step = run.step + config.learning_starts();
     origin_count = sac.updates();
-    env->Reset(config.seed() + static_cast<uint64_t>(step));
+    env->Reset(config.seed() + static_cast<uint64_t>(run.step));
     std::string text;
     google::protobuf::TextFormat::PrintToString(config, &text);
     VTE_RETURN_IF_ERROR(WriteFileAtomically(out + "/config.pbtxt", text));
-    VTE_RETURN_IF_ERROR(
-        CsvWriter::TruncateAfter(out + "/eval.csv", static_cast<double>(step)));
+    VTE_RETURN_IF_ERROR(CsvWriter::TruncateAfter(
+        out + "/eval.csv", static_cast<double>(run.step)));
     std::fprintf(stderr,
                  "warm start of %s from milestone %s at step %lld (empty "
                  "replay buffer)\n",
                  spec.id.c_str(), options.warm_start_dir.c_str(),
-                 static_cast<long long>(step));
+                 static_cast<long long>(run.step));
   } else {
     env->Reset(config.seed());
     std::string text;
@@ -208,10 +192,10 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
   const int64_t stop_at =
       options.stop_after_steps >= 0
           ? std::min<int64_t>(config.total_steps(),
-                              step + options.stop_after_steps)
+                              run.step + options.stop_after_steps)
           : config.total_steps();
   ProgressLine progress(absl::StrCat("sac ", spec.id), config.total_steps(),
-                        step);
+                        run.step);
   const absl::Time started = absl::Now();
   int64_t updates_at_start = sac.updates();
   SacUpdateMetrics last_metrics;
@@ -220,11 +204,11 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
   std::vector<float> obs_f(obs_dim), act_f(act_dim), next_f(obs_dim);
   torch::Tensor obs_t = torch::empty({1, obs_dim});
 
-  while (step < stop_at) {
+  while (run.step < stop_at) {
     // ALGO: act (uniform random before learning starts, then sampled from pi)
     auto obs = env->observation();
     for (int i = 0; i < obs_dim; ++i) obs_f[i] = static_cast<float>(obs[i]);
-    if (step < config.learning_starts()) {
+    if (run.step < config.learning_starts()) {
       for (double& a : action) a = rng.Uniform(-1.0, 1.0);
     } else {
       std::memcpy(obs_t.data_ptr<float>(), obs_f.data(),
@@ -240,22 +224,23 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
     // ALGO: truncation bootstraps, termination does not
     buffer.Add(obs_f, act_f, static_cast<float>(r.reward), next_f,
                r.terminated);
-    episode_return += r.reward;
-    ++episode_length;
-    ++step;
+    run.episode_return += r.reward;
+    ++run.episode_length;
+    ++run.step;
     if (r.terminated || r.truncated) {
-      last_train = episode_return;
-      ++episodes;
-      episode_return = 0;
-      episode_length = 0;
+      run.last_train = run.episode_return;
+      ++run.episodes;
+      run.episode_return = 0;
+      run.episode_length = 0;
       env->Reset();
     }
 
     // ALGO: updates_per_step gradient updates per environment step
-    if (step > origin_step) {
+    if (run.step > origin_step) {
       const auto due =
-          origin_count + static_cast<int64_t>(std::floor(
-                             (step - origin_step) * config.updates_per_step()));
+          origin_count +
+          static_cast<int64_t>(
+              std::floor((run.step - origin_step) * config.updates_per_step()));
       while (sac.updates() < due) {
         last_metrics = sac.Update(buffer.Sample(config.batch_size(), rng), gen);
       }
@@ -263,75 +248,59 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
 
     // bookkeeping: evaluation, actor snapshot, log, plot
     const double wall =
-        wall_before + absl::ToDoubleSeconds(absl::Now() - started);
-    if (step % config.eval_every() == 0) {
+        run.wall_before + absl::ToDoubleSeconds(absl::Now() - started);
+    if (run.step % config.eval_every() == 0) {
       auto det = RunEpisodes(
           spec.id, config.eval_episodes(), kEvalSeedBase,
           [&](const torch::Tensor& o) { return sac.Act(o, true, gen); });
       if (!det.ok()) return det.status();
       // sampled-action returns (what collection sees), with their own generator
       at::Generator eval_gen =
-          at::make_generator<at::CPUGeneratorImpl>(config.seed() + step);
+          at::make_generator<at::CPUGeneratorImpl>(config.seed() + run.step);
       auto sam = RunEpisodes(
           spec.id, 5, kEvalSeedBase + 100,
           [&](const torch::Tensor& o) { return sac.Act(o, false, eval_gen); });
       if (!sam.ok()) return sam.status();
-      last_eval = det->mean_return();
+      run.last_eval = det->mean_return();
       const double secs = absl::ToDoubleSeconds(absl::Now() - started);
       VTE_RETURN_IF_ERROR(csv->Append(
-          {static_cast<double>(step), wall, det->mean_return(),
+          {static_cast<double>(run.step), wall, det->mean_return(),
            det->std_return(), det->mean_length(), sam->mean_return(),
            sam->std_return(), sac.alpha(), last_metrics.critic_loss,
-           last_metrics.actor_loss, last_metrics.entropy, last_train,
+           last_metrics.actor_loss, last_metrics.entropy, run.last_train,
            secs > 0 ? (sac.updates() - updates_at_start) / secs : 0.0}));
       if (config.save_eval_actors()) {
-        VTE_RETURN_IF_ERROR(SaveActor(
-            sac.actor(), out + "/actors/" + StepName("actor", step, ".pt")));
+        VTE_RETURN_IF_ERROR(
+            SaveActor(sac.actor(),
+                      out + "/actors/" + StepName("actor", run.step, ".pt")));
       }
       WriteLearningCurve(out, spec.id);
     }
 
     // bookkeeping: atomic checkpoint (a .tmp folder renamed when complete)
-    if (step % config.checkpoint_every() == 0 || step == config.total_steps()) {
-      VTE_ASSIGN_OR_RETURN(const std::string tmp_dir,
-                           BeginCheckpoint(out, step));
-      VTE_RETURN_IF_ERROR(sac.Save(tmp_dir + "/agent.pt"));
-      VTE_RETURN_IF_ERROR(buffer.Save(tmp_dir + "/replay.bin"));
-      TrainingCheckpoint ckpt;
-      ckpt.set_step(step);
-      ckpt.set_episodes(episodes);
-      ToProto(rng.state(), ckpt.mutable_rng());
-      ckpt.set_torch_generator(GeneratorState(gen));
-      ToProto(env->GetSimState(), ckpt.mutable_env());
-      ckpt.set_episode_return(episode_return);
-      ckpt.set_episode_length(episode_length);
-      ckpt.set_last_eval_return(last_eval);
-      ckpt.set_last_train_return(last_train);
+    if (run.step % config.checkpoint_every() == 0 ||
+        run.step == config.total_steps()) {
+      TrainingCheckpoint ckpt = CaptureRunState(run, rng, gen, *env, wall);
       ckpt.set_update_origin_step(origin_step);
       ckpt.set_update_origin_count(origin_count);
-      ckpt.set_wall_seconds(wall);
-      VTE_RETURN_IF_ERROR(
-          AddFileDigest(tmp_dir, "agent.pt", ckpt.mutable_files()));
-      VTE_RETURN_IF_ERROR(
-          AddFileDigest(tmp_dir, "replay.bin", ckpt.mutable_files()));
-      google::protobuf::TextFormat::PrintToString(config,
-                                                  ckpt.mutable_config_text());
       VTE_ASSIGN_OR_RETURN(
           const std::string final_dir,
-          CommitCheckpoint(out, step, ckpt, config.keep_checkpoints()));
+          WriteOnlineCheckpoint(
+              out, &ckpt, [&](const std::string& p) { return sac.Save(p); },
+              buffer, config, config.keep_checkpoints()));
       VTE_RETURN_IF_ERROR(WriteMilestone(final_dir, out + "/milestone", ckpt));
     }
 
     if (options.progress) {
       progress.Update(
-          step,
+          run.step,
           absl::StrFormat("eval %.1f | train ep %.1f | alpha %.3g | %lld eps",
-                          last_eval, last_train, last_metrics.alpha,
-                          static_cast<long long>(episodes)));
+                          run.last_eval, run.last_train, last_metrics.alpha,
+                          static_cast<long long>(run.episodes)));
     }
   }
   if (options.progress)
-    progress.Finish(absl::StrFormat("eval %.1f", last_eval));
+    progress.Finish(absl::StrFormat("eval %.1f", run.last_eval));
   return absl::OkStatus();
 }
 
