@@ -46,10 +46,13 @@ std::string Joined(const Args& args, const char* cmd) {
 int PickLevels(const Args& args) {
   std::string run, targets = "low=409,medium=885,expert=3207", out;
   int64_t seed = 0;
-  int episodes = 20;
-  double max_band = 0.15, std_weight = 0.0;
+  int episodes = 20, candidates = 3;
+  double max_band = 0.15, std_weight = 0.0, det_weight = 0.0;
   FlagSet flags;
-  flags.String("run", &run, "SAC run folder (eval.csv, actors/)");
+  flags.String("run", &run,
+               "SAC run folder (eval.csv, actors/); several, comma-separated, "
+               "for one run and a re-run of its first steps evaluated more "
+               "often");
   flags.String("targets", &targets, "level=target_return list, in level order");
   flags.String("out", &out,
                "folder to write <level>/{actor.pt,manifest.pbtxt} into");
@@ -61,6 +64,12 @@ int PickLevels(const Args& args) {
   flags.Double("std_weight", &std_weight,
                "score = |sampled mean - target| + this x sampled std (1 "
                "prefers consistent policies)");
+  flags.Double("det_weight", &det_weight,
+               "adds this x (|deterministic mean - sampled mean| + "
+               "deterministic std): 1 prefers actors that behave alike "
+               "under their mean action, as the imitation protocol runs them");
+  flags.Int("candidates", &candidates,
+            "best logged evaluations re-measured per level");
   if (int rc = ParseCommandFlags(
           "vte-trainer pick-levels",
           "--run DIR --targets low=R,medium=R,expert=R --out DIR", args, flags);
@@ -78,11 +87,13 @@ int PickLevels(const Args& args) {
     return 2;
   }
   PickOptions o;
-  o.run_dir = run;
+  o.run_dirs = absl::StrSplit(run, ',', absl::SkipEmpty());
   o.seed = static_cast<uint64_t>(seed);
   o.sample_episodes = episodes;
   o.max_band_fraction = max_band;
   o.std_weight = std_weight;
+  o.det_weight = det_weight;
+  o.candidates = candidates;
   for (const auto& [name, value] : *pairs) {
     double v;
     if (!absl::SimpleAtod(value, &v)) {

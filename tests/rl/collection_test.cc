@@ -6,7 +6,9 @@
 
 #include <filesystem>
 
+#include "absl/strings/str_format.h"
 #include "vte/rl/mlp.h"
+#include "vte/rl/policy_evaluation.h"
 #include "vte/rl/sac.h"
 #include "vte/util/file_util.h"
 #include "vte/util/proto_text.h"
@@ -128,7 +130,7 @@ TEST_F(CollectionTest, PickLevelsChoosesTheClosestActorsWithDisjointBands) {
   }
   ASSERT_TRUE(WriteFileAtomically(run + "/eval.csv", csv).ok());
   PickOptions o;
-  o.run_dir = run;
+  o.run_dirs = {run};
   o.targets = {{"low", 10}, {"high", 30}};
   o.sample_episodes = 4;
   o.candidates = 1;
@@ -166,7 +168,7 @@ TEST_F(CollectionTest, PickLevelsStdWeightPrefersConsistentActors) {
                                   "2000,14,14,1\n")
                   .ok());
   PickOptions o;
-  o.run_dir = run;
+  o.run_dirs = {run};
   o.targets = {{"expert", 10}};
   o.sample_episodes = 2;
   o.candidates = 1;  // the logged score alone decides
@@ -177,6 +179,124 @@ TEST_F(CollectionTest, PickLevelsStdWeightPrefersConsistentActors) {
   auto steady = PickLevels(o, root_ + "/picked_steady");
   ASSERT_TRUE(steady.ok()) << steady.status();
   EXPECT_EQ((*steady)[0].training_steps(), 2000);
+}
+
+TEST_F(CollectionTest,
+       PickLevelsDetWeightPrefersActorsThatActAlikeDeterministically) {
+  // step 1000's sampled return is on the target but its mean action is
+  // erratic (a cheetah that flips); step 2000 is a little off and behaves
+  // the same both ways
+  const std::string run = root_ + "/run_det";
+  fs::create_directories(run + "/actors");
+  vte::v1::SacConfig cfg;
+  cfg.set_env("hopper");
+  cfg.set_hidden_layers(2);
+  cfg.set_hidden_width(16);
+  ASSERT_TRUE(WriteTextProto(run + "/config.pbtxt", cfg).ok());
+  for (int k = 1; k <= 2; ++k) {
+    torch::manual_seed(k);
+    SquashedGaussianActor actor(11, 3, Hidden(2, 16));
+    ASSERT_TRUE(SaveActor(actor, run + "/actors/actor-000000" +
+                                     std::to_string(k) + "000.pt")
+                    .ok());
+  }
+  ASSERT_TRUE(WriteFileAtomically(
+                  run + "/eval.csv",
+                  "step,eval_return_mean,eval_return_std,sample_return_mean,"
+                  "sample_return_std\n1000,10,50,10,1\n2000,14,1,14,1\n")
+                  .ok());
+  PickOptions o;
+  o.run_dirs = {run};
+  o.targets = {{"low", 10}};
+  o.sample_episodes = 3;
+  o.candidates = 1;
+  o.std_weight = 1.0;
+  auto sampled_only = PickLevels(o, root_ + "/picked_sampled");
+  ASSERT_TRUE(sampled_only.ok()) << sampled_only.status();
+  EXPECT_EQ((*sampled_only)[0].training_steps(), 1000);
+  o.det_weight = 1.0;
+  auto alike = PickLevels(o, root_ + "/picked_alike");
+  ASSERT_TRUE(alike.ok()) << alike.status();
+  const vte::v1::PolicyManifest& m = (*alike)[0];
+  EXPECT_EQ(m.training_steps(), 2000);
+
+  // the manifest's deterministic returns are the actor's own, measured on
+  // the sampled episodes' reset seeds
+  auto actor = LoadActor(run + "/actors/actor-0000002000.pt", 11, 3, 2, 16);
+  ASSERT_TRUE(actor.ok()) << actor.status();
+  torch::InferenceMode inference;
+  auto det = RunEpisodes("Hopper-v4", 3, 77, [&](const torch::Tensor& x) {
+    return (*actor)->Deterministic(x);
+  });
+  ASSERT_TRUE(det.ok()) << det.status();
+  EXPECT_DOUBLE_EQ(m.det_return_mean(), det->mean_return());
+  EXPECT_DOUBLE_EQ(m.det_return_std(), det->std_return());
+
+  o.det_weight = -1;
+  EXPECT_EQ(PickLevels(o, root_ + "/bad").status().code(),
+            absl::StatusCode::kInvalidArgument);
+  o.det_weight = 0;
+  o.candidates = 0;
+  EXPECT_EQ(PickLevels(o, root_ + "/bad").status().code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
+TEST_F(CollectionTest, PickLevelsTakesCandidatesFromSeveralRunsOfOneSacRun) {
+  // a run evaluated every 2000 steps and a re-run of its start evaluated
+  // every 1000: both runs' actors are candidates, the shared step once
+  vte::v1::SacConfig cfg;
+  cfg.set_env("hopper");
+  cfg.set_seed(3);
+  cfg.set_hidden_layers(2);
+  cfg.set_hidden_width(16);
+  auto make_run = [&](const std::string& run, std::vector<int> steps,
+                      const std::string& csv) {
+    fs::create_directories(run + "/actors");
+    ASSERT_TRUE(WriteTextProto(run + "/config.pbtxt", cfg).ok());
+    for (int step : steps) {
+      torch::manual_seed(step);
+      SquashedGaussianActor actor(11, 3, Hidden(2, 16));
+      ASSERT_TRUE(SaveActor(actor, absl::StrFormat("%s/actors/actor-%010d.pt",
+                                                   run, step))
+                      .ok());
+    }
+    ASSERT_TRUE(WriteFileAtomically(run + "/eval.csv", csv).ok());
+  };
+  const std::string fine = root_ + "/fine", full = root_ + "/full";
+  make_run(fine, {1000, 2000},
+           "step,eval_return_mean,sample_return_mean\n1000,5,5\n2000,21,21\n");
+  make_run(full, {2000, 4000},
+           "step,eval_return_mean,sample_return_mean\n2000,99,99\n4000,40,40"
+           "\n");
+  PickOptions o;
+  o.run_dirs = {fine, full};
+  o.targets = {{"low", 20}, {"high", 41}};
+  o.sample_episodes = 2;
+  o.candidates = 1;
+  auto picked = PickLevels(o, root_ + "/picked_runs");
+  ASSERT_TRUE(picked.ok()) << picked.status();
+  // step 2000 as the fine run logged it (21, not the full run's 99)
+  EXPECT_EQ((*picked)[0].training_steps(), 2000);
+  EXPECT_EQ((*picked)[0].source_run(), fine);
+  EXPECT_EQ((*picked)[0].eval_return(), 21);
+  EXPECT_EQ((*picked)[1].training_steps(), 4000);
+  EXPECT_EQ((*picked)[1].source_run(), full);
+  auto copied = ReadFile(root_ + "/picked_runs/high/actor.pt");
+  auto source = ReadFile(full + "/actors/actor-0000004000.pt");
+  ASSERT_TRUE(copied.ok() && source.ok());
+  EXPECT_EQ(*copied, *source);
+
+  // a run of another seed is another policy, not a candidate
+  cfg.set_seed(4);
+  make_run(root_ + "/other", {3000},
+           "step,eval_return_mean,sample_return_mean\n3000,30,30\n");
+  o.run_dirs = {fine, root_ + "/other"};
+  const auto other = PickLevels(o, root_ + "/picked_other");
+  EXPECT_EQ(other.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(other.status().message(), ::testing::HasSubstr("run_dirs"));
+  o.run_dirs = {};
+  EXPECT_EQ(PickLevels(o, root_ + "/picked_none").status().code(),
+            absl::StatusCode::kInvalidArgument);
 }
 
 }  // namespace

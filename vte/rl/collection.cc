@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <set>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
 #include "vte/env/tasks.h"
 #include "vte/env/vector_env.h"
 #include "vte/rl/policy_evaluation.h"
@@ -190,18 +192,66 @@ absl::StatusOr<TrajectoryDataset> CollectLevels(
 absl::StatusOr<std::vector<PolicyManifest>> PickLevels(
     const PickOptions& options, const std::string& out_dir) {
   namespace fs = std::filesystem;
+  if (options.candidates < 1 || options.sample_episodes < 1) {
+    return absl::InvalidArgumentError(
+        "candidates and sample_episodes must be at least 1");
+  }
+  if (options.std_weight < 0 || options.det_weight < 0) {
+    return absl::InvalidArgumentError(
+        "std_weight and det_weight must not be negative");
+  }
+  if (options.run_dirs.empty())
+    return absl::InvalidArgumentError("run_dirs: no SAC run given");
+  const std::string& first_run = options.run_dirs.front();
   VTE_ASSIGN_OR_RETURN(auto config, ReadTextProto<vte::v1::SacConfig>(
-                                        options.run_dir + "/config.pbtxt"));
+                                        first_run + "/config.pbtxt"));
   VTE_ASSIGN_OR_RETURN(std::string env_id, CanonicalEnvId(config.env()));
-  VTE_ASSIGN_OR_RETURN(auto log,
-                       CsvWriter::Read(options.run_dir + "/eval.csv"));
-  const int c_step = log.Column("step"),
-            c_eval = log.Column("eval_return_mean"),
-            c_sample = log.Column("sample_return_mean"),
-            c_sample_std = log.Column("sample_return_std");
-  if (c_step < 0 || c_eval < 0 || c_sample < 0) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        options.run_dir, "/eval.csv lacks step/eval/sample columns"));
+
+  // the evaluated actors of every run, a step logged twice taken from the
+  // first run that has it
+  struct Candidate {
+    int64_t step;
+    double eval, eval_std, sample, sample_std;
+    std::string actor;
+    std::string run;
+  };
+  std::vector<Candidate> candidates;
+  std::set<int64_t> seen;
+  for (const std::string& run : options.run_dirs) {
+    VTE_ASSIGN_OR_RETURN(
+        auto other, ReadTextProto<vte::v1::SacConfig>(run + "/config.pbtxt"));
+    if (other.env() != config.env() || other.seed() != config.seed() ||
+        other.hidden_width() != config.hidden_width() ||
+        other.hidden_layers() != config.hidden_layers()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("run_dirs: ", run, " is not the same SAC run as ",
+                       first_run, " (env, seed and widths must agree)"));
+    }
+    VTE_ASSIGN_OR_RETURN(auto log, CsvWriter::Read(run + "/eval.csv"));
+    const int c_step = log.Column("step"),
+              c_eval = log.Column("eval_return_mean"),
+              c_sample = log.Column("sample_return_mean"),
+              c_sample_std = log.Column("sample_return_std"),
+              c_eval_std = log.Column("eval_return_std");
+    if (c_step < 0 || c_eval < 0 || c_sample < 0) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(run, "/eval.csv lacks step/eval/sample columns"));
+    }
+    for (const auto& row : log.rows) {
+      const auto step = static_cast<int64_t>(row[c_step]);
+      const std::string actor =
+          absl::StrFormat("%s/actors/actor-%010d.pt", run, step);
+      if (seen.count(step) || !FileExists(actor)) continue;
+      seen.insert(step);
+      candidates.push_back(
+          {step, row[c_eval], c_eval_std < 0 ? 0.0 : row[c_eval_std],
+           row[c_sample], c_sample_std < 0 ? 0.0 : row[c_sample_std], actor,
+           run});
+    }
+  }
+  if (candidates.empty()) {
+    return absl::NotFoundError(absl::StrCat(
+        "no evaluated actors in ", absl::StrJoin(options.run_dirs, ", ")));
   }
   VTE_ASSIGN_OR_RETURN(auto probe, MakeEnv(env_id));
   const int obs_dim = probe->spec().obs_dim, act_dim = probe->spec().act_dim;
@@ -209,56 +259,58 @@ absl::StatusOr<std::vector<PolicyManifest>> PickLevels(
   struct Choice {
     std::string level;
     double target;
-    int64_t step;
-    double eval_return;
+    const Candidate* picked;
     EpisodeStats stats;
+    EpisodeStats det;
   };
   std::vector<Choice> choices;
   torch::InferenceMode inference;
   for (size_t li = 0; li < options.targets.size(); ++li) {
     const auto& [name, target] = options.targets[li];
-    std::vector<const std::vector<double>*> rows;
-    for (const auto& row : log.rows) {
-      const std::string actor =
-          absl::StrFormat("%s/actors/actor-%010d.pt", options.run_dir,
-                          static_cast<int64_t>(row[c_step]));
-      if (FileExists(actor)) rows.push_back(&row);
-    }
-    if (rows.empty()) {
-      return absl::NotFoundError(
-          absl::StrCat("no evaluated actors in ", options.run_dir));
-    }
-    auto logged_score = [&](const std::vector<double>& row) {
-      return std::abs(row[c_sample] - target) +
-             (c_sample_std < 0 ? 0.0 : options.std_weight * row[c_sample_std]);
+    std::vector<const Candidate*> rows;
+    for (const Candidate& c : candidates) rows.push_back(&c);
+    auto score = [&](double sample_mean, double sample_std, double det_mean,
+                     double det_std) {
+      return std::abs(sample_mean - target) + options.std_weight * sample_std +
+             options.det_weight * (std::abs(det_mean - sample_mean) + det_std);
+    };
+    auto logged_score = [&](const Candidate& c) {
+      return score(c.sample, c.sample_std, c.eval, c.eval_std);
     };
     std::sort(rows.begin(), rows.end(), [&](auto* a, auto* b) {
       return logged_score(*a) < logged_score(*b);
     });
-    Choice best{name, target, -1, 0, {}};
+    Choice best{name, target, nullptr, {}, {}};
     double best_gap = INFINITY;
     for (int k = 0; k < options.candidates && k < static_cast<int>(rows.size());
          ++k) {
-      const int64_t step = static_cast<int64_t>((*rows[k])[c_step]);
-      VTE_ASSIGN_OR_RETURN(auto actor,
-                           LoadActor(absl::StrFormat("%s/actors/actor-%010d.pt",
-                                                     options.run_dir, step),
-                                     obs_dim, act_dim, config.hidden_layers(),
-                                     config.hidden_width()));
+      const int64_t step = rows[k]->step;
+      VTE_ASSIGN_OR_RETURN(
+          auto actor, LoadActor(rows[k]->actor, obs_dim, act_dim,
+                                config.hidden_layers(), config.hidden_width()));
       at::Generator gen =
           at::make_generator<at::CPUGeneratorImpl>(options.seed + step);
+      const uint64_t seed_base = (options.seed << 20) + 77 * (k + 1);
       VTE_ASSIGN_OR_RETURN(EpisodeStats stats,
                            RunEpisodes(env_id, options.sample_episodes,
-                                       (options.seed << 20) + 77 * (k + 1),
-                                       [&](const torch::Tensor& o) {
+                                       seed_base, [&](const torch::Tensor& o) {
                                          return actor->forward(o, gen).action;
                                        }));
-      const double gap = std::abs(stats.mean_return() - target) +
-                         options.std_weight * stats.std_return();
+      VTE_ASSIGN_OR_RETURN(EpisodeStats det,
+                           RunEpisodes(env_id, options.sample_episodes,
+                                       seed_base, [&](const torch::Tensor& o) {
+                                         return actor->Deterministic(o);
+                                       }));
+      const double gap = score(stats.mean_return(), stats.std_return(),
+                               det.mean_return(), det.std_return());
       if (gap < best_gap) {
         best_gap = gap;
-        best = {name, target, step, (*rows[k])[c_eval], stats};
+        best = {name, target, rows[k], stats, det};
       }
+    }
+    if (best.picked == nullptr) {
+      return absl::InternalError(absl::StrCat(
+          "level ", name, ": no candidate measured a finite score"));
     }
     choices.push_back(best);
   }
@@ -294,26 +346,26 @@ absl::StatusOr<std::vector<PolicyManifest>> PickLevels(
     const Choice& c = choices[i];
     const std::string dir = out_dir + "/" + c.level;
     VTE_RETURN_IF_ERROR(MakeDirectories(dir));
-    const std::string src =
-        absl::StrFormat("%s/actors/actor-%010d.pt", options.run_dir, c.step);
-    VTE_ASSIGN_OR_RETURN(std::string bytes, ReadFile(src));
+    VTE_ASSIGN_OR_RETURN(std::string bytes, ReadFile(c.picked->actor));
     VTE_RETURN_IF_ERROR(WriteFileAtomically(dir + "/actor.pt", bytes));
     PolicyManifest m;
     m.set_env_id(env_id);
     m.set_level(c.level);
     m.set_level_index(static_cast<int>(i));
-    m.set_training_steps(c.step);
+    m.set_training_steps(c.picked->step);
     m.set_seed(config.seed());
     m.set_hidden_width(config.hidden_width());
     m.set_hidden_layers(config.hidden_layers());
-    m.set_eval_return(c.eval_return);
+    m.set_eval_return(c.picked->eval);
     m.set_sample_return_mean(c.stats.mean_return());
     m.set_sample_return_std(c.stats.std_return());
     m.set_sample_episodes(options.sample_episodes);
+    m.set_det_return_mean(c.det.mean_return());
+    m.set_det_return_std(c.det.std_return());
     m.set_target_return(c.target);
     m.set_band_low(lo[i]);
     m.set_band_high(hi[i]);
-    m.set_source_run(options.run_dir);
+    m.set_source_run(c.picked->run);
     m.set_actor_fnv1a64(Fnv1a64(bytes));
     VTE_RETURN_IF_ERROR(WriteTextProto(dir + "/manifest.pbtxt", m));
     out.push_back(m);

@@ -41,7 +41,11 @@ absl::StatusOr<TrajectoryDataset> CollectLevels(
     const std::vector<LevelPolicy>& levels, const CollectOptions& options);
 
 struct PickOptions {
-  std::string run_dir;  // a SAC run (eval.csv + actors/)
+  // SAC runs (eval.csv + actors/) whose evaluated actors are the
+  // candidates: one run, or the same run (env, seed, widths) and a re-run
+  // of its first steps evaluated more often; a step logged by several runs
+  // is taken from the first that has it.
+  std::vector<std::string> run_dirs;
   std::vector<std::pair<std::string, double>>
       targets;               // level -> target return
   int sample_episodes = 20;  // stochastic episodes to measure each candidate
@@ -54,10 +58,19 @@ struct PickOptions {
   // unstable checkpoint whose mean is near the target only on average makes
   // a level whose episodes mostly fall outside its band).
   double std_weight = 0.0;
+  // Adds det_weight x (|deterministic mean - sampled mean| + deterministic
+  // std). The imitation protocol evaluates deterministic policies against
+  // demonstrations made with sampled actions, so a level must behave the
+  // same both ways: an actor that flips over under its mean action (with a
+  // sampled mean near the target only on average) makes a level no
+  // deterministic policy can imitate. 0 ignores the deterministic returns.
+  double det_weight = 0.0;
 };
 
 // Chooses, for each target, the evaluated actor with the best score (see
-// std_weight; re-measured over `sample_episodes`), sets disjoint bands
+// std_weight and det_weight; re-measured over `sample_episodes`, sampled
+// and deterministic, the logged evaluations ranking the `candidates`
+// re-measured), sets disjoint bands
 // around the measured returns, and writes out_dir/<level>/{actor.pt,
 // manifest.pbtxt}. Returns the manifests.
 absl::StatusOr<std::vector<vte::v1::PolicyManifest>> PickLevels(
