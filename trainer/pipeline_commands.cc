@@ -63,7 +63,8 @@ double StageSeconds(const std::string& stage_dir, double this_invocation) {
 
 // Runs the stages not yet recorded as finished in state_path, recording each
 // as it finishes. Returns the exit code of the first failing stage.
-int RunStages(const std::vector<Stage>& stages, const std::string& state_path) {
+int RunStages(const std::vector<Stage>& stages, const std::string& state_path,
+              const std::string& dataset_path) {
   ProvenanceInfo state;
   if (fs::exists(state_path)) {
     auto s = ReadTextProto<ProvenanceInfo>(state_path);
@@ -72,6 +73,33 @@ int RunStages(const std::vector<Stage>& stages, const std::string& state_path) {
       return 2;
     }
     state = *s;
+  }
+  // finished stages are reused only for the dataset they were trained on: a
+  // regenerated dataset under the same path needs a new --runs folder
+  auto bytes = ReadFile(dataset_path);
+  if (!bytes.ok()) {
+    std::cerr << "vte-trainer pipeline: --dataset: " << bytes.status().message()
+              << "\n";
+    return 2;
+  }
+  const uint64_t digest = Fnv1a64(*bytes);
+  bytes->clear();
+  bytes->shrink_to_fit();
+  if (state.dataset_fnv1a64() != 0 && state.dataset_fnv1a64() != digest) {
+    std::cerr << absl::StrFormat(
+        "vte-trainer pipeline: %s was trained on another dataset (%s, "
+        "fnv1a64 %016x); %s is %016x. Use a new --runs folder.\n",
+        fs::path(state_path).parent_path().string(), state.dataset_path(),
+        state.dataset_fnv1a64(), dataset_path, digest);
+    return 2;
+  }
+  if (state.dataset_fnv1a64() == 0) {
+    state.set_dataset_path(dataset_path);
+    state.set_dataset_fnv1a64(digest);
+    if (auto s = WriteTextProto(state_path, state); !s.ok()) {
+      std::cerr << "vte-trainer pipeline: " << s.message() << "\n";
+      return 1;
+    }
   }
   for (const Stage& stage : stages) {
     if (state.stage_seconds().contains(stage.name)) {
@@ -300,7 +328,7 @@ int Pipeline(const Args& args) {
        with({"--vte", vte_dir, "--out", heads_dir, "--encoder",
              baseline == "skill-pooling" ? "skill-pooling" : "vte"})});
   const std::string state_path = runs + "/pipeline.pbtxt";
-  if (int rc = RunStages(stages, state_path); rc != 0) return rc;
+  if (int rc = RunStages(stages, state_path, dataset_path); rc != 0) return rc;
 
   auto parts =
       CollectParts(vte_dir, heads_dir, love_dir, baseline == "skill-pooling");

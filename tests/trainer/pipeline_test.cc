@@ -141,6 +141,31 @@ TEST_F(PipelineTest, RerunSkipsFinishedStagesAndDoesNotReexport) {
   EXPECT_FALSE(fs::exists(dir_ + "/models/hopper/6"));
 }
 
+TEST_F(PipelineTest, RefusesToReuseStagesTrainedOnAnotherDataset) {
+  ASSERT_EQ(first_.rc, 0) << first_.output;
+  // the dataset regenerated with other episodes (one observation changed)
+  TrajectoryDataset other = testing::TinyLevelsDataset();
+  other.observations[0] += 1.0f;
+  const std::string path = dir_ + "/regenerated.h5";
+  ASSERT_TRUE(WriteDataset(path, other).ok());
+  const Outcome refused = RunTrainer(absl::StrCat(
+      "pipeline --env hopper --config ", dir_, "/pipeline.pbtxt --dataset ",
+      path, " --runs ", dir_, "/runs --models ", dir_, "/models"));
+  EXPECT_EQ(refused.rc, 2) << refused.output;
+  EXPECT_NE(refused.output.find("trained on another dataset"),
+            std::string::npos)
+      << refused.output;
+  EXPECT_NE(refused.output.find("new --runs"), std::string::npos)
+      << refused.output;
+  // nothing was trained or exported for it
+  EXPECT_EQ(refused.output.find("pipeline: love:"), std::string::npos);
+  auto state =
+      ReadTextProto<vte::v1::ProvenanceInfo>(dir_ + "/runs/pipeline.pbtxt");
+  ASSERT_TRUE(state.ok()) << state.status();
+  EXPECT_NE(state->dataset_fnv1a64(), 0u);
+  EXPECT_EQ(state->dataset_path(), dir_ + "/levels.h5");
+}
+
 TEST_F(PipelineTest, BaselinesExportTheirOwnBundles) {
   ASSERT_EQ(first_.rc, 0) << first_.output;
   const Outcome mlp = RunTrainer(Flags("--baseline vte-mlp"));
