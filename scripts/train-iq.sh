@@ -4,15 +4,17 @@
 # (imitation-eval --run), its training curve data, config and plots under
 # docs/imitation_runs/<env>.<method>-iq and docs/figures; the same protocol
 # on the actor iq-select chooses on validation demonstrations under
-# <env>.<method>-iqsel; and the summary table in docs/results.md. One torch + one OpenBLAS thread per run; state
-# in $VTE_RUNS (default ~/vte-runs), so a killed run continues from its
-# newest checkpoint when the same command is given again. Run two of these
-# (each with its own list) to use both cores.
-#   scripts/train-iq.sh walker2d:known-abl hopper:vte-mlp ...
+# <env>.<method>-iqsel; and the summary table in docs/results.md. One torch
+# and one OpenBLAS thread per run; state in $VTE_RUNS (default ~/vte-runs),
+# so a killed run continues from its newest checkpoint when the same command
+# is given again. Run two of these (each with its own list) to use both
+# cores.
+#   scripts/train-iq.sh walker2d:known-abl hopper:vte-mlp halfcheetah:vte@5 ...
 # method: vte (the bundle's embedding), known-abl (the one-hot true level)
-# or vte-mlp (the VTE-MLP baseline's embedding).
+# or vte-mlp (the VTE-MLP baseline's embedding); @N picks bundle version N
+# (models/<env>/N, or models/<env>-vte-mlp/N; default 1).
 set -euo pipefail
-[ $# -gt 0 ] || { sed -n 2,12p "$0"; exit 2; }
+[ $# -gt 0 ] || { sed -n 2,15p "$0"; exit 2; }
 here=$(cd "$(dirname "$0")/.." && pwd)
 runs=${VTE_RUNS:-$HOME/vte-runs}
 build=${BUILD_DIR:-$here/build}
@@ -21,7 +23,8 @@ mkdir -p "$runs/bin"
 cd "$here"
 
 for job in "$@"; do
-  env_name=${job%%:*} method=${job#*:}
+  env_name=${job%%:*} method=${job#*:} version=1
+  if [[ $method == *@* ]]; then version=${method#*@} method=${method%@*}; fi
   case $env_name in
     hopper) env_id=Hopper-v4;;
     walker2d) env_id=Walker2d-v4;;
@@ -30,12 +33,12 @@ for job in "$@"; do
        exit 2;;
   esac
   case $method in
-    vte) bundle=models/$env_name/1 cond=embedding out=$runs/iq_$env_name
+    vte) bundle=models/$env_name/$version cond=embedding out=$runs/iq_$env_name
          what="VTE embedding" figure=iq_$env_name;;
-    known-abl) bundle=models/$env_name/1 cond=one_hot_level
+    known-abl) bundle=models/$env_name/$version cond=one_hot_level
          out=$runs/iq_known_$env_name what="Known-Abl: one-hot true level"
          figure=iq_${env_name}_known_abl;;
-    vte-mlp) bundle=models/$env_name-vte-mlp/1 cond=embedding
+    vte-mlp) bundle=models/$env_name-vte-mlp/$version cond=embedding
          out=$runs/iq_mlp_$env_name what="VTE-MLP embedding"
          figure=iq_${env_name}_vte_mlp;;
     *) echo "train-iq.sh: unknown method '$method' in '$job'" >&2; exit 2;;
