@@ -12,9 +12,10 @@
 #   scripts/train-iq.sh walker2d:known-abl hopper:vte-mlp halfcheetah:vte@5 ...
 # method: vte (the bundle's embedding), known-abl (the one-hot true level)
 # or vte-mlp (the VTE-MLP baseline's embedding); @N picks bundle version N
-# (models/<env>/N, or models/<env>-vte-mlp/N; default 1).
+# (models/<env>/N, or models/<env>-vte-mlp/N; default 1), @DIR a bundle
+# folder (halfcheetah:vte@models/halfcheetah-v2/1).
 set -euo pipefail
-[ $# -gt 0 ] || { sed -n 2,15p "$0"; exit 2; }
+[ $# -gt 0 ] || { sed -n 2,16p "$0"; exit 2; }
 here=$(cd "$(dirname "$0")/.." && pwd)
 runs=${VTE_RUNS:-$HOME/vte-runs}
 build=${BUILD_DIR:-$here/build}
@@ -43,6 +44,9 @@ for job in "$@"; do
          figure=iq_${env_name}_vte_mlp;;
     *) echo "train-iq.sh: unknown method '$method' in '$job'" >&2; exit 2;;
   esac
+  [[ $version == */* ]] && bundle=$version
+  [ -f "$bundle/manifest.pbtxt" ] || {
+    echo "train-iq.sh: no bundle $bundle (for '$job')" >&2; exit 2; }
   # a private copy, so rebuilding the work tree never touches a running job
   # (renamed into place: a job still running the old copy keeps its file)
   bin=$runs/bin/vte-trainer-iq-$env_name-$method
