@@ -7,8 +7,11 @@
 #   skill pooling  -> models/<env>-skill-pooling/<version>/
 #   GCPC, GCPC-NR  -> models/<env>-gcpc/<version>/, models/<env>-gcpc-nr/<version>/
 # Stage runs live in $VTE_RUNS/pipeline_<env> (default ~/vte-runs) and resume
-# after an interruption: re-run the same command to continue.
+# after an interruption: re-run the same command to continue. VTE_NAME
+# exports the VTE bundle under another name than <env> (an unserved one while
+# it is evaluated: HalfCheetah's dataset v2 uses halfcheetah-v2).
 #   scripts/train-models.sh hopper [--baselines]
+#   VTE_NAME=halfcheetah-v2 scripts/train-models.sh halfcheetah --baselines
 set -euo pipefail
 env_name=${1:?usage: train-models.sh <hopper|walker2d|halfcheetah> [--baselines]}
 baselines=${2:-}
@@ -26,11 +29,13 @@ fi
 export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1
 cd "$here"
 trainer=("$build/trainer/vte-trainer")
-"${trainer[@]}" pipeline --env "$env_name" --runs "$runs"
+vte_name=${VTE_NAME:-$env_name}
+"${trainer[@]}" pipeline --env "$env_name" --runs "$runs" --name "$vte_name"
 if [ "$baselines" = "--baselines" ]; then
   "${trainer[@]}" pipeline --env "$env_name" --runs "$runs" --baseline skill-pooling
   "${trainer[@]}" pipeline --env "$env_name" --runs "$runs" --baseline vte-mlp
   "${trainer[@]}" pipeline --env "$env_name" --runs "$runs" --baseline gcpc
   "${trainer[@]}" pipeline --env "$env_name" --runs "$runs" --baseline gcpc-nr
 fi
-"${trainer[@]}" eval --env "$env_name"
+"${trainer[@]}" eval --env "$env_name" --names "$(printf '%s,' "$vte_name" \
+  "$env_name"-{vte-mlp,skill-pooling,gcpc,gcpc-nr} | sed 's/,$//')"
