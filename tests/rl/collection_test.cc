@@ -39,6 +39,27 @@ LevelPolicy MakePolicy(const std::string& dir, const std::string& level,
   return *p;
 }
 
+// A fake SAC run for PickLevels: Hopper, 2 x 16 actors (seeded by step /
+// 1000) saved at `steps`, and `eval_csv` as its evaluation log.
+void WriteFakeSacRun(const std::string& run, const std::vector<int>& steps,
+                     const std::string& eval_csv, uint64_t seed = 0) {
+  fs::create_directories(run + "/actors");
+  vte::v1::SacConfig cfg;
+  cfg.set_env("hopper");
+  cfg.set_seed(seed);
+  cfg.set_hidden_layers(2);
+  cfg.set_hidden_width(16);
+  ASSERT_TRUE(WriteTextProto(run + "/config.pbtxt", cfg).ok());
+  for (int step : steps) {
+    torch::manual_seed(step / 1000);
+    SquashedGaussianActor actor(11, 3, Hidden(2, 16));
+    ASSERT_TRUE(
+        SaveActor(actor, absl::StrFormat("%s/actors/actor-%010d.pt", run, step))
+            .ok());
+  }
+  ASSERT_TRUE(WriteFileAtomically(run + "/eval.csv", eval_csv).ok());
+}
+
 class CollectionTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -113,22 +134,10 @@ TEST_F(CollectionTest, AnUnreachableBandGivesUpWithAClearError) {
 TEST_F(CollectionTest, PickLevelsChoosesTheClosestActorsWithDisjointBands) {
   // a fake SAC run: three evaluated actors with known sampled returns
   const std::string run = root_ + "/run";
-  fs::create_directories(run + "/actors");
-  vte::v1::SacConfig cfg;
-  cfg.set_env("hopper");
-  cfg.set_hidden_layers(2);
-  cfg.set_hidden_width(16);
-  ASSERT_TRUE(WriteTextProto(run + "/config.pbtxt", cfg).ok());
-  std::string csv = "step,eval_return_mean,sample_return_mean\n";
-  for (int k = 1; k <= 3; ++k) {
-    torch::manual_seed(k);
-    SquashedGaussianActor actor(11, 3, Hidden(2, 16));
-    ASSERT_TRUE(SaveActor(actor, run + "/actors/actor-000000" +
-                                     std::to_string(k) + "000.pt")
-                    .ok());
-    csv += std::to_string(k * 1000) + ",10," + std::to_string(10 * k) + "\n";
-  }
-  ASSERT_TRUE(WriteFileAtomically(run + "/eval.csv", csv).ok());
+  ASSERT_NO_FATAL_FAILURE(WriteFakeSacRun(
+      run, {1000, 2000, 3000},
+      "step,eval_return_mean,sample_return_mean\n1000,10,10\n2000,10,20\n"
+      "3000,10,30\n"));
   PickOptions o;
   o.run_dirs = {run};
   o.targets = {{"low", 10}, {"high", 30}};
@@ -149,24 +158,10 @@ TEST_F(CollectionTest, PickLevelsStdWeightPrefersConsistentActors) {
   // step 1000 is closest to the target on average but erratic; step 2000 is
   // a little off and steady
   const std::string run = root_ + "/run_std";
-  fs::create_directories(run + "/actors");
-  vte::v1::SacConfig cfg;
-  cfg.set_env("hopper");
-  cfg.set_hidden_layers(2);
-  cfg.set_hidden_width(16);
-  ASSERT_TRUE(WriteTextProto(run + "/config.pbtxt", cfg).ok());
-  for (int k = 1; k <= 2; ++k) {
-    torch::manual_seed(k);
-    SquashedGaussianActor actor(11, 3, Hidden(2, 16));
-    ASSERT_TRUE(SaveActor(actor, run + "/actors/actor-000000" +
-                                     std::to_string(k) + "000.pt")
-                    .ok());
-  }
-  ASSERT_TRUE(WriteFileAtomically(run + "/eval.csv",
-                                  "step,eval_return_mean,sample_return_mean,"
-                                  "sample_return_std\n1000,10,10,50\n"
-                                  "2000,14,14,1\n")
-                  .ok());
+  ASSERT_NO_FATAL_FAILURE(
+      WriteFakeSacRun(run, {1000, 2000},
+                      "step,eval_return_mean,sample_return_mean,"
+                      "sample_return_std\n1000,10,10,50\n2000,14,14,1\n"));
   PickOptions o;
   o.run_dirs = {run};
   o.targets = {{"expert", 10}};
@@ -187,24 +182,10 @@ TEST_F(CollectionTest,
   // erratic (a cheetah that flips); step 2000 is a little off and behaves
   // the same both ways
   const std::string run = root_ + "/run_det";
-  fs::create_directories(run + "/actors");
-  vte::v1::SacConfig cfg;
-  cfg.set_env("hopper");
-  cfg.set_hidden_layers(2);
-  cfg.set_hidden_width(16);
-  ASSERT_TRUE(WriteTextProto(run + "/config.pbtxt", cfg).ok());
-  for (int k = 1; k <= 2; ++k) {
-    torch::manual_seed(k);
-    SquashedGaussianActor actor(11, 3, Hidden(2, 16));
-    ASSERT_TRUE(SaveActor(actor, run + "/actors/actor-000000" +
-                                     std::to_string(k) + "000.pt")
-                    .ok());
-  }
-  ASSERT_TRUE(WriteFileAtomically(
-                  run + "/eval.csv",
-                  "step,eval_return_mean,eval_return_std,sample_return_mean,"
-                  "sample_return_std\n1000,10,50,10,1\n2000,14,1,14,1\n")
-                  .ok());
+  ASSERT_NO_FATAL_FAILURE(WriteFakeSacRun(
+      run, {1000, 2000},
+      "step,eval_return_mean,eval_return_std,sample_return_mean,"
+      "sample_return_std\n1000,10,50,10,1\n2000,14,1,14,1\n"));
   PickOptions o;
   o.run_dirs = {run};
   o.targets = {{"low", 10}};
@@ -244,30 +225,13 @@ TEST_F(CollectionTest,
 TEST_F(CollectionTest, PickLevelsTakesCandidatesFromSeveralRunsOfOneSacRun) {
   // a run evaluated every 2000 steps and a re-run of its start evaluated
   // every 1000: both runs' actors are candidates, the shared step once
-  vte::v1::SacConfig cfg;
-  cfg.set_env("hopper");
-  cfg.set_seed(3);
-  cfg.set_hidden_layers(2);
-  cfg.set_hidden_width(16);
-  auto make_run = [&](const std::string& run, std::vector<int> steps,
-                      const std::string& csv) {
-    fs::create_directories(run + "/actors");
-    ASSERT_TRUE(WriteTextProto(run + "/config.pbtxt", cfg).ok());
-    for (int step : steps) {
-      torch::manual_seed(step);
-      SquashedGaussianActor actor(11, 3, Hidden(2, 16));
-      ASSERT_TRUE(SaveActor(actor, absl::StrFormat("%s/actors/actor-%010d.pt",
-                                                   run, step))
-                      .ok());
-    }
-    ASSERT_TRUE(WriteFileAtomically(run + "/eval.csv", csv).ok());
-  };
   const std::string fine = root_ + "/fine", full = root_ + "/full";
-  make_run(fine, {1000, 2000},
-           "step,eval_return_mean,sample_return_mean\n1000,5,5\n2000,21,21\n");
-  make_run(full, {2000, 4000},
-           "step,eval_return_mean,sample_return_mean\n2000,99,99\n4000,40,40"
-           "\n");
+  ASSERT_NO_FATAL_FAILURE(WriteFakeSacRun(
+      fine, {1000, 2000},
+      "step,eval_return_mean,sample_return_mean\n1000,5,5\n2000,21,21\n", 3));
+  ASSERT_NO_FATAL_FAILURE(WriteFakeSacRun(
+      full, {2000, 4000},
+      "step,eval_return_mean,sample_return_mean\n2000,99,99\n4000,40,40\n", 3));
   PickOptions o;
   o.run_dirs = {fine, full};
   o.targets = {{"low", 20}, {"high", 41}};
@@ -287,9 +251,9 @@ TEST_F(CollectionTest, PickLevelsTakesCandidatesFromSeveralRunsOfOneSacRun) {
   EXPECT_EQ(*copied, *source);
 
   // a run of another seed is another policy, not a candidate
-  cfg.set_seed(4);
-  make_run(root_ + "/other", {3000},
-           "step,eval_return_mean,sample_return_mean\n3000,30,30\n");
+  ASSERT_NO_FATAL_FAILURE(WriteFakeSacRun(
+      root_ + "/other", {3000},
+      "step,eval_return_mean,sample_return_mean\n3000,30,30\n", 4));
   o.run_dirs = {fine, root_ + "/other"};
   const auto other = PickLevels(o, root_ + "/picked_other");
   EXPECT_EQ(other.status().code(), absl::StatusCode::kInvalidArgument);
