@@ -76,15 +76,16 @@ int RunStages(const std::vector<Stage>& stages, const std::string& state_path,
   }
   // finished stages are reused only for the dataset they were trained on: a
   // regenerated dataset under the same path needs a new --runs folder
-  auto bytes = ReadFile(dataset_path);
-  if (!bytes.ok()) {
-    std::cerr << "vte-trainer pipeline: --dataset: " << bytes.status().message()
-              << "\n";
-    return 2;
+  uint64_t digest = 0;
+  {  // the whole file, freed before the stages load it again
+    auto bytes = ReadFile(dataset_path);
+    if (!bytes.ok()) {
+      std::cerr << "vte-trainer pipeline: --dataset: "
+                << bytes.status().message() << "\n";
+      return 2;
+    }
+    digest = Fnv1a64(*bytes);
   }
-  const uint64_t digest = Fnv1a64(*bytes);
-  bytes->clear();
-  bytes->shrink_to_fit();
   if (state.dataset_fnv1a64() != 0 && state.dataset_fnv1a64() != digest) {
     std::cerr << absl::StrFormat(
         "vte-trainer pipeline: %s was trained on another dataset (%s, "
