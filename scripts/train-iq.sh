@@ -13,9 +13,10 @@
 # method: vte (the bundle's embedding), known-abl (the one-hot true level)
 # or vte-mlp (the VTE-MLP baseline's embedding); @N picks bundle version N
 # (models/<env>/N, or models/<env>-vte-mlp/N; default 1), @DIR a bundle
-# folder (halfcheetah:vte@models/halfcheetah-v2/1).
+# folder (halfcheetah:vte@models/halfcheetah-v2/1). VTE_IQ_STEPS=N overrides
+# the config's total_steps (a finished run given a larger N continues).
 set -euo pipefail
-[ $# -gt 0 ] || { sed -n 2,16p "$0"; exit 2; }
+[ $# -gt 0 ] || { sed -n 2,17p "$0"; exit 2; }
 here=$(cd "$(dirname "$0")/.." && pwd)
 runs=${VTE_RUNS:-$HOME/vte-runs}
 build=${BUILD_DIR:-$here/build}
@@ -53,6 +54,7 @@ for job in "$@"; do
   cp "$build/trainer/vte-trainer" "$bin.tmp" && mv "$bin.tmp" "$bin"
   resume=()
   [ -d "$out/checkpoints" ] && resume=(--resume)
+  [ -n "${VTE_IQ_STEPS:-}" ] && resume+=(--total_steps "$VTE_IQ_STEPS")
   echo "== iq-learn $env_name ($what) -> $out"
   "$bin" iq-learn --config "configs/iq_learn_$env_name.pbtxt" \
     --bundle "$bundle" --dataset "data/$env_name.h5" --out "$out" \

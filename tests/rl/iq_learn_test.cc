@@ -25,6 +25,7 @@
 #include "vte/util/compute_threads.h"
 #include "vte/util/csv_writer.h"
 #include "vte/util/file_util.h"
+#include "vte/util/proto_text.h"
 
 namespace vte {
 namespace {
@@ -413,6 +414,43 @@ TEST(IqLearnTest, RunStoppedBeforeItsFirstCheckpointRestartsWithItsTable) {
   auto info = ReadIqLearnRunInfo(dir);
   ASSERT_TRUE(info.ok());
   EXPECT_EQ(info->conditioning(), kOneHotLevelConditioning);
+  fs::remove_all(dir);
+}
+
+TEST(IqLearnTest, FinishedRunResumesLongerButRefusesOtherSettings) {
+  const TrajectoryDataset ds =
+      testing::ScriptedHopperDataset({0.5, -0.5}, {"plus", "minus"}, 3, 1, 30);
+  auto config = SmallConfig(600);
+  IqLearnInputs in;
+  in.dataset = &ds;
+  auto table = OneHotLevelConditioning(ds);
+  ASSERT_TRUE(table.ok());
+  in.conditioning = *table;
+  const std::string dir = FreshDir("lengthened");
+  ASSERT_TRUE(TrainIqLearn(config, in, Options(dir, false, -1)).ok());
+  // another learning rate is another run, not a continuation
+  IqLearnConfig other_lr = config;
+  other_lr.set_total_steps(900);
+  other_lr.set_actor_lr(2e-3);
+  const absl::Status refused =
+      TrainIqLearn(other_lr, in, Options(dir, true, -1));
+  EXPECT_EQ(refused.code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(std::string(refused.message()),
+              ::testing::HasSubstr("config.pbtxt"));
+  // fewer steps than reached cannot be a resume
+  IqLearnConfig shorter = config;
+  shorter.set_total_steps(300);
+  EXPECT_EQ(TrainIqLearn(shorter, in, Options(dir, true, -1)).code(),
+            absl::StatusCode::kInvalidArgument);
+  // more steps continue from the final checkpoint and are recorded
+  IqLearnConfig longer = config;
+  longer.set_total_steps(900);
+  ASSERT_TRUE(TrainIqLearn(longer, in, Options(dir, true, -1)).ok());
+  EXPECT_TRUE(FileExists(dir + "/checkpoints/ckpt-0000000900/state.pbtxt"));
+  auto stored = ReadTextProto<IqLearnConfig>(dir + "/config.pbtxt");
+  ASSERT_TRUE(stored.ok());
+  EXPECT_EQ(stored->total_steps(), 900);
+  EXPECT_EQ(stored->actor_lr(), config.actor_lr());
   fs::remove_all(dir);
 }
 

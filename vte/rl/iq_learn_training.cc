@@ -120,6 +120,29 @@ absl::Status CheckRunInfoMatches(const IqLearnRunInfo& stored,
   return absl::OkStatus();
 }
 
+// A resume continues the stored run: every setting must be the stored one,
+// except total_steps, which may be raised to lengthen a (finished) run.
+absl::Status CheckResumeConfig(const IqLearnConfig& now, int64_t step,
+                               const std::string& out) {
+  VTE_ASSIGN_OR_RETURN(IqLearnConfig stored,
+                       ReadTextProto<IqLearnConfig>(out + "/config.pbtxt"));
+  if (now.total_steps() < step) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "total_steps %d is below the step %d the run in %s has reached",
+        now.total_steps(), step, out));
+  }
+  stored.set_total_steps(now.total_steps());
+  if (!google::protobuf::util::MessageDifferencer::Equals(stored, now)) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        out,
+        "/config.pbtxt differs from the config given for this resume in more "
+        "than total_steps"));
+  }
+  std::string text;
+  google::protobuf::TextFormat::PrintToString(now, &text);
+  return WriteFileAtomically(out + "/config.pbtxt", text);
+}
+
 }  // namespace
 
 absl::Status ValidateIqLearnConfig(const IqLearnConfig& c) {
@@ -209,6 +232,7 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
     info.set_conditioning(stored.conditioning());
     info.set_cond_dim(stored.cond_dim());
     VTE_RETURN_IF_ERROR(CheckRunInfoMatches(stored, info, out));
+    VTE_RETURN_IF_ERROR(CheckResumeConfig(config, ckpt.step(), out));
   } else {
     ConditioningTable given = in.conditioning;
     if (given.values.empty() && FileExists(cond_csv)) {
