@@ -15,8 +15,11 @@
 # (models/<env>/N, or models/<env>-vte-mlp/N; default 1), @DIR a bundle
 # folder (halfcheetah:vte@models/halfcheetah-v2/1). VTE_IQ_STEPS=N overrides
 # the config's total_steps (a finished run given a larger N continues).
+# Started with setsid, each queue gets its own scheduler autogroup, across
+# which nice does not apply: a niced build beside two queues still takes a
+# third of the CPU unless /proc/sys/kernel/sched_autogroup_enabled is 0.
 set -euo pipefail
-[ $# -gt 0 ] || { sed -n 2,17p "$0"; exit 2; }
+[ $# -gt 0 ] || { sed -n 2,20p "$0"; exit 2; }
 here=$(cd "$(dirname "$0")/.." && pwd)
 runs=${VTE_RUNS:-$HOME/vte-runs}
 build=${BUILD_DIR:-$here/build}
