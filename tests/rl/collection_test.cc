@@ -63,11 +63,14 @@ void WriteFakeSacRun(const std::string& run, const std::vector<int>& steps,
 class CollectionTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    root_ = ::testing::TempDir() + "/collection_test";
+    // one folder per test: ctest runs the cases as parallel processes
+    root_ = ::testing::TempDir() + "/collection_test_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name();
     fs::remove_all(root_);
     levels_ = {MakePolicy(root_ + "/low", "low", 1, -1e9, 15.0),
                MakePolicy(root_ + "/high", "high", 2, 15.0, 1e9)};
   }
+  void TearDown() override { fs::remove_all(root_); }
   std::string root_;
   std::vector<LevelPolicy> levels_;
 };
