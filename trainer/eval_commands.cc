@@ -372,7 +372,7 @@ int Eval(const Args& args) {
     return 2;
   }
   uint64_t digest = 0;
-  if (auto bytes = ReadFile(dataset_path); bytes.ok()) digest = Fnv1a64(*bytes);
+  if (auto d = FileFnv1a64(dataset_path); d.ok()) digest = *d;
   const std::string figures_rel =
       fs::relative(figures, fs::path(report).parent_path(), ec).string();
   const std::string command =

@@ -77,14 +77,12 @@ int RunStages(const std::vector<Stage>& stages, const std::string& state_path,
   // finished stages are reused only for the dataset they were trained on: a
   // regenerated dataset under the same path needs a new --runs folder
   uint64_t digest = 0;
-  {  // the whole file, freed before the stages load it again
-    auto bytes = ReadFile(dataset_path);
-    if (!bytes.ok()) {
-      std::cerr << "vte-trainer pipeline: --dataset: "
-                << bytes.status().message() << "\n";
-      return 2;
-    }
-    digest = Fnv1a64(*bytes);
+  if (auto d = FileFnv1a64(dataset_path); d.ok()) {
+    digest = *d;
+  } else {
+    std::cerr << "vte-trainer pipeline: --dataset: " << d.status().message()
+              << "\n";
+    return 2;
   }
   if (state.dataset_fnv1a64() != 0 && state.dataset_fnv1a64() != digest) {
     std::cerr << absl::StrFormat(
@@ -205,9 +203,9 @@ std::string ExportedEarlier(const BundleParts& parts,
   std::sort(versions.rbegin(), versions.rend());
   std::map<std::string, uint64_t> digests;
   for (const auto& [role, path] : parts.weight_files) {
-    auto bytes = ReadFile(path);
-    if (!bytes.ok()) return "";
-    digests[role] = Fnv1a64(*bytes);
+    auto digest = FileFnv1a64(path);
+    if (!digest.ok()) return "";
+    digests[role] = *digest;
   }
   for (int64_t v : versions) {
     const std::string dir =

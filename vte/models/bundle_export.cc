@@ -83,13 +83,13 @@ absl::StatusOr<int64_t> ExportBundle(const BundleParts& parts,
   auto* prov = m.mutable_provenance();
   if (!parts.dataset_path.empty()) {
     prov->set_dataset_path(parts.dataset_path);
-    auto bytes = ReadFile(parts.dataset_path);
-    if (!bytes.ok()) {
+    auto digest = FileFnv1a64(parts.dataset_path);
+    if (!digest.ok()) {
       return fail(
-          absl::Status(bytes.status().code(),
-                       absl::StrCat("dataset: ", bytes.status().message())));
+          absl::Status(digest.status().code(),
+                       absl::StrCat("dataset: ", digest.status().message())));
     }
-    prov->set_dataset_fnv1a64(Fnv1a64(*bytes));
+    prov->set_dataset_fnv1a64(*digest);
   }
   prov->set_git_commit(GitCommit());
   prov->set_created(UtcNowIso8601());

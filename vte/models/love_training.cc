@@ -356,8 +356,8 @@ absl::StatusOr<LoveTrainingResult> TrainLove(const TrajectoryDataset& data,
   *manifest.mutable_love() = lc;
   manifest.mutable_provenance()->set_dataset_path(options.dataset_path);
   if (!options.dataset_path.empty()) {
-    if (auto bytes = ReadFile(options.dataset_path); bytes.ok()) {
-      manifest.mutable_provenance()->set_dataset_fnv1a64(Fnv1a64(*bytes));
+    if (auto digest = FileFnv1a64(options.dataset_path); digest.ok()) {
+      manifest.mutable_provenance()->set_dataset_fnv1a64(*digest);
     }
   }
   (*manifest.mutable_provenance()->mutable_seeds())["love"] = lc.seed();

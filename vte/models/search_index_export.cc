@@ -57,11 +57,12 @@ absl::StatusOr<vte::v1::SearchIndexInfo> AddSearchIndex(
   }
   VTE_RETURN_IF_ERROR(WriteSearchIndexFile(dir + "/" + kIndexFile, data));
   VTE_ASSIGN_OR_RETURN(std::string bytes, ReadFile(dir + "/" + kIndexFile));
-  VTE_ASSIGN_OR_RETURN(std::string dataset_bytes, ReadFile(dataset_path));
+  VTE_ASSIGN_OR_RETURN(const uint64_t dataset_digest,
+                       FileFnv1a64(dataset_path));
 
   vte::v1::SearchIndexInfo info;
   info.set_dataset_path(dataset_path);
-  info.set_dataset_fnv1a64(Fnv1a64(dataset_bytes));
+  info.set_dataset_fnv1a64(dataset_digest);
   info.set_entries(static_cast<int64_t>(data.entries.size()));
   info.set_exact_below(options.exact_below);
   info.set_hnsw_m(options.hnsw.m);

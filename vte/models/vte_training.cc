@@ -571,8 +571,8 @@ absl::Status TrainVte(const VteTrainingInputs& in,
   auto* prov = manifest.mutable_provenance();
   prov->set_dataset_path(in.dataset_path);
   if (!in.dataset_path.empty()) {
-    if (auto bytes = ReadFile(in.dataset_path); bytes.ok())
-      prov->set_dataset_fnv1a64(Fnv1a64(*bytes));
+    if (auto digest = FileFnv1a64(in.dataset_path); digest.ok())
+      prov->set_dataset_fnv1a64(*digest);
   }
   prov->set_git_commit(GitCommit());
   prov->set_created(UtcNowIso8601());

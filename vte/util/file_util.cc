@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 
@@ -93,12 +94,29 @@ absl::Status MakeDirectories(const std::string& path) {
   return absl::OkStatus();
 }
 
-uint64_t Fnv1a64(absl::string_view bytes) {
-  uint64_t h = 0xcbf29ce484222325ULL;
+uint64_t Fnv1a64(absl::string_view bytes, uint64_t state) {
+  uint64_t h = state;
   for (unsigned char c : bytes) {
     h ^= c;
     h *= 0x100000001b3ULL;
   }
+  return h;
+}
+
+absl::StatusOr<uint64_t> FileFnv1a64(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    return absl::NotFoundError(
+        absl::StrCat("cannot open ", path, ": ", std::strerror(errno)));
+  }
+  std::vector<char> chunk(1 << 20);
+  uint64_t h = kFnv1a64Offset;
+  while (in) {
+    in.read(chunk.data(), static_cast<std::streamsize>(chunk.size()));
+    h = Fnv1a64(
+        absl::string_view(chunk.data(), static_cast<size_t>(in.gcount())), h);
+  }
+  if (in.bad()) return absl::DataLossError(absl::StrCat("cannot read ", path));
   return h;
 }
 

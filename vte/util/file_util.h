@@ -34,8 +34,14 @@ absl::Status MakeDirectories(const std::string& path);
 
 bool FileExists(const std::string& path);
 
-// FNV-1a 64-bit digest, to detect torn or corrupted files.
-uint64_t Fnv1a64(absl::string_view bytes);
+// FNV-1a 64-bit digest, to detect torn or corrupted files. `state` chains
+// calls: Fnv1a64(b, Fnv1a64(a)) == Fnv1a64(a + b).
+inline constexpr uint64_t kFnv1a64Offset = 0xcbf29ce484222325ULL;
+uint64_t Fnv1a64(absl::string_view bytes, uint64_t state = kFnv1a64Offset);
+
+// Fnv1a64 of a file's bytes, read in chunks (a dataset is ~130 MB; its
+// digest needs no copy of it in memory).
+absl::StatusOr<uint64_t> FileFnv1a64(const std::string& path);
 
 }  // namespace vte
 
