@@ -24,4 +24,4 @@ vte_add_test(bundle_evaluation_test SOURCES bundle_evaluation_test.cc LIBS vte_n
 target_precompile_headers(bundle_evaluation_test REUSE_FROM vte_torch_pch)
 vte_add_test(bc_policy_export_test SOURCES bc_policy_export_test.cc LIBS vte_nn vte_bundle_fixture LABELS unit TIMEOUT 300)
 target_precompile_headers(bc_policy_export_test REUSE_FROM vte_torch_pch)
-vte_add_test(shipped_models_test SOURCES shipped_models_test.cc LIBS vte_nn LABELS unit)
+vte_add_test(shipped_models_test SOURCES shipped_models_test.cc LIBS vte_serving vte_nn LABELS unit)

@@ -1,43 +1,38 @@
-// The version the server would serve of each model in models/models.pbtxt
-// (the highest) loads, acts with a trained policy, and carries what the
-// serving API promises beyond Embed: a search index and OOD calibration.
-// Session 8 shipped a HalfCheetah version without either, unnoticed.
+// The version the server serves of each model in models/models.pbtxt (as
+// the model repository picks it: the highest that loads) is the newest
+// folder, acts with a trained policy, and carries what the serving API
+// promises beyond Embed: a search index and OOD calibration. Session 8
+// shipped a HalfCheetah version without either, unnoticed.
 #include <gtest/gtest.h>
 
-#include <algorithm>
-#include <filesystem>
 #include <string>
 
 #include "vte/models/bundle.h"
-#include "vte/util/proto_text.h"
+#include "vte/serving/model_repository.h"
 #include "vte/v1/model_manifest.pb.h"
 
 namespace vte {
 namespace {
 
-namespace fs = std::filesystem;
-
 TEST(ShippedModelsTest, ServedVersionsLoadWithSearchIndexAndOodCalibration) {
-  const std::string root = std::string(VTE_SOURCE_DIR) + "/models";
-  auto repo =
-      ReadTextProto<vte::v1::ModelRepositoryConfig>(root + "/models.pbtxt");
+  serving::ModelRepository::Options options;
+  options.root = std::string(VTE_SOURCE_DIR) + "/models";
+  options.poll_interval = absl::ZeroDuration();
+  options.loader = &Bundle::Load;
+  auto repo = serving::ModelRepository::Create(std::move(options));
   ASSERT_TRUE(repo.ok()) << repo.status();
-  ASSERT_GT(repo->models_size(), 0);
-  for (const auto& model : repo->models()) {
-    const std::string base = model.base_path().empty()
-                                 ? root + "/" + model.name()
-                                 : model.base_path();
-    int64_t newest = -1;
-    for (const auto& e : fs::directory_iterator(base)) {
-      const std::string v = e.path().filename().string();
-      if (!v.empty() && v.find_first_not_of("0123456789") == std::string::npos)
-        newest = std::max<int64_t>(newest, std::stoll(v));
-    }
-    ASSERT_GE(newest, 0) << "no version folder in " << base;
-    const std::string dir = base + "/" + std::to_string(newest);
-    auto bundle = Bundle::Load(dir);
-    ASSERT_TRUE(bundle.ok()) << dir << ": " << bundle.status();
-    const auto& m = (*bundle)->manifest();
+  const auto models = (*repo)->List();
+  ASSERT_FALSE(models.empty());
+  for (const auto& model : models) {
+    ASSERT_FALSE(model.versions.empty()) << model.name << ": no version";
+    const auto& newest = model.versions.back();
+    ASSERT_TRUE(newest.available)
+        << model.name << "/" << newest.version << ": " << newest.error;
+    auto served = (*repo)->Get(model.name, 0);
+    ASSERT_TRUE(served.ok()) << served.status();
+    ASSERT_EQ(served->version, newest.version) << model.name;
+    const std::string dir = model.name + "/" + std::to_string(newest.version);
+    const auto& m = served->bundle->manifest();
     EXPECT_TRUE(m.has_ood()) << dir << " has no OOD calibration";
     EXPECT_TRUE(m.files().count("search_index") == 1)
         << dir << " has no search index";
