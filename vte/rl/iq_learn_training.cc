@@ -131,6 +131,7 @@ absl::Status CheckResumeConfig(const IqLearnConfig& now, int64_t step,
         "total_steps %d is below the step %d the run in %s has reached",
         now.total_steps(), step, out));
   }
+  const bool lengthened = stored.total_steps() != now.total_steps();
   stored.set_total_steps(now.total_steps());
   if (!google::protobuf::util::MessageDifferencer::Equals(stored, now)) {
     return absl::FailedPreconditionError(absl::StrCat(
@@ -138,9 +139,8 @@ absl::Status CheckResumeConfig(const IqLearnConfig& now, int64_t step,
         "/config.pbtxt differs from the config given for this resume in more "
         "than total_steps"));
   }
-  std::string text;
-  google::protobuf::TextFormat::PrintToString(now, &text);
-  return WriteFileAtomically(out + "/config.pbtxt", text);
+  return lengthened ? WriteTextProto(out + "/config.pbtxt", now)
+                    : absl::OkStatus();
 }
 
 }  // namespace
@@ -247,9 +247,7 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
     info.set_cond_dim(given.dim);
     VTE_RETURN_IF_ERROR(WriteConditioningCsv(cond_csv, ds, given));
     VTE_RETURN_IF_ERROR(WriteTextProto(out + "/run.pbtxt", info));
-    std::string text;
-    google::protobuf::TextFormat::PrintToString(config, &text);
-    VTE_RETURN_IF_ERROR(WriteFileAtomically(out + "/config.pbtxt", text));
+    VTE_RETURN_IF_ERROR(WriteTextProto(out + "/config.pbtxt", config));
   }
   VTE_ASSIGN_OR_RETURN(const ConditioningTable cond,
                        ReadConditioningCsv(cond_csv, info.conditioning()));
