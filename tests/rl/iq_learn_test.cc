@@ -190,6 +190,14 @@ IqLearnConfig SmallConfig(int64_t total) {
   return c;
 }
 
+// Inputs conditioned on the one-hot true level (Known-Abl) of `ds`.
+void OneHotInputs(const TrajectoryDataset& ds, IqLearnInputs* in) {
+  in->dataset = &ds;
+  auto table = OneHotLevelConditioning(ds);
+  ASSERT_TRUE(table.ok()) << table.status();
+  in->conditioning = *table;
+}
+
 IqLearnRunOptions Options(const std::string& dir, bool resume,
                           int64_t stop_after) {
   IqLearnRunOptions o;
@@ -281,10 +289,7 @@ TEST(IqLearnTest, ShortConditionalRunActsDifferentlyPerConditioning) {
   config.set_eval_every(1500);
   config.set_checkpoint_every(3000);
   IqLearnInputs in;
-  in.dataset = &ds;
-  auto table = OneHotLevelConditioning(ds);
-  ASSERT_TRUE(table.ok());
-  in.conditioning = *table;
+  ASSERT_NO_FATAL_FAILURE(OneHotInputs(ds, &in));
   const std::string dir = FreshDir("conditional");
   const absl::Time t0 = absl::Now();
   const absl::Status s = TrainIqLearn(config, in, Options(dir, false, -1));
@@ -399,10 +404,7 @@ TEST(IqLearnTest, RunStoppedBeforeItsFirstCheckpointRestartsWithItsTable) {
       testing::ScriptedHopperDataset({0.5, -0.5}, {"plus", "minus"}, 3, 1, 30);
   const auto config = SmallConfig(400);
   IqLearnInputs in;
-  in.dataset = &ds;
-  auto table = OneHotLevelConditioning(ds);
-  ASSERT_TRUE(table.ok());
-  in.conditioning = *table;
+  ASSERT_NO_FATAL_FAILURE(OneHotInputs(ds, &in));
   const std::string dir = FreshDir("early_stop");
   ASSERT_TRUE(TrainIqLearn(config, in, Options(dir, false, 100)).ok());
   EXPECT_TRUE(CheckpointDirsNewestFirst(dir).empty());
@@ -422,10 +424,7 @@ TEST(IqLearnTest, FinishedRunResumesLongerButRefusesOtherSettings) {
       testing::ScriptedHopperDataset({0.5, -0.5}, {"plus", "minus"}, 3, 1, 30);
   auto config = SmallConfig(600);
   IqLearnInputs in;
-  in.dataset = &ds;
-  auto table = OneHotLevelConditioning(ds);
-  ASSERT_TRUE(table.ok());
-  in.conditioning = *table;
+  ASSERT_NO_FATAL_FAILURE(OneHotInputs(ds, &in));
   const std::string dir = FreshDir("lengthened");
   ASSERT_TRUE(TrainIqLearn(config, in, Options(dir, false, -1)).ok());
   // another learning rate is another run, not a continuation
@@ -462,10 +461,7 @@ TEST(IqActorSelectionTest, KeepsTheActorWithTheLowestValidationError) {
   config.set_eval_every(400);
   config.set_checkpoint_every(1200);
   IqLearnInputs in;
-  in.dataset = &ds;
-  auto table = OneHotLevelConditioning(ds);
-  ASSERT_TRUE(table.ok());
-  in.conditioning = *table;
+  ASSERT_NO_FATAL_FAILURE(OneHotInputs(ds, &in));
   const std::string dir = FreshDir("select");
   ASSERT_TRUE(TrainIqLearn(config, in, Options(dir, false, -1)).ok());
 
@@ -492,7 +488,7 @@ TEST(IqActorSelectionTest, KeepsTheActorWithTheLowestValidationError) {
   std::vector<Demonstration> demos;
   for (int e : validation) {
     EXPECT_EQ(ds.episodes[e].split, 0);
-    const auto row = table->Row(e);
+    const auto row = in.conditioning.Row(e);
     demos.push_back({e, ds.episodes[e].level, ds.episodes[e].ret,
                      std::vector<float>(row.begin(), row.end())});
   }
