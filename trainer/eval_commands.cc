@@ -22,6 +22,7 @@
 #include "vte/util/plot.h"
 #include "vte/util/progress.h"
 #include "vte/util/report_section.h"
+#include "vte/util/version_folders.h"
 
 namespace vte::trainer {
 namespace {
@@ -65,23 +66,11 @@ std::string MethodName(ModelManifest::Encoder e) {
   }
 }
 
-// The newest numeric version folder of models_root/name ("" if none).
+// The newest version folder of models_root/name ("" if none).
 std::string LatestVersionDir(const std::string& models_root,
                              const std::string& name) {
-  std::error_code ec;
-  int64_t best = 0;
-  std::string dir;
-  for (const auto& entry :
-       fs::directory_iterator(fs::path(models_root) / name, ec)) {
-    const std::string f = entry.path().filename().string();
-    if (f.empty() || !std::all_of(f.begin(), f.end(), ::isdigit)) continue;
-    const int64_t v = std::stoll(f);
-    if (v > best) {
-      best = v;
-      dir = entry.path().string();
-    }
-  }
-  return dir;
+  auto folders = ListVersionFolders((fs::path(models_root) / name).string());
+  return folders.ok() && !folders->empty() ? folders->back().path : "";
 }
 
 std::string Pct(double v) { return absl::StrFormat("%.1f %%", 100 * v); }

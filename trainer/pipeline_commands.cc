@@ -28,6 +28,7 @@
 #include "vte/util/file_util.h"
 #include "vte/util/proto_text.h"
 #include "vte/util/status_macros.h"
+#include "vte/util/version_folders.h"
 #include "vte/v1/model_manifest.pb.h"
 
 namespace vte::trainer {
@@ -184,32 +185,22 @@ absl::StatusOr<BundleParts> CollectParts(const std::string& encoder_dir,
   return parts;
 }
 
-// The newest version folder of models_root/name whose weights are exactly
-// `parts`' weight files (same roles, same digests), or "".
 // The newest version of models_root/name that already holds these weights
 // (every role with the same digest; files added later, such as a search
 // index or a cloned policy, do not count), or "" if none does.
 std::string ExportedEarlier(const BundleParts& parts,
                             const std::string& models_root,
                             const std::string& name) {
-  std::error_code ec;
-  std::vector<int64_t> versions;
-  for (const auto& entry :
-       fs::directory_iterator(fs::path(models_root) / name, ec)) {
-    const std::string f = entry.path().filename().string();
-    if (!f.empty() && std::all_of(f.begin(), f.end(), ::isdigit))
-      versions.push_back(std::stoll(f));
-  }
-  std::sort(versions.rbegin(), versions.rend());
+  auto folders = ListVersionFolders((fs::path(models_root) / name).string());
+  if (!folders.ok()) return "";
   std::map<std::string, uint64_t> digests;
   for (const auto& [role, path] : parts.weight_files) {
     auto digest = FileFnv1a64(path);
     if (!digest.ok()) return "";
     digests[role] = *digest;
   }
-  for (int64_t v : versions) {
-    const std::string dir =
-        (fs::path(models_root) / name / std::to_string(v)).string();
+  for (auto v = folders->rbegin(); v != folders->rend(); ++v) {
+    const std::string& dir = v->path;
     auto m = ReadTextProto<ModelManifest>(dir + "/manifest.pbtxt");
     if (!m.ok()) continue;
     const bool same = std::all_of(

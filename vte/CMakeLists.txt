@@ -16,6 +16,7 @@ add_library(vte_util STATIC
   ${CMAKE_CURRENT_BINARY_DIR}/build_info.cc
   util/cli.cc
   util/file_util.cc
+  util/version_folders.cc
   util/progress.cc
   util/csv_writer.cc
   util/plot.cc

@@ -13,24 +13,12 @@
 #include "vte/util/file_util.h"
 #include "vte/util/proto_text.h"
 #include "vte/util/status_macros.h"
+#include "vte/util/version_folders.h"
 
 namespace vte {
 namespace {
 
 namespace fs = std::filesystem;
-
-// The largest numeric folder name under `base` (0 if none).
-int64_t LatestVersion(const std::string& base) {
-  int64_t latest = 0;
-  std::error_code ec;
-  for (const auto& entry : fs::directory_iterator(base, ec)) {
-    int64_t v = 0;
-    if (entry.is_directory(ec) &&
-        absl::SimpleAtoi(entry.path().filename().string(), &v) && v > latest)
-      latest = v;
-  }
-  return latest;
-}
 
 }  // namespace
 
@@ -43,8 +31,11 @@ absl::StatusOr<int64_t> ExportBundle(const BundleParts& parts,
         absl::StrCat("bad model name \"", name, "\""));
   const std::string base = models_root + "/" + name;
   VTE_RETURN_IF_ERROR(MakeDirectories(base));
-  const int64_t version =
-      version_or_0 > 0 ? version_or_0 : LatestVersion(base) + 1;
+  VTE_ASSIGN_OR_RETURN(const std::vector<VersionFolder> existing,
+                       ListVersionFolders(base));
+  const int64_t version = version_or_0 > 0   ? version_or_0
+                          : existing.empty() ? 1
+                                             : existing.back().version + 1;
   const std::string final_dir = absl::StrCat(base, "/", version);
   if (FileExists(final_dir)) {
     return absl::AlreadyExistsError(

@@ -15,6 +15,7 @@
 #include "vte/serving/log.h"
 #include "vte/util/file_util.h"
 #include "vte/util/proto_text.h"
+#include "vte/util/version_folders.h"
 
 namespace vte::serving {
 namespace {
@@ -30,34 +31,6 @@ bool IsValidModelName(absl::string_view name) {
     }
   }
   return name != "." && name != "..";
-}
-
-// Numeric version folders under `base`, ascending; others are ignored.
-std::vector<std::pair<int64_t, std::string>> VersionFolders(
-    const std::string& base, std::string* error) {
-  std::vector<std::pair<int64_t, std::string>> out;
-  std::error_code ec;
-  fs::directory_iterator it(base, ec);
-  if (ec) {
-    *error = absl::StrCat(base, ": ", ec.message());
-    return out;
-  }
-  for (const fs::directory_entry& e : it) {
-    std::string name = e.path().filename().string();
-    if (name.empty() || name.size() > 18 ||
-        !std::all_of(name.begin(), name.end(), [](char c) {
-          return absl::ascii_isdigit(static_cast<unsigned char>(c));
-        })) {
-      continue;
-    }
-    std::error_code dir_ec;
-    if (!e.is_directory(dir_ec)) continue;
-    int64_t v = 0;
-    if (!absl::SimpleAtoi(name, &v) || v < 1) continue;
-    out.emplace_back(v, e.path().string());
-  }
-  std::sort(out.begin(), out.end());
-  return out;
 }
 
 // Names, sizes and modification times of a folder's entries: a refused
@@ -410,8 +383,13 @@ ModelRepository::ReloadLocked(bool initial) {
     if (auto it = prev->models.find(m.name()); it != prev->models.end())
       old = &it->second;
 
+    std::vector<VersionFolder> folders;
     std::string list_error;
-    auto folders = VersionFolders(entry.base_path, &list_error);
+    if (auto listed = ListVersionFolders(entry.base_path); listed.ok()) {
+      folders = *std::move(listed);
+    } else {
+      list_error = std::string(listed.status().message());
+    }
     entry.folder_error = list_error;
     if (!list_error.empty() &&
         (old == nullptr || old->folder_error != list_error)) {
@@ -476,9 +454,9 @@ ModelRepository::ReloadLocked(bool initial) {
       for (const auto& [version, failed] : old->failed) {
         if (entry.failed.count(version) || entry.available.count(version))
           continue;
-        bool still_there =
-            std::any_of(folders.begin(), folders.end(),
-                        [v = version](const auto& f) { return f.first == v; });
+        bool still_there = std::any_of(
+            folders.begin(), folders.end(),
+            [v = version](const auto& f) { return f.version == v; });
         if (still_there) entry.failed.emplace(version, failed);
       }
     }
