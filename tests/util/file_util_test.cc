@@ -1,5 +1,6 @@
 // The streamed file digest equals the in-memory one, whatever the file's
 // size against the read chunk, and a missing file is an error, not 0.
+// VerifyFileDigest tells a missing file from a torn or altered one.
 #include "vte/util/file_util.h"
 
 #include <gtest/gtest.h>
@@ -42,6 +43,34 @@ TEST(FileUtilTest, FileDigestOfAMissingFileIsNotFound) {
   auto digest = FileFnv1a64(TempPath("no_such_file"));
   EXPECT_EQ(digest.status().code(), absl::StatusCode::kNotFound);
   EXPECT_NE(digest.status().message().find("no_such_file"), std::string::npos);
+}
+
+TEST(FileUtilTest, VerifyFileDigestAcceptsOnlyTheSameBytes) {
+  const std::string path = TempPath("verify");
+  const std::string bytes = "weights of a model";
+  ASSERT_TRUE(WriteFileAtomically(path, bytes).ok());
+  const int64_t size = static_cast<int64_t>(bytes.size());
+  EXPECT_TRUE(VerifyFileDigest(path, size, Fnv1a64(bytes)).ok());
+  EXPECT_TRUE(VerifyFileDigest(path, /*size=*/-1, Fnv1a64(bytes)).ok());
+
+  const absl::Status torn = VerifyFileDigest(path, size + 1, Fnv1a64(bytes));
+  EXPECT_EQ(torn.code(), absl::StatusCode::kDataLoss);
+  EXPECT_NE(torn.message().find("size 18 differs from the expected 19"),
+            std::string::npos)
+      << torn;
+
+  ASSERT_TRUE(WriteFileAtomically(path, "weights of a mode!").ok());
+  const absl::Status altered = VerifyFileDigest(path, size, Fnv1a64(bytes));
+  EXPECT_EQ(altered.code(), absl::StatusCode::kDataLoss);
+  EXPECT_NE(altered.message().find(path + ": digest differs"),
+            std::string::npos)
+      << altered;
+  std::remove(path.c_str());
+
+  for (int64_t s : {size, int64_t{-1}}) {
+    const absl::Status missing = VerifyFileDigest(path, s, Fnv1a64(bytes));
+    EXPECT_EQ(missing.code(), absl::StatusCode::kNotFound) << missing;
+  }
 }
 
 }  // namespace

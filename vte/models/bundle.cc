@@ -272,20 +272,12 @@ absl::Status CheckFiles(const ModelManifest& m, const std::string& dir) {
           absl::StrCat(kManifest, ": files[", role, "].path \"", ref.path(),
                        "\" must be relative to the version folder"));
     }
-    const std::string path = dir + "/" + ref.path();
-    auto bytes = ReadFile(path);
-    if (!bytes.ok()) {
-      return absl::NotFoundError(absl::StrCat(
-          path, " (files[", role, "]): ", bytes.status().message()));
-    }
-    if (static_cast<int64_t>(bytes->size()) != ref.size()) {
-      return absl::DataLossError(
-          absl::StrCat(path, " (files[", role, "]): size ", bytes->size(),
-                       " differs from the manifest's ", ref.size()));
-    }
-    if (Fnv1a64(*bytes) != ref.fnv1a64()) {
-      return absl::DataLossError(absl::StrCat(
-          path, " (files[", role, "]): digest differs from the manifest's"));
+    const absl::Status verified =
+        VerifyFileDigest(dir + "/" + ref.path(), ref.size(), ref.fnv1a64());
+    if (!verified.ok()) {
+      return absl::Status(
+          verified.code(),
+          absl::StrCat(kManifest, " files[", role, "]: ", verified.message()));
     }
   }
   return absl::OkStatus();

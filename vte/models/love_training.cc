@@ -617,12 +617,8 @@ absl::StatusOr<TrainedLove> LoadTrainedLove(const std::string& out_dir) {
         out_dir, "/love_manifest.pbtxt: files has no \"love\" entry"));
   }
   const std::string path = out_dir + "/" + it->second.path();
-  VTE_ASSIGN_OR_RETURN(std::string bytes, ReadFile(path));
-  if (static_cast<int64_t>(bytes.size()) != it->second.size() ||
-      Fnv1a64(bytes) != it->second.fnv1a64()) {
-    return absl::DataLossError(
-        absl::StrCat(path, " does not match its digest in the manifest"));
-  }
+  VTE_RETURN_IF_ERROR(
+      VerifyFileDigest(path, it->second.size(), it->second.fnv1a64()));
   VTE_ASSIGN_OR_RETURN(
       t.love, LoadLove(path, t.manifest.obs_dim(), t.manifest.act_dim(),
                        t.manifest.love()));

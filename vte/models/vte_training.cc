@@ -602,12 +602,8 @@ absl::StatusOr<VteRun> LoadVteRun(const std::string& dir) {
   auto it = m.files().find("vte");
   const std::string file = it == m.files().end() ? "vte.pt" : it->second.path();
   if (it != m.files().end()) {
-    VTE_ASSIGN_OR_RETURN(std::string bytes, ReadFile(dir + "/" + file));
-    if (static_cast<int64_t>(bytes.size()) != it->second.size() ||
-        Fnv1a64(bytes) != it->second.fnv1a64()) {
-      return absl::DataLossError(
-          absl::StrCat(dir, "/", file, " does not match its digest"));
-    }
+    VTE_RETURN_IF_ERROR(VerifyFileDigest(dir + "/" + file, it->second.size(),
+                                         it->second.fnv1a64()));
   }
   VTE_ASSIGN_OR_RETURN(run.model, LoadVte(dir + "/" + file, m.vte(), dims));
   return run;

@@ -35,12 +35,8 @@ absl::Status VerifyFileDigests(const std::string& dir,
     return absl::DataLossError(absl::StrCat(dir, ": no file digests"));
   }
   for (const auto& f : files) {
-    VTE_ASSIGN_OR_RETURN(std::string bytes, ReadFile(dir + "/" + f.name()));
-    if (static_cast<int64_t>(bytes.size()) != f.size() ||
-        Fnv1a64(bytes) != f.fnv1a64()) {
-      return absl::DataLossError(
-          absl::StrCat(dir, "/", f.name(), " does not match its digest"));
-    }
+    VTE_RETURN_IF_ERROR(
+        VerifyFileDigest(dir + "/" + f.name(), f.size(), f.fnv1a64()));
   }
   return absl::OkStatus();
 }

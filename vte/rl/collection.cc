@@ -57,12 +57,15 @@ absl::StatusOr<LevelPolicy> ReadLevelPolicy(const std::string& name,
   p.dir = dir;
   VTE_ASSIGN_OR_RETURN(p.manifest,
                        ReadTextProto<PolicyManifest>(dir + "/manifest.pbtxt"));
-  VTE_ASSIGN_OR_RETURN(std::string bytes, ReadFile(dir + "/actor.pt"));
-  if (p.manifest.actor_fnv1a64() != 0 &&
-      Fnv1a64(bytes) != p.manifest.actor_fnv1a64()) {
-    return absl::DataLossError(
-        absl::StrCat(dir, "/actor.pt does not match actor_fnv1a64 in ", dir,
-                     "/manifest.pbtxt"));
+  if (p.manifest.actor_fnv1a64() != 0) {
+    const absl::Status verified = VerifyFileDigest(
+        dir + "/actor.pt", /*size=*/-1, p.manifest.actor_fnv1a64());
+    if (!verified.ok()) {
+      return absl::Status(
+          verified.code(),
+          absl::StrCat(verified.message(), " (actor_fnv1a64 in ", dir,
+                       "/manifest.pbtxt)"));
+    }
   }
   if (!(p.manifest.band_low() < p.manifest.band_high())) {
     return absl::InvalidArgumentError(

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "vte/util/status_macros.h"
 
 namespace vte {
 namespace {
@@ -118,6 +119,28 @@ absl::StatusOr<uint64_t> FileFnv1a64(const std::string& path) {
   }
   if (in.bad()) return absl::DataLossError(absl::StrCat("cannot read ", path));
   return h;
+}
+
+absl::Status VerifyFileDigest(const std::string& path, int64_t size,
+                              uint64_t fnv1a64) {
+  if (size >= 0) {
+    std::error_code ec;
+    const auto actual = std::filesystem::file_size(path, ec);
+    if (ec) {
+      return absl::NotFoundError(
+          absl::StrCat("cannot open ", path, ": ", ec.message()));
+    }
+    if (static_cast<int64_t>(actual) != size) {
+      return absl::DataLossError(absl::StrCat(
+          path, ": size ", actual, " differs from the expected ", size));
+    }
+  }
+  VTE_ASSIGN_OR_RETURN(const uint64_t digest, FileFnv1a64(path));
+  if (digest != fnv1a64) {
+    return absl::DataLossError(
+        absl::StrCat(path, ": digest differs from the expected one"));
+  }
+  return absl::OkStatus();
 }
 
 bool FileExists(const std::string& path) {

@@ -43,6 +43,12 @@ uint64_t Fnv1a64(absl::string_view bytes, uint64_t state = kFnv1a64Offset);
 // digest needs no copy of it in memory).
 absl::StatusOr<uint64_t> FileFnv1a64(const std::string& path);
 
+// Checks that the file at `path` has `size` bytes (skipped when size < 0) and
+// the FNV-1a digest `fnv1a64`: NotFound when it cannot be opened, DataLoss
+// naming the path and what differs otherwise.
+absl::Status VerifyFileDigest(const std::string& path, int64_t size,
+                              uint64_t fnv1a64);
+
 }  // namespace vte
 
 #endif  // VTE_UTIL_FILE_UTIL_H_
