@@ -15,11 +15,13 @@
 # (models/<env>/N, or models/<env>-vte-mlp/N; default 1), @DIR a bundle
 # folder (halfcheetah:vte@models/halfcheetah-v2/1). VTE_IQ_STEPS=N overrides
 # the config's total_steps (a finished run given a larger N continues).
+# A run with no checkpoints in $VTE_RUNS but a committed milestone in
+# models/iq_milestones/<env>.<method>/ warm-starts from it.
 # Started with setsid, each queue gets its own scheduler autogroup, across
 # which nice does not apply: a niced build beside two queues still takes a
 # third of the CPU unless /proc/sys/kernel/sched_autogroup_enabled is 0.
 set -euo pipefail
-[ $# -gt 0 ] || { sed -n 2,20p "$0"; exit 2; }
+[ $# -gt 0 ] || { sed -n 2,22p "$0"; exit 2; }
 here=$(cd "$(dirname "$0")/.." && pwd)
 runs=${VTE_RUNS:-$HOME/vte-runs}
 build=${BUILD_DIR:-$here/build}
@@ -58,6 +60,13 @@ for job in "$@"; do
   resume=()
   [ -d "$out/checkpoints" ] && resume=(--resume)
   [ -n "${VTE_IQ_STEPS:-}" ] && resume+=(--total_steps "$VTE_IQ_STEPS")
+  # without checkpoints (a new machine), a committed milestone of the run
+  # (scripts/save-iq-milestones.sh) continues it with an empty replay buffer
+  milestone=models/iq_milestones/$env_name.$method
+  if [ -f "$milestone/state.pbtxt" ] &&
+     [ -z "$(ls "$out/checkpoints" 2>/dev/null)" ]; then
+    resume+=(--warm_start "$milestone")
+  fi
   echo "== iq-learn $env_name ($what) -> $out"
   "$bin" iq-learn --config "configs/iq_learn_$env_name.pbtxt" \
     --bundle "$bundle" --dataset "data/$env_name.h5" --out "$out" \

@@ -43,7 +43,7 @@ int Fail(const std::string& command, const absl::Status& s, int code) {
 }  // namespace
 
 int IqLearn(const Args& args) {
-  std::string config_path, bundle_dir, dataset_path, out_dir,
+  std::string config_path, bundle_dir, dataset_path, out_dir, warm_start,
       conditioning = kEmbeddingConditioning;
   bool resume = false, quiet = false;
   int64_t stop_after = -1, total_steps = 0;
@@ -62,6 +62,10 @@ int IqLearn(const Args& args) {
                "\"one_hot_level\" (Known-Abl)");
   flags.Bool("resume", &resume,
              "continue from the newest complete checkpoint in --out");
+  flags.String("warm_start", &warm_start,
+               "milestone folder of an IQ-Learn run (its milestone/, or a "
+               "committed copy) to continue from when --out has no "
+               "checkpoint; the replay buffer starts empty");
   flags.Int("stop_after", &stop_after,
             "stop after this many steps in this process (-1: run to the end)");
   flags.Int("total_steps", &total_steps,
@@ -71,7 +75,7 @@ int IqLearn(const Args& args) {
   if (int rc = ParseCommandFlags(
           "vte-trainer iq-learn",
           "--config FILE --bundle DIR --dataset FILE --out DIR [--resume] "
-          "[--conditioning embedding|one_hot_level]",
+          "[--warm_start DIR] [--conditioning embedding|one_hot_level]",
           args, flags);
       rc >= 0) {
     return rc;
@@ -138,6 +142,7 @@ int IqLearn(const Args& args) {
   IqLearnRunOptions options;
   options.out_dir = out_dir;
   options.resume = resume;
+  options.warm_start_dir = warm_start;
   options.stop_after_steps = stop_after;
   options.progress = !quiet;
   if (auto s = TrainIqLearn(*config, in, options); !s.ok())

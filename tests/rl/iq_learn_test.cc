@@ -2,8 +2,9 @@
 // signs, gradients, no bootstrap through terminations), the update raising
 // the expert's Q above the policy's, a short conditional run on scripted
 // Hopper levels whose policy acts differently under the two conditionings,
-// a resumed run ending bit-exactly like an uninterrupted one, and the
-// choice of a run's actor on validation demonstrations.
+// a resumed run ending bit-exactly like an uninterrupted one, a warm start
+// from a milestone in a fresh folder, and the choice of a run's actor on
+// validation demonstrations.
 #include "vte/rl/iq_learn.h"
 
 #include <gmock/gmock.h>
@@ -451,6 +452,65 @@ TEST(IqLearnTest, FinishedRunResumesLongerButRefusesOtherSettings) {
   EXPECT_EQ(stored->total_steps(), 900);
   EXPECT_EQ(stored->actor_lr(), config.actor_lr());
   fs::remove_all(dir);
+}
+
+TEST(IqLearnTest, WarmStartFromAMilestoneContinuesTheRunInAFreshFolder) {
+  const TrajectoryDataset ds =
+      testing::ScriptedHopperDataset({0.5, -0.5}, {"plus", "minus"}, 3, 1, 30);
+  auto config = SmallConfig(1200);
+  config.set_eval_every(300);
+  IqLearnInputs in;
+  ASSERT_NO_FATAL_FAILURE(OneHotInputs(ds, &in));
+  const std::string a = FreshDir("milestone_src");
+  ASSERT_TRUE(TrainIqLearn(config, in, Options(a, false, 600)).ok());
+  const std::string m = a + "/milestone";
+  for (const char* f : {"agent.pt", "state.pbtxt", "config.pbtxt", "run.pbtxt",
+                        "conditioning.csv", "eval.csv"}) {
+    EXPECT_TRUE(FileExists(m + "/" + f)) << f;
+  }
+  EXPECT_FALSE(FileExists(m + "/replay.bin"));
+
+  // a fresh machine: a new output folder, only the milestone
+  const std::string b = FreshDir("milestone_dst");
+  IqLearnRunOptions w = Options(b, false, -1);
+  w.warm_start_dir = m;
+  ASSERT_TRUE(TrainIqLearn(config, in, w).ok());
+  EXPECT_TRUE(FileExists(b + "/policy.pt"));
+  // the evaluation log goes on from the milestone's rows
+  auto log = CsvWriter::Read(b + "/eval.csv");
+  ASSERT_TRUE(log.ok()) << log.status();
+  std::vector<double> steps;
+  for (const auto& row : log->rows) steps.push_back(row[0]);
+  EXPECT_EQ(steps, (std::vector<double>{300, 600, 900, 1200}));
+  // updates paused while the empty buffer refilled (learning_starts steps)
+  IqLearn iq(11, 2, 3, IqLearnHyper::FromConfig(config));
+  ASSERT_TRUE(iq.Load(b + "/checkpoints/ckpt-0000001200/agent.pt").ok());
+  EXPECT_EQ(iq.updates(), (600 - 200) + (1200 - 600 - 200));
+
+  // another setting is another run, not this one's continuation
+  IqLearnConfig other = config;
+  other.set_critic_lr(5e-4);
+  IqLearnRunOptions o = Options(FreshDir("milestone_other"), false, -1);
+  o.warm_start_dir = m;
+  EXPECT_EQ(TrainIqLearn(other, in, o).code(),
+            absl::StatusCode::kFailedPrecondition);
+  // a torn milestone is refused
+  {
+    std::ofstream f(m + "/agent.pt", std::ios::app);
+    f << "x";
+  }
+  IqLearnRunOptions t = Options(FreshDir("milestone_torn"), false, -1);
+  t.warm_start_dir = m;
+  EXPECT_EQ(TrainIqLearn(config, in, t).code(), absl::StatusCode::kDataLoss);
+
+  // a run checkpointed without a milestone gets one when it is resumed
+  fs::remove_all(m);
+  ASSERT_TRUE(TrainIqLearn(config, in, Options(a, true, 0)).ok());
+  EXPECT_TRUE(FileExists(m + "/agent.pt"));
+  for (const char* d : {"milestone_src", "milestone_dst", "milestone_other",
+                        "milestone_torn"}) {
+    fs::remove_all(FreshDir(d));
+  }
 }
 
 TEST(IqActorSelectionTest, KeepsTheActorWithTheLowestValidationError) {

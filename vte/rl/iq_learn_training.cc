@@ -227,12 +227,34 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
   auto latest = NewestValidCheckpoint(out, &ckpt);
   VTE_RETURN_IF_ERROR(RefuseToOverwrite(out, latest.ok(), options.resume));
   const std::string cond_csv = out + "/conditioning.csv";
-  if (latest.ok()) {
+  const std::vector<std::string> run_files = {
+      out + "/config.pbtxt", out + "/run.pbtxt", cond_csv, out + "/eval.csv"};
+  const bool warm = !latest.ok() && !options.warm_start_dir.empty();
+  if (warm) {
+    // the milestone's run continues here: its own files come first
+    const std::string& m = options.warm_start_dir;
+    VTE_RETURN_IF_ERROR(ReadVerifiedCheckpoint(m, &ckpt));
+    for (const std::string& f : run_files) {
+      const std::string name = fs::path(f).filename().string();
+      if (!FileExists(m + "/" + name)) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            m, " has no ", name, ": not the milestone of an IQ-Learn run"));
+      }
+      VTE_ASSIGN_OR_RETURN(const std::string bytes, ReadFile(m + "/" + name));
+      VTE_RETURN_IF_ERROR(WriteFileAtomically(f, bytes));
+    }
+  }
+  if (latest.ok() || warm) {
     VTE_ASSIGN_OR_RETURN(const IqLearnRunInfo stored, ReadIqLearnRunInfo(out));
     info.set_conditioning(stored.conditioning());
     info.set_cond_dim(stored.cond_dim());
     VTE_RETURN_IF_ERROR(CheckRunInfoMatches(stored, info, out));
     VTE_RETURN_IF_ERROR(CheckResumeConfig(config, ckpt.step(), out));
+    if (latest.ok() && !FileExists(out + "/milestone/state.pbtxt")) {
+      // a run checkpointed by a build that wrote no milestone
+      VTE_RETURN_IF_ERROR(
+          WriteMilestone(*latest, out + "/milestone", ckpt, run_files));
+    }
   } else {
     ConditioningTable given = in.conditioning;
     if (given.values.empty() && FileExists(cond_csv)) {
@@ -252,7 +274,7 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
   VTE_ASSIGN_OR_RETURN(const ConditioningTable cond,
                        ReadConditioningCsv(cond_csv, info.conditioning()));
   VTE_RETURN_IF_ERROR(ValidateConditioning(cond, ds));
-  if (latest.ok() && !in.conditioning.values.empty()) {
+  if ((latest.ok() || warm) && !in.conditioning.values.empty()) {
     for (size_t i = 0; i < cond.values.size(); ++i) {
       if (in.conditioning.values.size() != cond.values.size() ||
           std::abs(in.conditioning.values[i] - cond.values[i]) > 1e-4f) {
@@ -324,23 +346,41 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
 
   OnlineRunState run;  // last_eval: the mean relative imitation error
   int demo = 0;        // the unfinished episode's demonstration
+  // updates are due at origin_count + (step - origin_step) * updates_per_step
+  int64_t origin_step = config.learning_starts(), origin_count = 0;
   if (latest.ok()) {
     VTE_RETURN_IF_ERROR(ReadOnlineCheckpointFiles(
         *latest, [&](const std::string& p) { return iq.Load(p); }, &buffer));
     VTE_RETURN_IF_ERROR(RestoreRunState(ckpt, &run, &rng, gen, env.get()));
-    demo = ckpt.episode_demo();
-    if (demo < 0 || demo >= static_cast<int>(demos.size())) {
-      return absl::DataLossError(
-          absl::StrCat(*latest, ": episode_demo ", demo, " out of range"));
+    if (ckpt.update_origin_step() != 0 || ckpt.update_origin_count() != 0) {
+      origin_step = ckpt.update_origin_step();
+      origin_count = ckpt.update_origin_count();
     }
-    VTE_RETURN_IF_ERROR(CsvWriter::TruncateAfter(
-        out + "/eval.csv", static_cast<double>(run.step)));
-    std::fprintf(stderr, "resuming IQ-Learn on %s from step %lld (%s)\n",
-                 spec.id.c_str(), static_cast<long long>(run.step),
-                 latest->c_str());
+  } else if (warm) {
+    VTE_RETURN_IF_ERROR(
+        RestoreFromMilestone(options.warm_start_dir, &run, &rng, gen).status());
+    VTE_RETURN_IF_ERROR(iq.Load(options.warm_start_dir + "/agent.pt"));
+    // the empty buffer refills for learning_starts steps before updates go on
+    origin_step = run.step + config.learning_starts();
+    origin_count = iq.updates();
+    env->Reset(config.seed() + static_cast<uint64_t>(run.step));
   } else {
     env->Reset(config.seed());
     demo = static_cast<int>(rng.UniformInt(demos.size()));
+  }
+  if (latest.ok() || warm) {
+    demo = ckpt.episode_demo();
+    if (demo < 0 || demo >= static_cast<int>(demos.size())) {
+      return absl::DataLossError(
+          absl::StrCat(warm ? options.warm_start_dir : *latest,
+                       ": episode_demo ", demo, " out of range"));
+    }
+    VTE_RETURN_IF_ERROR(CsvWriter::TruncateAfter(
+        out + "/eval.csv", static_cast<double>(run.step)));
+    std::fprintf(stderr, "%s IQ-Learn on %s from step %lld (%s)\n",
+                 warm ? "warm start (empty replay buffer) of" : "resuming",
+                 spec.id.c_str(), static_cast<long long>(run.step),
+                 warm ? options.warm_start_dir.c_str() : latest->c_str());
   }
   VTE_ASSIGN_OR_RETURN(auto csv,
                        CsvWriter::Open(out + "/eval.csv", EvalColumns(levels)));
@@ -405,9 +445,11 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
 
     // ALGO: updates_per_step updates per step, each on an online and an
     // expert batch
-    if (run.step > config.learning_starts()) {
-      const auto due = static_cast<int64_t>(std::floor(
-          (run.step - config.learning_starts()) * config.updates_per_step()));
+    if (run.step > origin_step) {
+      const int64_t due =
+          origin_count +
+          static_cast<int64_t>(
+              std::floor((run.step - origin_step) * config.updates_per_step()));
       while (iq.updates() < due) {
         const ReplayBatch& pb = buffer.Sample(config.batch_size(), rng);
         const ReplayBatch& eb = expert.Sample(config.batch_size(), rng);
@@ -459,11 +501,15 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
         run.step == config.total_steps()) {
       TrainingCheckpoint c = CaptureRunState(run, rng, gen, *env, wall);
       c.set_episode_demo(demo);
-      VTE_RETURN_IF_ERROR(WriteOnlineCheckpoint(
-                              out, &c,
-                              [&](const std::string& p) { return iq.Save(p); },
-                              buffer, config, config.keep_checkpoints())
-                              .status());
+      c.set_update_origin_step(origin_step);
+      c.set_update_origin_count(origin_count);
+      VTE_ASSIGN_OR_RETURN(
+          const std::string final_dir,
+          WriteOnlineCheckpoint(
+              out, &c, [&](const std::string& p) { return iq.Save(p); }, buffer,
+              config, config.keep_checkpoints()));
+      VTE_RETURN_IF_ERROR(
+          WriteMilestone(final_dir, out + "/milestone", c, run_files));
     }
 
     if (options.progress) {

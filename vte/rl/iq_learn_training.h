@@ -21,6 +21,10 @@
 //   imitation_error.svg       mean relative error versus steps
 //   actors/actor-<step>.pt    the actor at every evaluation (optional)
 //   checkpoints/ckpt-<step>/  agent.pt, replay.bin, state.pbtxt
+//   milestone/                the newest checkpoint without replay buffer
+//                             (agent.pt, state.pbtxt) with config.pbtxt,
+//                             run.pbtxt, conditioning.csv and eval.csv: a
+//                             few MB to commit, to continue on a new machine
 //   policy.pt                 the final actor (LoadActor, input obs + cond)
 #ifndef VTE_RL_IQ_LEARN_TRAINING_H_
 #define VTE_RL_IQ_LEARN_TRAINING_H_
@@ -50,6 +54,13 @@ struct IqLearnInputs {
 struct IqLearnRunOptions {
   std::string out_dir;
   bool resume = false;
+  // When out_dir holds no complete checkpoint: continue the run of this
+  // milestone folder (its config, run info, conditioning and eval log are
+  // copied into out_dir, and the config given must equal its config but for
+  // total_steps). The replay buffer starts empty, so updates pause for
+  // learning_starts steps while the policy refills it; the continuation is
+  // not bit-exact.
+  std::string warm_start_dir;
   // Stop (as if killed) after this many steps in this process; -1 = run to
   // total_steps.
   int64_t stop_after_steps = -1;

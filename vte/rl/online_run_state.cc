@@ -2,7 +2,11 @@
 
 #include <google/protobuf/text_format.h>
 
+#include <filesystem>
+#include <system_error>
+
 #include "vte/rl/checkpoint_folder.h"
+#include "vte/util/file_util.h"
 #include "vte/util/status_macros.h"
 
 namespace vte {
@@ -68,6 +72,48 @@ absl::Status ReadOnlineCheckpointFiles(
     ReplayBuffer* buffer) {
   VTE_RETURN_IF_ERROR(load_agent(dir + "/agent.pt"));
   return buffer->Load(dir + "/replay.bin");
+}
+
+absl::Status WriteMilestone(const std::string& ckpt_dir,
+                            const std::string& milestone_dir,
+                            TrainingCheckpoint ckpt,
+                            const std::vector<std::string>& run_files) {
+  namespace fs = std::filesystem;
+  const std::string tmp = milestone_dir + ".tmp";
+  std::error_code ec;
+  fs::remove_all(tmp, ec);
+  VTE_RETURN_IF_ERROR(MakeDirectories(tmp));
+  ckpt.clear_files();
+  ckpt.clear_env();
+  std::vector<std::string> sources = {ckpt_dir + "/agent.pt"};
+  for (const std::string& f : run_files) {
+    if (FileExists(f)) sources.push_back(f);
+  }
+  for (const std::string& source : sources) {
+    const std::string name = fs::path(source).filename().string();
+    VTE_ASSIGN_OR_RETURN(const std::string bytes, ReadFile(source));
+    VTE_RETURN_IF_ERROR(WriteFileAtomically(tmp + "/" + name, bytes));
+    VTE_RETURN_IF_ERROR(AddFileDigest(tmp, name, ckpt.mutable_files()));
+  }
+  VTE_RETURN_IF_ERROR(WriteTextProto(tmp + "/state.pbtxt", ckpt));
+  fs::remove_all(milestone_dir, ec);
+  return CommitTemporaryFile(tmp, milestone_dir);
+}
+
+absl::StatusOr<TrainingCheckpoint> RestoreFromMilestone(
+    const std::string& milestone_dir, OnlineRunState* run, Rng* rng,
+    at::Generator& gen) {
+  TrainingCheckpoint ckpt;
+  VTE_RETURN_IF_ERROR(ReadVerifiedCheckpoint(milestone_dir, &ckpt));
+  rng->set_state(FromProto(ckpt.rng()));
+  SetGeneratorState(gen, ckpt.torch_generator());
+  *run = OnlineRunState{};
+  run->step = ckpt.step();
+  run->episodes = ckpt.episodes();
+  run->last_eval = ckpt.last_eval_return();
+  run->last_train = ckpt.last_train_return();
+  run->wall_before = ckpt.wall_seconds();
+  return ckpt;
 }
 
 }  // namespace vte

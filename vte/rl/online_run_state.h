@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "absl/functional/function_ref.h"
 #include "absl/status/status.h"
@@ -60,6 +61,25 @@ absl::Status ReadOnlineCheckpointFiles(
     const std::string& dir,
     absl::FunctionRef<absl::Status(const std::string& path)> load_agent,
     ReplayBuffer* buffer);
+
+// A milestone: the checkpoint in `ckpt_dir` (its state `ckpt`) without its
+// replay buffer or simulator state, i.e. agent.pt, copies of the run-folder
+// files in `run_files` (by base name; missing ones are skipped) and
+// state.pbtxt listing the digests of all of them, replaced atomically as the
+// folder `milestone_dir`. A few MB, so it can be committed; a fresh machine
+// continues the run from it (a warm start, with an empty replay buffer).
+absl::Status WriteMilestone(const std::string& ckpt_dir,
+                            const std::string& milestone_dir,
+                            vte::v1::TrainingCheckpoint ckpt,
+                            const std::vector<std::string>& run_files = {});
+
+// Verifies milestone_dir (DataLoss if a file does not match its digest) and
+// restores its counters, both random streams and the training time so far;
+// the episode in progress starts anew. The caller loads agent.pt and resets
+// the environment. Returns the milestone's state.
+absl::StatusOr<vte::v1::TrainingCheckpoint> RestoreFromMilestone(
+    const std::string& milestone_dir, OnlineRunState* run, Rng* rng,
+    at::Generator& gen);
 
 }  // namespace vte
 

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
-#include <filesystem>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
@@ -26,7 +25,6 @@
 namespace vte {
 namespace {
 
-namespace fs = std::filesystem;
 using vte::v1::SacConfig;
 using vte::v1::TrainingCheckpoint;
 
@@ -44,24 +42,6 @@ const std::vector<std::string> kEvalColumns = {"step",
                                                "entropy",
                                                "train_return_last",
                                                "updates_per_second"};
-
-// The checkpoint without its replay buffer, replaced atomically as a folder.
-absl::Status WriteMilestone(const std::string& ckpt_dir,
-                            const std::string& milestone_dir,
-                            TrainingCheckpoint ckpt) {
-  VTE_ASSIGN_OR_RETURN(std::string agent, ReadFile(ckpt_dir + "/agent.pt"));
-  const std::string tmp = milestone_dir + ".tmp";
-  std::error_code ec;
-  fs::remove_all(tmp, ec);
-  VTE_RETURN_IF_ERROR(MakeDirectories(tmp));
-  VTE_RETURN_IF_ERROR(WriteFileAtomically(tmp + "/agent.pt", agent));
-  ckpt.clear_files();
-  ckpt.clear_env();
-  VTE_RETURN_IF_ERROR(AddFileDigest(tmp, "agent.pt", ckpt.mutable_files()));
-  VTE_RETURN_IF_ERROR(WriteTextProto(tmp + "/state.pbtxt", ckpt));
-  fs::remove_all(milestone_dir, ec);
-  return CommitTemporaryFile(tmp, milestone_dir);
-}
 
 void WriteLearningCurve(const std::string& out_dir, const std::string& env_id) {
   auto table = CsvWriter::Read(out_dir + "/eval.csv");
@@ -154,19 +134,9 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
     std::fprintf(stderr, "resuming %s from step %lld (%s)\n", spec.id.c_str(),
                  static_cast<long long>(run.step), latest->c_str());
   } else if (!options.warm_start_dir.empty()) {
-    TrainingCheckpoint ckpt;
-    VTE_ASSIGN_OR_RETURN(ckpt, ReadTextProto<TrainingCheckpoint>(
-                                   options.warm_start_dir + "/state.pbtxt"));
     VTE_RETURN_IF_ERROR(
-        VerifyFileDigests(options.warm_start_dir, ckpt.files()));
+        RestoreFromMilestone(options.warm_start_dir, &run, &rng, gen).status());
     VTE_RETURN_IF_ERROR(sac.Load(options.warm_start_dir + "/agent.pt"));
-    rng.set_state(FromProto(ckpt.rng()));
-    SetGeneratorState(gen, ckpt.torch_generator());
-    run.step = ckpt.step();
-    run.episodes = ckpt.episodes();
-    run.last_eval = ckpt.last_eval_return();
-    run.last_train = ckpt.last_train_return();
-    run.wall_before = ckpt.wall_seconds();
     origin_step = run.step + config.learning_starts();
     origin_count = sac.updates();
     env->Reset(config.seed() + static_cast<uint64_t>(run.step));
