@@ -26,6 +26,7 @@ for run in "${dirs[@]}"; do
     continue
   fi
   dst=$here/models/iq_milestones/$env_name.$method
+  mkdir -p "$(dirname "$dst")"
   rm -rf "$dst.tmp"
   cp -r "$run/milestone" "$dst.tmp"
   rm -rf "$dst"
