@@ -30,19 +30,32 @@ TrainingCheckpoint CaptureRunState(const OnlineRunState& run, const Rng& rng,
   return c;
 }
 
+namespace {
+
+// Counters, random streams and training time; the episode in progress is
+// the caller's.
+void RestoreCountersAndStreams(const TrainingCheckpoint& ckpt,
+                               OnlineRunState* run, Rng* rng,
+                               at::Generator& gen) {
+  rng->set_state(FromProto(ckpt.rng()));
+  SetGeneratorState(gen, ckpt.torch_generator());
+  *run = OnlineRunState{};
+  run->step = ckpt.step();
+  run->episodes = ckpt.episodes();
+  run->last_eval = ckpt.last_eval_return();
+  run->last_train = ckpt.last_train_return();
+  run->wall_before = ckpt.wall_seconds();
+}
+
+}  // namespace
+
 absl::Status RestoreRunState(const TrainingCheckpoint& ckpt,
                              OnlineRunState* run, Rng* rng, at::Generator& gen,
                              LocomotionEnv* env) {
   VTE_RETURN_IF_ERROR(env->SetSimState(FromProto(ckpt.env())));
-  rng->set_state(FromProto(ckpt.rng()));
-  SetGeneratorState(gen, ckpt.torch_generator());
-  run->step = ckpt.step();
-  run->episodes = ckpt.episodes();
+  RestoreCountersAndStreams(ckpt, run, rng, gen);
   run->episode_return = ckpt.episode_return();
   run->episode_length = ckpt.episode_length();
-  run->last_eval = ckpt.last_eval_return();
-  run->last_train = ckpt.last_train_return();
-  run->wall_before = ckpt.wall_seconds();
   return absl::OkStatus();
 }
 
@@ -105,14 +118,7 @@ absl::StatusOr<TrainingCheckpoint> RestoreFromMilestone(
     at::Generator& gen) {
   TrainingCheckpoint ckpt;
   VTE_RETURN_IF_ERROR(ReadVerifiedCheckpoint(milestone_dir, &ckpt));
-  rng->set_state(FromProto(ckpt.rng()));
-  SetGeneratorState(gen, ckpt.torch_generator());
-  *run = OnlineRunState{};
-  run->step = ckpt.step();
-  run->episodes = ckpt.episodes();
-  run->last_eval = ckpt.last_eval_return();
-  run->last_train = ckpt.last_train_return();
-  run->wall_before = ckpt.wall_seconds();
+  RestoreCountersAndStreams(ckpt, run, rng, gen);
   return ckpt;
 }
 
