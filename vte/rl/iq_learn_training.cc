@@ -357,8 +357,7 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
       origin_count = ckpt.update_origin_count();
     }
   } else if (warm) {
-    VTE_RETURN_IF_ERROR(
-        RestoreFromMilestone(options.warm_start_dir, &run, &rng, gen).status());
+    RestoreFromMilestone(ckpt, &run, &rng, gen);  // verified above
     VTE_RETURN_IF_ERROR(iq.Load(options.warm_start_dir + "/agent.pt"));
     // the empty buffer refills for learning_starts steps before updates go on
     origin_step = run.step + config.learning_starts();

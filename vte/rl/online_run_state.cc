@@ -113,13 +113,9 @@ absl::Status WriteMilestone(const std::string& ckpt_dir,
   return CommitTemporaryFile(tmp, milestone_dir);
 }
 
-absl::StatusOr<TrainingCheckpoint> RestoreFromMilestone(
-    const std::string& milestone_dir, OnlineRunState* run, Rng* rng,
-    at::Generator& gen) {
-  TrainingCheckpoint ckpt;
-  VTE_RETURN_IF_ERROR(ReadVerifiedCheckpoint(milestone_dir, &ckpt));
+void RestoreFromMilestone(const TrainingCheckpoint& ckpt, OnlineRunState* run,
+                          Rng* rng, at::Generator& gen) {
   RestoreCountersAndStreams(ckpt, run, rng, gen);
-  return ckpt;
 }
 
 }  // namespace vte

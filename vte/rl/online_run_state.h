@@ -73,13 +73,11 @@ absl::Status WriteMilestone(const std::string& ckpt_dir,
                             vte::v1::TrainingCheckpoint ckpt,
                             const std::vector<std::string>& run_files = {});
 
-// Verifies milestone_dir (DataLoss if a file does not match its digest) and
-// restores its counters, both random streams and the training time so far;
-// the episode in progress starts anew. The caller loads agent.pt and resets
-// the environment. Returns the milestone's state.
-absl::StatusOr<vte::v1::TrainingCheckpoint> RestoreFromMilestone(
-    const std::string& milestone_dir, OnlineRunState* run, Rng* rng,
-    at::Generator& gen);
+// Restores a milestone's counters, both random streams and the training time
+// so far from its state (read with ReadVerifiedCheckpoint); the episode in
+// progress starts anew. The caller loads agent.pt and resets the environment.
+void RestoreFromMilestone(const vte::v1::TrainingCheckpoint& ckpt,
+                          OnlineRunState* run, Rng* rng, at::Generator& gen);
 
 }  // namespace vte
 

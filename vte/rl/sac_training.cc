@@ -134,8 +134,9 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
     std::fprintf(stderr, "resuming %s from step %lld (%s)\n", spec.id.c_str(),
                  static_cast<long long>(run.step), latest->c_str());
   } else if (!options.warm_start_dir.empty()) {
-    VTE_RETURN_IF_ERROR(
-        RestoreFromMilestone(options.warm_start_dir, &run, &rng, gen).status());
+    TrainingCheckpoint ckpt;
+    VTE_RETURN_IF_ERROR(ReadVerifiedCheckpoint(options.warm_start_dir, &ckpt));
+    RestoreFromMilestone(ckpt, &run, &rng, gen);
     VTE_RETURN_IF_ERROR(sac.Load(options.warm_start_dir + "/agent.pt"));
     origin_step = run.step + config.learning_starts();
     origin_count = sac.updates();
