@@ -6,7 +6,6 @@
 #include <string>
 #include <system_error>
 
-#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "vte/models/file_ref.h"
 #include "vte/util/build_info.h"
