@@ -230,6 +230,7 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
   const std::vector<std::string> run_files = {
       out + "/config.pbtxt", out + "/run.pbtxt", cond_csv, out + "/eval.csv"};
   const bool warm = !latest.ok() && !options.warm_start_dir.empty();
+  const bool continuing = latest.ok() || warm;  // an earlier run's folder
   if (warm) {
     // the milestone's run continues here: its own files come first
     const std::string& m = options.warm_start_dir;
@@ -244,7 +245,7 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
       VTE_RETURN_IF_ERROR(WriteFileAtomically(f, bytes));
     }
   }
-  if (latest.ok() || warm) {
+  if (continuing) {
     VTE_ASSIGN_OR_RETURN(const IqLearnRunInfo stored, ReadIqLearnRunInfo(out));
     info.set_conditioning(stored.conditioning());
     info.set_cond_dim(stored.cond_dim());
@@ -274,7 +275,7 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
   VTE_ASSIGN_OR_RETURN(const ConditioningTable cond,
                        ReadConditioningCsv(cond_csv, info.conditioning()));
   VTE_RETURN_IF_ERROR(ValidateConditioning(cond, ds));
-  if ((latest.ok() || warm) && !in.conditioning.values.empty()) {
+  if (continuing && !in.conditioning.values.empty()) {
     for (size_t i = 0; i < cond.values.size(); ++i) {
       if (in.conditioning.values.size() != cond.values.size() ||
           std::abs(in.conditioning.values[i] - cond.values[i]) > 1e-4f) {
@@ -367,7 +368,7 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
     env->Reset(config.seed());
     demo = static_cast<int>(rng.UniformInt(demos.size()));
   }
-  if (latest.ok() || warm) {
+  if (continuing) {
     demo = ckpt.episode_demo();
     if (demo < 0 || demo >= static_cast<int>(demos.size())) {
       return absl::DataLossError(
