@@ -7,6 +7,7 @@ packages=(
   build-essential cmake ninja-build ccache pkg-config git clang-format
   libtorch-dev libopenblas0-pthread
   libmujoco-dev libqhull-dev
+  libgl-dev libglx-dev libopengl-dev  # FindOpenGL, from mujocoConfig.cmake's find_dependency(OpenGL)
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libabsl-dev prometheus-cpp-dev
   libgtest-dev libgmock-dev

@@ -30,7 +30,7 @@ namespace {
 namespace fs = std::filesystem;
 using vte::v1::ModelManifest;
 
-// METHOD.md section 7.
+// docs/method.md section 7.
 struct PaperRow {
   double accuracy = -1, rel_error = -1;  // -1: not reported
 };
@@ -172,7 +172,7 @@ std::string Section(const std::string& env_id, const std::string& command,
           "\nReference for the regression error: answering each test "
           "episode with the mean training return of its true level gives "
           "%s relative error: the spread of this dataset's level bands. "
-          "For the paper's datasets (METHOD.md section 2: mean and std per "
+          "For the paper's datasets (docs/method.md section 2: mean and std per "
           "level, E|x - mean| = 0.8 std for a normal) it is about 1.9 / "
           "0.8 / 0.8 %% for Hopper / Walker2d / HalfCheetah, where the "
           "paper's regression errors (3.1 / 0.7 / 0.8 %%) sit.\n",

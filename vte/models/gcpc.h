@@ -1,5 +1,5 @@
 // GCPC, the slot-based masked autoencoder baseline (Zeng et al. 2024;
-// METHOD.md section 6), and GCPC-NR, the same without the return input.
+// docs/method.md section 6), and GCPC-NR, the same without the return input.
 //
 // Tokens, in this order (the transformer sees one sequence of 1 + S + T):
 //   goal    Linear(1 -> d)(g) + a learned type vector, g = the trajectory's

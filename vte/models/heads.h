@@ -1,4 +1,4 @@
-// The downstream heads of METHOD.md section 5: a level classifier and a
+// The downstream heads of docs/method.md section 5: a level classifier and a
 // return regressor over trajectory embeddings, each an MLP (ReLU) that
 // carries its own input standardisation (the training split's per-dimension
 // mean/std) and, for the regressor, its target standardisation, so that a

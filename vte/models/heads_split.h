@@ -1,4 +1,4 @@
-// The train / validation / test split of the downstream heads (METHOD.md
+// The train / validation / test split of the downstream heads (docs/method.md
 // section 5), torch-free so that evaluation tools can reproduce it.
 #ifndef VTE_MODELS_HEADS_SPLIT_H_
 #define VTE_MODELS_HEADS_SPLIT_H_
@@ -19,7 +19,7 @@ struct HeadsSplit {
   std::vector<int> test;
 };
 
-// METHOD.md section 5: `test_trajectories` examples for the test split, the
+// docs/method.md section 5: `test_trajectories` examples for the test split, the
 // rest split train / validation by `validation_fraction`; both cuts are
 // stratified by level (each level gets its share, largest remainders first)
 // and seeded. InvalidArgument if a level is negative or the sizes do not fit.

@@ -1,4 +1,4 @@
-// Training and evaluating the downstream heads (METHOD.md section 5):
+// Training and evaluating the downstream heads (docs/method.md section 5):
 // Adam, mini-batches, a fixed number of epochs, and the parameters of the
 // epoch with the lowest validation loss kept. The classifier minimises cross
 // entropy and reports accuracy; the regressor predicts standardised returns

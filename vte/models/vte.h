@@ -1,4 +1,4 @@
-// VTE, the variational trajectory encoder (METHOD.md section 4): per-step
+// VTE, the variational trajectory encoder (docs/method.md section 4): per-step
 // features -> input adapter -> positional encoding -> pre-norm transformer ->
 // mean over valid steps -> Gaussian posterior q(e | tau) over an
 // embedding_dim embedding; the decoder is a Gaussian conditional policy
@@ -83,7 +83,7 @@ torch::Tensor SkillLogitFeatures(const torch::Tensor& skill_logits,
 // padding.
 torch::Tensor ObsActionFeatures(const TrajectoryBatch& batch);
 
-// The skill-pooling baseline's embedding (METHOD.md section 6): the mean of
+// The skill-pooling baseline's embedding (docs/method.md section 6): the mean of
 // the skill logits over valid steps, [B, T, l] x mask [B, T] -> [B, l].
 torch::Tensor SkillPoolingEmbedding(const torch::Tensor& skill_logits,
                                     const torch::Tensor& mask);

@@ -1,6 +1,6 @@
-// Training VTE (METHOD.md section 4) on a trajectory dataset, with the
+// Training VTE (docs/method.md section 4) on a trajectory dataset, with the
 // per-step features computed once: the skill extractor is frozen, so its
-// logits are cached per trajectory before the first step (METHOD.md
+// logits are cached per trajectory before the first step (docs/method.md
 // section 8). Resumable after kill -9 from the newest complete checkpoint,
 // bit-exactly with one compute thread.
 //

@@ -1,4 +1,4 @@
-// The imitation metric of the paper (METHOD.md section 5): for each held-out
+// The imitation metric of the paper (docs/method.md section 5): for each held-out
 // demonstration, deterministic episodes of the policy conditioned on that
 // demonstration; error = |R_demo - R_episode| / |R_demo|, summarised as mean
 // +- std over all episodes and per level.

@@ -34,7 +34,7 @@ MeanStd Summarise(const std::vector<double>& v) {
 }
 
 // The paper's imitation error (%) for the conditioning a method uses
-// (METHOD.md section 7), per environment in kEnvs order.
+// (docs/method.md section 7), per environment in kEnvs order.
 struct PaperRow {
   const char* conditioning;
   MeanStd error[3];
@@ -293,7 +293,7 @@ std::string ImitationSummaryMarkdown(
     }
   }
   absl::StrAppend(&md,
-                  "\nPaper, Walker2d (returns by level, METHOD.md section 7): "
+                  "\nPaper, Walker2d (returns by level, docs/method.md section 7): "
                   "dataset 3064 / 4360 / 5912; skill pooling 1058 +- 752 / "
                   "776 +- 439 / 797 +- 562; VTE 2046 +- 1102 / 3783 +- 1044 / "
                   "5053 +- 1834.\n");

@@ -1,6 +1,6 @@
 // Conditional IQ-Learn (Garg et al. 2021, inverse soft-Q learning with the
 // chi^2-regularised objective, phi = identity) as VTE uses it for imitation
-// (METHOD.md section 5): the actor pi(a | x, c) and the twin critic
+// (docs/method.md section 5): the actor pi(a | x, c) and the twin critic
 // Q(x, a | c) both take the conditioning vector c concatenated to the
 // observation; c is a demonstration's z-scored embedding (or, for Known-Abl,
 // its one-hot level). The critic learns a Q-function whose implicit reward

@@ -1,4 +1,4 @@
-// The conditional IQ-Learn training loop (METHOD.md section 5): the expert
+// The conditional IQ-Learn training loop (docs/method.md section 5): the expert
 // buffer holds the dataset's demonstrations, each transition with its own
 // episode's conditioning; every online episode is conditioned on a random
 // held-out demonstration (split 1) and its transitions are stored with that

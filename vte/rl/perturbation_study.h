@@ -1,4 +1,4 @@
-// The perturbation study of the paper (METHOD.md section 7): condition the
+// The perturbation study of the paper (docs/method.md section 7): condition the
 // policy on a level's embedding with one dimension shifted by a few standard
 // deviations and see what the behaviour does (return, forward speed, torso
 // pitch). A dimension that moves the behaviour consistently is one the
