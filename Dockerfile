@@ -45,6 +45,7 @@ WORKDIR /opt/vte
 COPY configs/ configs/
 COPY deploy/server.pbtxt deploy/server.pbtxt
 COPY models/ models/
+COPY artifacts/level-policies/ artifacts/level-policies/
 USER 10001:10001
 # gRPC and Prometheus /metrics (listen_address, metrics_address of
 # deploy/server.pbtxt)

@@ -82,7 +82,7 @@ services:
     entrypoint: ["/bin/sh", "-ec"]
     command:
       - |
-        vte-trainer collect --env hopper --policies models/sac/hopper --episodes 0 --demos 1 --seed 1 --num_envs 3 --out /tmp/demos_hopper.h5
+        vte-trainer collect --env hopper --policies artifacts/level-policies/hopper --episodes 0 --demos 1 --seed 1 --num_envs 3 --out /tmp/demos_hopper.h5
         for episode in 0 1 2; do
           vte-client rollout --server vte-server:8500 --model hopper --demo /tmp/demos_hopper.h5:$$episode --episodes 1
         done
