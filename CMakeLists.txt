@@ -51,6 +51,12 @@ set(VTE_WARNINGS -Wall -Wextra)
 
 include(CTest)
 enable_testing()
+include(GoogleTest)
+include(cmake/vte_targets.cmake)
+
+# ../shared holds the reference models for the conformance tests; absent in
+# a user's clone, where those tests skip with a message.
+get_filename_component(VTE_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" ABSOLUTE)
 
 add_subdirectory(proto)
 add_subdirectory(vte)

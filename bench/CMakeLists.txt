@@ -16,14 +16,14 @@ target_precompile_headers(sac_bench REUSE_FROM vte_torch_pch)
 # love_bench: seconds per epoch of the LOVE skill extractor for a config.
 add_executable(love_bench love_bench.cc)
 target_include_directories(love_bench PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(love_bench PRIVATE vte_nn)
+target_link_libraries(love_bench PRIVATE vte_models)
 target_compile_options(love_bench PRIVATE ${VTE_WARNINGS})
 target_precompile_headers(love_bench REUSE_FROM vte_torch_pch)
 
 # vte_bench: seconds per step and per epoch of the VTE stage for a config.
 add_executable(vte_bench vte_bench.cc)
 target_include_directories(vte_bench PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(vte_bench PRIVATE vte_nn)
+target_link_libraries(vte_bench PRIVATE vte_models)
 target_compile_options(vte_bench PRIVATE ${VTE_WARNINGS})
 target_precompile_headers(vte_bench REUSE_FROM vte_torch_pch)
 
@@ -53,7 +53,7 @@ target_compile_options(echo_server PRIVATE ${VTE_WARNINGS})
 if(TARGET vte-server AND TARGET vte-untrained-bundle)
   add_executable(serving_bench serving_bench.cc child_process.cc metrics_scrape.cc)
   target_include_directories(serving_bench PRIVATE ${PROJECT_SOURCE_DIR})
-  target_link_libraries(serving_bench PRIVATE vte_client vte_nn vte_data vte_util)
+  target_link_libraries(serving_bench PRIVATE vte_client vte_bundle vte_data vte_util)
   target_compile_options(serving_bench PRIVATE ${VTE_WARNINGS})
   target_compile_definitions(serving_bench PRIVATE
     VTE_SOURCE_ROOT="${PROJECT_SOURCE_DIR}"
@@ -74,5 +74,5 @@ target_compile_options(search_bench PRIVATE ${VTE_WARNINGS})
 # steps a held-out trajectory needs before its level reads right.
 add_executable(stream_bench stream_bench.cc)
 target_include_directories(stream_bench PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(stream_bench PRIVATE vte_nn vte_data vte_util)
+target_link_libraries(stream_bench PRIVATE vte_bundle vte_data vte_util)
 target_compile_options(stream_bench PRIVATE ${VTE_WARNINGS})

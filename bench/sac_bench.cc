@@ -10,9 +10,9 @@
 #include <vector>
 
 #include "absl/time/clock.h"
-#include "vte/rl/replay_buffer.h"
+#include "vte/nn/compute_threads.h"
 #include "vte/rl/sac.h"
-#include "vte/util/compute_threads.h"
+#include "vte/train/replay_buffer.h"
 #include "vte/util/malloc_tuning.h"
 #include "vte/util/random.h"
 

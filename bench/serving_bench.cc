@@ -49,12 +49,13 @@
 #include "absl/time/clock.h"
 #include "bench/child_process.h"
 #include "bench/metrics_scrape.h"
+#include "vte/bundle/torch_bundle.h"
 #include "vte/client/load_generator.h"
 #include "vte/client/vte_client.h"
 #include "vte/data/trajectory_dataset.h"
-#include "vte/models/bundle.h"
+#include "vte/nn/compute_threads.h"
+#include "vte/serving/servable.h"
 #include "vte/util/cli.h"
-#include "vte/util/compute_threads.h"
 #include "vte/util/file_util.h"
 #include "vte/util/proto_text.h"
 #include "vte/util/random.h"
@@ -204,8 +205,8 @@ absl::StatusOr<Model> FindModel(const Config& c) {
       return absl::InternalError("vte-untrained-bundle wrote no bundle");
   }
   const absl::Time t0 = absl::Now();
-  VTE_ASSIGN_OR_RETURN(m.bundle, Bundle::Load(m.version_dir));
-  absl::PrintF("model: %s, %s (Bundle::Load %.0f ms)\n", m.name, m.origin,
+  VTE_ASSIGN_OR_RETURN(m.bundle, LoadBundle(m.version_dir));
+  absl::PrintF("model: %s, %s (LoadBundle %.0f ms)\n", m.name, m.origin,
                absl::ToDoubleMilliseconds(absl::Now() - t0));
   const std::string& id = m.bundle->manifest().env_id();
   m.env = absl::AsciiStrToLower(id.substr(0, id.find('-')));
@@ -833,7 +834,7 @@ int Main(int argc, char** argv) {
     }
   }
 
-  // the goal of issue 5: Act at concurrency 1 within 0.1 ms (p50) and 80 %
+  // the serving goal: Act at concurrency 1 within 0.1 ms (p50) and 80 %
   // (calls/s) of the echo; the throughput also where batching can help
   if (std::find(rpcs.begin(), rpcs.end(), "act") != rpcs.end() &&
       std::find(concurrencies->begin(), concurrencies->end(), 1) !=
@@ -846,7 +847,7 @@ int Main(int argc, char** argv) {
     const double cpu_ratio = (echo.server_cpu_us() + echo.client_cpu_us()) /
                              (vte.server_cpu_us() + vte.client_cpu_us());
     absl::PrintF(
-        "\nGoal (issue 5), Act at concurrency 1, vte-server (batching off) "
+        "\nGoal: Act at concurrency 1, vte-server (batching off) "
         "vs echo:\n"
         "- p50 %s ms vs %s ms: +%s ms (goal <= 0.100): %s\n"
         "- calls/s %.0f vs %.0f: %.0f %% (goal >= 80 %%): %s\n"

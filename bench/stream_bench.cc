@@ -22,11 +22,12 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
+#include "vte/bundle/torch_bundle.h"
 #include "vte/data/trajectory_dataset.h"
-#include "vte/models/bundle.h"
+#include "vte/nn/compute_threads.h"
+#include "vte/plot/plot.h"
+#include "vte/serving/servable.h"
 #include "vte/util/cli.h"
-#include "vte/util/compute_threads.h"
-#include "vte/util/plot.h"
 
 namespace vte {
 namespace {
@@ -77,7 +78,7 @@ int Main(int argc, char** argv) {
     return 2;
   }
   SetComputeThreads(1);
-  auto bundle = Bundle::Load(bundle_dir);
+  auto bundle = LoadBundle(bundle_dir);
   auto ds = ReadDataset(dataset);
   if (!bundle.ok() || !ds.ok()) {
     std::fprintf(

@@ -8,7 +8,7 @@
 # SIGTERM (it drains and exits 0).
 #
 # Demonstrations: data/demos_<env>.h5 (one per level, outside git), made
-# when missing from the shipped SAC level policies models/sac/<env>/<level>/
+# when missing from the shipped SAC level policies artifacts/level-policies/<env>/<level>/
 # with collection seed 1 (the training datasets use seed 0, so these
 # episodes are held out).
 #
@@ -22,7 +22,7 @@ set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 build=${BUILD_DIR:-$here/build}
 models=${VTE_DEMO_MODELS:-$here/models}
-policies=${VTE_DEMO_POLICIES:-$models/sac}
+policies=${VTE_DEMO_POLICIES:-$here/artifacts/level-policies}
 data=${VTE_DEMO_DATA:-$here/data}
 episodes=${VTE_DEMO_EPISODES:-3}
 read -r -a envs <<<"${VTE_DEMO_ENVS:-hopper walker2d halfcheetah}"

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Regenerates the three-level datasets data/<env>.h5 from the shipped SAC
-# level policies in models/sac/<env>/{low,medium,expert}/, deterministically
+# level policies in artifacts/level-policies/<env>/{low,medium,expert}/, deterministically
 # (seed 0, 10 environments stepped together): 300 training episodes and 10
 # held-out demonstrations per level, each kept only if its return lies in
 # its level's band (see the policy manifests).
@@ -13,13 +13,13 @@ envs=("$@")
 [ ${#envs[@]} -gt 0 ] || envs=(hopper walker2d halfcheetah)
 mkdir -p "$here/data"
 for env in "${envs[@]}"; do
-  if [ ! -f "$here/models/sac/$env/expert/manifest.pbtxt" ]; then
-    echo "make-datasets: no shipped level policies for $env yet (models/sac/$env); skipping" >&2
+  if [ ! -f "$here/artifacts/level-policies/$env/expert/manifest.pbtxt" ]; then
+    echo "make-datasets: no shipped level policies for $env yet (artifacts/level-policies/$env); skipping" >&2
     continue
   fi
   start=$(date +%s)
   OPENBLAS_NUM_THREADS=1 "$build/trainer/vte-trainer" collect --env "$env" \
-    --policies "$here/models/sac/$env" --episodes 300 --demos 10 --seed 0 --num_envs 10 \
+    --policies "$here/artifacts/level-policies/$env" --episodes 300 --demos 10 --seed 0 --num_envs 10 \
     --out "$here/data/$env.h5"
   echo "make-datasets: $env took $(( $(date +%s) - start )) s"
 done

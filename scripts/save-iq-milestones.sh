@@ -2,7 +2,7 @@
 # Copies each conditional IQ-Learn run's milestone (the newest checkpoint's
 # networks and optimiser state without its replay buffer, with the run's
 # config, run info, conditioning and evaluation log; ~4 MB) from $VTE_RUNS
-# (default ~/vte-runs) into models/iq_milestones/<env>.<method>/, so that it
+# (default ~/vte-runs) into artifacts/milestones/iq/<env>.<method>/, so that it
 # can be committed and scripts/train-iq.sh on a fresh machine continues the
 # run from it instead of starting over.
 #   scripts/save-iq-milestones.sh [run folder ...]   (default: every iq_* run)
@@ -25,7 +25,7 @@ for run in "${dirs[@]}"; do
          "with the current vte-trainer to write one)" >&2
     continue
   fi
-  dst=$here/models/iq_milestones/$env_name.$method
+  dst=$here/artifacts/milestones/iq/$env_name.$method
   mkdir -p "$(dirname "$dst")"
   rm -rf "$dst.tmp"
   cp -r "$run/milestone" "$dst.tmp"

@@ -10,37 +10,8 @@ for run in "$runs"/sac_*/; do
   env_name=$(basename "$run"); env_name=${env_name#sac_}
   src="$run/milestone"
   if [ ! -f "$src/state.pbtxt" ]; then
-    # runs started by an older binary have checkpoints but no milestone:
-    # derive one from the newest checkpoint (drop the replay buffer entry)
-    ckpt=$(ls -d "$run"/checkpoints/ckpt-[0-9]* 2>/dev/null | grep -v '\.tmp$' | sort | tail -1 || true)
-    [ -n "$ckpt" ] || continue
-    src=$(mktemp -d)
-    cp "$ckpt/agent.pt" "$src/"
-    python3 - "$ckpt/state.pbtxt" "$src/state.pbtxt" <<'PY'
-import re, sys
-text = open(sys.argv[1]).read()
-def drop_block(text, name, must_contain=None):
-    out, i = [], 0
-    pattern = re.compile(r'^%s \{\n' % name, re.M)
-    while True:
-        m = pattern.search(text, i)
-        if not m:
-            out.append(text[i:]); break
-        depth, j = 1, m.end()
-        while depth:
-            if text[j] == '{': depth += 1
-            elif text[j] == '}': depth -= 1
-            j += 1
-        block = text[m.start():j]
-        out.append(text[i:m.start()])
-        if must_contain is not None and must_contain not in block:
-            out.append(block)
-        i = j + 1 if j < len(text) and text[j] == '\n' else j
-    return ''.join(out)
-text = drop_block(text, 'env')
-text = drop_block(text, 'files', 'replay.bin')
-open(sys.argv[2], 'w').write(text)
-PY
+    echo "save-sac-milestones: $run has no milestone yet (one is written at every checkpoint); skipped" >&2
+    continue
   fi
   dst="$here/models/sac_milestones/$env_name"
   mkdir -p "$dst"

@@ -13,10 +13,10 @@
 # method: vte (the bundle's embedding), known-abl (the one-hot true level)
 # or vte-mlp (the VTE-MLP baseline's embedding); @N picks bundle version N
 # (models/<env>/N, or models/<env>-vte-mlp/N; default 1), @DIR a bundle
-# folder (halfcheetah:vte@models/halfcheetah-v2/1). VTE_IQ_STEPS=N overrides
+# folder (halfcheetah:vte@models/halfcheetah/6). VTE_IQ_STEPS=N overrides
 # the config's total_steps (a finished run given a larger N continues).
 # A run with no checkpoints in $VTE_RUNS but a committed milestone in
-# models/iq_milestones/<env>.<method>/ warm-starts from it.
+# artifacts/milestones/iq/<env>.<method>/ warm-starts from it.
 # Started with setsid, each queue gets its own scheduler autogroup, across
 # which nice does not apply: a niced build beside two queues still takes a
 # third of the CPU unless /proc/sys/kernel/sched_autogroup_enabled is 0.
@@ -62,7 +62,7 @@ for job in "$@"; do
   [ -n "${VTE_IQ_STEPS:-}" ] && resume+=(--total_steps "$VTE_IQ_STEPS")
   # without checkpoints (a new machine), a committed milestone of the run
   # (scripts/save-iq-milestones.sh) continues it with an empty replay buffer
-  milestone=models/iq_milestones/$env_name.$method
+  milestone=artifacts/milestones/iq/$env_name.$method
   if [ -f "$milestone/state.pbtxt" ] &&
      [ -z "$(ls "$out/checkpoints" 2>/dev/null)" ]; then
     resume+=(--warm_start "$milestone")

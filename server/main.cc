@@ -1,11 +1,12 @@
 // vte-server: the VTE model server. Everything lives in vte/serving; this
-// file plugs in how bundles load (vte::Bundle::Load) and how the libtorch
+// file plugs in how bundles load (vte::LoadBundle) and how the libtorch
 // thread pools are sized, the two pieces that need libtorch.
-#include "vte/models/bundle.h"
+#include "vte/bundle/torch_bundle.h"
+#include "vte/nn/compute_threads.h"
+#include "vte/serving/servable.h"
 #include "vte/serving/server.h"
-#include "vte/util/compute_threads.h"
 
 int main(int argc, char** argv) {
-  return vte::serving::ServerMain(
-      argc, argv, {&vte::Bundle::Load, &vte::SetComputeThreads});
+  return vte::serving::ServerMain(argc, argv,
+                                  {&vte::LoadBundle, &vte::SetComputeThreads});
 }

@@ -8,11 +8,11 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "trainer/commands.h"
+#include "vte/bundle/export/bc_policy_export.h"
 #include "vte/data/trajectory_dataset.h"
-#include "vte/models/bc_policy_export.h"
+#include "vte/nn/compute_threads.h"
 #include "vte/rl/conditioning_table.h"
 #include "vte/util/cli.h"
-#include "vte/util/compute_threads.h"
 
 namespace vte::trainer {
 

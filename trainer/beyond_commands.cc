@@ -1,6 +1,6 @@
 // vte-trainer index and ood-eval: the similar-trajectory search index of a
 // bundle and the measurement (and calibration) of its out-of-distribution
-// score (docs/beyond.md).
+// score (docs/search_ood_streaming.md).
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -11,18 +11,19 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "trainer/commands.h"
+#include "vte/bundle/export/search_index_export.h"
+#include "vte/bundle/torch_bundle.h"
 #include "vte/data/trajectory_dataset.h"
+#include "vte/datagen/collection.h"
 #include "vte/env/perturbed_env.h"
 #include "vte/env/tasks.h"
-#include "vte/models/bundle.h"
-#include "vte/models/bundle_evaluation.h"
-#include "vte/models/ood_evaluation.h"
-#include "vte/models/search_index_export.h"
-#include "vte/rl/collection.h"
+#include "vte/eval/bundle_evaluation.h"
+#include "vte/eval/ood_evaluation.h"
+#include "vte/nn/compute_threads.h"
+#include "vte/plot/plot.h"
+#include "vte/serving/servable.h"
 #include "vte/util/cli.h"
-#include "vte/util/compute_threads.h"
 #include "vte/util/file_util.h"
-#include "vte/util/plot.h"
 
 namespace vte::trainer {
 namespace {
@@ -115,9 +116,10 @@ int OodEval(const Args& args) {
                "models/sac_milestones/hopper/actors/actor-0000185000.pt)");
   flags.Int("sac_hidden_layers", &sac_layers, "its hidden layers");
   flags.Int("sac_hidden_width", &sac_width, "its hidden width");
-  flags.String("policies", &policies,
-               "the level policies (models/sac/<env>), rolled out in the "
-               "perturbed environment");
+  flags.String(
+      "policies", &policies,
+      "the level policies (artifacts/level-policies/<env>), rolled out in the "
+      "perturbed environment");
   flags.Double("mass_scale", &mass_scale,
                "body mass (and inertia) factor of the perturbed environment");
   flags.Int("batch", &batch, "trajectories per Embed call");
@@ -143,7 +145,7 @@ int OodEval(const Args& args) {
     return 2;
   }
   SetComputeThreads(1);
-  auto bundle = Bundle::Load(bundle_dir);
+  auto bundle = LoadBundle(bundle_dir);
   if (!bundle.ok()) return Fail(cmd, bundle.status(), 2);
   auto ds = ReadDataset(dataset);
   if (!ds.ok()) return Fail(cmd, ds.status(), 2);

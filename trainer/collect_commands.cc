@@ -8,10 +8,10 @@
 #include "absl/strings/str_split.h"
 #include "trainer/commands.h"
 #include "vte/data/trajectory_dataset.h"
+#include "vte/datagen/collection.h"
 #include "vte/env/tasks.h"
-#include "vte/rl/collection.h"
+#include "vte/nn/compute_threads.h"
 #include "vte/util/cli.h"
-#include "vte/util/compute_threads.h"
 #include "vte/util/file_util.h"
 #include "vte/util/status_macros.h"
 

@@ -13,15 +13,16 @@
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "trainer/commands.h"
+#include "vte/bundle/torch_bundle.h"
 #include "vte/data/trajectory_dataset.h"
 #include "vte/env/tasks.h"
-#include "vte/models/bundle.h"
-#include "vte/models/bundle_evaluation.h"
+#include "vte/eval/bundle_evaluation.h"
+#include "vte/plot/plot.h"
+#include "vte/report/report_section.h"
+#include "vte/serving/servable.h"
 #include "vte/util/cli.h"
 #include "vte/util/file_util.h"
-#include "vte/util/plot.h"
 #include "vte/util/progress.h"
-#include "vte/util/report_section.h"
 #include "vte/util/version_folders.h"
 
 namespace vte::trainer {
@@ -167,16 +168,16 @@ std::string Section(const std::string& env_id, const std::string& command,
             e.eval.demo_trajectories, Pct(e.eval.demo_regression_rel_error)));
   }
   absl::StrAppend(
-      &md,
-      absl::StrFormat(
-          "\nReference for the regression error: answering each test "
-          "episode with the mean training return of its true level gives "
-          "%s relative error: the spread of this dataset's level bands. "
-          "For the paper's datasets (docs/method.md section 2: mean and std per "
-          "level, E|x - mean| = 0.8 std for a normal) it is about 1.9 / "
-          "0.8 / 0.8 %% for Hopper / Walker2d / HalfCheetah, where the "
-          "paper's regression errors (3.1 / 0.7 / 0.8 %%) sit.\n",
-          Pct(all.front().eval.level_mean_rel_error)));
+      &md, absl::StrFormat(
+               "\nReference for the regression error: answering each test "
+               "episode with the mean training return of its true level gives "
+               "%s relative error: the spread of this dataset's level bands. "
+               "For the paper's datasets (docs/method.md section 2: mean and "
+               "std per "
+               "level, E|x - mean| = 0.8 std for a normal) it is about 1.9 / "
+               "0.8 / 0.8 %% for Hopper / Walker2d / HalfCheetah, where the "
+               "paper's regression errors (3.1 / 0.7 / 0.8 %%) sit.\n",
+               Pct(all.front().eval.level_mean_rel_error)));
   absl::StrAppend(&md,
                   "\nCollapse check (raw embeddings of the training "
                   "episodes; the paper finds skill pooling collapsed to "
@@ -250,8 +251,7 @@ std::string Section(const std::string& env_id, const std::string& command,
 }  // namespace
 
 int Eval(const Args& args) {
-  std::string env, dataset_path, models_root = "models", names,
-                                 report = "docs/results.md",
+  std::string env, dataset_path, models_root = "models", names, report,
                                  figures = "docs/figures";
   int64_t seed = 1, batch = 32;
   FlagSet flags;
@@ -265,7 +265,8 @@ int Eval(const Args& args) {
                "each; empty: <env>,<env>-vte-mlp,<env>-skill-pooling,"
                "<env>-gcpc,<env>-gcpc-nr (missing ones are skipped)");
   flags.String("report", &report,
-               "markdown file whose section for the env is replaced");
+               "markdown file whose section for the env is replaced; empty: "
+               "docs/results/<env>.md");
   flags.String("figures", &figures, "folder for the SVG figures");
   flags.Int("seed", &seed, "t-SNE initialisation and set sampling");
   flags.Int("batch", &batch, "trajectories per Embed call");
@@ -286,6 +287,7 @@ int Eval(const Args& args) {
                            : *env_id == "Walker2d-v4" ? "walker2d"
                                                       : "halfcheetah";
   if (dataset_path.empty()) dataset_path = "data/" + short_name + ".h5";
+  if (report.empty()) report = "docs/results/" + short_name + ".md";
   if (names.empty()) {
     names = absl::StrCat(short_name, ",", short_name, "-vte-mlp,", short_name,
                          "-skill-pooling,", short_name, "-gcpc,", short_name,
@@ -314,7 +316,7 @@ int Eval(const Args& args) {
                 << "/<version>, skipped\n";
       continue;
     }
-    auto b = Bundle::Load(e.dir);
+    auto b = LoadBundle(e.dir);
     if (!b.ok()) {
       std::cerr << "vte-trainer eval: " << b.status().message() << "\n";
       return 1;

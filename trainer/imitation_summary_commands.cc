@@ -3,9 +3,9 @@
 #include <iostream>
 
 #include "trainer/commands.h"
-#include "vte/rl/imitation_summary.h"
+#include "vte/report/imitation_summary.h"
+#include "vte/report/report_section.h"
 #include "vte/util/cli.h"
-#include "vte/util/report_section.h"
 
 namespace vte::trainer {
 

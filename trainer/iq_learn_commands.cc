@@ -12,20 +12,21 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "trainer/commands.h"
+#include "vte/bundle/bundle_policy.h"
+#include "vte/bundle/export/iq_policy_export.h"
+#include "vte/bundle/policy_conditioning.h"
+#include "vte/bundle/torch_bundle.h"
 #include "vte/data/trajectory_dataset.h"
 #include "vte/env/tasks.h"
-#include "vte/models/bundle.h"
-#include "vte/models/bundle_evaluation.h"
-#include "vte/models/bundle_policy.h"
-#include "vte/models/iq_policy_export.h"
-#include "vte/models/policy_conditioning.h"
+#include "vte/eval/bundle_evaluation.h"
+#include "vte/eval/iq_actor_selection.h"
+#include "vte/nn/compute_threads.h"
 #include "vte/rl/conditioning_table.h"
-#include "vte/rl/imitation_evaluation.h"
-#include "vte/rl/iq_actor_selection.h"
 #include "vte/rl/iq_learn_training.h"
 #include "vte/rl/sac.h"
+#include "vte/rollout/imitation_evaluation.h"
+#include "vte/serving/servable.h"
 #include "vte/util/cli.h"
-#include "vte/util/compute_threads.h"
 #include "vte/util/file_util.h"
 #include "vte/util/proto_text.h"
 
@@ -108,7 +109,7 @@ int IqLearn(const Args& args) {
                                  ", ", config_path, " for ", *env_id)),
                 2);
   }
-  auto bundle = Bundle::Load(bundle_dir);
+  auto bundle = LoadBundle(bundle_dir);
   if (!bundle.ok()) return Fail(cmd, bundle.status(), 2);
   if ((*bundle)->manifest().env_id() != *env_id) {
     return Fail(cmd,
@@ -291,7 +292,7 @@ int ImitationEval(const Args& args) {
   std::string what;
   absl::Status act_error;
   if (!bundle_dir.empty()) {
-    auto loaded = Bundle::Load(bundle_dir);
+    auto loaded = LoadBundle(bundle_dir);
     if (!loaded.ok()) return Fail(cmd, loaded.status(), 2);
     bundle = std::move(*loaded);
     const auto& m = bundle->manifest();

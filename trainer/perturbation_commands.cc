@@ -11,16 +11,17 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "trainer/commands.h"
+#include "vte/bundle/bundle_policy.h"
+#include "vte/bundle/torch_bundle.h"
 #include "vte/data/trajectory_dataset.h"
-#include "vte/models/bundle.h"
-#include "vte/models/bundle_evaluation.h"
-#include "vte/models/bundle_policy.h"
+#include "vte/eval/bundle_evaluation.h"
+#include "vte/eval/perturbation_study.h"
+#include "vte/nn/compute_threads.h"
+#include "vte/plot/plot.h"
 #include "vte/rl/conditioning_table.h"
-#include "vte/rl/perturbation_study.h"
+#include "vte/serving/servable.h"
 #include "vte/util/cli.h"
-#include "vte/util/compute_threads.h"
 #include "vte/util/file_util.h"
-#include "vte/util/plot.h"
 
 namespace vte::trainer {
 namespace {
@@ -94,7 +95,7 @@ int PerturbationStudy(const Args& args) {
   SetComputeThreads(1);
   auto data = ReadDataset(dataset_path);
   if (!data.ok()) return Fail(data.status(), 2);
-  auto loaded = Bundle::Load(bundle_dir);
+  auto loaded = LoadBundle(bundle_dir);
   if (!loaded.ok()) return Fail(loaded.status(), 2);
   const Bundle& bundle = **loaded;
   const auto& m = bundle.manifest();

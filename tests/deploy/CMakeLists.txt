@@ -9,7 +9,7 @@ set(VTE_SYSTEM_PYTHON /usr/bin/python3)
 # size) for the tests and the footprint measurement (deploy/README.md).
 add_executable(vte-untrained-bundle untrained_bundle_main.cc)
 target_include_directories(vte-untrained-bundle PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(vte-untrained-bundle PRIVATE vte_nn)
+target_link_libraries(vte-untrained-bundle PRIVATE vte_bundle)
 target_compile_options(vte-untrained-bundle PRIVATE ${VTE_WARNINGS})
 target_precompile_headers(vte-untrained-bundle REUSE_FROM vte_torch_pch)
 

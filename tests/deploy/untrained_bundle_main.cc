@@ -15,8 +15,8 @@
 
 #include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
+#include "vte/bundle/export/bundle_export.h"
 #include "vte/env/tasks.h"
-#include "vte/models/bundle_export.h"
 #include "vte/models/heads.h"
 #include "vte/models/love.h"
 #include "vte/models/vte.h"

@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "vte/models/heads_training.h"
-#include "vte/util/compute_threads.h"
+#include "vte/nn/compute_threads.h"
 #include "vte/util/csv_writer.h"
 #include "vte/util/file_util.h"
 #include "vte/util/proto_text.h"

@@ -12,10 +12,10 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
-#include "tests/models/bundle_fixture.h"
+#include "tests/bundle/bundle_fixture.h"
 #include "vte/data/trajectory_dataset.h"
 #include "vte/models/love_training.h"
-#include "vte/util/compute_threads.h"
+#include "vte/nn/compute_threads.h"
 #include "vte/util/csv_writer.h"
 #include "vte/util/file_util.h"
 #include "vte/util/proto_text.h"

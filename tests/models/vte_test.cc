@@ -16,13 +16,13 @@
 #include <vector>
 
 #include "absl/time/clock.h"
-#include "tests/rl/scripted_dataset.h"
+#include "tests/test_util/scripted_dataset.h"
 #include "vte/data/trajectory_dataset.h"
 #include "vte/env/tasks.h"
 #include "vte/models/love.h"
-#include "vte/models/transformer.h"
 #include "vte/models/vte_training.h"
-#include "vte/util/compute_threads.h"
+#include "vte/nn/compute_threads.h"
+#include "vte/nn/transformer.h"
 #include "vte/util/csv_writer.h"
 #include "vte/util/file_util.h"
 #include "vte/util/proto_text.h"

@@ -15,15 +15,15 @@
 #include <filesystem>
 #include <fstream>
 
-#include "tests/rl/scripted_dataset.h"
-#include "vte/rl/checkpoint_folder.h"
+#include "tests/test_util/scripted_dataset.h"
+#include "vte/eval/iq_actor_selection.h"
+#include "vte/nn/compute_threads.h"
 #include "vte/rl/conditioning_table.h"
-#include "vte/rl/imitation_evaluation.h"
-#include "vte/rl/iq_actor_selection.h"
 #include "vte/rl/iq_learn_training.h"
 #include "vte/rl/sac.h"
-#include "vte/rl/validation_score.h"
-#include "vte/util/compute_threads.h"
+#include "vte/rollout/imitation_evaluation.h"
+#include "vte/rollout/validation_score.h"
+#include "vte/train/checkpoint_folder.h"
 #include "vte/util/csv_writer.h"
 #include "vte/util/file_util.h"
 #include "vte/util/proto_text.h"

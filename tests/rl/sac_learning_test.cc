@@ -4,8 +4,8 @@
 
 #include <filesystem>
 
-#include "vte/rl/policy_evaluation.h"
 #include "vte/rl/sac_training.h"
+#include "vte/rollout/policy_evaluation.h"
 #include "vte/util/csv_writer.h"
 
 namespace vte {

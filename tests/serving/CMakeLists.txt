@@ -1,5 +1,7 @@
-# The serving tests. Until vte::Bundle::Load lands, a tiny torch-backed
-# bundle (test_bundle.*) stands in for trained models.
+# The serving tests. A tiny torch-backed bundle (test_bundle.*) with known
+# outputs serves the unit and end-to-end tests; the real vte-server and
+# vte::LoadBundle are exercised by request_fuzz_test and
+# search_ood_streaming_test.
 add_library(vte_test_bundle STATIC test_bundle.cc)
 target_include_directories(vte_test_bundle PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vte_test_bundle PUBLIC vte_util vte_proto absl::statusor
@@ -13,6 +15,7 @@ vte_add_test(serving_test
   LIBS vte_serving LABELS unit)
 # (vte_add_test's ENVIRONMENT list loses VTE_SOURCE_DIR, so pass it in)
 target_compile_definitions(serving_test PRIVATE VTE_SOURCE_ROOT="${PROJECT_SOURCE_DIR}")
+vte_add_test(ood_score_test SOURCES ood_score_test.cc LIBS vte_servable LABELS unit)
 vte_add_test(model_repository_test SOURCES model_repository_test.cc
   LIBS vte_serving vte_test_bundle LABELS unit)
 
@@ -26,9 +29,9 @@ target_precompile_headers(vte-server-test REUSE_FROM vte_torch_pch)
 # Real server processes on loopback ports, real clients (C++, the
 # vte-client binary, Python).
 vte_add_test(serving_integration_test
-  SOURCES server_process.cc server_end_to_end_test.cc server_lifecycle_test.cc
+  SOURCES server_end_to_end_test.cc server_lifecycle_test.cc
           client_end_to_end_test.cc
-  LIBS vte_client vte_test_bundle vte_data vte_env vte_util
+  LIBS vte_test_util vte_client vte_test_bundle vte_data vte_env vte_util
   LABELS integration TIMEOUT 600)
 target_compile_definitions(serving_integration_test PRIVATE
   VTE_TEST_SERVER_BINARY="$<TARGET_FILE:vte-server-test>"
@@ -38,10 +41,9 @@ add_dependencies(serving_integration_test vte-server-test vte-client)
 
 # Seeded fuzzing of the request path against the real vte-server on an
 # untrained bundle (vte-untrained-bundle, tests/deploy).
-if(TARGET vte-server)
-  vte_add_test(request_fuzz_test
-    SOURCES server_process.cc request_fuzz_test.cc
-    LIBS vte_client vte_serving vte_test_bundle vte_nn vte_util
+vte_add_test(request_fuzz_test
+    SOURCES request_fuzz_test.cc
+    LIBS vte_test_util vte_client vte_serving vte_test_bundle vte_bundle vte_util
     LABELS integration TIMEOUT 600)
   target_compile_definitions(request_fuzz_test PRIVATE
     VTE_TEST_SERVER_BINARY="$<TARGET_FILE:vte-server-test>"
@@ -49,19 +51,16 @@ if(TARGET vte-server)
     VTE_SERVER_BINARY="$<TARGET_FILE:vte-server>"
     VTE_UNTRAINED_BUNDLE_BINARY="$<TARGET_FILE:vte-untrained-bundle>")
   add_dependencies(request_fuzz_test vte-server vte-untrained-bundle)
-endif()
 
 # Search, the OOD score and StreamEmbed against the real vte-server on a tiny
 # bundle that the real vte-trainer trains, indexes and calibrates.
-if(TARGET vte-server)
-  vte_add_test(beyond_integration_test
-    SOURCES server_process.cc beyond_end_to_end_test.cc
-    LIBS vte_client vte_data vte_env vte_util
+vte_add_test(search_ood_streaming_test
+    SOURCES search_ood_streaming_test.cc
+    LIBS vte_test_util vte_client vte_data vte_env vte_util
     LABELS integration TIMEOUT 900)
-  target_compile_definitions(beyond_integration_test PRIVATE
+  target_compile_definitions(search_ood_streaming_test PRIVATE
     VTE_SERVER_BINARY="$<TARGET_FILE:vte-server>"
     VTE_TRAINER_BINARY="$<TARGET_FILE:vte-trainer>"
     VTE_CLIENT_BINARY="$<TARGET_FILE:vte-client>"
     VTE_TEST_SERVER_BINARY="$<TARGET_FILE:vte-server-test>")
-  add_dependencies(beyond_integration_test vte-server vte-trainer vte-client)
-endif()
+  add_dependencies(search_ood_streaming_test vte-server vte-trainer vte-client)

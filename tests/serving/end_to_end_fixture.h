@@ -13,9 +13,9 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
-#include "tests/serving/server_process.h"
-#include "tests/serving/status_matchers.h"
 #include "tests/serving/test_bundle.h"
+#include "tests/test_util/server_process.h"
+#include "tests/test_util/status_matchers.h"
 #include "vte/client/vte_client.h"
 #include "vte/util/file_util.h"
 #include "vte/util/random.h"

@@ -12,7 +12,7 @@
 
 #include "absl/synchronization/notification.h"
 #include "absl/time/clock.h"
-#include "tests/serving/status_matchers.h"
+#include "tests/test_util/status_matchers.h"
 
 namespace vte::serving {
 namespace {

@@ -13,8 +13,8 @@
 #include "absl/strings/str_cat.h"
 #include "absl/synchronization/notification.h"
 #include "absl/time/clock.h"
-#include "tests/serving/status_matchers.h"
 #include "tests/serving/test_bundle.h"
+#include "tests/test_util/status_matchers.h"
 #include "vte/util/file_util.h"
 
 namespace vte::serving {

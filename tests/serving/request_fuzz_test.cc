@@ -31,11 +31,12 @@
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
 #include "tests/serving/end_to_end_fixture.h"
-#include "tests/serving/server_process.h"
-#include "tests/serving/status_matchers.h"
+#include "tests/test_util/server_process.h"
+#include "tests/test_util/status_matchers.h"
+#include "vte/bundle/torch_bundle.h"
 #include "vte/client/vte_client.h"
-#include "vte/models/bundle.h"
 #include "vte/serving/metrics.h"
+#include "vte/serving/servable.h"
 #include "vte/util/file_util.h"
 #include "vte/util/random.h"
 
@@ -713,7 +714,7 @@ TEST_F(RequestFuzzTest, MalformedRequestsGetBadInputCodesAndLeaveTheServerUp) {
 
   // still the same process, answering exactly as in-process inference
   ASSERT_TRUE(ServerRunning()) << server_->Log();
-  auto local = Bundle::Load(dir_ + "/models/hopper/1");
+  auto local = LoadBundle(dir_ + "/models/hopper/1");
   ASSERT_THAT(local, IsOk());
   client::VteClient client(channel, absl::Seconds(30));
   v1::EmbedRequest embed;

@@ -6,7 +6,7 @@
 
 #include <limits>
 
-#include "tests/serving/status_matchers.h"
+#include "tests/test_util/status_matchers.h"
 #include "vte/serving/server_config.h"
 
 namespace vte::serving {

@@ -7,7 +7,7 @@
 #include <cstdlib>
 #include <string>
 
-#include "tests/serving/status_matchers.h"
+#include "tests/test_util/status_matchers.h"
 #include "vte/util/file_util.h"
 
 namespace vte::serving {

@@ -1,5 +1,5 @@
-// A small but real torch-backed Bundle for the serving tests, until trained
-// bundles load through vte::Bundle::Load: four Linear layers on disk
+// A small but real torch-backed Bundle for the serving tests, with outputs
+// simple enough to check by hand: four Linear layers on disk
 // (weights.pt, digest-checked) behind the Bundle interface.
 //   Embed:          [mu, logvar] = Linear(mean_t concat(x_t, a_t))
 //   Classify:       softmax(Linear(e))
@@ -18,7 +18,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
-#include "vte/models/bundle.h"
+#include "vte/serving/servable.h"
 
 namespace vte::testing {
 

@@ -12,9 +12,10 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
 #include "tests/trainer/tiny_pipeline.h"
+#include "vte/bundle/torch_bundle.h"
 #include "vte/data/trajectory_dataset.h"
-#include "vte/models/bundle.h"
-#include "vte/models/file_ref.h"
+#include "vte/serving/servable.h"
+#include "vte/train/file_ref.h"
 #include "vte/util/file_util.h"
 #include "vte/util/proto_text.h"
 
@@ -79,7 +80,7 @@ class PipelineTest : public ::testing::Test {
 
 TEST_F(PipelineTest, ExportsABundleTheServerLoads) {
   ASSERT_EQ(first_.rc, 0) << first_.output;
-  auto bundle = Bundle::Load(dir_ + "/models/hopper/1");
+  auto bundle = LoadBundle(dir_ + "/models/hopper/1");
   ASSERT_TRUE(bundle.ok()) << bundle.status();
   const ModelManifest& m = (*bundle)->manifest();
   EXPECT_EQ(m.encoder(), ModelManifest::VTE);
@@ -115,8 +116,8 @@ TEST_F(PipelineTest, RerunSkipsFinishedStagesAndDoesNotReexport) {
   // an explicit version exports the same weights again
   const Outcome v5 = RunTrainer(Flags("--version 5"));
   ASSERT_EQ(v5.rc, 0) << v5.output;
-  auto v1 = Bundle::Load(dir_ + "/models/hopper/1");
-  auto v2 = Bundle::Load(dir_ + "/models/hopper/5");
+  auto v1 = LoadBundle(dir_ + "/models/hopper/1");
+  auto v2 = LoadBundle(dir_ + "/models/hopper/5");
   ASSERT_TRUE(v1.ok() && v2.ok());
   for (const char* role : {"love", "vte", "classifier", "regressor"}) {
     EXPECT_EQ((*v1)->manifest().files().at(role).fnv1a64(),
@@ -170,7 +171,7 @@ TEST_F(PipelineTest, BaselinesExportTheirOwnBundles) {
   ASSERT_EQ(first_.rc, 0) << first_.output;
   const Outcome mlp = RunTrainer(Flags("--baseline vte-mlp"));
   ASSERT_EQ(mlp.rc, 0) << mlp.output;
-  auto b = Bundle::Load(dir_ + "/models/hopper-vte-mlp/1");
+  auto b = LoadBundle(dir_ + "/models/hopper-vte-mlp/1");
   ASSERT_TRUE(b.ok()) << b.status();
   EXPECT_EQ((*b)->manifest().encoder(), ModelManifest::VTE_MLP);
   EXPECT_FALSE((*b)->manifest().files().contains("love"));
@@ -179,7 +180,7 @@ TEST_F(PipelineTest, BaselinesExportTheirOwnBundles) {
   const Outcome pool = RunTrainer(Flags("--baseline skill-pooling"));
   ASSERT_EQ(pool.rc, 0) << pool.output;
   EXPECT_EQ(Count(pool.output, "finished earlier"), 2) << pool.output;
-  auto p = Bundle::Load(dir_ + "/models/hopper-skill-pooling/1");
+  auto p = LoadBundle(dir_ + "/models/hopper-skill-pooling/1");
   ASSERT_TRUE(p.ok()) << p.status();
   EXPECT_EQ((*p)->manifest().encoder(), ModelManifest::SKILL_POOLING);
   EXPECT_EQ((*p)->manifest().embedding_dim(), 4);  // the number of skills
@@ -248,7 +249,7 @@ TEST_F(PipelineTest, GcpcBaselinesExportBundlesTheServedPathAndEvalRead) {
     const Outcome run = RunTrainer(Flags(absl::StrCat(
         "--baseline ", baseline, " --gcpc_config ", dir_, "/gcpc.pbtxt")));
     ASSERT_EQ(run.rc, 0) << run.output;
-    auto b = Bundle::Load(dir_ + "/models/hopper-" + baseline + "/1");
+    auto b = LoadBundle(dir_ + "/models/hopper-" + baseline + "/1");
     ASSERT_TRUE(b.ok()) << b.status();
     const ModelManifest& m = (*b)->manifest();
     EXPECT_EQ(m.encoder(), baseline == "gcpc" ? ModelManifest::GCPC
@@ -303,7 +304,7 @@ TEST(TrainerFlagsTest, BadFlagsAreRefusedWithTheFlagNamed) {
 
 TEST(CollectCommandTest, RefusesAnUnwritableOutputBeforeCollecting) {
   const std::string policies =
-      std::string(VTE_SOURCE_DIR) + "/models/sac/halfcheetah";
+      std::string(VTE_SOURCE_DIR) + "/artifacts/level-policies/halfcheetah";
   if (!fs::exists(policies + "/expert/manifest.pbtxt"))
     GTEST_SKIP() << "no shipped level policies in " << policies;
   // /proc refuses new folders: the command must say so at once instead of

@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
-#include "vte/rl/module_archive.h"
+#include "vte/nn/module_archive.h"
 #include "vte/util/status_macros.h"
 
 namespace vte {

@@ -43,7 +43,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
-#include "vte/models/transformer.h"
+#include "vte/nn/transformer.h"
 #include "vte/v1/gcpc_config.pb.h"
 
 namespace vte {

@@ -6,11 +6,11 @@
 #include <limits>
 
 #include "absl/strings/str_cat.h"
-#include "vte/models/file_ref.h"
 #include "vte/models/training_statistics.h"
+#include "vte/plot/plot.h"
+#include "vte/train/file_ref.h"
 #include "vte/util/csv_writer.h"
 #include "vte/util/file_util.h"
-#include "vte/util/plot.h"
 #include "vte/util/proto_text.h"
 #include "vte/util/random.h"
 #include "vte/util/status_macros.h"

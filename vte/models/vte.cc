@@ -5,8 +5,8 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
-#include "vte/rl/mlp.h"
-#include "vte/rl/module_archive.h"
+#include "vte/nn/mlp.h"
+#include "vte/nn/module_archive.h"
 #include "vte/util/status_macros.h"
 
 namespace vte {

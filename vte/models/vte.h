@@ -38,8 +38,8 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "vte/models/trajectory_batch.h"
-#include "vte/models/transformer.h"
-#include "vte/rl/squashed_gaussian_actor.h"
+#include "vte/nn/squashed_gaussian_actor.h"
+#include "vte/nn/transformer.h"
 #include "vte/v1/model_config.pb.h"
 
 namespace vte {
@@ -83,8 +83,8 @@ torch::Tensor SkillLogitFeatures(const torch::Tensor& skill_logits,
 // padding.
 torch::Tensor ObsActionFeatures(const TrajectoryBatch& batch);
 
-// The skill-pooling baseline's embedding (docs/method.md section 6): the mean of
-// the skill logits over valid steps, [B, T, l] x mask [B, T] -> [B, l].
+// The skill-pooling baseline's embedding (docs/method.md section 6): the mean
+// of the skill logits over valid steps, [B, T, l] x mask [B, T] -> [B, l].
 torch::Tensor SkillPoolingEmbedding(const torch::Tensor& skill_logits,
                                     const torch::Tensor& mask);
 

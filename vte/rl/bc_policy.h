@@ -16,7 +16,7 @@
 
 #include "absl/status/statusor.h"
 #include "vte/data/trajectory_dataset.h"
-#include "vte/rl/squashed_gaussian_actor.h"
+#include "vte/nn/squashed_gaussian_actor.h"
 #include "vte/v1/model_manifest.pb.h"
 
 namespace vte {

@@ -1,7 +1,7 @@
 #include "vte/rl/iq_learn.h"
 
 #include "absl/strings/str_cat.h"
-#include "vte/rl/mlp.h"
+#include "vte/nn/mlp.h"
 #include "vte/rl/sac.h"
 
 namespace vte {

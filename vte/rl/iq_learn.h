@@ -17,9 +17,9 @@
 #include <vector>
 
 #include "absl/status/status.h"
-#include "vte/rl/replay_buffer.h"
-#include "vte/rl/squashed_gaussian_actor.h"
-#include "vte/rl/twin_critic.h"
+#include "vte/nn/squashed_gaussian_actor.h"
+#include "vte/nn/twin_critic.h"
+#include "vte/train/replay_buffer.h"
 #include "vte/v1/iq_learn_config.pb.h"
 
 namespace vte {

@@ -10,9 +10,9 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
-#include "vte/rl/replay_buffer.h"
-#include "vte/rl/squashed_gaussian_actor.h"
-#include "vte/rl/twin_critic.h"
+#include "vte/nn/squashed_gaussian_actor.h"
+#include "vte/nn/twin_critic.h"
+#include "vte/train/replay_buffer.h"
 #include "vte/v1/sac_config.pb.h"
 
 namespace vte {

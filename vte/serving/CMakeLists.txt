@@ -1,25 +1,18 @@
 # serving: the model server's layers (repository, validation, worker pool,
 # metrics, the gRPC service). Torch-free: bundles come in through a
 # BundleLoader, so this library and its headers never see libtorch.
-add_library(vte_grpc_status STATIC serving/grpc_status.cc)
-target_include_directories(vte_grpc_status PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(vte_grpc_status PUBLIC gRPC::grpc++ absl::status)
-target_compile_options(vte_grpc_status PRIVATE ${VTE_WARNINGS})
 
-add_library(vte_serving STATIC
-  serving/log.cc
-  serving/server_config.cc
-  serving/metrics.cc
-  serving/metrics_http_server.cc
-  serving/model_repository.cc
-  serving/request_validation.cc
-  serving/inference_pool.cc
-  serving/vte_service_impl.cc
-  serving/stream_embed.cc
-  serving/server.cc
-)
-target_link_libraries(vte_serving PUBLIC
-  vte_grpc_status vte_util vte_proto vte_search gRPC::grpc++ gRPC::grpc++_reflection
-  prometheus-cpp::core absl::flat_hash_map absl::time
-  Threads::Threads)
-target_compile_options(vte_serving PRIVATE ${VTE_WARNINGS})
+# The servable interface (servable.h) and the OOD scoring through it: the
+# torch-free contract the torch bundle implements and that the evaluation
+# and the server call, as TF Serving's core/ knows no platform.
+vte_add_library(vte_servable SOURCES ood_score.cc DEPS vte_math vte_proto vte_util)
+
+vte_add_library(vte_grpc_status SOURCES grpc_status.cc DEPS gRPC::grpc++ absl::status)
+
+vte_add_library(vte_serving
+  SOURCES log.cc server_config.cc metrics.cc metrics_http_server.cc
+          model_repository.cc request_validation.cc inference_pool.cc
+          vte_service_impl.cc stream_embed.cc server.cc
+  DEPS vte_servable vte_grpc_status vte_search vte_util vte_proto
+       gRPC::grpc++ gRPC::grpc++_reflection prometheus-cpp::core
+       absl::flat_hash_map absl::time Threads::Threads)

@@ -2,21 +2,22 @@
 // in the constructor and per-label metrics are cached, so recording a
 // request costs a hash lookup and a few atomic adds.
 //
-//   vte_requests_total{method,model,code}            counter
-//   vte_request_duration_seconds{method,model}       histogram, arrival to
-//   reply vte_inference_duration_seconds{method}           histogram, one
-//   forward pass vte_queue_wait_seconds                           histogram,
-//   queued to picked up vte_queue_depth                                  gauge,
-//   calls waiting vte_batch_size{method}                           histogram,
-//   rows per forward pass vte_batch_calls{method} histogram, calls per forward
-//   pass vte_model_versions_loaded{model}                 gauge
-//   vte_model_loads_total{model}                     counter, versions loaded
-//   vte_model_load_failures_total{model}             counter, versions refused
-//   vte_streams_open                                 gauge, StreamEmbed streams
-//   vte_streams_closed_total{reason}                 counter: completed,
-//                                                    cancelled, idle_timeout,
-//                                                    refused, error
-//   vte_stream_updates_total                         counter, updates sent
+// clang-format off
+//   vte_requests_total{method,model,code}          counter
+//   vte_request_duration_seconds{method,model}     histogram, arrival to reply
+//   vte_inference_duration_seconds{method}         histogram, one forward pass
+//   vte_queue_wait_seconds                         histogram, queued to picked up
+//   vte_queue_depth                                gauge, calls waiting
+//   vte_batch_size{method}                         histogram, rows per forward pass
+//   vte_batch_calls{method}                        histogram, calls per forward pass
+//   vte_model_versions_loaded{model}               gauge
+//   vte_model_loads_total{model}                   counter, versions loaded
+//   vte_model_load_failures_total{model}           counter, versions refused
+//   vte_streams_open                               gauge, StreamEmbed streams
+//   vte_streams_closed_total{reason}               counter: completed, cancelled,
+//                                                  idle_timeout, refused, error
+//   vte_stream_updates_total                       counter, updates sent
+// clang-format on
 //
 // The `model` label only takes names from models.pbtxt (others are recorded
 // as "_unknown", calls that name no model as "_none"), so clients cannot

@@ -47,13 +47,13 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
 #include "absl/time/time.h"
-#include "vte/models/bundle.h"
 #include "vte/serving/metrics.h"
+#include "vte/serving/servable.h"
 #include "vte/v1/model_manifest.pb.h"
 
 namespace vte::serving {
 
-// Turns a version folder into a Bundle (vte::Bundle::Load in production).
+// Turns a version folder into a Bundle (vte::LoadBundle in production).
 using BundleLoader = std::function<absl::StatusOr<std::unique_ptr<Bundle>>(
     const std::string& version_dir)>;
 

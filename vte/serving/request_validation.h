@@ -17,7 +17,7 @@
 #include "absl/strings/string_view.h"
 #include "absl/types/span.h"
 #include "google/protobuf/repeated_field.h"
-#include "vte/models/bundle.h"
+#include "vte/serving/servable.h"
 #include "vte/v1/model_manifest.pb.h"
 #include "vte/v1/server_config.pb.h"
 #include "vte/v1/vte_service.pb.h"

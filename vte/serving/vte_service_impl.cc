@@ -10,9 +10,9 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
-#include "vte/search/ood_score.h"
 #include "vte/search/search_index.h"
 #include "vte/serving/grpc_status.h"
+#include "vte/serving/ood_score.h"
 #include "vte/serving/request_validation.h"
 #include "vte/serving/stream_embed.h"
 #include "vte/util/status_macros.h"

@@ -1,0 +1,2 @@
+vte_add_test(mlp_test TORCH SOURCES mlp_test.cc LIBS vte_nn LABELS unit)
+vte_add_test(module_archive_test TORCH SOURCES module_archive_test.cc LIBS vte_rl LABELS unit)

@@ -1,0 +1,78 @@
+// Runs real processes for the end-to-end tests: vte-server-test on an
+// ephemeral loopback port (found through --port_file), vte-client commands,
+// and a minimal HTTP GET for the metrics endpoint.
+#ifndef VTE_TESTS_SERVING_SERVER_PROCESS_H_
+#define VTE_TESTS_SERVING_SERVER_PROCESS_H_
+
+#include <sys/types.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "absl/time/time.h"
+
+namespace vte::testing {
+
+// Where the test binaries are (compile definitions from CMake).
+std::string TestServerBinary();
+std::string ClientBinary();
+
+class ServerProcess {
+  struct Key {
+    explicit Key() = default;
+  };
+
+ public:
+  // Starts `TestServerBinary()` with `config_text` (a ServerConfig; its
+  // listen and metrics addresses are overridden to 127.0.0.1:0) and waits
+  // until it serves. The server's stderr goes to <work_dir>/server.log.
+  static absl::StatusOr<std::unique_ptr<ServerProcess>> Start(
+      const std::string& work_dir, const std::string& config_text,
+      absl::Duration timeout = absl::Seconds(60));
+  // The same with another server program taking vte-server's flags (the
+  // real vte-server, which loads bundles through vte::LoadBundle).
+  static absl::StatusOr<std::unique_ptr<ServerProcess>> StartProgram(
+      const std::string& binary, const std::string& work_dir,
+      const std::string& config_text,
+      absl::Duration timeout = absl::Seconds(60));
+  ~ServerProcess();  // SIGKILL if still running
+
+  std::string address() const;  // "127.0.0.1:<grpc port>"
+  int grpc_port() const { return grpc_port_; }
+  int metrics_port() const { return metrics_port_; }
+  pid_t pid() const { return pid_; }
+
+  void Signal(int signal) const;
+  // The exit code, or -1 if it did not exit in time (then it is killed).
+  int Wait(absl::Duration timeout);
+  std::string Log() const;
+
+  // Use Start.
+  explicit ServerProcess(Key) {}
+
+ private:
+  pid_t pid_ = -1;
+  int grpc_port_ = 0;
+  int metrics_port_ = 0;
+  std::string log_path_;
+};
+
+struct CommandResult {
+  int exit_code = -1;
+  std::string out, err;
+};
+// Runs `argv` to completion (stdout and stderr captured).
+CommandResult RunCommand(const std::vector<std::string>& argv,
+                         absl::Duration timeout = absl::Seconds(120));
+
+// GET http://127.0.0.1:<port><path>; the body, or an error.
+absl::StatusOr<std::string> HttpGet(int port, const std::string& path);
+
+// A fresh folder under the test temp dir, named after the running test.
+std::string FreshTestDir();
+
+}  // namespace vte::testing
+
+#endif  // VTE_TESTS_SERVING_SERVER_PROCESS_H_

@@ -1,0 +1,10 @@
+# bundle: the libtorch servable behind vte::Bundle (vte/serving/servable.h),
+# loaded by LoadBundle, and the exporters that publish version folders
+# (export/: bundle, cloned policy, IQ-Learn policy, search index).
+vte_add_library(vte_bundle TORCH
+  SOURCES torch_bundle.cc bundle_policy.cc policy_conditioning.cc
+          dataset_embedding.cc
+          export/bundle_export.cc export/bc_policy_export.cc
+          export/iq_policy_export.cc export/search_index_export.cc
+  DEPS vte_servable vte_models vte_rl vte_rollout vte_search vte_train
+       vte_nn vte_data vte_util)

@@ -1,0 +1,751 @@
+// LoadBundle and the torch implementation behind the torch-free Bundle
+// interface: manifest checks, digest checks, module loading, then a shape
+// check of the weights against the manifest's dimensions.
+#include "vte/bundle/torch_bundle.h"
+
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <string>
+#include <tuple>
+#include <utility>
+#include <vector>
+
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "absl/strings/str_split.h"
+#include "vte/math/ood_statistics.h"
+#include "vte/models/gcpc.h"
+#include "vte/models/heads.h"
+#include "vte/models/love.h"
+#include "vte/models/trajectory_batch.h"
+#include "vte/models/vte.h"
+#include "vte/nn/module_archive.h"
+#include "vte/nn/squashed_gaussian_actor.h"
+#include "vte/rl/conditioning_table.h"
+#include "vte/search/search_index.h"
+#include "vte/serving/servable.h"
+#include "vte/util/file_util.h"
+#include "vte/util/proto_text.h"
+#include "vte/util/status_macros.h"
+
+namespace vte {
+namespace {
+
+namespace fs = std::filesystem;
+using vte::v1::ModelManifest;
+
+constexpr char kManifest[] = "manifest.pbtxt";
+
+std::vector<int64_t> Hidden(int layers, int width) {
+  return std::vector<int64_t>(static_cast<size_t>(std::max(layers, 0)), width);
+}
+
+// The last path component of `dir`, ignoring trailing slashes.
+std::string FolderName(std::string dir) {
+  while (dir.size() > 1 && dir.back() == '/') dir.pop_back();
+  return fs::path(dir).filename().string();
+}
+
+// A tensor of a saved module by its dotted checkpoint key
+// ("decoder.net.0.weight"); an undefined tensor if the file has no such key.
+absl::StatusOr<torch::Tensor> ReadSavedTensor(const std::string& path,
+                                              const std::string& key) {
+  try {
+    torch::serialize::InputArchive archive;
+    archive.load_from(path);
+    std::vector<std::string> parts = absl::StrSplit(key, '.');
+    torch::serialize::InputArchive* current = &archive;
+    std::vector<torch::serialize::InputArchive> nested(parts.size());
+    for (size_t i = 0; i + 1 < parts.size(); ++i) {
+      if (!current->try_read(parts[i], nested[i])) return torch::Tensor();
+      current = &nested[i];
+    }
+    torch::Tensor t;
+    if (!current->try_read(parts.back(), t) &&
+        !current->try_read(parts.back(), t, /*is_buffer=*/true)) {
+      return torch::Tensor();
+    }
+    return t;
+  } catch (const c10::Error& e) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("cannot read ", path, ": ", e.what_without_backtrace()));
+  }
+}
+
+// Checks that dimension `dim` of the saved tensor `key` equals `expected`;
+// otherwise an error naming the manifest field.
+absl::Status CheckSavedDim(const std::string& path, const std::string& key,
+                           int64_t dim, int64_t expected, int64_t offset,
+                           const std::string& field) {
+  VTE_ASSIGN_OR_RETURN(torch::Tensor t, ReadSavedTensor(path, key));
+  if (!t.defined() || t.dim() <= dim) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        path, ": no parameter ", key, " of the expected architecture"));
+  }
+  const int64_t got = t.size(dim) - offset;
+  if (got != expected) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        kManifest, ": ", field, " is ", expected, " but the weights in ", path,
+        " have ", got, " (", key, ")"));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status CheckStats(const vte::v1::Standardization& s, int dim,
+                        const std::string& field) {
+  if (s.mean_size() != dim || s.std_size() != dim) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        kManifest, ": ", field, " needs ", dim, " means and stds, has ",
+        s.mean_size(), " and ", s.std_size()));
+  }
+  for (int i = 0; i < dim; ++i) {
+    if (!std::isfinite(s.mean(i)) || !(s.std(i) > 0) ||
+        !std::isfinite(s.std(i))) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(kManifest, ": ", field, " entry ", i,
+                       " must be finite with a positive std"));
+    }
+  }
+  return absl::OkStatus();
+}
+
+bool IsGcpc(const ModelManifest& m) {
+  return m.encoder() == ModelManifest::GCPC ||
+         m.encoder() == ModelManifest::GCPC_NR;
+}
+
+// Act is answered by files["policy"] (conditional IQ-Learn, or GCPC's
+// behaviour-cloned policy; both pi(a | x, conditioning)).
+bool UsesPolicyFile(const ModelManifest& m) {
+  return m.act_policy() == ModelManifest::CONDITIONAL_IQ ||
+         m.act_policy() == ModelManifest::BEHAVIOUR_CLONING;
+}
+
+// GCPC / GCPC-NR: the gcpc config fits the encoder and the embedding size.
+absl::Status CheckGcpcManifest(const ModelManifest& m) {
+  if (!m.has_gcpc()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(kManifest, ": gcpc must be set for encoder ",
+                     ModelManifest::Encoder_Name(m.encoder())));
+  }
+  if (absl::Status s = ValidateGcpcConfig(m.gcpc()); !s.ok())
+    return absl::InvalidArgumentError(
+        absl::StrCat(kManifest, ": ", s.message()));
+  if (m.gcpc().use_return() != (m.encoder() == ModelManifest::GCPC)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        kManifest, ": gcpc.use_return must be ",
+        m.encoder() == ModelManifest::GCPC ? "true" : "false", " for encoder ",
+        ModelManifest::Encoder_Name(m.encoder())));
+  }
+  if (GcpcEmbeddingDim(m.gcpc()) != m.embedding_dim()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        kManifest, ": embedding_dim is ", m.embedding_dim(),
+        " but gcpc.num_slots x gcpc.slot_dim is ", GcpcEmbeddingDim(m.gcpc())));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status CheckManifest(const ModelManifest& m, const std::string& folder) {
+  auto missing = [](const std::string& field) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(kManifest, ": ", field, " must be set"));
+  };
+  if (m.name().empty()) return missing("name");
+  if (m.version() <= 0) return missing("version");
+  int64_t folder_version = 0;
+  if (!absl::SimpleAtoi(folder, &folder_version) ||
+      folder_version != m.version()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(kManifest, ": version ", m.version(),
+                     " differs from the folder name \"", folder, "\""));
+  }
+  if (m.env_id().empty()) return missing("env_id");
+  if (m.obs_dim() <= 0) return missing("obs_dim");
+  if (m.act_dim() <= 0) return missing("act_dim");
+  if (m.level_names_size() == 0) return missing("level_names");
+  if (m.embedding_dim() <= 0) return missing("embedding_dim");
+  switch (m.encoder()) {
+    case ModelManifest::VTE:
+    case ModelManifest::VTE_MLP:
+    case ModelManifest::SKILL_POOLING:
+      break;
+    case ModelManifest::GCPC:
+    case ModelManifest::GCPC_NR:
+      VTE_RETURN_IF_ERROR(CheckGcpcManifest(m));
+      break;
+    default:
+      return missing("encoder");
+  }
+  const auto& pre = m.preprocessing();
+  if (pre.time_stride() <= 0)
+    return missing("preprocessing.time_stride (positive)");
+  if (pre.max_steps() <= 0)
+    return missing("preprocessing.max_steps (positive)");
+  if (pre.standardize_observations()) {
+    VTE_RETURN_IF_ERROR(
+        CheckStats(m.observation_stats(), m.obs_dim(), "observation_stats"));
+  }
+  if (m.has_embedding_stats()) {
+    VTE_RETURN_IF_ERROR(
+        CheckStats(m.embedding_stats(), m.embedding_dim(), "embedding_stats"));
+  }
+  if (IsGcpc(m)) {
+    // checked above
+  } else if (m.encoder() != ModelManifest::SKILL_POOLING) {
+    const auto want = m.encoder() == ModelManifest::VTE
+                          ? vte::v1::VteConfig::SKILL_LOGITS
+                          : vte::v1::VteConfig::OBS_ACTION_MLP;
+    if (m.vte().input() != want) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(kManifest, ": vte.input must be ",
+                       vte::v1::VteConfig::Input_Name(want), " for encoder ",
+                       ModelManifest::Encoder_Name(m.encoder())));
+    }
+    if (m.vte().embedding_dim() != m.embedding_dim()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(kManifest, ": embedding_dim is ", m.embedding_dim(),
+                       " but vte.embedding_dim is ", m.vte().embedding_dim()));
+    }
+  } else if (m.love().num_skills() != m.embedding_dim()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(kManifest, ": embedding_dim is ", m.embedding_dim(),
+                     " but a skill-pooling embedding has love.num_skills = ",
+                     m.love().num_skills(), " dimensions"));
+  }
+  if (m.act_policy() == ModelManifest::VTE_DECODER &&
+      (m.encoder() == ModelManifest::SKILL_POOLING || IsGcpc(m))) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        kManifest, ": act_policy VTE_DECODER needs a VTE encoder"));
+  }
+  if (m.has_search_index() && m.files().count("search_index") == 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        kManifest, ": search_index is set but files[search_index] is missing"));
+  }
+  if (m.has_ood()) {
+    if (absl::Status s = ValidateOodCalibration(m.ood(), m.embedding_dim());
+        !s.ok()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(kManifest, ": ", s.message()));
+    }
+    if (m.ood().score() == vte::v1::OodCalibration::ACTION_NLL &&
+        (m.encoder() == ModelManifest::SKILL_POOLING || IsGcpc(m))) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          kManifest, ": ood.score ACTION_NLL needs a VTE decoder"));
+    }
+  }
+  if (UsesPolicyFile(m)) {
+    if (m.act_conditioning() != kEmbeddingConditioning &&
+        m.act_conditioning() != kOneHotLevelConditioning &&
+        !m.act_conditioning().empty()) {
+      return absl::UnimplementedError(
+          absl::StrCat(kManifest, ": act_conditioning \"", m.act_conditioning(),
+                       "\" is not served (", kEmbeddingConditioning, " or ",
+                       kOneHotLevelConditioning, ")"));
+    }
+    if (m.act_hidden() <= 0 || m.act_layers() <= 0)
+      return missing("act_hidden and act_layers");
+    if (m.act_conditioning() != kOneHotLevelConditioning &&
+        !m.has_embedding_stats())
+      return missing("embedding_stats");
+  }
+  return absl::OkStatus();
+}
+
+// Width of the conditional policy's conditioning input.
+int64_t PolicyConditioningDim(const ModelManifest& m) {
+  return m.act_conditioning() == kOneHotLevelConditioning ? m.level_names_size()
+                                                          : m.embedding_dim();
+}
+
+// Checks size and digest of every weight file; returns the absolute paths by
+// role.
+absl::Status CheckFiles(const ModelManifest& m, const std::string& dir) {
+  for (const auto& [role, ref] : m.files()) {
+    const fs::path rel(ref.path());
+    if (ref.path().empty() || rel.is_absolute() ||
+        rel.lexically_normal().string().rfind("..", 0) == 0) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(kManifest, ": files[", role, "].path \"", ref.path(),
+                       "\" must be relative to the version folder"));
+    }
+    const absl::Status verified =
+        VerifyFileDigest(dir + "/" + ref.path(), ref.size(), ref.fnv1a64());
+    if (!verified.ok()) {
+      return absl::Status(
+          verified.code(),
+          absl::StrCat(kManifest, " files[", role, "]: ", verified.message()));
+    }
+  }
+  return absl::OkStatus();
+}
+
+class TorchBundle : public Bundle {
+ public:
+  struct Passkey {};
+  TorchBundle(Passkey, ModelManifest manifest)
+      : manifest_(std::move(manifest)) {}
+
+  absl::Status LoadModules(const std::string& dir);
+
+  const ModelManifest& manifest() const override { return manifest_; }
+  absl::Status Embed(absl::Span<const TrajectoryInput> trajs,
+                     std::vector<float>* mu,
+                     std::vector<float>* logvar) const override;
+  absl::Status Classify(absl::Span<const float> embeddings,
+                        std::vector<float>* probabilities) const override;
+  absl::Status PredictReturn(absl::Span<const float> embeddings,
+                             std::vector<float>* returns) const override;
+  absl::Status Act(absl::Span<const float> states,
+                   absl::Span<const float> embeddings, bool deterministic,
+                   uint64_t seed, std::vector<float>* actions) const override;
+  absl::Status ActionLogLikelihood(
+      absl::Span<const TrajectoryInput> trajs,
+      absl::Span<const float> embeddings,
+      std::vector<float>* log_likelihoods) const override;
+  int64_t EncodedSteps(int64_t steps) const override {
+    return PreprocessedLength(steps, manifest_.preprocessing());
+  }
+  const SearchIndex* search_index() const override {
+    return search_index_.get();
+  }
+  absl::Status WarmUp() const override;
+
+ private:
+  // Checks the inputs and packs them as the encoder sees them.
+  absl::StatusOr<TrajectoryBatch> Pack(
+      absl::Span<const TrajectoryInput> trajs) const;
+  std::string FilePath(const std::string& dir, const std::string& role) const {
+    return dir + "/" + manifest_.files().at(role).path();
+  }
+  // GCPC's goal input: each trajectory's return, the sum of its rewards (all
+  // given steps, before preprocessing: the return-to-go at step 0). GCPC-NR
+  // reads none (zeros).
+  absl::StatusOr<torch::Tensor> Returns(
+      absl::Span<const TrajectoryInput> trajs) const;
+  // [N, embedding_dim] from a flat span; InvalidArgument if it does not fit.
+  absl::StatusOr<torch::Tensor> EmbeddingTensor(
+      absl::Span<const float> embeddings) const;
+
+  ModelManifest manifest_;
+  // mutable: the holders' forward methods are non-const, but in eval mode
+  // under InferenceMode they do not change the modules (thread-safe).
+  mutable Love love_{nullptr};
+  mutable Vte vte_{nullptr};
+  mutable Gcpc gcpc_{nullptr};
+  mutable Head classifier_{nullptr};
+  mutable Head regressor_{nullptr};
+  mutable SquashedGaussianActor policy_{nullptr};
+  torch::Tensor obs_mean_, obs_std_;  // empty unless standardising
+  torch::Tensor emb_mean_, emb_std_;  // empty without embedding_stats
+  std::unique_ptr<SearchIndex> search_index_;
+};
+
+absl::Status TorchBundle::LoadModules(const std::string& dir) {
+  const ModelManifest& m = manifest_;
+  std::vector<std::string> roles = {"classifier", "regressor"};
+  const bool with_gcpc = IsGcpc(m);
+  const bool with_love = m.encoder() != ModelManifest::VTE_MLP && !with_gcpc;
+  const bool with_vte =
+      m.encoder() != ModelManifest::SKILL_POOLING && !with_gcpc;
+  if (with_love) roles.push_back("love");
+  if (with_vte) roles.push_back("vte");
+  if (with_gcpc) roles.push_back("gcpc");
+  if (UsesPolicyFile(m)) roles.push_back("policy");
+  for (const auto& role : roles) {
+    if (m.files().count(role) == 0) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(kManifest, ": files[", role, "] is missing"));
+    }
+  }
+  const int64_t e_dim = m.embedding_dim();
+  if (with_love) {
+    const std::string path = FilePath(dir, "love");
+    VTE_RETURN_IF_ERROR(CheckSavedDim(path, "obs_encoder.weight", 1,
+                                      m.obs_dim(), 0, "obs_dim"));
+    VTE_RETURN_IF_ERROR(CheckSavedDim(path, "action_encoder.weight", 1,
+                                      m.act_dim(), 0, "act_dim"));
+    auto love = LoadLove(path, m.obs_dim(), m.act_dim(), m.love());
+    if (!love.ok()) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "files[love] does not fit the manifest: ", love.status().message()));
+    }
+    love_ = *love;
+  }
+  if (with_vte) {
+    const std::string path = FilePath(dir, "vte");
+    VTE_RETURN_IF_ERROR(
+        CheckSavedDim(path, "mu_head.weight", 0, e_dim, 0, "embedding_dim"));
+    VTE_RETURN_IF_ERROR(CheckSavedDim(path, "decoder.net.0.weight", 1,
+                                      m.obs_dim(), e_dim, "obs_dim"));
+    if (m.vte().input() == vte::v1::VteConfig::OBS_ACTION_MLP) {
+      VTE_RETURN_IF_ERROR(CheckSavedDim(path, "obs_action_mlp.0.weight", 1,
+                                        m.act_dim(), m.obs_dim(), "act_dim"));
+    } else {
+      VTE_RETURN_IF_ERROR(CheckSavedDim(path, "skill_mlp.0.weight", 1,
+                                        m.love().num_skills(), 0,
+                                        "love.num_skills"));
+    }
+    VteDims dims;
+    dims.obs_dim = m.obs_dim();
+    dims.act_dim = m.act_dim();
+    dims.num_skills = m.love().num_skills();
+    auto vte = LoadVte(path, m.vte(), dims);
+    if (!vte.ok()) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "files[vte] does not fit the manifest: ", vte.status().message()));
+    }
+    vte_ = *vte;
+    if ((*vte)->decoder()->act_dim() != m.act_dim()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(kManifest, ": act_dim disagrees with ", path));
+    }
+  }
+  if (with_gcpc) {
+    const std::string path = FilePath(dir, "gcpc");
+    VTE_RETURN_IF_ERROR(
+        CheckSavedDim(path, "obs_embed.weight", 1, m.obs_dim(), 0, "obs_dim"));
+    VTE_RETURN_IF_ERROR(CheckSavedDim(path, "slots", 0, m.gcpc().num_slots(), 0,
+                                      "gcpc.num_slots"));
+    VTE_RETURN_IF_ERROR(CheckSavedDim(path, "bottleneck.weight", 0,
+                                      m.gcpc().slot_dim(), 0, "gcpc.slot_dim"));
+    auto gcpc = LoadGcpc(path, m.gcpc(), GcpcDims{m.obs_dim(), m.act_dim()});
+    if (!gcpc.ok()) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "files[gcpc] does not fit the manifest: ", gcpc.status().message()));
+    }
+    gcpc_ = *gcpc;
+  }
+  const std::vector<int64_t> hidden(m.heads().hidden().begin(),
+                                    m.heads().hidden().end());
+  for (const auto& [role, out_dim, head] :
+       {std::tuple<std::string, int64_t, Head*>{
+            "classifier", m.level_names_size(), &classifier_},
+        {"regressor", 1, &regressor_}}) {
+    const std::string path = FilePath(dir, role);
+    VTE_RETURN_IF_ERROR(
+        CheckSavedDim(path, "input_mean", 0, e_dim, 0, "embedding_dim"));
+    if (role == "classifier") {
+      VTE_RETURN_IF_ERROR(CheckSavedDim(path, "target_mean", 0, out_dim, 0,
+                                        "level_names (count)"));
+    }
+    auto loaded = LoadHead(path, e_dim, hidden, out_dim);
+    if (!loaded.ok()) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "files[", role, "] does not fit the manifest (",
+          "heads.hidden, embedding_dim): ", loaded.status().message()));
+    }
+    *head = *loaded;
+  }
+  if (UsesPolicyFile(m)) {
+    const std::string path = FilePath(dir, "policy");
+    const int64_t cond_dim = PolicyConditioningDim(m);
+    VTE_RETURN_IF_ERROR(CheckSavedDim(path, "net.0.weight", 1, m.obs_dim(),
+                                      cond_dim, "obs_dim"));
+    SquashedGaussianActor policy(m.obs_dim() + cond_dim, m.act_dim(),
+                                 Hidden(m.act_layers(), m.act_hidden()));
+    VTE_RETURN_IF_ERROR(LoadModuleChecked(
+        *policy, "the policy", path,
+        " (act_hidden / act_layers / act_dim of the manifest)"));
+    policy_ = policy;
+  }
+  if (m.preprocessing().standardize_observations()) {
+    obs_mean_ =
+        torch::tensor(std::vector<float>(m.observation_stats().mean().begin(),
+                                         m.observation_stats().mean().end()));
+    obs_std_ =
+        torch::tensor(std::vector<float>(m.observation_stats().std().begin(),
+                                         m.observation_stats().std().end()));
+  }
+  if (m.has_embedding_stats()) {
+    emb_mean_ = torch::tensor(std::vector<float>(
+        m.embedding_stats().mean().begin(), m.embedding_stats().mean().end()));
+    emb_std_ = torch::tensor(std::vector<float>(
+        m.embedding_stats().std().begin(), m.embedding_stats().std().end()));
+  }
+  if (m.has_search_index()) {
+    const std::string path = FilePath(dir, "search_index");
+    VTE_ASSIGN_OR_RETURN(SearchIndexData data, ReadSearchIndexFile(path));
+    if (data.dim != m.embedding_dim() ||
+        static_cast<int64_t>(data.entries.size()) !=
+            m.search_index().entries()) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          path, ": ", data.entries.size(), " entries of ", data.dim,
+          " dims, the manifest says search_index.entries = ",
+          m.search_index().entries(),
+          " and embedding_dim = ", m.embedding_dim()));
+    }
+    auto index = SearchIndex::Create(
+        std::move(data), m.search_index(),
+        m.has_embedding_stats() ? &m.embedding_stats() : nullptr);
+    if (!index.ok()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(path, ": ", index.status().message()));
+    }
+    search_index_ = *std::move(index);
+  }
+  return absl::OkStatus();
+}
+
+void CopyOut(const torch::Tensor& t, std::vector<float>* out) {
+  const torch::Tensor c = t.to(torch::kFloat32).contiguous();
+  out->assign(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
+}
+
+absl::StatusOr<TrajectoryBatch> TorchBundle::Pack(
+    absl::Span<const TrajectoryInput> trajs) const {
+  if (trajs.empty()) return absl::InvalidArgumentError("no trajectories");
+  const int obs_dim = manifest_.obs_dim(), act_dim = manifest_.act_dim();
+  std::vector<TrajectoryView> views;
+  views.reserve(trajs.size());
+  for (size_t i = 0; i < trajs.size(); ++i) {
+    const TrajectoryInput& t = trajs[i];
+    if (t.steps <= 0 ||
+        static_cast<int64_t>(t.obs.size()) != t.steps * obs_dim ||
+        static_cast<int64_t>(t.act.size()) != t.steps * act_dim) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "trajectory ", i, ": needs steps > 0 and steps x ", obs_dim,
+          " observations and steps x ", act_dim, " actions"));
+    }
+    views.push_back({t.obs, t.act, t.steps});
+  }
+  return PackTrajectories(views, obs_dim, act_dim, manifest_.preprocessing(),
+                          manifest_.preprocessing().standardize_observations()
+                              ? &manifest_.observation_stats()
+                              : nullptr);
+}
+
+absl::Status TorchBundle::Embed(absl::Span<const TrajectoryInput> trajs,
+                                std::vector<float>* mu,
+                                std::vector<float>* logvar) const {
+  try {
+    torch::InferenceMode guard;
+    VTE_ASSIGN_OR_RETURN(const TrajectoryBatch batch, Pack(trajs));
+    torch::Tensor m, lv;
+    switch (manifest_.encoder()) {
+      case ModelManifest::VTE: {
+        const SkillLogits s = love_->Extract(batch);
+        const VtePosterior q = vte_->Encode(
+            SkillLogitFeatures(s.skill_logits, s.boundary_logits), batch.mask);
+        m = q.mu;
+        lv = q.logvar;
+        break;
+      }
+      case ModelManifest::VTE_MLP: {
+        const VtePosterior q =
+            vte_->Encode(ObsActionFeatures(batch), batch.mask);
+        m = q.mu;
+        lv = q.logvar;
+        break;
+      }
+      case ModelManifest::GCPC:
+      case ModelManifest::GCPC_NR: {
+        VTE_ASSIGN_OR_RETURN(const torch::Tensor returns, Returns(trajs));
+        m = gcpc_->Embed(batch.obs, batch.mask, returns);
+        lv = torch::zeros_like(m);  // a point embedding
+        break;
+      }
+      default: {  // SKILL_POOLING: a point embedding
+        const SkillLogits s = love_->Extract(batch);
+        m = SkillPoolingEmbedding(s.skill_logits, batch.mask);
+        lv = torch::zeros_like(m);
+        break;
+      }
+    }
+    CopyOut(m, mu);
+    CopyOut(lv, logvar);
+  } catch (const c10::Error& e) {
+    return absl::InternalError(
+        absl::StrCat("Embed: ", e.what_without_backtrace()));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status TorchBundle::ActionLogLikelihood(
+    absl::Span<const TrajectoryInput> trajs, absl::Span<const float> embeddings,
+    std::vector<float>* log_likelihoods) const {
+  if (!vte_) {
+    return absl::UnimplementedError(absl::StrCat(manifest_.name(), " version ",
+                                                 manifest_.version(),
+                                                 " has no VTE decoder"));
+  }
+  try {
+    torch::InferenceMode guard;
+    VTE_ASSIGN_OR_RETURN(const TrajectoryBatch batch, Pack(trajs));
+    VTE_ASSIGN_OR_RETURN(torch::Tensor e, EmbeddingTensor(embeddings));
+    if (e.size(0) != batch.batch()) {
+      return absl::InvalidArgumentError(
+          "ActionLogLikelihood: one embedding per trajectory needed");
+    }
+    const torch::Tensor per_step = vte_->DecoderLogProb(
+        batch.obs, e.unsqueeze(1).expand({-1, batch.steps(), -1}), batch.act);
+    CopyOut(MaskedMean(per_step.unsqueeze(-1), batch.mask).reshape({-1}),
+            log_likelihoods);
+  } catch (const c10::Error& e) {
+    return absl::InternalError(
+        absl::StrCat("ActionLogLikelihood: ", e.what_without_backtrace()));
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<torch::Tensor> TorchBundle::Returns(
+    absl::Span<const TrajectoryInput> trajs) const {
+  std::vector<float> returns(trajs.size(), 0.0f);
+  if (manifest_.encoder() != ModelManifest::GCPC) return torch::tensor(returns);
+  for (size_t i = 0; i < trajs.size(); ++i) {
+    const TrajectoryInput& t = trajs[i];
+    if (static_cast<int64_t>(t.rewards.size()) != t.steps) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "trajectory ", i, ": rewards has ", t.rewards.size(),
+          " values; a GCPC model needs one per step (", t.steps, ")"));
+    }
+    double sum = 0;
+    for (float r : t.rewards) sum += r;
+    returns[i] = static_cast<float>(sum);
+  }
+  return torch::tensor(returns);
+}
+
+absl::StatusOr<torch::Tensor> TorchBundle::EmbeddingTensor(
+    absl::Span<const float> embeddings) const {
+  const int64_t e_dim = manifest_.embedding_dim();
+  if (embeddings.empty() || embeddings.size() % e_dim != 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "embeddings: ", embeddings.size(), " values are not N x ", e_dim));
+  }
+  const int64_t n = static_cast<int64_t>(embeddings.size()) / e_dim;
+  return torch::from_blob(const_cast<float*>(embeddings.data()), {n, e_dim},
+                          torch::kFloat32);
+}
+
+absl::Status TorchBundle::Classify(absl::Span<const float> embeddings,
+                                   std::vector<float>* probabilities) const {
+  try {
+    torch::InferenceMode guard;
+    VTE_ASSIGN_OR_RETURN(torch::Tensor e, EmbeddingTensor(embeddings));
+    // the head standardises its input itself (heads.h)
+    CopyOut(torch::softmax(classifier_->forward(e), -1), probabilities);
+  } catch (const c10::Error& e) {
+    return absl::InternalError(
+        absl::StrCat("Classify: ", e.what_without_backtrace()));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status TorchBundle::PredictReturn(absl::Span<const float> embeddings,
+                                        std::vector<float>* returns) const {
+  try {
+    torch::InferenceMode guard;
+    VTE_ASSIGN_OR_RETURN(torch::Tensor e, EmbeddingTensor(embeddings));
+    // the head maps back through its own target statistics (heads.h)
+    CopyOut(regressor_->forward(e).reshape({-1}), returns);
+  } catch (const c10::Error& e) {
+    return absl::InternalError(
+        absl::StrCat("PredictReturn: ", e.what_without_backtrace()));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status TorchBundle::Act(absl::Span<const float> states,
+                              absl::Span<const float> embeddings,
+                              bool deterministic, uint64_t seed,
+                              std::vector<float>* actions) const {
+  if (manifest_.act_policy() == ModelManifest::ACT_POLICY_UNSPECIFIED) {
+    return absl::FailedPreconditionError(
+        absl::StrCat(manifest_.name(), " version ", manifest_.version(),
+                     " has no policy (act_policy unset)"));
+  }
+  const int64_t obs_dim = manifest_.obs_dim();
+  try {
+    torch::InferenceMode guard;
+    VTE_ASSIGN_OR_RETURN(torch::Tensor e, EmbeddingTensor(embeddings));
+    const int64_t n = e.size(0);
+    if (static_cast<int64_t>(states.size()) != n * obs_dim) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "states: ", states.size(), " values are not ", n, " x ", obs_dim));
+    }
+    torch::Tensor x = torch::from_blob(const_cast<float*>(states.data()),
+                                       {n, obs_dim}, torch::kFloat32);
+    // the decoder and the policy see observations as training gave them
+    if (obs_mean_.defined()) x = (x - obs_mean_) / obs_std_;
+    // (a deterministic call needs no generator; making one costs ~1 us)
+    c10::optional<at::Generator> gen;
+    if (!deterministic) gen = at::detail::createCPUGenerator(seed);
+    torch::Tensor a;
+    if (manifest_.act_policy() == ModelManifest::VTE_DECODER) {
+      a = vte_->Act(x, e, deterministic, gen);
+    } else {
+      // the policy's conditioning: the z-scored embedding, or (Known-Abl)
+      // the one-hot level the classifier reads from it
+      const torch::Tensor cond =
+          manifest_.act_conditioning() == kOneHotLevelConditioning
+              ? torch::one_hot(classifier_->forward(e).argmax(-1),
+                               manifest_.level_names_size())
+                    .to(torch::kFloat32)
+              : (e - emb_mean_) / emb_std_;
+      const torch::Tensor in = torch::cat({x, cond}, -1);
+      a = deterministic ? policy_->DeterministicInference(in)
+                        : policy_->forward(in, gen).action;
+    }
+    CopyOut(a, actions);
+  } catch (const c10::Error& e) {
+    return absl::InternalError(
+        absl::StrCat("Act: ", e.what_without_backtrace()));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status TorchBundle::WarmUp() const {
+  const int64_t steps = 4;
+  const int obs_dim = manifest_.obs_dim(), act_dim = manifest_.act_dim();
+  std::vector<float> obs(steps * obs_dim, 0.0f), act(steps * act_dim, 0.0f);
+  if (obs_mean_.defined()) {
+    for (int64_t t = 0; t < steps; ++t)
+      for (int d = 0; d < obs_dim; ++d)
+        obs[t * obs_dim + d] = manifest_.observation_stats().mean(d);
+  }
+  const std::vector<float> rewards(steps, 0.0f);
+  const TrajectoryInput traj{obs, act, steps, rewards};
+  std::vector<float> mu, logvar, out;
+  VTE_RETURN_IF_ERROR(Embed({traj}, &mu, &logvar));
+  VTE_RETURN_IF_ERROR(Classify(mu, &out));
+  VTE_RETURN_IF_ERROR(PredictReturn(mu, &out));
+  if (manifest_.act_policy() != ModelManifest::ACT_POLICY_UNSPECIFIED) {
+    VTE_RETURN_IF_ERROR(Act(absl::MakeConstSpan(obs).subspan(0, obs_dim), mu,
+                            /*deterministic=*/false, /*seed=*/1, &out));
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+namespace internal {
+
+absl::StatusOr<std::unique_ptr<Bundle>> LoadBundleAs(
+    const std::string& version_dir, const std::string& folder_name) {
+  const std::string manifest_path = version_dir + "/" + kManifest;
+  VTE_ASSIGN_OR_RETURN(ModelManifest manifest,
+                       ReadTextProto<ModelManifest>(manifest_path));
+  if (absl::Status s = CheckManifest(manifest, folder_name); !s.ok()) {
+    return absl::Status(s.code(), absl::StrCat(version_dir, "/", s.message()));
+  }
+  VTE_RETURN_IF_ERROR(CheckFiles(manifest, version_dir));
+  auto bundle = std::make_unique<TorchBundle>(TorchBundle::Passkey{},
+                                              std::move(manifest));
+  if (absl::Status s = bundle->LoadModules(version_dir); !s.ok()) {
+    return absl::Status(s.code(), absl::StrCat(version_dir, ": ", s.message()));
+  }
+  return bundle;
+}
+
+}  // namespace internal
+
+absl::StatusOr<std::unique_ptr<Bundle>> LoadBundle(
+    const std::string& version_dir) {
+  return internal::LoadBundleAs(version_dir, FolderName(version_dir));
+}
+
+}  // namespace vte

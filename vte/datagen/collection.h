@@ -1,0 +1,81 @@
+// Level policies and dataset collection: load a shipped SAC actor with its
+// manifest, pick level actors from a SAC run's evaluation log, and roll out
+// each level's stochastic policy into a trajectory dataset, keeping an
+// episode only if its return lies in the level's band.
+#ifndef VTE_DATAGEN_COLLECTION_H_
+#define VTE_DATAGEN_COLLECTION_H_
+
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "vte/data/trajectory_dataset.h"
+#include "vte/v1/policy_manifest.pb.h"
+
+namespace vte {
+
+// A level: a policy folder (manifest.pbtxt + actor.pt) under a name.
+struct LevelPolicy {
+  std::string name;
+  std::string dir;
+  vte::v1::PolicyManifest manifest;
+};
+
+// Reads dir/manifest.pbtxt and checks dir/actor.pt against its digest.
+absl::StatusOr<LevelPolicy> ReadLevelPolicy(const std::string& name,
+                                            const std::string& dir);
+
+struct CollectOptions {
+  int train_episodes = 300;  // per level, split 0
+  int demo_episodes = 10;    // per level, split 1 (held-out demonstrations)
+  uint64_t seed = 0;
+  int num_envs = 10;
+  // Give up on a level after this many rollouts (acceptance too low).
+  int max_attempts_per_level = 20000;
+  bool progress = true;
+  std::string creator;  // command line for provenance
+};
+
+// Rolls out every level in order; deterministic given (seed, num_envs).
+absl::StatusOr<TrajectoryDataset> CollectLevels(
+    const std::vector<LevelPolicy>& levels, const CollectOptions& options);
+
+struct PickOptions {
+  // SAC runs (eval.csv + actors/) whose evaluated actors are the
+  // candidates: one run, or the same run (env, seed, widths) and a re-run
+  // of its first steps evaluated more often; a step logged by several runs
+  // is taken from the first that has it.
+  std::vector<std::string> run_dirs;
+  std::vector<std::pair<std::string, double>>
+      targets;               // level -> target return
+  int sample_episodes = 20;  // stochastic episodes to measure each candidate
+  int candidates = 3;        // closest evaluation rows re-measured per level
+  uint64_t seed = 0;
+  double max_band_fraction = 0.15;  // band half-width at most this x return
+  double min_band_fraction = 0.04;
+  // Score of a candidate: |sampled mean - target| + std_weight x sampled
+  // std. 0 picks the closest mean; 1 also prefers consistent policies (an
+  // unstable checkpoint whose mean is near the target only on average makes
+  // a level whose episodes mostly fall outside its band).
+  double std_weight = 0.0;
+  // Adds det_weight x (|deterministic mean - sampled mean| + deterministic
+  // std). The imitation protocol evaluates deterministic policies against
+  // demonstrations made with sampled actions, so a level must behave the
+  // same both ways: an actor that flips over under its mean action (with a
+  // sampled mean near the target only on average) makes a level no
+  // deterministic policy can imitate. 0 ignores the deterministic returns.
+  double det_weight = 0.0;
+};
+
+// Chooses, for each target, the evaluated actor with the best score (see
+// std_weight and det_weight; re-measured over `sample_episodes`, sampled
+// and deterministic, the logged evaluations ranking the `candidates`
+// re-measured), sets disjoint bands
+// around the measured returns, and writes out_dir/<level>/{actor.pt,
+// manifest.pbtxt}. Returns the manifests.
+absl::StatusOr<std::vector<vte::v1::PolicyManifest>> PickLevels(
+    const PickOptions& options, const std::string& out_dir);
+
+}  // namespace vte
+
+#endif  // VTE_DATAGEN_COLLECTION_H_

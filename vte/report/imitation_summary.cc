@@ -1,0 +1,338 @@
+#include "vte/report/imitation_summary.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <iterator>
+#include <map>
+#include <optional>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "vte/util/csv_writer.h"
+
+namespace vte {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr const char* kEnvs[] = {"hopper", "walker2d", "halfcheetah"};
+constexpr const char* kEnvTitles[] = {"Hopper", "Walker2d", "HalfCheetah"};
+
+struct MeanStd {
+  double mean = 0, std = 0;
+};
+
+MeanStd Summarise(const std::vector<double>& v) {
+  MeanStd s;
+  if (v.empty()) return s;
+  for (double x : v) s.mean += x / v.size();
+  for (double x : v) s.std += (x - s.mean) * (x - s.mean) / v.size();
+  s.std = std::sqrt(s.std);
+  return s;
+}
+
+// The paper's imitation error (%) for the conditioning a method uses
+// (docs/method.md section 7), per environment in kEnvs order.
+struct PaperRow {
+  const char* conditioning;
+  MeanStd error[3];
+};
+constexpr PaperRow kPaper[] = {
+    {"known-abl", {{9.2, 16.7}, {7.7, 14.8}, {1.3, 1.1}}},
+    {"vte-mlp", {{24.6, 20.5}, {45.3, 23.1}, {19.1, 7.0}}},
+    {"gcpc-nr", {{27.6, 22.5}, {46.2, 23.4}, {47.3, 24.9}}},
+    {"gcpc", {{21.3, 25.9}, {27.8, 18.3}, {28.7, 20.0}}},
+    {"vte", {{0.9, 2.8}, {13.1, 20.3}, {1.5, 1.2}}},
+};
+
+// The learners a method name may end with, in table order: behaviour
+// cloning on the frozen embeddings (20k steps; with model selection on
+// validation demonstrations; 100k steps), IQ-Learn (its final actor; the
+// actor chosen on validation demonstrations), VTE's own decoder.
+struct Learner {
+  const char* suffix;
+  const char* name;
+};
+constexpr Learner kLearners[] = {
+    {"bc", "behaviour cloning"},
+    {"bcsel", "behaviour cloning, selected on validation demos"},
+    {"bc100k", "behaviour cloning, 100k steps"},
+    {"iq", "conditional IQ-Learn"},
+    {"iqsel", "conditional IQ-Learn, selected on validation demos"},
+    {"decoder", "VTE decoder (joint)"},
+};
+
+// Position of a learner suffix in kLearners; -1 if it is none of them.
+int LearnerIndex(const std::string& suffix) {
+  for (int i = 0; i < static_cast<int>(std::size(kLearners)); ++i)
+    if (suffix == kLearners[i].suffix) return i;
+  return -1;
+}
+
+// A method name "<conditioning>-<learner>" split at its learner suffix;
+// learner -1 (and the whole name as conditioning) without a known one.
+struct ParsedMethod {
+  std::string conditioning;
+  int learner = -1;
+};
+ParsedMethod ParseMethod(const std::string& method) {
+  const size_t dash = method.rfind('-');
+  const int learner =
+      dash == std::string::npos ? -1 : LearnerIndex(method.substr(dash + 1));
+  if (learner < 0) return {method, -1};
+  return {method.substr(0, dash), learner};
+}
+
+// Conditioning and learner name of a method.
+std::pair<std::string, std::string> SplitMethod(const std::string& method) {
+  const ParsedMethod p = ParseMethod(method);
+  return {p.conditioning, p.learner < 0 ? "" : kLearners[p.learner].name};
+}
+
+std::optional<MeanStd> PaperError(const std::string& conditioning,
+                                  int env_index) {
+  for (const PaperRow& row : kPaper)
+    if (conditioning == row.conditioning) return row.error[env_index];
+  return std::nullopt;
+}
+
+// Table order: VTE first, then the baselines; per conditioning the
+// learners in kLearners order.
+std::pair<int, int> MethodRank(const std::string& method) {
+  constexpr const char* kOrder[] = {"vte",           "vte-mlp", "known-abl",
+                                    "skill-pooling", "gcpc",    "gcpc-nr"};
+  const ParsedMethod p = ParseMethod(method);
+  int rank = std::size(kOrder);
+  for (int i = 0; i < static_cast<int>(std::size(kOrder)); ++i)
+    if (p.conditioning == kOrder[i]) rank = i;
+  return {rank,
+          p.learner < 0 ? static_cast<int>(std::size(kLearners)) : p.learner};
+}
+
+int EnvIndex(const std::string& env) {
+  for (int i = 0; i < 3; ++i)
+    if (env == kEnvs[i]) return i;
+  return -1;
+}
+
+absl::StatusOr<ImitationRecord::TrainingCost> ReadTrainingCost(
+    const std::string& path) {
+  auto table = CsvWriter::Read(path);
+  if (!table.ok()) return table.status();
+  const int step = table->Column("step"), wall = table->Column("wall_seconds"),
+            cpu = table->Column("update_cpu_ms");
+  if (step < 0 || wall < 0 || cpu < 0 || table->rows.empty()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        path,
+        ": not a training log (step, wall_seconds, update_cpu_ms and at "
+        "least one row)"));
+  }
+  ImitationRecord::TrainingCost c;
+  c.steps = static_cast<int64_t>(table->rows.back()[step]);
+  c.wall_seconds = table->rows.back()[wall];
+  int timed = 0;
+  for (const auto& row : table->rows) {
+    if (row[cpu] <= 0) continue;  // a window without updates
+    c.update_cpu_ms += row[cpu];
+    ++timed;
+  }
+  if (timed > 0) c.update_cpu_ms /= timed;
+  return c;
+}
+
+std::string StepCount(int64_t steps) {
+  if (steps % 1000000 == 0) return absl::StrCat(steps / 1000000, "M");
+  if (steps % 1000 == 0) return absl::StrCat(steps / 1000, "k");
+  return absl::StrCat(steps);
+}
+
+}  // namespace
+
+absl::StatusOr<std::vector<ImitationRecord>> ReadImitationRecords(
+    const std::string& dir) {
+  std::vector<ImitationRecord> out;
+  std::error_code ec;
+  fs::directory_iterator it(dir, ec);
+  if (ec) {
+    return absl::NotFoundError(
+        absl::StrCat("cannot list ", dir, ": ", ec.message()));
+  }
+  for (const fs::directory_entry& entry : it) {
+    if (!entry.is_directory()) continue;
+    const std::string name = entry.path().filename().string();
+    const size_t dot = name.find('.');
+    ImitationRecord r;
+    if (dot != std::string::npos) {
+      r.env = name.substr(0, dot);
+      r.method = name.substr(dot + 1);
+    }
+    if (EnvIndex(r.env) < 0 || r.method.empty()) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          entry.path().string(),
+          ": a record folder is named <env>.<method> with env one of "
+          "hopper, walker2d, halfcheetah"));
+    }
+    const std::string csv = (entry.path() / "imitation.csv").string();
+    auto table = CsvWriter::Read(csv);
+    if (!table.ok()) return table.status();
+    const int level = table->Column("level"),
+              demo = table->Column("demo_return"),
+              ret = table->Column("return"), error = table->Column("error");
+    if (level < 0 || demo < 0 || ret < 0 || error < 0 || table->rows.empty()) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          csv,
+          ": not an imitation-eval table (level, demo_return, return, "
+          "error and at least one row)"));
+    }
+    for (const auto& row : table->rows) {
+      r.level.push_back(static_cast<int>(row[level]));
+      r.demo_return.push_back(row[demo]);
+      r.ret.push_back(row[ret]);
+      r.error.push_back(row[error]);
+    }
+    const fs::path log = entry.path() / "training_eval.csv";
+    if (fs::exists(log)) {
+      auto cost = ReadTrainingCost(log.string());
+      if (!cost.ok()) return cost.status();
+      r.training = *cost;
+    }
+    out.push_back(std::move(r));
+  }
+  std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) {
+    return std::make_pair(a.method, EnvIndex(a.env)) <
+           std::make_pair(b.method, EnvIndex(b.env));
+  });
+  return out;
+}
+
+std::string ImitationSummaryMarkdown(
+    const std::vector<ImitationRecord>& records) {
+  struct ByRank {
+    bool operator()(const std::string& a, const std::string& b) const {
+      return std::make_pair(MethodRank(a), a) <
+             std::make_pair(MethodRank(b), b);
+    }
+  };
+  std::map<std::string, std::map<int, const ImitationRecord*>, ByRank>
+      by_method;
+  for (const auto& r : records) by_method[r.method][EnvIndex(r.env)] = &r;
+
+  std::string md =
+      "Generated by `vte-trainer imitation-summary` from the recorded "
+      "`imitation-eval` runs in "
+      "docs/imitation_runs/<env>.<method>/imitation.csv "
+      "(10 deterministic episodes per held-out demonstration, 30 "
+      "demonstrations). Imitation error |R_demo - R| / R_demo in %, mean +- "
+      "std over episodes; the paper's number is for the same conditioning "
+      "with conditional IQ-Learn. Learners: behaviour cloning = a policy "
+      "cloned for 20k steps on the frozen, z-scored embeddings (or the "
+      "one-hot level); selected on validation demos = cloned up to 100k "
+      "steps, the length chosen on training episodes held out of the "
+      "cloning; conditional IQ-Learn = the "
+      "run's final actor; selected on validation demos (IQ-Learn) = of the "
+      "actors the run saved every 10k steps, the one with the lowest "
+      "closed-loop error on those validation episodes (iq-select); an empty "
+      "cell is not measured yet.\n\n| conditioning | learner |";
+  for (const char* t : kEnvTitles) absl::StrAppend(&md, " ", t, " | paper |");
+  absl::StrAppend(&md, "\n|---|---|", "---|---|---|---|---|---|\n");
+  for (const auto& [method, envs] : by_method) {
+    const auto [conditioning, learner] = SplitMethod(method);
+    absl::StrAppend(&md, "| ", conditioning, " | ",
+                    learner.empty() ? "-" : learner, " |");
+    for (int e = 0; e < 3; ++e) {
+      auto it = envs.find(e);
+      if (it == envs.end()) {
+        absl::StrAppend(&md, " |");
+      } else {
+        const MeanStd s = Summarise(it->second->error);
+        absl::StrAppend(
+            &md, absl::StrFormat(" %.1f +- %.1f |", 100 * s.mean, 100 * s.std));
+      }
+      const auto paper = PaperError(conditioning, e);
+      absl::StrAppend(&md, paper ? absl::StrFormat(" %.1f +- %.1f |",
+                                                   paper->mean, paper->std)
+                                 : " - |");
+    }
+    absl::StrAppend(&md, "\n");
+  }
+
+  absl::StrAppend(&md,
+                  "\nAchieved return per level (mean +- std over the level's "
+                  "episodes; demonstrations: their mean return):\n\n"
+                  "| env | conditioning | learner | low | medium | expert |\n"
+                  "|---|---|---|---|---|---|\n");
+  for (int e = 0; e < 3; ++e) {
+    bool demos_written = false;
+    for (const auto& [method, envs] : by_method) {
+      auto it = envs.find(e);
+      if (it == envs.end()) continue;
+      const ImitationRecord& r = *it->second;
+      std::vector<double> ret[3], demo[3];
+      for (size_t i = 0; i < r.ret.size(); ++i) {
+        if (r.level[i] < 0 || r.level[i] > 2) continue;
+        ret[r.level[i]].push_back(r.ret[i]);
+        demo[r.level[i]].push_back(r.demo_return[i]);
+      }
+      if (!demos_written) {
+        absl::StrAppend(&md, "| ", kEnvTitles[e], " | demonstrations | - |");
+        for (const auto& d : demo)
+          absl::StrAppend(&md, absl::StrFormat(" %.0f |", Summarise(d).mean));
+        absl::StrAppend(&md, "\n");
+        demos_written = true;
+      }
+      const auto [conditioning, learner] = SplitMethod(method);
+      absl::StrAppend(&md, "| ", kEnvTitles[e], " | ", conditioning, " | ",
+                      learner.empty() ? "-" : learner, " |");
+      for (const auto& x : ret) {
+        const MeanStd s = Summarise(x);
+        absl::StrAppend(&md, absl::StrFormat(" %.0f +- %.0f |", s.mean, s.std));
+      }
+      absl::StrAppend(&md, "\n");
+    }
+  }
+  absl::StrAppend(
+      &md,
+      "\nPaper, Walker2d (returns by level, docs/method.md section 7): "
+      "dataset 3064 / 4360 / 5912; skill pooling 1058 +- 752 / "
+      "776 +- 439 / 797 +- 562; VTE 2046 +- 1102 / 3783 +- 1044 / "
+      "5053 +- 1834.\n");
+
+  std::string cost_rows;
+  for (int e = 0; e < 3; ++e) {
+    for (const auto& [method, envs] : by_method) {
+      auto it = envs.find(e);
+      if (it == envs.end() || !it->second->training) continue;
+      const ImitationRecord::TrainingCost& c = *it->second->training;
+      const auto [conditioning, learner] = SplitMethod(method);
+      const MeanStd err = Summarise(it->second->error);
+      absl::StrAppend(
+          &cost_rows,
+          absl::StrFormat(
+              "| %s | %s | %s | %s | %.1f h | %.0f | %.1f ms | %.1f +- %.1f "
+              "|\n",
+              kEnvTitles[e], conditioning, learner.empty() ? "-" : learner,
+              StepCount(c.steps), c.wall_seconds / 3600.0,
+              c.wall_seconds > 0 ? c.steps / c.wall_seconds : 0.0,
+              c.update_cpu_ms, 100 * err.mean, 100 * err.std));
+    }
+  }
+  if (!cost_rows.empty()) {
+    absl::StrAppend(
+        &md,
+        "\nTraining cost of the runs that logged it (training_eval.csv: one "
+        "torch and one OpenBLAS thread; wall time summed over all the "
+        "stretches a "
+        "resumed run spanned, on cores shared with other jobs; steps per "
+        "wall second include the periodic evaluations; CPU per update is "
+        "the mean over the evaluation windows):\n\n"
+        "| env | conditioning | learner | steps | wall time | steps / wall s "
+        "| CPU per update | imitation error (%) |\n"
+        "|---|---|---|---|---|---|---|---|\n",
+        cost_rows);
+  }
+  return md;
+}
+
+}  // namespace vte

@@ -1,0 +1,7 @@
+# train: what every training run is made of: checkpoint folders, the state of
+# an online run, the replay buffer, observation standardization and the file
+# references a run's outputs are recorded by.
+vte_add_library(vte_train TORCH
+  SOURCES checkpoint_folder.cc online_run_state.cc replay_buffer.cc
+          obs_standardizer.cc file_ref.cc
+  DEPS vte_nn vte_env vte_util vte_proto)
