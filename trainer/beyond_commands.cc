@@ -65,8 +65,8 @@ int Index(const Args& args) {
   int64_t exact_below = o.exact_below;
   FlagSet flags;
   flags.String("bundle", &bundle_dir,
-               "the bundle version folder to add the index to (modified in "
-               "place: copy a served bundle first)");
+               "the bundle version folder to index; the index is published "
+               "as the model's next version (this one is left as it is)");
   flags.String("dataset", &dataset, "the dataset to index (.h5)");
   flags.Int("exact_below", &exact_below,
             "search exactly below this many entries, HNSW at and above (0 = "
@@ -88,13 +88,15 @@ int Index(const Args& args) {
   }
   o.exact_below = exact_below;
   SetComputeThreads(1);
-  auto info = AddSearchIndex(bundle_dir, dataset, o);
-  if (!info.ok()) return Fail("index", info.status());
+  auto added = AddSearchIndex(bundle_dir, dataset, o);
+  if (!added.ok()) return Fail("index", added.status());
+  const vte::v1::SearchIndexInfo& info = added->info;
   const bool exact =
-      info->exact_below() <= 0 || info->entries() < info->exact_below();
+      info.exact_below() <= 0 || info.entries() < info.exact_below();
   absl::PrintF(
-      "indexed %d episodes of %s into %s/search_index.bin (%s search)\n",
-      info->entries(), dataset, bundle_dir, exact ? "exact" : "hnsw");
+      "indexed %d episodes of %s (%s search): published %s with "
+      "search_index.bin\n",
+      info.entries(), dataset, exact ? "exact" : "hnsw", added->published.dir);
   return 0;
 }
 
@@ -321,10 +323,10 @@ int OodEval(const Args& args) {
     return Fail(cmd, s);
   std::cout << md;
   if (calibrate) {
-    if (auto s = SetOodCalibration(bundle_dir, *calibration); !s.ok())
-      return Fail(cmd, s);
-    absl::PrintF("wrote manifest.ood (%s) into %s/manifest.pbtxt\n",
-                 ScoreName(best.score), bundle_dir);
+    auto published = SetOodCalibration(bundle_dir, *calibration);
+    if (!published.ok()) return Fail(cmd, published.status());
+    absl::PrintF("published %s with manifest.ood (%s)\n", published->dir,
+                 ScoreName(best.score));
   }
   return 0;
 }

@@ -64,7 +64,7 @@ v1::Trajectory RandomPolicyEpisode(uint64_t seed, int max_steps) {
   return t;
 }
 
-class BeyondTest : public ::testing::Test {
+class SearchOodStreamingTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ =
@@ -97,7 +97,8 @@ class BeyondTest : public ::testing::Test {
     r = Trainer(
         {"index", "--bundle", models + "/hopper/1", "--dataset", dataset_});
     ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
-    r = Trainer({"ood-eval", "--bundle", models + "/hopper/1", "--dataset",
+    // index publishes hopper/2, the calibration of hopper/2 hopper/3
+    r = Trainer({"ood-eval", "--bundle", models + "/hopper/2", "--dataset",
                  dataset_, "--out", dir_ + "/ood", "--episodes", "6",
                  "--calibrate"});
     ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
@@ -177,7 +178,7 @@ class BeyondTest : public ::testing::Test {
   static inline TrajectoryDataset* ds_ = nullptr;
 };
 
-TEST_F(BeyondTest, SearchReturnsTheQueryTrajectoryFirst) {
+TEST_F(SearchOodStreamingTest, SearchReturnsTheQueryTrajectoryFirst) {
   for (int e : {0, 17, 40, 71, 75, 83}) {  // training and held-out episodes
     v1::SearchRequest r;
     r.mutable_model_spec()->set_name("hopper");
@@ -212,7 +213,61 @@ TEST_F(BeyondTest, SearchReturnsTheQueryTrajectoryFirst) {
   EXPECT_EQ(answer->results(0).neighbors(0).trajectory_id(), 17);
 }
 
-TEST_F(BeyondTest, SearchRequestsAreValidated) {
+// The version a server is serving is never modified: `vte-trainer index`
+// publishes the next version, which the running server picks up on its
+// next poll, while the old folder stays byte for byte what it was.
+TEST_F(SearchOodStreamingTest,
+       IndexPublishesANewVersionThatARunningServerLoads) {
+  const std::string live = dir_ + "/live";
+  fs::create_directories(live + "/hopper");
+  fs::copy(dir_ + "/models/hopper/1", live + "/hopper/1",
+           fs::copy_options::recursive);
+  ASSERT_TRUE(WriteFileAtomically(live + "/models.pbtxt",
+                                  "models { name: \"hopper\" }\n")
+                  .ok());
+  const auto before = ReadFile(live + "/hopper/1/manifest.pbtxt");
+  ASSERT_THAT(before, IsOk());
+  fs::create_directories(dir_ + "/live_server");
+  auto server = ServerProcess::StartProgram(
+      VTE_SERVER_BINARY, dir_ + "/live_server",
+      absl::StrCat("model_repository: \"", live,
+                   "\"\npoll_interval_seconds: 1\nworker_threads: 1\n"));
+  ASSERT_THAT(server, IsOk());
+  client::VteClient client(client::MakeChannel((*server)->address()),
+                           absl::Seconds(30));
+  auto latest = [&]() -> int64_t {
+    auto list = client.ListModels();
+    if (!list.ok() || list->models_size() != 1) return -1;
+    return list->models(0).latest_version();
+  };
+  ASSERT_EQ(latest(), 1);
+
+  const CommandResult r =
+      Trainer({"index", "--bundle", live + "/hopper/1", "--dataset", dataset_});
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_THAT(r.out, HasSubstr(live + "/hopper/2"));
+  // the server polls every second; a generous deadline for a loaded machine
+  const absl::Time deadline = absl::Now() + absl::Seconds(60);
+  while (latest() != 2 && absl::Now() < deadline) {
+    absl::SleepFor(absl::Milliseconds(100));
+  }
+  ASSERT_EQ(latest(), 2);
+  v1::SearchRequest search;
+  search.mutable_model_spec()->set_name("hopper");
+  search.set_k(1);
+  *search.mutable_trajectories()->add_trajectories() = Episode(17);
+  auto answer = client.Search(search);
+  ASSERT_THAT(answer, IsOk());
+  EXPECT_EQ(answer->model_spec().version(), 2);
+  EXPECT_EQ(answer->results(0).neighbors(0).trajectory_id(), 17);
+  // version 1 has no index and is unchanged
+  const auto after = ReadFile(live + "/hopper/1/manifest.pbtxt");
+  ASSERT_THAT(after, IsOk());
+  EXPECT_EQ(*after, *before);
+  EXPECT_FALSE(fs::exists(live + "/hopper/1/search_index.bin"));
+}
+
+TEST_F(SearchOodStreamingTest, SearchRequestsAreValidated) {
   v1::SearchRequest r;
   r.mutable_model_spec()->set_name("hopper");
   *r.mutable_trajectories()->add_trajectories() = Episode(0);
@@ -240,7 +295,7 @@ TEST_F(BeyondTest, SearchRequestsAreValidated) {
               StatusIs(absl::StatusCode::kFailedPrecondition, "search index"));
 }
 
-TEST_F(BeyondTest, OodScoreRanksARandomPolicyAboveHeldOutEpisodes) {
+TEST_F(SearchOodStreamingTest, OodScoreRanksARandomPolicyAboveHeldOutEpisodes) {
   EXPECT_THAT(ood_output_, HasSubstr("random_policy"));
   EXPECT_TRUE(fs::exists(dir_ + "/ood/ood.md"));
   std::vector<v1::Trajectory> held_out;
@@ -275,7 +330,7 @@ TEST_F(BeyondTest, OodScoreRanksARandomPolicyAboveHeldOutEpisodes) {
                                           "with_ood_score"));
 }
 
-TEST_F(BeyondTest, StreamUpdatesEqualEmbedOfTheStepsSoFar) {
+TEST_F(SearchOodStreamingTest, StreamUpdatesEqualEmbedOfTheStepsSoFar) {
   const int e = 5, k = 7;
   const v1::Trajectory whole = Episode(e);
   const int steps = static_cast<int>(whole.steps());
@@ -304,7 +359,7 @@ TEST_F(BeyondTest, StreamUpdatesEqualEmbedOfTheStepsSoFar) {
   }
   EXPECT_TRUE(last->final());
   EXPECT_EQ(last->steps(), steps);
-  EXPECT_EQ(last->model_spec().version(), 1);
+  EXPECT_EQ(last->model_spec().version(), 3);
 
   const v1::EmbedResponse full = Embed({whole});
   const auto& want = full.embeddings(0);
@@ -345,7 +400,8 @@ TEST_F(BeyondTest, StreamUpdatesEqualEmbedOfTheStepsSoFar) {
     EXPECT_FLOAT_EQ(mid.embedding().mean(i), part.embeddings(0).mean(i));
 }
 
-TEST_F(BeyondTest, StreamsAreBoundedAndADroppedClientFreesItsState) {
+TEST_F(SearchOodStreamingTest,
+       StreamsAreBoundedAndADroppedClientFreesItsState) {
   std::vector<std::unique_ptr<client::EmbedStream>> open;
   const v1::Trajectory t = Episode(1);
   auto send_one = [&](client::EmbedStream& s) {
@@ -385,7 +441,7 @@ TEST_F(BeyondTest, StreamsAreBoundedAndADroppedClientFreesItsState) {
   EXPECT_THAT((*again)->Close(), IsOk());
 }
 
-TEST_F(BeyondTest, AnIdleStreamIsClosed) {
+TEST_F(SearchOodStreamingTest, AnIdleStreamIsClosed) {
   auto s = client::EmbedStream::Open(*client_, StreamOptions(5));
   ASSERT_THAT(s, IsOk());
   const double before =
@@ -427,7 +483,7 @@ absl::Status StreamError(client::VteClient& client,
   return ToAbsl(stream->Finish());
 }
 
-TEST_F(BeyondTest, StreamMessagesAreValidated) {
+TEST_F(SearchOodStreamingTest, StreamMessagesAreValidated) {
   v1::StreamEmbedRequest first;
   first.mutable_model_spec()->set_name("hopper");
   first.set_update_every(4);
@@ -477,7 +533,8 @@ TEST_F(BeyondTest, StreamMessagesAreValidated) {
   EXPECT_THAT(StreamError(*client_, first), IsOk());
 }
 
-TEST_F(BeyondTest, AStreamThatEndedFreesItsSlotBeforeItsClientSeesTheEnd) {
+TEST_F(SearchOodStreamingTest,
+       AStreamThatEndedFreesItsSlotBeforeItsClientSeesTheEnd) {
   // a client that saw its stream end opens the next one at once; the slot
   // must already be free (it was not when OnDone released it: CI flaked)
   v1::StreamEmbedRequest first;
@@ -489,7 +546,7 @@ TEST_F(BeyondTest, AStreamThatEndedFreesItsSlotBeforeItsClientSeesTheEnd) {
   EXPECT_EQ(Metric("vte_streams_open"), 0);
 }
 
-TEST_F(BeyondTest, ClientSearchAndStreamingRollout) {
+TEST_F(SearchOodStreamingTest, ClientSearchAndStreamingRollout) {
   const CommandResult search =
       RunCommand({VTE_CLIENT_BINARY, "search", "--server", server_->address(),
                   "--model", "hopper", "--demo", dataset_ + ":9", "--k", "3"});

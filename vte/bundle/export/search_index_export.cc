@@ -1,14 +1,19 @@
 #include "vte/bundle/export/search_index_export.h"
 
+#include <unistd.h>
+
+#include <filesystem>
 #include <functional>
+#include <map>
+#include <utility>
 
 #include "absl/strings/str_cat.h"
 #include "vte/bundle/dataset_embedding.h"
+#include "vte/bundle/export/bundle_export.h"
 #include "vte/bundle/torch_bundle.h"
 #include "vte/data/trajectory_dataset.h"
 #include "vte/search/search_index.h"
 #include "vte/serving/servable.h"
-#include "vte/train/file_ref.h"
 #include "vte/util/file_util.h"
 #include "vte/util/proto_text.h"
 #include "vte/util/status_macros.h"
@@ -16,19 +21,38 @@
 namespace vte {
 namespace {
 
-constexpr char kIndexFile[] = "search_index.bin";
+namespace fs = std::filesystem;
 
-// Applies `edit` to the manifest, writes it and checks that it loads.
-absl::Status UpdateManifest(
+// Publishes the next version of the model at `dir` with its files, plus
+// `extra_files` (role -> source path), after `edit` of the manifest.
+absl::StatusOr<PublishedVersion> PublishNextVersion(
     const std::string& dir,
-    const std::function<absl::Status(vte::v1::ModelManifest*)>& edit) {
-  const std::string path = dir + "/manifest.pbtxt";
-  VTE_ASSIGN_OR_RETURN(vte::v1::ModelManifest m,
-                       ReadTextProto<vte::v1::ModelManifest>(path));
-  VTE_RETURN_IF_ERROR(edit(&m));
-  VTE_RETURN_IF_ERROR(WriteTextProto(path, m));
-  VTE_ASSIGN_OR_RETURN(std::unique_ptr<Bundle> check, LoadBundle(dir));
-  return check->WarmUp();
+    const std::map<std::string, std::string>& extra_files,
+    const std::function<void(vte::v1::ModelManifest*)>& edit) {
+  VTE_ASSIGN_OR_RETURN(
+      vte::v1::ModelManifest m,
+      ReadTextProto<vte::v1::ModelManifest>(dir + "/manifest.pbtxt"));
+  const fs::path version_dir = fs::path(dir).lexically_normal();
+  const std::string models_root =
+      (version_dir.has_filename() ? version_dir : version_dir.parent_path())
+          .parent_path()
+          .parent_path()
+          .string();
+  BundleParts parts;
+  for (const auto& [role, ref] : m.files()) {
+    parts.weight_files[role] = dir + "/" + ref.path();
+  }
+  for (const auto& [role, source] : extra_files) {
+    parts.weight_files[role] = source;
+  }
+  m.clear_files();
+  edit(&m);
+  const std::string name = m.name();
+  parts.manifest = std::move(m);
+  VTE_ASSIGN_OR_RETURN(const int64_t version,
+                       ExportBundle(parts, models_root, name, 0));
+  return PublishedVersion{version,
+                          absl::StrCat(models_root, "/", name, "/", version)};
 }
 
 }  // namespace
@@ -56,8 +80,21 @@ absl::StatusOr<vte::v1::SearchIndexInfo> AddSearchIndex(
                             static_cast<int32_t>(info.split),
                             static_cast<float>(info.ret)});
   }
-  VTE_RETURN_IF_ERROR(WriteSearchIndexFile(dir + "/" + kIndexFile, data));
-  VTE_ASSIGN_OR_RETURN(std::string bytes, ReadFile(dir + "/" + kIndexFile));
+  // the index is written beside the model's versions, then copied into the
+  // new version by the exporter
+  fs::path model_dir = fs::path(dir).lexically_normal();
+  if (!model_dir.has_filename()) model_dir = model_dir.parent_path();
+  const std::string staged = (model_dir.parent_path() /
+                              absl::StrCat(".search_index.", getpid(), ".bin"))
+                                 .string();
+  VTE_RETURN_IF_ERROR(WriteSearchIndexFile(staged, data));
+  struct RemoveStaged {
+    std::string path;
+    ~RemoveStaged() {
+      std::error_code ec;
+      fs::remove(path, ec);
+    }
+  } remove_staged{staged};
   VTE_ASSIGN_OR_RETURN(const uint64_t dataset_digest,
                        FileFnv1a64(dataset_path));
 
@@ -69,19 +106,18 @@ absl::StatusOr<vte::v1::SearchIndexInfo> AddSearchIndex(
   info.set_hnsw_m(options.hnsw.m);
   info.set_hnsw_ef_construction(options.hnsw.ef_construction);
   info.set_hnsw_ef_search(options.hnsw.ef_search);
-  VTE_RETURN_IF_ERROR(UpdateManifest(dir, [&](vte::v1::ModelManifest* out) {
-    (*out->mutable_files())["search_index"] = FileRefFor(kIndexFile, bytes);
-    *out->mutable_search_index() = info;
-    return absl::OkStatus();
-  }));
-  return info;
+  VTE_ASSIGN_OR_RETURN(PublishedVersion published,
+                       PublishNextVersion(dir, {{"search_index", staged}},
+                                          [&](vte::v1::ModelManifest* out) {
+                                            *out->mutable_search_index() = info;
+                                          }));
+  return SearchIndexPublished{std::move(published), std::move(info)};
 }
 
-absl::Status SetOodCalibration(const std::string& dir,
-                               const vte::v1::OodCalibration& calibration) {
-  return UpdateManifest(dir, [&](vte::v1::ModelManifest* out) {
+absl::StatusOr<PublishedVersion> SetOodCalibration(
+    const std::string& dir, const vte::v1::OodCalibration& calibration) {
+  return PublishNextVersion(dir, {}, [&](vte::v1::ModelManifest* out) {
     *out->mutable_ood() = calibration;
-    return absl::OkStatus();
   });
 }
 

@@ -1,8 +1,11 @@
-// Additions to an exported bundle version, in place: the similar-trajectory
-// search index of a dataset (`vte-trainer index`) and the out-of-
-// distribution calibration (`vte-trainer ood-eval --calibrate`). Each
-// rewrites manifest.pbtxt atomically and reloads the bundle to check that
-// the server will accept it.
+// Additions to a published bundle: the similar-trajectory search index of a
+// dataset (`vte-trainer index`) and the out-of-distribution calibration
+// (`vte-trainer ood-eval --calibrate`). A published version is never
+// modified: each addition publishes version N+1 of the same model through
+// ExportBundle (the version's files plus the addition, checked by loading it
+// before the rename), so a polling server picks it up as a new version and
+// the version it serves stays byte-identical. Errors leave the model's
+// folder as it was.
 #ifndef VTE_BUNDLE_EXPORT_SEARCH_INDEX_EXPORT_H_
 #define VTE_BUNDLE_EXPORT_SEARCH_INDEX_EXPORT_H_
 
@@ -25,15 +28,28 @@ struct SearchIndexOptions {
   HnswOptions hnsw;
 };
 
-// Embeds every episode of `dataset_path` with the bundle at `version_dir`,
-// writes version_dir/search_index.bin and records it in the manifest.
-absl::StatusOr<vte::v1::SearchIndexInfo> AddSearchIndex(
+// A version published from another: models_root/name/<version>.
+struct PublishedVersion {
+  int64_t version = 0;
+  std::string dir;
+};
+
+struct SearchIndexPublished {
+  PublishedVersion published;
+  vte::v1::SearchIndexInfo info;
+};
+
+// Embeds every episode of `dataset_path` with the bundle at `version_dir`
+// (models_root/name/N) and publishes version N' = (largest version) + 1 with
+// the index as search_index.bin, recorded in manifest.search_index.
+absl::StatusOr<SearchIndexPublished> AddSearchIndex(
     const std::string& version_dir, const std::string& dataset_path,
     const SearchIndexOptions& options);
 
-// Sets manifest.ood of the bundle at `version_dir`.
-absl::Status SetOodCalibration(const std::string& version_dir,
-                               const vte::v1::OodCalibration& calibration);
+// Publishes the next version of the bundle at `version_dir` with
+// manifest.ood set to `calibration`.
+absl::StatusOr<PublishedVersion> SetOodCalibration(
+    const std::string& version_dir, const vte::v1::OodCalibration& calibration);
 
 }  // namespace vte
 
