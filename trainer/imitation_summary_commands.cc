@@ -1,5 +1,5 @@
 // vte-trainer imitation-summary: the imitation tables of docs/results.md
-// from the recorded imitation-eval runs (vte/rl/imitation_summary.h).
+// from the recorded imitation-eval runs (vte/report/imitation_summary.h).
 #include <iostream>
 
 #include "trainer/commands.h"

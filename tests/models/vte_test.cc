@@ -68,7 +68,7 @@ std::string FreshDir(const std::string& name) {
 }
 
 // Two scripted Hopper policies, constant +0.5 or -0.5 torques with noise:
-// level 0 = "plus", level 1 = "minus" (see tests/rl/scripted_dataset.h).
+// level 0 = "plus", level 1 = "minus" (see tests/test_util/scripted_dataset.h).
 TrajectoryDataset ScriptedHopperDataset(int per_policy, int held_out,
                                         int max_steps) {
   return vte::testing::ScriptedHopperDataset({0.5, -0.5}, {"plus", "minus"},

@@ -1,5 +1,5 @@
 // The measurement behind the out-of-distribution score (manifest.ood): the
-// three candidate scores (vte/search/ood_score.h) of held-out
+// three candidate scores (vte/math/ood_statistics.h) of held-out
 // in-distribution dataset episodes against episodes that are not from the
 // training distribution, the AUROC of each, and the calibration of the
 // chosen one.

@@ -7,7 +7,7 @@
 //           return-to-go at step 0); g = 0 for GCPC-NR
 //   slots   S learnable tokens (S = num_slots, 4)
 //   obs     Linear(obs_dim -> d)(x_t) + sinusoidal position t (t from 0)
-// A pre-LN TransformerEncoder (vte/models/transformer.h, shared with VTE)
+// A pre-LN TransformerEncoder (vte/nn/transformer.h, shared with VTE)
 // runs over them with a key-padding mask: padded steps and, in training, the
 // hidden (masked-out) observation steps get no attention weight, so the
 // encoder sees only the visible steps.
