@@ -137,8 +137,8 @@ class DockerfileTest(DeployTest):
         ignored = [l.strip().rstrip("/") for l in REPO.read(".dockerignore").splitlines()
                    if l.strip() and not l.startswith("#")]
         sources = ["CMakeLists.txt", "proto", "vte", "trainer", "server", "client",
-                   "tests", "bench", "scripts", "configs", "models", "deploy/server.pbtxt",
-                   "deploy/runtime-packages.txt"]
+                   "tests", "bench", "scripts", "configs", "models", "artifacts/level-policies",
+                   "deploy/server.pbtxt", "deploy/runtime-packages.txt"]
         for stage in self.docker.stages:
             for c in Dockerfile.all(stage, "COPY"):
                 if not c.startswith("--from"):
@@ -188,8 +188,12 @@ class ComposeTest(DeployTest):
         argv = script.split()
         self.assertEqual(flag_value(argv, "--server"), "vte-server:%d" % self.grpc_port)
         self.assertIn(flag_value(argv, "--model"), self.models)
+        # the level policies are in the repository and copied into the image
         policies = flag_value(argv, "--policies")
-        self.assertTrue(policies.startswith(self.repository + "/"))
+        self.assertTrue(os.path.isdir(REPO.path(policies)), policies)
+        copied = [c.split()[1] for c in Dockerfile.all(self.runtime, "COPY") if not c.startswith("--from")]
+        self.assertTrue(any((posixpath.normpath(policies) + "/").startswith(posixpath.normpath(d) + "/")
+                            for d in copied), "%s is not copied into the image" % policies)
 
     def test_grafana_mounts_exist(self):
         for v in self.services["grafana"]["volumes"]:
