@@ -1,5 +1,7 @@
 # vte-server pods: the image's bundles (models/) as the model repository,
-# the config from the ConfigMap, native gRPC probes on grpc.health.v1.
+# the config from the ConfigMap, native gRPC probes on grpc.health.v1, TLS
+# material from the optional Secret vte-tls. The root filesystem is
+# read-only; /tmp is the one writable path.
 apiVersion: apps/v1
 kind: Deployment
 metadata:
@@ -34,6 +36,7 @@ spec:
         runAsNonRoot: true
         runAsUser: 10001
         runAsGroup: 10001
+        fsGroup: 10001
         seccompProfile:
           type: RuntimeDefault
       containers:
@@ -90,9 +93,20 @@ spec:
               readOnly: true
             - name: tmp
               mountPath: /tmp
+            - name: tls
+              mountPath: /etc/vte/tls
+              readOnly: true
       volumes:
         - name: config
           configMap:
             name: vte-server-config
         - name: tmp
           emptyDir: {}
+        # tls.crt, tls.key and ca.crt for the server config's tls block
+        # (deploy/README.md); optional, so a pod starts without the Secret
+        # (the directory is then empty) and serves plaintext
+        - name: tls
+          secret:
+            secretName: vte-tls
+            optional: true
+            defaultMode: 288  # 0440: root:fsGroup, not world-readable

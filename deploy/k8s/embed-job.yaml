@@ -1,7 +1,9 @@
 # Embeds one large dataset in 8 shards: pod i (its completion index) runs
 # `vte-client embed --shard_index i --shard_count 8` (every 8th episode from
 # i) and writes hopper-embeddings-<i>.csv beside the dataset. The client
-# balances its calls over every server pod behind the headless Service.
+# balances its calls over every server pod behind the headless Service; the
+# vte-client label lets it through the server's NetworkPolicy. The root
+# filesystem is read-only: the CSV (and its temporary) go to /data.
 #   kubectl apply -f deploy/k8s/datasets-pvc.yaml   # then copy hopper.h5 in
 #   kubectl apply -f deploy/k8s/embed-job.yaml
 apiVersion: batch/v1
@@ -21,6 +23,7 @@ spec:
       labels:
         app.kubernetes.io/name: vte-embed
         app.kubernetes.io/part-of: vte
+        vte-client: "true"
     spec:
       restartPolicy: Never
       securityContext:
@@ -28,6 +31,10 @@ spec:
         runAsUser: 10001
         runAsGroup: 10001
         fsGroup: 10001
+        # no recursive chown of the shared volume once its root matches
+        fsGroupChangePolicy: OnRootMismatch
+        seccompProfile:
+          type: RuntimeDefault
       containers:
         - name: embed
           image: vte:0.1.0
@@ -68,6 +75,7 @@ spec:
               memory: 1Gi
           securityContext:
             allowPrivilegeEscalation: false
+            readOnlyRootFilesystem: true
             capabilities:
               drop: ["ALL"]
           volumeMounts:

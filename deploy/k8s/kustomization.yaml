@@ -8,3 +8,5 @@ resources:
   - deployment.yaml
   - service.yaml
   - hpa.yaml
+  - networkpolicy.yaml
+  - pdb.yaml

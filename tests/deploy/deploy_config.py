@@ -1,6 +1,7 @@
 """Reads the deployment files of the repository for the deploy tests:
 deploy/server.pbtxt, the Dockerfile, the compose file, the Kubernetes
-manifests and the names the C++ code defines (health service, metrics)."""
+manifests (their pod templates and label selectors) and the names the C++
+code defines (health service, metrics)."""
 import os
 import re
 import shlex
@@ -126,3 +127,37 @@ class Repo:
 
     def dockerfile(self):
         return Dockerfile(self.read("Dockerfile"))
+
+
+def pod_templates(doc):
+    """[(field path, pod template)] of a Kubernetes manifest: the template of
+    a workload (Deployment, StatefulSet, DaemonSet, ReplicaSet, Job), of a
+    CronJob's Job, or a bare Pod; [] for other kinds."""
+    kind, spec = doc["kind"], doc.get("spec", {})
+    if kind == "Pod":
+        return [("", doc)]
+    if kind == "CronJob":
+        return [("spec.jobTemplate.spec.template", spec["jobTemplate"]["spec"]["template"])]
+    if "template" in spec and "spec" in spec["template"]:
+        return [("spec.template", spec["template"])]
+    return []
+
+
+def selector_matches(selector, labels):
+    """Whether a Kubernetes label selector (matchLabels, matchExpressions)
+    selects an object with these labels; the empty selector selects all."""
+    labels = labels or {}
+    for k, v in (selector.get("matchLabels") or {}).items():
+        if labels.get(k) != v:
+            return False
+    for e in selector.get("matchExpressions") or []:
+        key, op, values = e["key"], e["operator"], e.get("values", [])
+        if op == "In" and labels.get(key) not in values:
+            return False
+        if op == "NotIn" and labels.get(key) in values:
+            return False
+        if op == "Exists" and key not in labels:
+            return False
+        if op == "DoesNotExist" and key in labels:
+            return False
+    return True

@@ -3,7 +3,9 @@
 Kubernetes manifests and the Grafana dashboard agree with the server config
 (deploy/server.pbtxt) and with the code: ports, the health service name,
 the config path, the model repository path, the image name, the metric
-names.
+names. The Kubernetes pods are hardened (non-root, read-only root, no
+privileges, RuntimeDefault seccomp), the server mounts its TLS Secret, a
+NetworkPolicy and a PodDisruptionBudget cover the server pods.
   manifests_test.py --source <repository root>"""
 import argparse
 import json
@@ -14,7 +16,8 @@ import sys
 import unittest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from deploy_config import Dockerfile, Repo, flag_value, port_of, text_proto_fields  # noqa: E402
+from deploy_config import (Dockerfile, Repo, flag_value, pod_templates, port_of,  # noqa: E402
+                           selector_matches, text_proto_fields)
 
 REPO = None
 
@@ -56,10 +59,12 @@ class DeployTest(unittest.TestCase):
         cls.compose = REPO.yaml("deploy/docker-compose.yml")
         cls.services = cls.compose["services"]
         cls.k8s = {}
+        cls.k8s_files = {}
         for name in os.listdir(REPO.path("deploy/k8s")):
             if name.endswith(".yaml") and name != "kustomization.yaml":
                 for doc in REPO.yaml_all("deploy/k8s/" + name):
                     cls.k8s[(doc["kind"], doc["metadata"]["name"])] = doc
+                    cls.k8s_files[(doc["kind"], doc["metadata"]["name"])] = name
         cls.models = REPO.model_names()
         cls.drain = float(cls.config.get("drain_notice_seconds", 0)) + float(
             cls.config.get("shutdown_grace_seconds", 10))
@@ -315,7 +320,273 @@ class KubernetesTest(DeployTest):
         for r in k["resources"]:
             self.assertTrue(os.path.isfile(REPO.path("deploy/k8s/" + r)), r)
         kinds = {d["kind"] for r in k["resources"] for d in REPO.yaml_all("deploy/k8s/" + r)}
-        self.assertEqual(kinds, {"ConfigMap", "Deployment", "Service", "HorizontalPodAutoscaler"})
+        self.assertEqual(kinds, {"ConfigMap", "Deployment", "Service", "HorizontalPodAutoscaler",
+                                 "NetworkPolicy", "PodDisruptionBudget"})
+
+
+class KubernetesManifestTest(DeployTest):
+    """Helpers naming a manifest's field in failure messages."""
+
+    def where(self, key, field):
+        return "deploy/k8s/%s (%s %s): %s" % (self.k8s_files[key], key[0], key[1], field)
+
+    def pods(self):
+        """[(manifest key, field path of the pod spec, pod template)] of every
+        manifest that makes pods."""
+        out = []
+        for key in sorted(self.k8s):
+            for path, template in pod_templates(self.k8s[key]):
+                out.append((key, (path + "." if path else "") + "spec", template))
+        return out
+
+    @staticmethod
+    def containers(pod_spec, path):
+        """[(field path, container)], init containers included."""
+        return [("%s.%s[%s]" % (path, field, c["name"]), c)
+                for field in ("initContainers", "containers") for c in pod_spec.get(field) or []]
+
+    def of_kind(self, kind):
+        return [(k, d) for k, d in sorted(self.k8s.items()) if k[0] == kind]
+
+    def server_labels(self):
+        return self.deployment()["spec"]["template"]["metadata"]["labels"]
+
+    def container_port(self, port):
+        """A container port number of the server from a number or a port name."""
+        if isinstance(port, int):
+            return port
+        return {p["name"]: p["containerPort"] for p in self.server_container()["ports"]}[port]
+
+    def one_selecting_the_server(self, kind, selector_of):
+        found = [(k, d) for k, d in self.of_kind(kind)
+                 if selector_matches(selector_of(d), self.server_labels())]
+        self.assertEqual(len(found), 1, "deploy/k8s: one %s selects the vte-server pods, found %s"
+                         % (kind, [k[1] for k, _ in found]))
+        return found[0]
+
+    def assert_selects_only_the_server(self, key, field, selector):
+        self.assertTrue(selector_matches(selector, self.server_labels()),
+                        self.where(key, field + " must select the vte-server pods"))
+        for other, _, template in self.pods():
+            if other != ("Deployment", "vte-server"):
+                self.assertFalse(selector_matches(selector, template["metadata"].get("labels")),
+                                 self.where(key, field + " also selects the pods of %s %s" % other))
+
+
+class KubernetesPodSecurityTest(KubernetesManifestTest):
+    def image_user(self):
+        uid, _, gid = Dockerfile.all(self.runtime, "USER")[-1].partition(":")
+        return int(uid), int(gid) if gid else None
+
+    def test_server_and_job_pods_are_checked(self):
+        keys = {key for key, _, _ in self.pods()}
+        self.assertIn(("Deployment", "vte-server"), keys)
+        self.assertIn(("Job", "vte-embed-hopper"), keys)
+
+    def test_pods_run_as_the_non_root_image_user(self):
+        uid, gid = self.image_user()
+        for key, path, template in self.pods():
+            sc = template["spec"].get("securityContext") or {}
+            field = path + ".securityContext."
+            self.assertIs(sc.get("runAsNonRoot"), True, self.where(key, field + "runAsNonRoot must be true"))
+            for name, want in (("runAsUser", uid), ("runAsGroup", gid), ("fsGroup", gid)):
+                value = sc.get(name)
+                self.assertTrue(isinstance(value, int) and not isinstance(value, bool) and value != 0,
+                                self.where(key, field + "%s must be a non-zero number, is %r"
+                                           % (name, value)))
+                if want is not None:
+                    self.assertEqual(value, want, self.where(
+                        key, field + "%s must be the Dockerfile's USER (%d)" % (name, want)))
+            for cpath, c in self.containers(template["spec"], path):
+                csc = c.get("securityContext") or {}
+                self.assertIsNot(csc.get("runAsNonRoot"), False,
+                                 self.where(key, cpath + ".securityContext.runAsNonRoot must not be false"))
+                for name in ("runAsUser", "runAsGroup"):
+                    self.assertNotEqual(csc.get(name), 0,
+                                        self.where(key, cpath + ".securityContext.%s must not be 0" % name))
+
+    def test_root_filesystems_are_read_only(self):
+        for key, path, template in self.pods():
+            for cpath, c in self.containers(template["spec"], path):
+                self.assertIs((c.get("securityContext") or {}).get("readOnlyRootFilesystem"), True,
+                              self.where(key, cpath + ".securityContext.readOnlyRootFilesystem must be true"))
+
+    def test_containers_cannot_gain_privileges(self):
+        for key, path, template in self.pods():
+            for host in ("hostNetwork", "hostPID", "hostIPC"):
+                self.assertIsNot(template["spec"].get(host), True,
+                                 self.where(key, "%s.%s must not be true" % (path, host)))
+            for cpath, c in self.containers(template["spec"], path):
+                csc = c.get("securityContext") or {}
+                field = cpath + ".securityContext."
+                self.assertIs(csc.get("allowPrivilegeEscalation"), False,
+                              self.where(key, field + "allowPrivilegeEscalation must be false"))
+                self.assertIsNot(csc.get("privileged"), True,
+                                 self.where(key, field + "privileged must not be true"))
+                caps = csc.get("capabilities") or {}
+                self.assertIn("ALL", caps.get("drop") or [],
+                              self.where(key, field + "capabilities.drop must hold ALL"))
+                self.assertFalse(caps.get("add"), self.where(key, field + "capabilities.add must be empty"))
+
+    def test_seccomp_profile_is_the_runtime_default(self):
+        for key, path, template in self.pods():
+            pod_profile = ((template["spec"].get("securityContext") or {}).get("seccompProfile") or {})
+            for cpath, c in self.containers(template["spec"], path):
+                profile = (c.get("securityContext") or {}).get("seccompProfile") or pod_profile
+                self.assertEqual(profile.get("type"), "RuntimeDefault", self.where(
+                    key, "%s.securityContext.seccompProfile.type (or the pod's) must be RuntimeDefault"
+                    % cpath))
+
+    def test_server_writes_only_to_an_empty_dir_at_tmp(self):
+        key = ("Deployment", "vte-server")
+        volumes = {v["name"]: v for v in self.deployment()["spec"]["template"]["spec"]["volumes"]}
+        writable = {m["mountPath"].rstrip("/"): m["name"] for m in self.server_container()["volumeMounts"]
+                    if not m.get("readOnly")}
+        self.assertIn("/tmp", writable, self.where(
+            key, "spec.template.spec.containers[vte-server].volumeMounts must mount /tmp writable"))
+        for path, name in writable.items():
+            self.assertIn("emptyDir", volumes[name], self.where(
+                key, "spec.template.spec.volumes[%s] (writable at %s) must be an emptyDir" % (name, path)))
+
+    def test_embedding_job_writes_to_its_volume(self):
+        key = ("Job", "vte-embed-hopper")
+        (c,) = self.k8s[key]["spec"]["template"]["spec"]["containers"]
+        out = flag_value(c["args"], "--out")
+        writable = [m["mountPath"].rstrip("/") + "/" for m in c["volumeMounts"] if not m.get("readOnly")]
+        self.assertTrue(any(out.startswith(m) for m in writable), self.where(
+            key, "spec.template.spec.containers[%s].volumeMounts: --out %s is on no writable mount"
+            % (c["name"], out)))
+
+
+class KubernetesTlsSecretTest(KubernetesManifestTest):
+    TLS_DIR = "/etc/vte/tls"
+
+    def test_secret_is_mounted_read_only_and_optional(self):
+        key = ("Deployment", "vte-server")
+        pod_path = "spec.template.spec"
+        volumes = [v for v in self.deployment()["spec"]["template"]["spec"]["volumes"]
+                   if (v.get("secret") or {}).get("secretName") == "vte-tls"]
+        self.assertEqual(len(volumes), 1,
+                         self.where(key, pod_path + ".volumes: one Secret volume of vte-tls"))
+        name, secret = volumes[0]["name"], volumes[0]["secret"]
+        field = "%s.volumes[%s].secret." % (pod_path, name)
+        self.assertIs(secret.get("optional"), True, self.where(
+            key, field + "optional must be true (pods start without the Secret)"))
+        self.assertEqual(secret.get("defaultMode", 0o644) & 0o007, 0, self.where(
+            key, field + "defaultMode must not be world-readable"))
+        mounts = [m for m in self.server_container()["volumeMounts"] if m["name"] == name]
+        field = "%s.containers[vte-server].volumeMounts[%s]." % (pod_path, name)
+        self.assertEqual([m["mountPath"].rstrip("/") for m in mounts], [self.TLS_DIR],
+                         self.where(key, field + "mountPath must be " + self.TLS_DIR))
+        self.assertIs(mounts[0].get("readOnly"), True, self.where(key, field + "readOnly must be true"))
+        # a subPath mount would not see a renewed certificate
+        self.assertNotIn("subPath", mounts[0], self.where(key, field + "subPath must not be set"))
+
+    def test_readme_names_the_files_the_tls_block_reads(self):
+        readme = REPO.read("deploy/README.md")
+        for f in ("tls.crt", "tls.key", "ca.crt"):
+            path = posixpath.join(self.TLS_DIR, f)
+            self.assertTrue(path in readme, "deploy/README.md must name " + path)
+
+
+class KubernetesNetworkPolicyTest(KubernetesManifestTest):
+    CLIENT_LABEL = {"vte-client": "true"}
+
+    def policy(self):
+        return self.one_selecting_the_server("NetworkPolicy", lambda d: d["spec"]["podSelector"])
+
+    def ingress_by_port(self):
+        """{container port: the rule's peers} of the server's NetworkPolicy."""
+        key, policy = self.policy()
+        rules = {}
+        for i, rule in enumerate(policy["spec"].get("ingress") or []):
+            field = "spec.ingress[%d]." % i
+            # an absent or empty list admits every peer or every port
+            self.assertTrue(rule.get("from"), self.where(key, field + "from must list the peers"))
+            self.assertTrue(rule.get("ports"), self.where(key, field + "ports must list the ports"))
+            for j, p in enumerate(rule["ports"]):
+                self.assertEqual(p.get("protocol", "TCP"), "TCP",
+                                 self.where(key, field + "ports[%d].protocol" % j))
+                port = self.container_port(p["port"])
+                self.assertNotIn(port, rules, self.where(key, field + "ports: %d in two rules" % port))
+                rules[port] = rule["from"]
+        return key, rules
+
+    def peers_of(self, port):
+        key, rules = self.ingress_by_port()
+        self.assertIn(port, rules, self.where(key, "spec.ingress has no rule for port %d" % port))
+        return key, rules[port]
+
+    def test_selects_only_the_server_pods_for_ingress(self):
+        key, policy = self.policy()
+        self.assert_selects_only_the_server(key, "spec.podSelector", policy["spec"]["podSelector"])
+        self.assertIn("Ingress", policy["spec"].get("policyTypes", []),
+                      self.where(key, "spec.policyTypes must hold Ingress"))
+
+    def test_ports_are_the_service_and_container_ports(self):
+        key, rules = self.ingress_by_port()
+        self.assertEqual(set(rules), {self.grpc_port, self.metrics_port},
+                         self.where(key, "spec.ingress[*].ports must be the gRPC and metrics ports"))
+        service = {self.container_port(p["targetPort"])
+                   for p in self.k8s[("Service", "vte-server")]["spec"]["ports"]}
+        self.assertEqual(set(rules), service, self.where(key, "spec.ingress[*].ports must be service.yaml's"))
+
+    def test_only_clients_reach_grpc(self):
+        key, peers = self.peers_of(self.grpc_port)
+        self.assertEqual(peers, [{"podSelector": {"matchLabels": self.CLIENT_LABEL}}],
+                         self.where(key, "spec.ingress[port %d].from must be only the pods of the namespace "
+                                    "labelled vte-client: \"true\"" % self.grpc_port))
+
+    def test_pods_calling_the_server_carry_the_client_label(self):
+        service = self.k8s[("Service", "vte-server")]["metadata"]["name"]
+        callers = 0
+        for key, path, template in self.pods():
+            for cpath, c in self.containers(template["spec"], path):
+                target = flag_value(c.get("args") or [], "--server") or ""
+                if service in target and target.endswith(":%d" % self.grpc_port):
+                    callers += 1
+                    self.assertTrue(selector_matches({"matchLabels": self.CLIENT_LABEL},
+                                                     template["metadata"].get("labels")),
+                                    self.where(key, path.rsplit(".", 1)[0] + ".metadata.labels must hold "
+                                               "vte-client: \"true\" (%s calls %s)" % (cpath, target)))
+        self.assertGreater(callers, 0, "the embedding Job calls the server")
+
+    def test_only_prometheus_reaches_metrics(self):
+        key, peers = self.peers_of(self.metrics_port)
+        field = "spec.ingress[port %d].from" % self.metrics_port
+        # both selectors in one peer: Prometheus pods of that namespace, not either
+        self.assertEqual(len(peers), 1, self.where(key, field + " must be one peer"))
+        self.assertEqual(set(peers[0]), {"namespaceSelector", "podSelector"},
+                         self.where(key, field + "[0] must hold a namespaceSelector and a podSelector"))
+        readme = REPO.read("deploy/README.md")
+        for selector in ("namespaceSelector", "podSelector"):
+            labels = peers[0][selector].get("matchLabels")
+            self.assertTrue(labels,
+                            self.where(key, field + "[0].%s.matchLabels must not be empty" % selector))
+            for k, v in labels.items():
+                self.assertTrue("%s: %s" % (k, v) in readme,
+                                "deploy/README.md must document the Prometheus label %s: %s" % (k, v))
+        annotations = self.deployment()["spec"]["template"]["metadata"]["annotations"]
+        self.assertEqual(annotations["prometheus.io/port"], str(self.metrics_port))
+
+
+class KubernetesDisruptionBudgetTest(KubernetesManifestTest):
+    def test_budget_selects_the_server_pods_and_lets_one_go(self):
+        key, pdb = self.one_selecting_the_server("PodDisruptionBudget", lambda d: d["spec"]["selector"])
+        spec = pdb["spec"]
+        self.assert_selects_only_the_server(key, "spec.selector", spec["selector"])
+        self.assertEqual(spec["selector"], self.deployment()["spec"]["selector"],
+                         self.where(key, "spec.selector must be the Deployment's"))
+        fields = [f for f in ("minAvailable", "maxUnavailable") if f in spec]
+        self.assertEqual(len(fields), 1, self.where(key, "spec needs one of minAvailable, maxUnavailable"))
+        field = fields[0]
+        value = spec[field]
+        self.assertIsInstance(value, int, self.where(key, "spec.%s must be a number of pods" % field))
+        # the fewest pods there are: a drain evicts one and one keeps serving
+        fewest = min(self.deployment()["spec"]["replicas"],
+                     self.k8s[("HorizontalPodAutoscaler", "vte-server")]["spec"]["minReplicas"])
+        self.assertTrue(1 <= value < fewest, self.where(
+            key, "spec.%s must be at least 1 and below the %d replicas" % (field, fewest)))
 
 
 class GrafanaTest(DeployTest):
