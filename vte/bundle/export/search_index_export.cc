@@ -57,7 +57,7 @@ absl::StatusOr<PublishedVersion> PublishNextVersion(
 
 }  // namespace
 
-absl::StatusOr<vte::v1::SearchIndexInfo> AddSearchIndex(
+absl::StatusOr<SearchIndexPublished> AddSearchIndex(
     const std::string& dir, const std::string& dataset_path,
     const SearchIndexOptions& options) {
   VTE_ASSIGN_OR_RETURN(std::unique_ptr<Bundle> bundle, LoadBundle(dir));
