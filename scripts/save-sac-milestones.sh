@@ -23,6 +23,7 @@ for run in "$runs"/sac_*/; do
   python3 - "$run" "$dst" "$env_name" <<'PY'
 import csv, os, shutil, sys
 run, dst, env = sys.argv[1:]
+env = env.split("_")[0]  # a run of another seed: sac_walker2d_seed2
 targets = {"hopper": [409.0, 885.3, 3206.8], "walker2d": [3064.2, 4359.6, 5912.2],
            "halfcheetah": [2402.9, 4197.6, 6321.9]}[env]
 os.makedirs(os.path.join(dst, "actors"), exist_ok=True)
