@@ -7,6 +7,7 @@ set(VTE_PROTOS
   vte/v1/gcpc_config.proto
   vte/v1/model_manifest.proto
   vte/v1/iq_learn_config.proto
+  vte/v1/paper_numbers.proto
   vte/v1/server_config.proto
   vte/v1/vte_service.proto
   grpc/health/v1/health.proto

@@ -4,14 +4,18 @@
 
 #include "trainer/commands.h"
 #include "vte/report/imitation_summary.h"
+#include "vte/report/paper_numbers.h"
 #include "vte/report/report_section.h"
 #include "vte/util/cli.h"
 
 namespace vte::trainer {
 
 int ImitationSummary(const Args& args) {
-  std::string dir = "docs/imitation_runs", report = "docs/results.md";
+  std::string dir = "docs/imitation_runs", report = "docs/results.md",
+              paper_numbers = kPaperNumbersPath;
   FlagSet flags;
+  flags.String("paper_numbers", &paper_numbers,
+               "the paper's figures (vte.v1.PaperNumbers)");
   flags.String("dir", &dir,
                "folder of <env>.<method>/imitation.csv records "
                "(imitation-eval --out)");
@@ -30,7 +34,13 @@ int ImitationSummary(const Args& args) {
               << "\n";
     return 2;
   }
-  const std::string md = ImitationSummaryMarkdown(*records);
+  auto paper = ReadPaperNumbers(paper_numbers);
+  if (!paper.ok()) {
+    std::cerr << "vte-trainer imitation-summary: " << paper.status().message()
+              << "\n";
+    return 2;
+  }
+  const std::string md = ImitationSummaryMarkdown(*records, *paper);
   std::cout << md;
   if (!report.empty()) {
     if (auto s = ReplaceReportSection(report, "imitation summary", md);

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "vte/report/paper_numbers.h"
 #include "vte/util/csv_writer.h"
 
 namespace vte {
@@ -19,6 +20,18 @@ namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+
+// The project's copy of the paper's figures.
+const vte::v1::PaperNumbers& Paper() {
+  static const vte::v1::PaperNumbers* paper = [] {
+    auto read =
+        ReadPaperNumbers(std::string(VTE_SOURCE_DIR) + "/" + kPaperNumbersPath);
+    EXPECT_TRUE(read.ok()) << read.status();
+    return new vte::v1::PaperNumbers(read.ok() ? *read
+                                               : vte::v1::PaperNumbers());
+  }();
+  return *paper;
+}
 
 // One record: per level two episodes with the given errors.
 void WriteRecord(const std::string& dir, const std::vector<double>& errors) {
@@ -57,7 +70,7 @@ TEST(ImitationSummaryTest, TabulatesErrorsAndReturnsBesideThePaper) {
   EXPECT_EQ((*records)[1].env, "hopper");
   EXPECT_EQ((*records)[2].env, "walker2d");
 
-  const std::string md = ImitationSummaryMarkdown(*records);
+  const std::string md = ImitationSummaryMarkdown(*records, Paper());
   // mean 20 %, std 10 %; the paper's VTE row for Hopper and Walker2d
   EXPECT_THAT(md, HasSubstr("| vte | behaviour cloning | 20.0 +- 10.0 | "
                             "0.9 +- 2.8 | 0.0 +- 0.0 | 13.1 +- 20.3 | | "
@@ -80,7 +93,7 @@ TEST(ImitationSummaryTest, OrdersTheLearnersOfAConditioningServedFirst) {
   WriteRecord(root + "/hopper.vte-bcsel", {0.1, 0.1, 0.1, 0.1, 0.1, 0.1});
   auto records = ReadImitationRecords(root);
   ASSERT_TRUE(records.ok()) << records.status();
-  const std::string md = ImitationSummaryMarkdown(*records);
+  const std::string md = ImitationSummaryMarkdown(*records, Paper());
   const size_t bc = md.find("| vte | behaviour cloning | 30.0");
   const size_t bcsel =
       md.find("| vte | behaviour cloning, selected on validation demos | 10.0");
@@ -116,7 +129,7 @@ TEST(ImitationSummaryTest, TabulatesTheTrainingCostOfRunsThatLoggedIt) {
   WriteRecord(root + "/walker2d.vte-bc", {0.2, 0.2, 0.2, 0.2, 0.2, 0.2});
   auto records = ReadImitationRecords(root);
   ASSERT_TRUE(records.ok()) << records.status();
-  const std::string md = ImitationSummaryMarkdown(*records);
+  const std::string md = ImitationSummaryMarkdown(*records, Paper());
   // the last row's step and wall time; 1.5M / 9000 s; (5 + 6) / 2 ms
   EXPECT_THAT(md, HasSubstr("| Walker2d | vte | conditional IQ-Learn | 1500k "
                             "| 2.5 h | 167 | 5.5 ms | 10.0 +- 0.0 |"));

@@ -10,6 +10,9 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "vte/env/tasks.h"
+#include "vte/report/paper_numbers.h"
 #include "vte/util/csv_writer.h"
 
 namespace vte {
@@ -32,20 +35,6 @@ MeanStd Summarise(const std::vector<double>& v) {
   s.std = std::sqrt(s.std);
   return s;
 }
-
-// The paper's imitation error (%) for the conditioning a method uses
-// (docs/method.md section 7), per environment in kEnvs order.
-struct PaperRow {
-  const char* conditioning;
-  MeanStd error[3];
-};
-constexpr PaperRow kPaper[] = {
-    {"known-abl", {{9.2, 16.7}, {7.7, 14.8}, {1.3, 1.1}}},
-    {"vte-mlp", {{24.6, 20.5}, {45.3, 23.1}, {19.1, 7.0}}},
-    {"gcpc-nr", {{27.6, 22.5}, {46.2, 23.4}, {47.3, 24.9}}},
-    {"gcpc", {{21.3, 25.9}, {27.8, 18.3}, {28.7, 20.0}}},
-    {"vte", {{0.9, 2.8}, {13.1, 20.3}, {1.5, 1.2}}},
-};
 
 // The learners a method name may end with, in table order: behaviour
 // cloning on the frozen embeddings (20k steps; with model selection on
@@ -91,11 +80,31 @@ std::pair<std::string, std::string> SplitMethod(const std::string& method) {
   return {p.conditioning, p.learner < 0 ? "" : kLearners[p.learner].name};
 }
 
-std::optional<MeanStd> PaperError(const std::string& conditioning,
+// The paper's imitation error (%) of a conditioning on kEnvs[env_index].
+std::optional<MeanStd> PaperError(const vte::v1::PaperNumbers& paper,
+                                  const std::string& conditioning,
                                   int env_index) {
-  for (const PaperRow& row : kPaper)
-    if (conditioning == row.conditioning) return row.error[env_index];
-  return std::nullopt;
+  const auto id = CanonicalEnvId(kEnvs[env_index]);
+  if (!id.ok()) return std::nullopt;
+  const vte::v1::PaperEnvNumbers* env = PaperFiguresFor(paper, *id);
+  const vte::v1::PaperMethodNumbers* m =
+      env == nullptr ? nullptr : PaperFiguresFor(*env, conditioning);
+  if (m == nullptr || !m->has_imitation_error_pct()) return std::nullopt;
+  return MeanStd{m->imitation_error_pct().mean(),
+                 m->imitation_error_pct().std()};
+}
+
+// "a +- b / c +- d / e +- f" of level returns ("a / b / c" without spread).
+std::string LevelReturns(
+    const google::protobuf::RepeatedPtrField<vte::v1::PaperMeanStd>& levels,
+    bool with_std) {
+  std::vector<std::string> parts;
+  for (const auto& l : levels) {
+    parts.push_back(with_std
+                        ? absl::StrFormat("%.0f +- %.0f", l.mean(), l.std())
+                        : absl::StrFormat("%.0f", l.mean()));
+  }
+  return absl::StrJoin(parts, " / ");
 }
 
 // Table order: VTE first, then the baselines; per conditioning the
@@ -208,7 +217,8 @@ absl::StatusOr<std::vector<ImitationRecord>> ReadImitationRecords(
 }
 
 std::string ImitationSummaryMarkdown(
-    const std::vector<ImitationRecord>& records) {
+    const std::vector<ImitationRecord>& records,
+    const vte::v1::PaperNumbers& paper_numbers) {
   struct ByRank {
     bool operator()(const std::string& a, const std::string& b) const {
       return std::make_pair(MethodRank(a), a) <
@@ -250,7 +260,7 @@ std::string ImitationSummaryMarkdown(
         absl::StrAppend(
             &md, absl::StrFormat(" %.1f +- %.1f |", 100 * s.mean, 100 * s.std));
       }
-      const auto paper = PaperError(conditioning, e);
+      const auto paper = PaperError(paper_numbers, conditioning, e);
       absl::StrAppend(&md, paper ? absl::StrFormat(" %.1f +- %.1f |",
                                                    paper->mean, paper->std)
                                  : " - |");
@@ -292,12 +302,19 @@ std::string ImitationSummaryMarkdown(
       absl::StrAppend(&md, "\n");
     }
   }
-  absl::StrAppend(
-      &md,
-      "\nPaper, Walker2d (returns by level, docs/method.md section 7): "
-      "dataset 3064 / 4360 / 5912; skill pooling 1058 +- 752 / "
-      "776 +- 439 / 797 +- 562; VTE 2046 +- 1102 / 3783 +- 1044 / "
-      "5053 +- 1834.\n");
+  // the paper's Walker2d ablation: returns by level
+  if (const auto* walker = PaperFiguresFor(paper_numbers, "Walker2d-v4")) {
+    const auto* pooling = PaperFiguresFor(*walker, "skill-pooling");
+    const auto* vte = PaperFiguresFor(*walker, "vte");
+    if (pooling != nullptr && vte != nullptr) {
+      absl::StrAppend(
+          &md,
+          "\nPaper, Walker2d (returns by level, docs/method.md section 7): ",
+          "dataset ", LevelReturns(walker->level_returns(), false),
+          "; skill pooling ", LevelReturns(pooling->level_returns(), true),
+          "; VTE ", LevelReturns(vte->level_returns(), true), ".\n");
+    }
+  }
 
   std::string cost_rows;
   for (int e = 0; e < 3; ++e) {

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "vte/v1/paper_numbers.pb.h"
 
 namespace vte {
 
@@ -46,9 +47,11 @@ struct ImitationRecord {
 absl::StatusOr<std::vector<ImitationRecord>> ReadImitationRecords(
     const std::string& dir);
 
-// The markdown tables (with a line saying where they come from).
+// The markdown tables (with a line saying where they come from), the
+// paper's figures (configs/paper_numbers.pbtxt) beside ours.
 std::string ImitationSummaryMarkdown(
-    const std::vector<ImitationRecord>& records);
+    const std::vector<ImitationRecord>& records,
+    const vte::v1::PaperNumbers& paper_numbers);
 
 }  // namespace vte
 
