@@ -2,16 +2,19 @@
 // heads and a conditional policy): the loaded bundle answers exactly as the
 // modules do, Embed is padding/batching invariant, and tampered weights,
 // manifests that disagree with the weights, unknown manifest fields and
-// folder/version mismatches are refused with errors naming the culprit.
+// folder/version mismatches are refused with errors naming the culprit; the
+// checked-in bundles of tests/testdata/models load, or are refused, the same.
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <functional>
 #include <string>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "tests/bundle/bundle_fixture.h"
 #include "vte/bundle/export/bundle_export.h"
 #include "vte/bundle/torch_bundle.h"
@@ -445,6 +448,57 @@ TEST_F(BundleRefusalTest, ExportNumbersVersionsAndNeverPublishesABrokenOne) {
       << v.status();
   EXPECT_FALSE(fs::exists(VersionDir(root_, "hopper", 3)));
   EXPECT_FALSE(fs::exists(VersionDir(root_, "hopper", 3) + ".tmp"));
+}
+
+// A version folder of tests/testdata/models (its README says how each was
+// exported by vte-untrained-bundle).
+std::string TestdataVersion(const std::string& model, int64_t version) {
+  return absl::StrCat(VTE_SOURCE_DIR, "/tests/testdata/models/", model, "/",
+                      version);
+}
+
+TEST(TestdataBundleTest, CheckedInVersionsLoadAndAnswerAsDistinctModels) {
+  constexpr int64_t kSteps = 6;
+  std::vector<float> obs(11 * kSteps), act(3 * kSteps);
+  for (size_t i = 0; i < obs.size(); ++i) obs[i] = std::sin(0.3f * i);
+  for (size_t i = 0; i < act.size(); ++i) act[i] = std::cos(0.7f * i);
+  const TrajectoryInput input{obs, act, kSteps, {}};
+  std::vector<std::vector<float>> embeddings;
+  for (int64_t version : {1, 2}) {
+    SCOPED_TRACE(version);
+    auto bundle = LoadBundle(TestdataVersion("tiny", version));
+    ASSERT_TRUE(bundle.ok()) << bundle.status();
+    const ModelManifest& m = (*bundle)->manifest();
+    EXPECT_EQ(m.name(), "tiny");
+    EXPECT_EQ(m.version(), version);
+    EXPECT_EQ(m.env_id(), "Hopper-v4");
+    EXPECT_EQ(m.obs_dim(), 11);
+    EXPECT_EQ(m.act_dim(), 3);
+    EXPECT_EQ(m.embedding_dim(), 4);
+    ASSERT_TRUE((*bundle)->WarmUp().ok());
+    std::vector<float> mu, logvar, action;
+    ASSERT_TRUE((*bundle)->Embed({input}, &mu, &logvar).ok());
+    ASSERT_EQ(mu.size(), 4u);
+    for (float x : mu) EXPECT_TRUE(std::isfinite(x));
+    const std::vector<float> state(obs.begin(), obs.begin() + 11);
+    ASSERT_TRUE((*bundle)->Act(state, mu, true, 0, &action).ok());
+    EXPECT_EQ(action.size(), 3u);
+    embeddings.push_back(mu);
+  }
+  // exported with torch seeds 1 and 2
+  ASSERT_EQ(embeddings.size(), 2u);
+  EXPECT_NE(embeddings[0], embeddings[1]);
+}
+
+TEST(TestdataBundleTest, BrokenManifestIsRefusedNamingTheFileAndTheField) {
+  auto b = LoadBundle(TestdataVersion("broken", 1));
+  ASSERT_FALSE(b.ok());
+  EXPECT_EQ(b.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(b.status().message().find("broken/1/manifest.pbtxt:10:"),
+            std::string::npos)
+      << b.status();
+  EXPECT_NE(b.status().message().find("embeding_dim"), std::string::npos)
+      << b.status();
 }
 
 }  // namespace

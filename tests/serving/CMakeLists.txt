@@ -16,8 +16,9 @@ vte_add_test(serving_test
 # (vte_add_test's ENVIRONMENT list loses VTE_SOURCE_DIR, so pass it in)
 target_compile_definitions(serving_test PRIVATE VTE_SOURCE_ROOT="${PROJECT_SOURCE_DIR}")
 vte_add_test(ood_score_test SOURCES ood_score_test.cc LIBS vte_servable LABELS unit)
+# (vte_bundle: the real LoadBundle over tests/testdata/models)
 vte_add_test(model_repository_test SOURCES model_repository_test.cc
-  LIBS vte_serving vte_test_bundle LABELS unit)
+  LIBS vte_serving vte_test_bundle vte_bundle LABELS unit)
 
 # The real vte-server program over test bundles, for the end-to-end tests.
 add_executable(vte-server-test test_server_main.cc)

@@ -1,6 +1,7 @@
 // The model repository with real (tiny, torch-backed) bundles on disk:
 // version policies, hot swap, in-flight versions, refused versions, bad
-// configs, polling.
+// configs, polling; and over the checked-in exported bundles of
+// tests/testdata/models through the real vte::LoadBundle.
 #include "vte/serving/model_repository.h"
 
 #include <gmock/gmock.h>
@@ -12,9 +13,11 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/synchronization/notification.h"
-#include "absl/time/clock.h"
+#include "absl/time/time.h"
 #include "tests/serving/test_bundle.h"
 #include "tests/test_util/status_matchers.h"
+#include "tests/test_util/wait_until.h"
+#include "vte/bundle/torch_bundle.h"
 #include "vte/util/file_util.h"
 
 namespace vte::serving {
@@ -27,6 +30,7 @@ using ::vte::testing::LoadTestBundle;
 using ::vte::testing::PublishTestBundle;
 using ::vte::testing::SpecFor;
 using ::vte::testing::StatusIs;
+using ::vte::testing::WaitUntil;
 using Kind = ModelRepository::Change::Kind;
 
 class ModelRepositoryTest : public ::testing::Test {
@@ -282,10 +286,8 @@ TEST_F(ModelRepositoryTest, PollingPicksUpANewVersionAndReloadAsyncAnswers) {
   auto repo = Create(absl::Milliseconds(50));
   ASSERT_THAT(repo, IsOk());
   Publish("hopper", 2);
-  absl::Time until = absl::Now() + absl::Seconds(20);
-  while ((*repo)->Get("hopper", 0)->version != 2 && absl::Now() < until) {
-    absl::SleepFor(absl::Milliseconds(10));
-  }
+  WaitUntil([&] { return (*repo)->Get("hopper", 0)->version == 2; },
+            absl::Seconds(20));
   EXPECT_EQ((*repo)->Get("hopper", 0)->version, 2);
 
   Publish("hopper", 3);
@@ -317,6 +319,118 @@ TEST(ValidateBundleTest, AcceptsTheTestBundleAndRefusesAWrongVersion) {
   EXPECT_THAT(ValidateBundle(**b, "hopper", 8),
               StatusIs(absl::StatusCode::kInvalidArgument,
                        "manifest.version 7 does not match the folder 8"));
+}
+
+// tests/testdata/models (its README says how it was made): "tiny" versions
+// 1 and 2 exported by vte-untrained-bundle, and "broken" version 1 whose
+// manifest.pbtxt misspells embedding_dim as embeding_dim.
+std::string TestdataModels() {
+  return std::string(VTE_SOURCE_DIR) + "/tests/testdata/models";
+}
+
+// The state of `model` in `repo`'s List (an empty state if it is not there).
+ModelRepository::ModelState StateOf(const ModelRepository& repo,
+                                    const std::string& model) {
+  for (ModelRepository::ModelState& m : repo.List()) {
+    if (m.name == model) return m;
+  }
+  return {};
+}
+
+TEST(TestdataRepositoryTest, ServesTheHighestExportedVersionAndRefusesBroken) {
+  ServingMetrics metrics;
+  auto repo = ModelRepository::Create(
+      {TestdataModels(), absl::ZeroDuration(), &vte::LoadBundle, &metrics});
+  ASSERT_THAT(repo, IsOk());
+  auto tiny = (*repo)->Get("tiny", 0);
+  ASSERT_THAT(tiny, IsOk());
+  EXPECT_EQ(tiny->version, 2);
+  EXPECT_EQ(tiny->bundle->manifest().name(), "tiny");
+  EXPECT_EQ(tiny->bundle->manifest().version(), 2);
+  EXPECT_EQ(tiny->bundle->manifest().env_id(), "Hopper-v4");
+  EXPECT_THAT((*repo)->AvailableVersions("tiny"), ::testing::ElementsAre(2));
+
+  EXPECT_THAT((*repo)->Get("broken", 0),
+              StatusIs(absl::StatusCode::kNotFound,
+                       "model 'broken' has no available version"));
+  const ModelRepository::ModelState broken = StateOf(**repo, "broken");
+  ASSERT_EQ(broken.versions.size(), 1u);
+  EXPECT_EQ(broken.versions[0].version, 1);
+  EXPECT_FALSE(broken.versions[0].available);
+  EXPECT_THAT(broken.versions[0].error, HasSubstr("broken/1/manifest.pbtxt:"));
+  EXPECT_THAT(broken.versions[0].error, HasSubstr("embeding_dim"));
+  EXPECT_THAT(
+      prometheus::TextSerializer().Serialize(metrics.registry()->Collect()),
+      HasSubstr("vte_model_load_failures_total{model=\"broken\"} 1"));
+}
+
+// A copy of tests/testdata/models to change: the "all" policy and a broken
+// manifest published as a new version of a served model.
+class TestdataCopyTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    root_ = ::testing::TempDir() + "/testdata_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    fs::remove_all(root_);
+    fs::copy(TestdataModels(), root_, fs::copy_options::recursive);
+  }
+  absl::StatusOr<std::unique_ptr<ModelRepository>> Create() {
+    return ModelRepository::Create(
+        {root_, absl::ZeroDuration(), &vte::LoadBundle, nullptr});
+  }
+  std::string root_;
+};
+
+TEST_F(TestdataCopyTest, AllPolicyLoadsBothExportedVersions) {
+  ASSERT_THAT(WriteFileAtomically(
+                  root_ + "/models.pbtxt",
+                  "models { name: \"tiny\" version_policy: \"all\" }\n"),
+              IsOk());
+  auto repo = Create();
+  ASSERT_THAT(repo, IsOk());
+  EXPECT_THAT((*repo)->AvailableVersions("tiny"), ::testing::ElementsAre(1, 2));
+  for (int64_t version : {1, 2}) {
+    auto ref = (*repo)->Get("tiny", version);
+    ASSERT_THAT(ref, IsOk());
+    EXPECT_EQ(ref->bundle->manifest().version(), version);
+  }
+}
+
+TEST_F(TestdataCopyTest, BrokenManifestAsANewVersionLosesNothingLoaded) {
+  auto repo = Create();
+  ASSERT_THAT(repo, IsOk());
+  auto held = (*repo)->Get("tiny", 0);
+  ASSERT_THAT(held, IsOk());
+  ASSERT_EQ(held->version, 2);
+
+  // tiny/3 arrives with the broken manifest
+  fs::create_directories(root_ + "/tiny/3");
+  fs::copy_file(root_ + "/broken/1/manifest.pbtxt",
+                root_ + "/tiny/3/manifest.pbtxt");
+  auto changes = (*repo)->Reload();
+  ASSERT_THAT(changes, IsOk());
+  ASSERT_EQ(changes->size(), 1u);  // broken/1 is not retried: unchanged
+  EXPECT_EQ((*changes)[0].model, "tiny");
+  EXPECT_EQ((*changes)[0].version, 3);
+  EXPECT_EQ((*changes)[0].kind, Kind::kFailed);
+  EXPECT_THAT((*changes)[0].error, HasSubstr("tiny/3/manifest.pbtxt:"));
+  EXPECT_THAT((*changes)[0].error, HasSubstr("embeding_dim"));
+
+  // the version that served keeps serving, the same loaded bundle
+  auto served = (*repo)->Get("tiny", 0);
+  ASSERT_THAT(served, IsOk());
+  EXPECT_EQ(served->version, 2);
+  EXPECT_EQ(served->bundle.get(), held->bundle.get());
+  EXPECT_THAT((*repo)->AvailableVersions("tiny"), ::testing::ElementsAre(2));
+  std::vector<float> obs(11 * 3, 0.1f), act(3 * 3, 0.2f), mu, logvar;
+  TrajectoryInput t{obs, act, 3, {}};
+  EXPECT_THAT(served->bundle->Embed({&t, 1}, &mu, &logvar), IsOk());
+  EXPECT_EQ(mu.size(), 4u);
+  const ModelRepository::ModelState tiny = StateOf(**repo, "tiny");
+  EXPECT_EQ(tiny.latest_version, 2);
+  ASSERT_FALSE(tiny.versions.empty());
+  EXPECT_EQ(tiny.versions.back().version, 3);
+  EXPECT_FALSE(tiny.versions.back().available);
 }
 
 }  // namespace
