@@ -15,7 +15,7 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
-#include "absl/time/clock.h"
+#include "tests/test_util/wait_until.h"
 #include "vte/util/file_util.h"
 
 namespace vte::testing {
@@ -45,18 +45,19 @@ pid_t Spawn(const std::vector<std::string>& argv, const std::string& out_path,
 
 // waitpid with a timeout: the exit code, 128+signal, or -1 if still running.
 int WaitFor(pid_t pid, absl::Duration timeout) {
-  absl::Time until = absl::Now() + timeout;
-  while (true) {
-    int status = 0;
-    pid_t r = waitpid(pid, &status, WNOHANG);
-    if (r == pid) {
-      if (WIFEXITED(status)) return WEXITSTATUS(status);
-      if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
-      return -1;
-    }
-    if (r < 0 || absl::Now() >= until) return -1;
-    absl::SleepFor(absl::Milliseconds(5));
-  }
+  int code = -1;
+  WaitUntil(
+      [&] {
+        int status = 0;
+        const pid_t r = waitpid(pid, &status, WNOHANG);
+        if (r == pid) {
+          if (WIFEXITED(status)) code = WEXITSTATUS(status);
+          if (WIFSIGNALED(status)) code = 128 + WTERMSIG(status);
+        }
+        return r != 0;  // exited, or not a child to wait for
+      },
+      timeout);
+  return code;
 }
 
 }  // namespace
@@ -94,29 +95,34 @@ absl::StatusOr<std::unique_ptr<ServerProcess>> ServerProcess::StartProgram(
       Spawn({binary, "--config", config, "--listen_address", "127.0.0.1:0",
              "--metrics_address", "127.0.0.1:0", "--port_file", port_file},
             work_dir + "/server.out", p->log_path_);
-  absl::Time until = absl::Now() + timeout;
-  while (absl::Now() < until) {
-    if (auto text = ReadFile(port_file); text.ok()) {
-      for (absl::string_view line : absl::StrSplit(*text, '\n')) {
-        std::pair<absl::string_view, absl::string_view> kv =
-            absl::StrSplit(line, '=');
-        int v = 0;
-        if (!absl::SimpleAtoi(kv.second, &v)) continue;
-        if (kv.first == "grpc_port") p->grpc_port_ = v;
-        if (kv.first == "metrics_port") p->metrics_port_ = v;
-      }
-      return p;
-    }
-    int status = 0;
-    if (waitpid(p->pid_, &status, WNOHANG) == p->pid_) {
-      p->pid_ = -1;
-      return absl::InternalError(
-          absl::StrCat("the server exited at start-up:\n", p->Log()));
-    }
-    absl::SleepFor(absl::Milliseconds(10));
+  // serving once the port file is there (written atomically), or dead
+  const bool settled = WaitUntil(
+      [&] {
+        if (auto text = ReadFile(port_file); text.ok()) {
+          for (absl::string_view line : absl::StrSplit(*text, '\n')) {
+            std::pair<absl::string_view, absl::string_view> kv =
+                absl::StrSplit(line, '=');
+            int v = 0;
+            if (!absl::SimpleAtoi(kv.second, &v)) continue;
+            if (kv.first == "grpc_port") p->grpc_port_ = v;
+            if (kv.first == "metrics_port") p->metrics_port_ = v;
+          }
+          return true;
+        }
+        int status = 0;
+        if (waitpid(p->pid_, &status, WNOHANG) == p->pid_) p->pid_ = -1;
+        return p->pid_ < 0;
+      },
+      timeout);
+  if (p->pid_ < 0) {
+    return absl::InternalError(
+        absl::StrCat("the server exited at start-up:\n", p->Log()));
   }
-  return absl::DeadlineExceededError(
-      absl::StrCat("the server did not start:\n", p->Log()));
+  if (!settled) {
+    return absl::DeadlineExceededError(
+        absl::StrCat("the server did not start:\n", p->Log()));
+  }
+  return p;
 }
 
 ServerProcess::~ServerProcess() {

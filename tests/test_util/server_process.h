@@ -1,8 +1,8 @@
 // Runs real processes for the end-to-end tests: vte-server-test on an
 // ephemeral loopback port (found through --port_file), vte-client commands,
 // and a minimal HTTP GET for the metrics endpoint.
-#ifndef VTE_TESTS_SERVING_SERVER_PROCESS_H_
-#define VTE_TESTS_SERVING_SERVER_PROCESS_H_
+#ifndef VTE_TESTS_TEST_UTIL_SERVER_PROCESS_H_
+#define VTE_TESTS_TEST_UTIL_SERVER_PROCESS_H_
 
 #include <sys/types.h>
 
@@ -75,4 +75,4 @@ std::string FreshTestDir();
 
 }  // namespace vte::testing
 
-#endif  // VTE_TESTS_SERVING_SERVER_PROCESS_H_
+#endif  // VTE_TESTS_TEST_UTIL_SERVER_PROCESS_H_
