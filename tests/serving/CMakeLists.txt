@@ -27,11 +27,10 @@ target_link_libraries(vte-server-test PRIVATE vte_serving vte_test_bundle ${TORC
 target_compile_options(vte-server-test PRIVATE ${VTE_WARNINGS})
 target_precompile_headers(vte-server-test REUSE_FROM vte_torch_pch)
 
-# Real server processes on loopback ports, real clients (C++, the
-# vte-client binary, Python).
+# Real server processes on loopback ports, real clients (C++ and Python;
+# the vte-client binary's own tests are in tests/client).
 vte_add_test(serving_integration_test
   SOURCES server_end_to_end_test.cc server_lifecycle_test.cc
-          client_end_to_end_test.cc
   LIBS vte_test_util vte_client vte_test_bundle vte_data vte_env vte_util
   LABELS integration TIMEOUT 600)
 target_compile_definitions(serving_integration_test PRIVATE
