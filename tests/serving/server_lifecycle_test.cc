@@ -8,9 +8,10 @@
 #include <mutex>
 #include <thread>
 
-#include "absl/synchronization/notification.h"
+#include "absl/strings/match.h"
 #include "absl/time/clock.h"
 #include "tests/serving/end_to_end_fixture.h"
+#include "tests/test_util/wait_until.h"
 
 namespace vte::testing {
 namespace {
@@ -60,6 +61,12 @@ class ActLoad {
     std::lock_guard<std::mutex> lock(mu_);
     return versions_;
   }
+  // How many calls `version` has answered so far.
+  int answered_by(int64_t version) {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = versions_.find(version);
+    return it == versions_.end() ? 0 : it->second;
+  }
   std::vector<absl::Status> errors() {
     std::lock_guard<std::mutex> lock(mu_);
     return errors_;
@@ -74,31 +81,54 @@ class ActLoad {
 };
 
 void WaitForVersion(const client::VteClient& c, int64_t version) {
-  absl::Time until = absl::Now() + absl::Seconds(30);
-  while (absl::Now() < until) {
-    auto m = c.GetModelMetadata("hopper");
-    if (m.ok() && m->model_spec().version() == version) return;
-    absl::SleepFor(absl::Milliseconds(20));
-  }
-  FAIL() << "version " << version << " never became latest";
+  EXPECT_TRUE(WaitUntil(
+      [&] {
+        auto m = c.GetModelMetadata("hopper");
+        return m.ok() && m->model_spec().version() == version;
+      },
+      absl::Seconds(30)))
+      << "version " << version << " never became latest";
+}
+
+// The value of an unlabelled series (e.g. "vte_queue_depth") in the server's
+// /metrics; -1 if the scrape fails or has no such series.
+double Scraped(const ServerProcess& server, const std::string& series) {
+  auto text = HttpGet(server.metrics_port(), "/metrics");
+  if (!text.ok()) return -1;
+  const std::string key = "\n" + series + " ";
+  const size_t at = text->find(key);
+  return at == std::string::npos ? -1
+                                 : std::atof(text->c_str() + at + key.size());
+}
+
+// Calls the inference workers have taken off the queue so far.
+double QueueWaits(const ServerProcess& server) {
+  return Scraped(server, "vte_queue_wait_seconds_count");
 }
 
 TEST_F(ServerLifecycleTest, HotReloadUnderLoadLosesNoRequest) {
+  // each version answers this many calls under load before the next arrives
+  constexpr int kCallsPerVersion = 40;
   WriteRepository({SpecFor("hopper", 1)});
   StartServer("poll_interval_seconds: 0.05\n");
   ActLoad load(*client_, 4);
-  absl::SleepFor(absl::Milliseconds(300));
+  auto serves_load = [&](int64_t version) {
+    return WaitUntil(
+        [&] { return load.answered_by(version) >= kCallsPerVersion; },
+        absl::Seconds(30));
+  };
+  EXPECT_TRUE(serves_load(1));
   // a polled pick-up and an explicit ReloadModels, both under load
   ASSERT_THAT(PublishTestBundle(repo_ + "/hopper", SpecFor("hopper", 2)),
               IsOk());
   WaitForVersion(*client_, 2);
-  absl::SleepFor(absl::Milliseconds(300));
+  EXPECT_TRUE(serves_load(2));
   ASSERT_THAT(PublishTestBundle(repo_ + "/hopper", SpecFor("hopper", 3)),
               IsOk());
   auto reloaded = client_->ReloadModels();
   ASSERT_THAT(reloaded, IsOk());
   WaitForVersion(*client_, 3);
-  absl::SleepFor(absl::Milliseconds(300));
+  EXPECT_TRUE(serves_load(3));
   load.Stop();
 
   EXPECT_THAT(load.errors(), ::testing::IsEmpty());
@@ -110,13 +140,16 @@ TEST_F(ServerLifecycleTest, HotReloadUnderLoadLosesNoRequest) {
   for (auto& [v, n] : versions) total += n;
   EXPECT_GT(total, 100);
   // the old versions were unloaded once their last requests finished
-  const std::string log = server_->Log();
-  EXPECT_THAT(log,
-              HasSubstr("event=model_version_unloaded model=hopper version=1"));
-  EXPECT_THAT(log,
-              HasSubstr("event=model_version_freed model=hopper version=1"));
-  EXPECT_THAT(log,
-              HasSubstr("event=model_version_freed model=hopper version=2"));
+  for (const char* event :
+       {"event=model_version_unloaded model=hopper version=1",
+        "event=model_version_freed model=hopper version=1",
+        "event=model_version_freed model=hopper version=2"}) {
+    EXPECT_TRUE(
+        WaitUntil([&] { return absl::StrContains(server_->Log(), event); },
+                  absl::Seconds(10)))
+        << event << " not in the log:\n"
+        << server_->Log();
+  }
 }
 
 TEST_F(ServerLifecycleTest, BrokenVersionIsRefusedAndTheOldOneKeepsServing) {
@@ -177,14 +210,26 @@ TEST_F(ServerLifecycleTest, SigtermCompletesCallsInFlightThenExitsZero) {
       results.push_back(a.status());
     });
   }
-  absl::SleepFor(absl::Milliseconds(150));
+  // signalled once the server holds all four, taken by a worker or queued
+  EXPECT_TRUE(WaitUntil(
+      [&] {
+        return QueueWaits(*server_) + Scraped(*server_, "vte_queue_depth") >= 4;
+      },
+      absl::Seconds(10)));
   const absl::Time signalled = absl::Now();
   server_->Signal(SIGTERM);
   // during the notice the server still answers, but health says NOT_SERVING
-  absl::SleepFor(absl::Milliseconds(100));
   client::VteClient probe(client::MakeChannel(server_->address()),
                           absl::Seconds(2));
-  EXPECT_THAT(probe.Health("vte.v1.VteService"),
+  absl::StatusOr<grpc::health::v1::HealthCheckResponse::ServingStatus> health;
+  WaitUntil(
+      [&] {
+        health = probe.Health("vte.v1.VteService");
+        return !health.ok() ||
+               *health != grpc::health::v1::HealthCheckResponse::SERVING;
+      },
+      absl::Seconds(5));
+  EXPECT_THAT(health,
               IsOkAndHolds(grpc::health::v1::HealthCheckResponse::NOT_SERVING));
   for (auto& t : callers) t.join();
   EXPECT_EQ(server_->Wait(absl::Seconds(20)), 0);
@@ -211,13 +256,19 @@ TEST_F(ServerLifecycleTest, ExpiredDeadlinesAndAFullQueueAreAnsweredNotHung) {
   std::map<Code, int> codes;
   // the worker is busy with one call and two more fill the queue; calls
   // beyond that are shed at once
+  const double waits_at_start = QueueWaits(*server_);
   for (int i = 0; i < 8; ++i) {
     callers.emplace_back([&] {
       auto a = client_->Act(HopperAct());
       std::lock_guard<std::mutex> lock(mu);
       ++codes[a.status().code()];
     });
-    absl::SleepFor(absl::Milliseconds(10));
+    // the other seven arrive once the worker holds the first
+    if (i == 0) {
+      EXPECT_TRUE(
+          WaitUntil([&] { return QueueWaits(*server_) > waits_at_start; },
+                    absl::Seconds(10)));
+    }
   }
   for (auto& t : callers) t.join();
   EXPECT_GE(codes[Code::kOk], 3);
@@ -232,18 +283,10 @@ TEST_F(ServerLifecycleTest, ExpiredDeadlinesAndAFullQueueAreAnsweredNotHung) {
     auto m = HttpGet(server_->metrics_port(), "/metrics");
     return m.ok() ? *m : std::string();
   };
-  auto queue_waits = [&] {
-    const std::string text = metrics_text();
-    const std::string key = "\nvte_queue_wait_seconds_count ";
-    size_t at = text.find(key);
-    return at == std::string::npos ? -1
-                                   : std::atol(text.c_str() + at + key.size());
-  };
-  const long waits_before = queue_waits();
+  const double waits_before = QueueWaits(*server_);
   std::thread busy([&] { EXPECT_THAT(client_->Act(HopperAct()), IsOk()); });
-  for (absl::Time until = absl::Now() + absl::Seconds(10);
-       queue_waits() <= waits_before && absl::Now() < until;)
-    absl::SleepFor(absl::Milliseconds(5));
+  WaitUntil([&] { return QueueWaits(*server_) > waits_before; },
+            absl::Seconds(10));
   client::VteClient impatient(client::MakeChannel(server_->address()),
                               absl::Milliseconds(100));
   const absl::Time start = absl::Now();
@@ -255,11 +298,12 @@ TEST_F(ServerLifecycleTest, ExpiredDeadlinesAndAFullQueueAreAnsweredNotHung) {
   const std::string dropped =
       "code=\"DEADLINE_EXCEEDED\",method=\"Act\",model=\"hopper\"";
   std::string metrics;
-  for (absl::Time until = absl::Now() + absl::Seconds(10); absl::Now() < until;
-       absl::SleepFor(absl::Milliseconds(20))) {
-    metrics = metrics_text();
-    if (metrics.find(dropped) != std::string::npos) break;
-  }
+  WaitUntil(
+      [&] {
+        metrics = metrics_text();
+        return absl::StrContains(metrics, dropped);
+      },
+      absl::Seconds(10));
   EXPECT_THAT(
       metrics,
       HasSubstr("code=\"RESOURCE_EXHAUSTED\",method=\"Act\",model=\"hopper\""));
