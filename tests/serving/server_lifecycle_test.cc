@@ -211,9 +211,11 @@ TEST_F(ServerLifecycleTest, SigtermCompletesCallsInFlightThenExitsZero) {
     });
   }
   // signalled once the server holds all four, taken by a worker or queued
+  // (taken ones are scraped first, so that none is counted twice)
   EXPECT_TRUE(WaitUntil(
       [&] {
-        return QueueWaits(*server_) + Scraped(*server_, "vte_queue_depth") >= 4;
+        const double taken = QueueWaits(*server_);
+        return taken + Scraped(*server_, "vte_queue_depth") >= 4;
       },
       absl::Seconds(10)));
   const absl::Time signalled = absl::Now();
