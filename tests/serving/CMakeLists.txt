@@ -16,8 +16,9 @@ vte_add_test(serving_test
 # (vte_add_test's ENVIRONMENT list loses VTE_SOURCE_DIR, so pass it in)
 target_compile_definitions(serving_test PRIVATE VTE_SOURCE_ROOT="${PROJECT_SOURCE_DIR}")
 vte_add_test(ood_score_test SOURCES ood_score_test.cc LIBS vte_servable LABELS unit)
+# (vte_bundle: the real LoadBundle over tests/testdata/models)
 vte_add_test(model_repository_test SOURCES model_repository_test.cc
-  LIBS vte_serving vte_test_bundle LABELS unit)
+  LIBS vte_serving vte_test_bundle vte_bundle LABELS unit)
 
 # The real vte-server program over test bundles, for the end-to-end tests.
 add_executable(vte-server-test test_server_main.cc)
@@ -26,11 +27,10 @@ target_link_libraries(vte-server-test PRIVATE vte_serving vte_test_bundle ${TORC
 target_compile_options(vte-server-test PRIVATE ${VTE_WARNINGS})
 target_precompile_headers(vte-server-test REUSE_FROM vte_torch_pch)
 
-# Real server processes on loopback ports, real clients (C++, the
-# vte-client binary, Python).
+# Real server processes on loopback ports, real clients (C++ and Python;
+# the vte-client binary's own tests are in tests/client).
 vte_add_test(serving_integration_test
   SOURCES server_end_to_end_test.cc server_lifecycle_test.cc
-          client_end_to_end_test.cc
   LIBS vte_test_util vte_client vte_test_bundle vte_data vte_env vte_util
   LABELS integration TIMEOUT 600)
 target_compile_definitions(serving_integration_test PRIVATE
