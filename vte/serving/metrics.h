@@ -43,24 +43,9 @@
 #include "absl/status/status.h"
 #include "absl/strings/string_view.h"
 #include "absl/time/time.h"
+#include "vte/serving/rpc.h"
 
 namespace vte::serving {
-
-enum class Rpc {
-  kEmbed,
-  kClassify,
-  kPredictReturn,
-  kAct,
-  kListModels,
-  kGetModelMetadata,
-  kReloadModels,
-  kSearch,
-  kStreamEmbed,
-};
-inline constexpr int kNumRpcs = 9;
-
-// The RPC's method name as in the proto, e.g. "PredictReturn".
-absl::string_view RpcName(Rpc rpc);
 
 // The canonical code name, e.g. "INVALID_ARGUMENT".
 absl::string_view StatusCodeName(absl::StatusCode code);
