@@ -1,17 +1,21 @@
 // The worker pool: load shedding, deadlines, cancellation, batching and
-// shutdown, with real threads.
+// shutdown, with real threads; time-dependent behaviour runs on a fake
+// clock.
 #include "vte/serving/inference_pool.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <mutex>
+#include <thread>
 #include <vector>
 
 #include "absl/synchronization/notification.h"
-#include "absl/time/clock.h"
+#include "absl/time/time.h"
+#include "tests/serving/fake_clock.h"
 #include "tests/test_util/status_matchers.h"
 
 namespace vte::serving {
@@ -21,17 +25,25 @@ using ::vte::testing::StatusIs;
 
 // What happened to each task, by id.
 struct Journal {
+  const Clock* clock = Clock::Real();  // stamps run_at
   std::mutex mu;
+  std::condition_variable changed;        // on every finished task
   std::vector<std::vector<int>> batches;  // ids run together
+  std::vector<absl::Time> run_at;         // when each batch ran
   std::vector<std::pair<int, absl::Status>> dropped;
   std::atomic<int> finished{0};
+};
+
+// Holds the worker that runs a gated task inside Run until opened.
+struct Gate {
+  absl::Notification entered;  // a worker is in the task's Run
+  absl::Notification open;
 };
 
 class TestTask : public InferencePool::Task {
  public:
   TestTask(Journal* j, int id, const void* key, int64_t rows = 1,
-           absl::Time deadline = absl::InfiniteFuture(),
-           absl::Notification* gate = nullptr)
+           absl::Time deadline = absl::InfiniteFuture(), Gate* gate = nullptr)
       : j_(j),
         id_(id),
         key_(key),
@@ -43,17 +55,23 @@ class TestTask : public InferencePool::Task {
   absl::Time deadline() const override { return deadline_; }
   bool cancelled() const override { return cancelled_; }
   void Run(absl::Span<InferencePool::Task* const> batch) override {
-    if (gate_) gate_->WaitForNotification();
+    if (gate_) {
+      gate_->entered.Notify();
+      gate_->open.WaitForNotification();
+    }
     std::vector<int> ids;
     for (auto* t : batch) ids.push_back(static_cast<TestTask*>(t)->id_);
     std::lock_guard<std::mutex> lock(j_->mu);
     j_->batches.push_back(ids);
+    j_->run_at.push_back(j_->clock->Now());
     j_->finished += static_cast<int>(batch.size());
+    j_->changed.notify_all();
   }
   void Drop(const absl::Status& s) override {
     std::lock_guard<std::mutex> lock(j_->mu);
     j_->dropped.emplace_back(id_, s);
     ++j_->finished;
+    j_->changed.notify_all();
   }
   bool cancelled_ = false;
 
@@ -63,13 +81,14 @@ class TestTask : public InferencePool::Task {
   const void* key_;
   int64_t rows_;
   absl::Time deadline_;
-  absl::Notification* gate_;
+  Gate* gate_;
 };
 
+// Waits (up to 10 s) until `n` tasks finished.
 void WaitFinished(Journal& j, int n) {
-  absl::Time until = absl::Now() + absl::Seconds(10);
-  while (j.finished < n && absl::Now() < until)
-    absl::SleepFor(absl::Milliseconds(1));
+  std::unique_lock<std::mutex> lock(j.mu);
+  j.changed.wait_for(lock, std::chrono::seconds(10),
+                     [&] { return j.finished >= n; });
   ASSERT_EQ(j.finished.load(), n);
 }
 
@@ -79,13 +98,14 @@ const void* const kKeyB = &kB;
 
 TEST(InferencePoolTest, FullQueueShedsWithResourceExhausted) {
   Journal j;
-  absl::Notification gate;
+  Gate gate;
   InferencePool pool({.threads = 1, .queue_capacity = 2});
   // one task blocks the only worker; two fill the queue; the fourth is shed
   ASSERT_TRUE(pool.Submit(std::make_unique<TestTask>(
                               &j, 0, nullptr, 1, absl::InfiniteFuture(), &gate))
                   .ok());
-  while (pool.queue_depth() != 0) absl::SleepFor(absl::Milliseconds(1));
+  gate.entered.WaitForNotification();
+  ASSERT_EQ(pool.queue_depth(), 0);
   ASSERT_TRUE(pool.Submit(std::make_unique<TestTask>(&j, 1, nullptr)).ok());
   ASSERT_TRUE(pool.Submit(std::make_unique<TestTask>(&j, 2, nullptr)).ok());
   EXPECT_THAT(
@@ -96,34 +116,36 @@ TEST(InferencePoolTest, FullQueueShedsWithResourceExhausted) {
     ASSERT_EQ(j.dropped.size(), 1u);
     EXPECT_EQ(j.dropped[0].first, 3);
   }
-  gate.Notify();
+  gate.open.Notify();
   WaitFinished(j, 4);
 }
 
 TEST(InferencePoolTest, ExpiredAndCancelledTasksAreDroppedNotRun) {
+  FakeClock clock;
   Journal j;
-  absl::Notification gate;
-  InferencePool pool({.threads = 1});
+  Gate gate;
+  InferencePool pool({.threads = 1, .clock = &clock});
   ASSERT_TRUE(pool.Submit(std::make_unique<TestTask>(
                               &j, 0, nullptr, 1, absl::InfiniteFuture(), &gate))
                   .ok());
   ASSERT_TRUE(
       pool.Submit(std::make_unique<TestTask>(
-                      &j, 1, nullptr, 1, absl::Now() + absl::Milliseconds(20)))
+                      &j, 1, nullptr, 1, clock.Now() + absl::Milliseconds(20)))
           .ok());
   auto cancelled = std::make_unique<TestTask>(&j, 2, nullptr);
   cancelled->cancelled_ = true;
   ASSERT_TRUE(pool.Submit(std::move(cancelled)).ok());
   ASSERT_TRUE(pool.Submit(std::make_unique<TestTask>(&j, 3, nullptr)).ok());
-  absl::SleepFor(
-      absl::Milliseconds(50));  // task 1's deadline passes in the queue
-  gate.Notify();
+  clock.Advance(absl::Milliseconds(50));  // task 1's deadline passes queued
+  gate.open.Notify();
   WaitFinished(j, 4);
   std::lock_guard<std::mutex> lock(j.mu);
   ASSERT_EQ(j.dropped.size(), 2u);
   EXPECT_EQ(j.dropped[0].first, 1);
-  EXPECT_THAT(j.dropped[0].second, StatusIs(absl::StatusCode::kDeadlineExceeded,
-                                            "in the inference queue"));
+  EXPECT_THAT(
+      j.dropped[0].second,
+      StatusIs(absl::StatusCode::kDeadlineExceeded,
+               "the deadline passed after 50ms in the inference queue"));
   EXPECT_EQ(j.dropped[1].first, 2);
   EXPECT_EQ(j.dropped[1].second.code(), absl::StatusCode::kCancelled);
   EXPECT_THAT(j.batches,
@@ -135,21 +157,21 @@ std::vector<std::vector<int>> RunQueued(
     InferencePool::Options options,
     const std::vector<std::pair<const void*, int>>& tasks) {
   Journal j;
-  absl::Notification gate;
+  Gate gate;
   options.threads = 1;
   InferencePool pool(options);
   EXPECT_TRUE(
       pool.Submit(std::make_unique<TestTask>(&j, -1, nullptr, 1,
                                              absl::InfiniteFuture(), &gate))
           .ok());
-  while (pool.queue_depth() != 0) absl::SleepFor(absl::Milliseconds(1));
+  gate.entered.WaitForNotification();
   for (size_t i = 0; i < tasks.size(); ++i) {
     EXPECT_TRUE(
         pool.Submit(std::make_unique<TestTask>(&j, static_cast<int>(i),
                                                tasks[i].first, tasks[i].second))
             .ok());
   }
-  gate.Notify();
+  gate.open.Notify();
   WaitFinished(j, static_cast<int>(tasks.size()) + 1);
   std::lock_guard<std::mutex> lock(j.mu);
   return std::vector<std::vector<int>>(j.batches.begin() + 1, j.batches.end());
@@ -179,18 +201,21 @@ TEST(InferencePoolTest, BatchingMergesQueuedTasksOfEqualKeyUpToMaxRows) {
 }
 
 TEST(InferencePoolTest, QueueDelayWaitsForMoreCalls) {
+  FakeClock clock;
   Journal j;
+  j.clock = &clock;
   InferencePool pool({.threads = 1,
                       .batching = true,
                       .max_batch_rows = 3,
-                      .max_queue_delay = absl::Milliseconds(300)});
-  absl::Time start = absl::Now();
+                      .max_queue_delay = absl::Milliseconds(300),
+                      .clock = &clock});
+  const absl::Time start = clock.Now();
   ASSERT_TRUE(pool.Submit(std::make_unique<TestTask>(&j, 0, kKeyA)).ok());
-  absl::SleepFor(absl::Milliseconds(30));
+  clock.Advance(absl::Milliseconds(30));
   ASSERT_TRUE(pool.Submit(std::make_unique<TestTask>(&j, 1, kKeyA)).ok());
+  clock.Advance(absl::Milliseconds(270));
   WaitFinished(j, 2);
-  // the batch was not full: it ran when the delay expired
-  EXPECT_GE(absl::Now() - start, absl::Milliseconds(250));
+  // a full batch does not wait: time stands still from here on
   ASSERT_TRUE(pool.Submit(std::make_unique<TestTask>(&j, 2, kKeyA)).ok());
   ASSERT_TRUE(pool.Submit(std::make_unique<TestTask>(&j, 3, kKeyA)).ok());
   ASSERT_TRUE(pool.Submit(std::make_unique<TestTask>(&j, 4, kKeyA)).ok());
@@ -198,11 +223,13 @@ TEST(InferencePoolTest, QueueDelayWaitsForMoreCalls) {
   std::lock_guard<std::mutex> lock(j.mu);
   EXPECT_THAT(j.batches, ::testing::ElementsAre(std::vector<int>{0, 1},
                                                 std::vector<int>{2, 3, 4}));
+  // the first batch was not full: it ran when the delay expired
+  EXPECT_EQ(j.run_at[0], start + absl::Milliseconds(300));
 }
 
 TEST(InferencePoolTest, ShutdownRunsWhatIsQueuedThenRefuses) {
-  Journal j;
-  absl::Notification gate;
+  Journal j, probes;
+  Gate gate;
   auto pool =
       std::make_unique<InferencePool>(InferencePool::Options{.threads = 1});
   ASSERT_TRUE(
@@ -210,14 +237,25 @@ TEST(InferencePoolTest, ShutdownRunsWhatIsQueuedThenRefuses) {
                                               absl::InfiniteFuture(), &gate))
           .ok());
   ASSERT_TRUE(pool->Submit(std::make_unique<TestTask>(&j, 1, nullptr)).ok());
+  // opens the gate once Shutdown has begun, which the pool shows by
+  // refusing calls; every probe it took before must run too
+  int probes_submitted = 0;
   std::thread releaser([&] {
-    absl::SleepFor(absl::Milliseconds(20));
-    gate.Notify();
+    for (int id = 100;; ++id) {
+      ++probes_submitted;
+      if (pool->Submit(std::make_unique<TestTask>(&probes, id, nullptr))
+              .code() == absl::StatusCode::kUnavailable) {
+        break;
+      }
+      std::this_thread::yield();
+    }
+    gate.open.Notify();
   });
   pool->Shutdown();
   releaser.join();
   EXPECT_EQ(j.finished.load(), 2);
   EXPECT_EQ(j.batches.size(), 2u);
+  EXPECT_EQ(probes.finished.load(), probes_submitted);
   EXPECT_THAT(pool->Submit(std::make_unique<TestTask>(&j, 2, nullptr)),
               StatusIs(absl::StatusCode::kUnavailable, "shutting down"));
 }

@@ -10,9 +10,9 @@ vte_add_library(vte_servable SOURCES ood_score.cc DEPS vte_math vte_proto vte_ut
 vte_add_library(vte_grpc_status SOURCES grpc_status.cc DEPS gRPC::grpc++ absl::status)
 
 vte_add_library(vte_serving
-  SOURCES log.cc rpc.cc server_config.cc metrics.cc metrics_http_server.cc
-          model_repository.cc request_validation.cc inference_pool.cc
-          vte_service_impl.cc stream_embed.cc server.cc
+  SOURCES clock.cc log.cc rpc.cc server_config.cc metrics.cc
+          metrics_http_server.cc model_repository.cc request_validation.cc
+          inference_pool.cc vte_service_impl.cc stream_embed.cc server.cc
   DEPS vte_servable vte_grpc_status vte_search vte_util vte_proto
        gRPC::grpc++ gRPC::grpc++_reflection prometheus-cpp::core
        absl::flat_hash_map absl::time Threads::Threads)

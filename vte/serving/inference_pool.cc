@@ -4,7 +4,6 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
-#include "absl/time/clock.h"
 
 namespace vte::serving {
 
@@ -28,7 +27,7 @@ absl::Status InferencePool::Submit(std::unique_ptr<Task> task) {
           "inference queue full (", queue_.size(),
           " calls waiting, server limit queue_size); retry with back-off"));
     } else {
-      task->enqueued_ = absl::Now();
+      task->enqueued_ = options_.clock->Now();
       queue_.push_back(std::move(task));
       if (options_.metrics) options_.metrics->SetQueueDepth(queue_.size());
     }
@@ -91,8 +90,8 @@ void InferencePool::WorkerMain() {
         const absl::Time until =
             batch.front()->enqueued_ + options_.max_queue_delay;
         while (rows < options_.max_batch_rows && !stopping_ &&
-               absl::Now() < until) {
-          cv_.wait_for(lock, absl::ToChronoNanoseconds(until - absl::Now()));
+               options_.clock->Now() < until) {
+          options_.clock->WaitUntil(cv_, lock, until);
           CollectLocked(key, &rows, &batch);
         }
       }
@@ -102,7 +101,7 @@ void InferencePool::WorkerMain() {
     }
 
     // drop what expired or was abandoned while it waited
-    const absl::Time now = absl::Now();
+    const absl::Time now = options_.clock->Now();
     runnable.clear();
     for (auto& task : batch) {
       if (options_.metrics)

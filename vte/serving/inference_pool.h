@@ -14,6 +14,8 @@
 // batches form exactly when the workers fall behind. A positive delay lets
 // the first task of a batch wait up to that long for more.
 //
+// Time (queueing, the queue delay, deadlines) is read from `clock`.
+//
 // Thread-safe.
 #ifndef VTE_SERVING_INFERENCE_POOL_H_
 #define VTE_SERVING_INFERENCE_POOL_H_
@@ -29,6 +31,7 @@
 #include "absl/status/status.h"
 #include "absl/time/time.h"
 #include "absl/types/span.h"
+#include "vte/serving/clock.h"
 #include "vte/serving/metrics.h"
 
 namespace vte::serving {
@@ -41,7 +44,8 @@ class InferencePool {
     bool batching = false;
     int64_t max_batch_rows = 64;
     absl::Duration max_queue_delay = absl::ZeroDuration();
-    ServingMetrics* metrics = nullptr;  // optional; must outlive the pool
+    ServingMetrics* metrics = nullptr;   // optional; must outlive the pool
+    const Clock* clock = Clock::Real();  // must outlive the pool
   };
 
   // Tasks with equal keys (non-null owner) may run together.

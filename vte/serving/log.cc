@@ -72,14 +72,15 @@ void Log(LogLevel level, absl::string_view event,
   }
 }
 
-LogRateLimiter::LogRateLimiter(int per_second)
-    : per_second_(std::max(1, per_second)),
+LogRateLimiter::LogRateLimiter(int per_second, const Clock* clock)
+    : clock_(clock),
+      per_second_(std::max(1, per_second)),
       tokens_(per_second_),
-      last_refill_(absl::Now()) {}
+      last_refill_(clock_->Now()) {}
 
 bool LogRateLimiter::Allow(int64_t* suppressed_since_last) {
   std::lock_guard<std::mutex> lock(mu_);
-  absl::Time now = absl::Now();
+  const absl::Time now = clock_->Now();
   tokens_ = std::min(
       per_second_,
       tokens_ + absl::ToDoubleSeconds(now - last_refill_) * per_second_);

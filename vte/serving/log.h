@@ -13,6 +13,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/string_view.h"
 #include "absl/time/time.h"
+#include "vte/serving/clock.h"
 
 namespace vte::serving {
 
@@ -35,16 +36,18 @@ std::string FormatLogFields(absl::string_view event,
                             std::initializer_list<LogField> fields);
 
 // Lets through at most `per_second` events per second (a token bucket with a
-// burst of `per_second`); thread-safe. Allow() also reports how many events
-// were refused since the last one allowed, so the next logged line can say
-// "suppressed=N".
+// burst of `per_second`, refilled as `clock` moves); thread-safe. Allow()
+// also reports how many events were refused since the last one allowed, so
+// the next logged line can say "suppressed=N". `clock` must outlive the
+// limiter.
 class LogRateLimiter {
  public:
-  explicit LogRateLimiter(int per_second);
+  explicit LogRateLimiter(int per_second, const Clock* clock = Clock::Real());
   bool Allow(int64_t* suppressed_since_last);
 
  private:
   std::mutex mu_;
+  const Clock* const clock_;
   double per_second_;
   double tokens_;
   absl::Time last_refill_;
