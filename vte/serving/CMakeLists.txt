@@ -12,7 +12,8 @@ vte_add_library(vte_grpc_status SOURCES grpc_status.cc DEPS gRPC::grpc++ absl::s
 vte_add_library(vte_serving
   SOURCES clock.cc log.cc rpc.cc server_config.cc metrics.cc
           metrics_http_server.cc model_repository.cc request_validation.cc
-          inference_pool.cc vte_service_impl.cc stream_embed.cc server.cc
+          inference_pool.cc vte_service_impl.cc inference_tasks.cc
+          stream_embed.cc server.cc
   DEPS vte_servable vte_grpc_status vte_search vte_util vte_proto
        gRPC::grpc++ gRPC::grpc++_reflection prometheus-cpp::core
        absl::flat_hash_map absl::time Threads::Threads)

@@ -1,7 +1,6 @@
 #include "vte/serving/stream_embed.h"
 
 #include <algorithm>
-#include <exception>
 #include <memory>
 #include <string>
 #include <utility>
@@ -10,7 +9,9 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
+#include "vte/serving/bundle_call.h"
 #include "vte/serving/grpc_status.h"
+#include "vte/serving/inference_tasks.h"
 #include "vte/serving/ood_score.h"
 #include "vte/serving/request_validation.h"
 #include "vte/serving/server_config.h"
@@ -97,15 +98,6 @@ class StreamUpdateTask final : public InferencePool::Task {
  private:
   StreamEmbedReactor* stream_;
 };
-
-template <typename F>
-absl::Status Guarded(absl::string_view what, F&& f) {
-  try {
-    return f();
-  } catch (const std::exception& e) {
-    return absl::InternalError(absl::StrCat(what, ": ", e.what()));
-  }
-}
 
 }  // namespace
 
@@ -258,21 +250,16 @@ absl::Status StreamEmbedReactor::ComputeUpdate(v1::StreamEmbedResponse* u) {
     std::vector<float> mu, logvar, probabilities, returns, scores;
     const int dim = manifest.embedding_dim();
     const int levels = manifest.level_names_size();
-    absl::Status s = Guarded("Embed", [&] {
+    absl::Status s = CallBundle("Embed", [&] {
       VTE_RETURN_IF_ERROR(bundle.Embed({traj}, &mu, &logvar));
-      if (static_cast<int>(mu.size()) != dim ||
-          static_cast<int>(logvar.size()) != dim) {
-        return absl::InternalError(
-            "Embed: the model answered the wrong number of values");
-      }
+      VTE_RETURN_IF_ERROR(CheckAnswerSize("Embed", mu.size(), dim));
+      VTE_RETURN_IF_ERROR(CheckAnswerSize("Embed", logvar.size(), dim));
       VTE_RETURN_IF_ERROR(bundle.Classify(mu, &probabilities));
       VTE_RETURN_IF_ERROR(bundle.PredictReturn(mu, &returns));
-      if (static_cast<int>(probabilities.size()) != levels ||
-          returns.size() != 1) {
-        return absl::InternalError(
-            "Classify / PredictReturn: the model answered the wrong number "
-            "of values");
-      }
+      constexpr absl::string_view kHeads = "Classify / PredictReturn";
+      VTE_RETURN_IF_ERROR(
+          CheckAnswerSize(kHeads, probabilities.size(), levels));
+      VTE_RETURN_IF_ERROR(CheckAnswerSize(kHeads, returns.size(), 1));
       if (with_ood_) {
         VTE_RETURN_IF_ERROR(ComputeOodScores(bundle, {traj}, mu, logvar,
                                              manifest.ood().score(),
@@ -289,14 +276,8 @@ absl::Status StreamEmbedReactor::ComputeUpdate(v1::StreamEmbedResponse* u) {
     e->mutable_log_variance()->Assign(logvar.begin(), logvar.end());
     if (with_ood_)
       *e->mutable_ood() = DescribeOodScore(scores[0], manifest.ood());
-    v1::Classification* c = cached_.mutable_classification();
-    const int best = static_cast<int>(
-        std::max_element(probabilities.begin(), probabilities.end()) -
-        probabilities.begin());
-    c->set_level(best);
-    c->set_level_name(manifest.level_names(best));
-    c->mutable_probabilities()->Assign(probabilities.begin(),
-                                       probabilities.end());
+    DescribeClassification(probabilities, manifest,
+                           cached_.mutable_classification());
     cached_.set_predicted_return(returns[0]);
     cached_encoded_steps_ = encoded;
   }

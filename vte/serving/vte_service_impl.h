@@ -1,10 +1,10 @@
 // vte.v1.VteService over the gRPC callback API. The handlers only resolve
 // the model version, wrap the call in a task and queue it on the inference
 // pool; a worker validates the request against that version's manifest,
-// runs the bundle, fills the response and finishes the call. Nothing here
-// blocks a gRPC reaction thread: ListModels and GetModelMetadata answer from
-// an in-memory snapshot, and ReloadModels finishes from the repository
-// thread.
+// runs the bundle, fills the response and finishes the call (the tasks are
+// in inference_tasks.h). Nothing here blocks a gRPC reaction thread:
+// ListModels and GetModelMetadata answer from an in-memory snapshot, and
+// ReloadModels finishes from the repository thread.
 //
 // Every method is registered raw (payload bytes in and out) and parses its
 // own request: gRPC 1.51's callback API answers a payload that does not
@@ -31,6 +31,7 @@
 #include "vte/serving/log.h"
 #include "vte/serving/metrics.h"
 #include "vte/serving/model_repository.h"
+#include "vte/serving/rpc.h"
 #include "vte/v1/server_config.pb.h"
 #include "vte/v1/vte_service.grpc.pb.h"
 
@@ -148,9 +149,9 @@ class VteServiceImpl final : public RawVteService {
   // Resolves the model version or finishes the call; returns whether to go on.
   bool Resolve(Call& call, const v1::ModelSpec& spec,
                ServableRef* servable) const;
-  // The inference RPCs: parses the payload, resolves the model and hands a
-  // Task(call, servable, request, response) to the inference pool.
-  template <typename Task, typename Request, typename Response>
+  // The inference RPCs: parses the payload, resolves the model and hands
+  // the call's inference task (inference_tasks.h) to the inference pool.
+  template <typename Request, typename Response>
   grpc::ServerUnaryReactor* SubmitToPool(Rpc rpc,
                                          grpc::CallbackServerContext* context,
                                          const grpc::ByteBuffer* wire_request,
