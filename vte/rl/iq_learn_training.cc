@@ -7,6 +7,10 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
@@ -143,6 +147,494 @@ absl::Status CheckResumeConfig(const IqLearnConfig& now, int64_t step,
                     : absl::OkStatus();
 }
 
+// How TrainIqLearn opens its output folder.
+enum class RunStart {
+  kFresh,      // a new run (also one stopped before its first checkpoint)
+  kResume,     // out_dir holds a complete checkpoint: continue bit-exactly
+  kWarmStart,  // no checkpoint but a milestone: continue its run in out_dir
+};
+
+// The output folder, ready for the loop: its run files are written (or
+// checked against the given config and inputs) and its conditioning read.
+struct OpenedRun {
+  RunStart start = RunStart::kFresh;
+  // kResume: the checkpoint folder; kWarmStart: the milestone folder.
+  std::string from;
+  // The state stored in `from` (meaningless for kFresh).
+  TrainingCheckpoint ckpt;
+  // One row per dataset episode, as out_dir/conditioning.csv holds it.
+  ConditioningTable cond;
+  // The run-folder files a milestone carries.
+  std::vector<std::string> run_files;
+
+  bool continues_earlier_run() const { return start != RunStart::kFresh; }
+};
+
+// A warm start continues the milestone's run: its own run files come first.
+absl::Status CopyMilestoneRunFiles(const std::string& milestone,
+                                   const std::vector<std::string>& run_files) {
+  for (const std::string& f : run_files) {
+    const std::string name = fs::path(f).filename().string();
+    if (!FileExists(milestone + "/" + name)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(milestone, " has no ", name,
+                       ": not the milestone of an IQ-Learn run"));
+    }
+    VTE_ASSIGN_OR_RETURN(const std::string bytes,
+                         ReadFile(milestone + "/" + name));
+    VTE_RETURN_IF_ERROR(WriteFileAtomically(f, bytes));
+  }
+  return absl::OkStatus();
+}
+
+// A fresh run writes conditioning.csv, run.pbtxt and config.pbtxt, with
+// info's conditioning (kind and width) set to the table's: the given one,
+// or, for a run killed before its first checkpoint and given none, the one
+// it wrote then.
+absl::Status WriteFreshRunFiles(const IqLearnConfig& config,
+                                const ConditioningTable& given_conditioning,
+                                const TrajectoryDataset& ds,
+                                const std::string& out, IqLearnRunInfo* info) {
+  const std::string cond_csv = out + "/conditioning.csv";
+  ConditioningTable given = given_conditioning;
+  if (given.values.empty() && FileExists(cond_csv)) {
+    VTE_ASSIGN_OR_RETURN(const IqLearnRunInfo stored, ReadIqLearnRunInfo(out));
+    VTE_ASSIGN_OR_RETURN(given,
+                         ReadConditioningCsv(cond_csv, stored.conditioning()));
+  }
+  VTE_RETURN_IF_ERROR(ValidateConditioning(given, ds));
+  info->set_conditioning(given.kind);
+  info->set_cond_dim(given.dim);
+  VTE_RETURN_IF_ERROR(WriteConditioningCsv(cond_csv, ds, given));
+  VTE_RETURN_IF_ERROR(WriteTextProto(out + "/run.pbtxt", *info));
+  return WriteTextProto(out + "/config.pbtxt", config);
+}
+
+// Resume, warm start or fresh start (options.resume, options.warm_start_dir
+// and what out_dir holds decide). `info` has the dims filled in; the
+// conditioning always comes back from conditioning.csv, so a fresh and a
+// continued run use identical vectors.
+absl::StatusOr<OpenedRun> OpenRun(const IqLearnConfig& config,
+                                  const IqLearnInputs& in,
+                                  const IqLearnRunOptions& options,
+                                  IqLearnRunInfo info) {
+  const TrajectoryDataset& ds = *in.dataset;
+  const std::string& out = options.out_dir;
+  OpenedRun opened;
+  auto latest = NewestValidCheckpoint(out, &opened.ckpt);
+  VTE_RETURN_IF_ERROR(RefuseToOverwrite(out, latest.ok(), options.resume));
+  const std::string cond_csv = out + "/conditioning.csv";
+  opened.run_files = {out + "/config.pbtxt", out + "/run.pbtxt", cond_csv,
+                      out + "/eval.csv"};
+  if (latest.ok()) {
+    opened.start = RunStart::kResume;
+    opened.from = *latest;
+  } else if (!options.warm_start_dir.empty()) {
+    opened.start = RunStart::kWarmStart;
+    opened.from = options.warm_start_dir;
+    VTE_RETURN_IF_ERROR(ReadVerifiedCheckpoint(opened.from, &opened.ckpt));
+    VTE_RETURN_IF_ERROR(CopyMilestoneRunFiles(opened.from, opened.run_files));
+  }
+  if (opened.continues_earlier_run()) {
+    VTE_ASSIGN_OR_RETURN(const IqLearnRunInfo stored, ReadIqLearnRunInfo(out));
+    info.set_conditioning(stored.conditioning());
+    info.set_cond_dim(stored.cond_dim());
+    VTE_RETURN_IF_ERROR(CheckRunInfoMatches(stored, info, out));
+    VTE_RETURN_IF_ERROR(CheckResumeConfig(config, opened.ckpt.step(), out));
+    if (opened.start == RunStart::kResume &&
+        !FileExists(out + "/milestone/state.pbtxt")) {
+      // a run checkpointed by a build that wrote no milestone
+      VTE_RETURN_IF_ERROR(WriteMilestone(opened.from, out + "/milestone",
+                                         opened.ckpt, opened.run_files));
+    }
+  } else {
+    VTE_RETURN_IF_ERROR(
+        WriteFreshRunFiles(config, in.conditioning, ds, out, &info));
+  }
+  VTE_ASSIGN_OR_RETURN(opened.cond,
+                       ReadConditioningCsv(cond_csv, info.conditioning()));
+  VTE_RETURN_IF_ERROR(ValidateConditioning(opened.cond, ds));
+  if (opened.continues_earlier_run() && !in.conditioning.values.empty()) {
+    const std::vector<float>& given = in.conditioning.values;
+    for (size_t i = 0; i < opened.cond.values.size(); ++i) {
+      if (given.size() != opened.cond.values.size() ||
+          std::abs(given[i] - opened.cond.values[i]) > 1e-4f) {
+        return absl::FailedPreconditionError(
+            absl::StrCat(cond_csv,
+                         " differs from the conditioning given for this resume "
+                         "(another bundle?)"));
+      }
+    }
+  }
+  return opened;
+}
+
+// The expert_episodes rule: whether an episode of dataset split `split`
+// (0 training, 1 held-out demonstration) goes into the expert buffer.
+bool IsExpertEpisode(IqLearnConfig::ExpertEpisodes which, int split) {
+  switch (which) {
+    case IqLearnConfig::ALL_EPISODES:
+      return true;
+    case IqLearnConfig::DEMONSTRATIONS:
+      return split == 1;
+    case IqLearnConfig::TRAINING_EPISODES:
+      return split == 0;
+    default:
+      return false;
+  }
+}
+
+// ALGO: the expert buffer: the chosen dataset episodes, standardised, each
+// transition with its own episode's conditioning
+absl::StatusOr<ReplayBuffer> BuildExpertBuffer(
+    IqLearnConfig::ExpertEpisodes which, const TrajectoryDataset& ds,
+    const ConditioningTable& cond, const ObsStandardizer& standardize) {
+  const int obs_dim = ds.attrs.obs_dim, act_dim = ds.attrs.act_dim;
+  std::vector<int> expert_eps;
+  int64_t expert_steps = 0;
+  for (int e = 0; e < ds.num_episodes(); ++e) {
+    if (IsExpertEpisode(which, ds.episodes[e].split)) {
+      expert_eps.push_back(e);
+      expert_steps += ds.episodes[e].length;
+    }
+  }
+  if (expert_eps.empty())
+    return absl::InvalidArgumentError(
+        "no dataset episodes for expert_episodes");
+  ReplayBuffer expert(expert_steps, obs_dim, act_dim, cond.dim);
+  std::vector<float> o(obs_dim), n(obs_dim);
+  for (int e : expert_eps) {
+    const EpisodeInfo& ep = ds.episodes[e];
+    for (int64_t t = ep.start; t < ep.start + ep.length; ++t) {
+      standardize.Apply(
+          absl::MakeConstSpan(ds.observations).subspan(t * obs_dim, obs_dim),
+          o.data());
+      standardize.Apply(absl::MakeConstSpan(ds.next_observations)
+                            .subspan(t * obs_dim, obs_dim),
+                        n.data());
+      expert.Add(o,
+                 absl::MakeConstSpan(ds.actions).subspan(t * act_dim, act_dim),
+                 ds.rewards[t], n, ds.terminals[t] != 0, cond.Row(e));
+    }
+  }
+  return expert;
+}
+
+// The held-out demonstrations online episodes imitate, each with its
+// conditioning, and their mean return per level (the curves' references).
+struct ConditionedDemonstrations {
+  std::vector<Demonstration> demos;
+  std::vector<double> level_return;
+};
+
+ConditionedDemonstrations MakeConditionedDemonstrations(
+    const TrajectoryDataset& ds, const std::vector<int>& demo_episodes,
+    const ConditioningTable& cond) {
+  const int num_levels = static_cast<int>(ds.attrs.level_names.size());
+  ConditionedDemonstrations d;
+  d.level_return.assign(num_levels, 0.0);
+  std::vector<int> level_count(num_levels, 0);
+  for (int e : demo_episodes) {
+    const EpisodeInfo& ep = ds.episodes[e];
+    const auto row = cond.Row(e);
+    d.demos.push_back({e, ep.level, ep.ret, {row.begin(), row.end()}});
+    if (ep.level >= 0 && ep.level < num_levels) {
+      d.level_return[ep.level] += ep.ret;
+      ++level_count[ep.level];
+    }
+  }
+  for (int l = 0; l < num_levels; ++l)
+    d.level_return[l] /= std::max(level_count[l], 1);
+  return d;
+}
+
+// The learner seeded for its network initialisation.
+std::unique_ptr<IqLearn> SeededIqLearn(const IqLearnConfig& config, int obs_dim,
+                                       int cond_dim, int act_dim) {
+  torch::manual_seed(config.seed());
+  return std::make_unique<IqLearn>(obs_dim, cond_dim, act_dim,
+                                   IqLearnHyper::FromConfig(config));
+}
+
+// The CleanRL-style training loop of one run and everything it drives: the
+// learner, the online and expert buffers, both random streams and the
+// environment. Single-threaded; errors end the run as a kill would (the
+// newest checkpoint stays the resume point).
+class IqLearnLoop {
+ public:
+  // The references must outlive the loop. Builds the learner (seeded by
+  // config.seed()), an empty online buffer and the random streams.
+  IqLearnLoop(const IqLearnConfig& config, const IqLearnRunOptions& options,
+              const ObsStandardizer& standardize, const TrajectoryDataset& ds,
+              const OpenedRun& opened, std::unique_ptr<LocomotionEnv> env,
+              ReplayBuffer expert, ConditionedDemonstrations demos)
+      : config_(config),
+        options_(options),
+        out_(options.out_dir),
+        standardize_(standardize),
+        env_(std::move(env)),
+        spec_(env_->spec()),
+        levels_(ds.attrs.level_names),
+        run_files_(opened.run_files),
+        demos_(std::move(demos.demos)),
+        demo_level_return_(std::move(demos.level_return)),
+        cond_dim_(opened.cond.dim),
+        expert_(std::move(expert)),
+        iq_(SeededIqLearn(config, spec_.obs_dim, cond_dim_, spec_.act_dim)),
+        buffer_(config.buffer_capacity(), spec_.obs_dim, spec_.act_dim,
+                cond_dim_),
+        rng_(config.seed() ^ 0x1C0'1EA2'0000'0000ULL),
+        gen_(at::make_generator<at::CPUGeneratorImpl>(config.seed() + 1)),
+        origin_step_(config.learning_starts()) {}
+
+  // Where the loop starts: a resume restores the checkpoint (agent, replay
+  // buffer, counters, streams, simulator), a warm start the milestone's
+  // agent, counters and streams (updates pause for learning_starts steps
+  // while the empty buffer refills), a fresh run resets the environment and
+  // draws the first demonstration. A continued run's eval.csv loses the
+  // rows after its step.
+  absl::Status Start(const OpenedRun& opened);
+
+  // Trains to total_steps (or stop_after_steps more); policy.pt once
+  // total_steps is reached.
+  absl::Status Run();
+
+ private:
+  // Imitation evaluation, eval.csv row, actor snapshot and curves.
+  absl::Status Evaluate(double wall, CsvWriter& csv);
+  // The atomic checkpoint of the current step and the milestone beside it.
+  absl::Status Checkpoint(double wall);
+
+  const IqLearnConfig& config_;
+  const IqLearnRunOptions& options_;
+  const std::string& out_;
+  const ObsStandardizer& standardize_;
+  std::unique_ptr<LocomotionEnv> env_;
+  const EnvSpec spec_;
+  const std::vector<std::string>& levels_;
+  const std::vector<std::string>& run_files_;
+  const std::vector<Demonstration> demos_;
+  const std::vector<double> demo_level_return_;
+  const int cond_dim_;
+  ReplayBuffer expert_;
+  // initialised in this order: the learner's networks draw from the seeded
+  // torch generator before the streams exist
+  std::unique_ptr<IqLearn> iq_;
+  ReplayBuffer buffer_;
+  Rng rng_;
+  at::Generator gen_;
+
+  OnlineRunState run_;  // last_eval: the mean relative imitation error
+  int demo_ = 0;        // the unfinished episode's demonstration
+  // updates are due at origin_count + (step - origin_step) * updates_per_step
+  int64_t origin_step_ = 0, origin_count_ = 0;
+
+  // this process's update statistics
+  absl::Time started_;
+  int64_t updates_at_start_ = 0;
+  IqUpdateMetrics last_metrics_;
+  // CPU time of the updates since the last evaluation (this thread does all
+  // the tensor work with one compute thread)
+  double update_cpu_ = 0;
+  int64_t updates_timed_ = 0;
+};
+
+absl::Status IqLearnLoop::Start(const OpenedRun& opened) {
+  switch (opened.start) {
+    case RunStart::kResume: {
+      const TrainingCheckpoint& ckpt = opened.ckpt;
+      VTE_RETURN_IF_ERROR(ReadOnlineCheckpointFiles(
+          opened.from, [&](const std::string& p) { return iq_->Load(p); },
+          &buffer_));
+      VTE_RETURN_IF_ERROR(
+          RestoreRunState(ckpt, &run_, &rng_, gen_, env_.get()));
+      if (ckpt.update_origin_step() != 0 || ckpt.update_origin_count() != 0) {
+        origin_step_ = ckpt.update_origin_step();
+        origin_count_ = ckpt.update_origin_count();
+      }
+      break;
+    }
+    case RunStart::kWarmStart:
+      // (OpenRun verified the milestone's files)
+      RestoreFromMilestone(opened.ckpt, &run_, &rng_, gen_);
+      VTE_RETURN_IF_ERROR(iq_->Load(opened.from + "/agent.pt"));
+      // updates wait while the empty buffer refills for learning_starts steps
+      origin_step_ = run_.step + config_.learning_starts();
+      origin_count_ = iq_->updates();
+      env_->Reset(config_.seed() + static_cast<uint64_t>(run_.step));
+      break;
+    case RunStart::kFresh:
+      env_->Reset(config_.seed());
+      demo_ = static_cast<int>(rng_.UniformInt(demos_.size()));
+      return absl::OkStatus();
+  }
+  demo_ = opened.ckpt.episode_demo();
+  if (demo_ < 0 || demo_ >= static_cast<int>(demos_.size())) {
+    return absl::DataLossError(
+        absl::StrCat(opened.from, ": episode_demo ", demo_, " out of range"));
+  }
+  VTE_RETURN_IF_ERROR(CsvWriter::TruncateAfter(out_ + "/eval.csv",
+                                               static_cast<double>(run_.step)));
+  const bool warm = opened.start == RunStart::kWarmStart;
+  std::fprintf(stderr, "%s IQ-Learn on %s from step %lld (%s)\n",
+               warm ? "warm start (empty replay buffer) of" : "resuming",
+               spec_.id.c_str(), static_cast<long long>(run_.step),
+               opened.from.c_str());
+  return absl::OkStatus();
+}
+
+absl::Status IqLearnLoop::Run() {
+  const IqLearnConfig& config = config_;
+  const int obs_dim = spec_.obs_dim, act_dim = spec_.act_dim;
+  VTE_ASSIGN_OR_RETURN(
+      auto csv, CsvWriter::Open(out_ + "/eval.csv", EvalColumns(levels_)));
+  const int64_t stop_at =
+      options_.stop_after_steps >= 0
+          ? std::min<int64_t>(config.total_steps(),
+                              run_.step + options_.stop_after_steps)
+          : config.total_steps();
+  ProgressLine progress(absl::StrCat("iq-learn ", spec_.id),
+                        config.total_steps(), run_.step);
+  started_ = absl::Now();
+  updates_at_start_ = iq_->updates();
+
+  std::vector<double> action(act_dim);
+  std::vector<float> obs_f(obs_dim), act_f(act_dim), next_f(obs_dim);
+  torch::Tensor obs_t = torch::empty({1, obs_dim});
+  torch::Tensor cond_t = torch::empty({1, cond_dim_});
+  auto set_episode_cond = [&] {
+    const auto& c = demos_[demo_].cond;
+    std::copy(c.begin(), c.end(), cond_t.data_ptr<float>());
+  };
+  set_episode_cond();
+
+  while (run_.step < stop_at) {
+    // ALGO: act (uniform random before learning starts, then sampled from
+    // pi(.|x, c) with c the episode's demonstration)
+    standardize_.Apply(env_->observation(), obs_f.data());
+    if (run_.step < config.learning_starts()) {
+      for (double& a : action) a = rng_.Uniform(-1.0, 1.0);
+    } else {
+      std::memcpy(obs_t.data_ptr<float>(), obs_f.data(),
+                  obs_dim * sizeof(float));
+      auto a = iq_->Act(obs_t, cond_t, /*deterministic=*/false, gen_);
+      const float* ap = a.data_ptr<float>();
+      for (int i = 0; i < act_dim; ++i) action[i] = ap[i];
+    }
+    VTE_ASSIGN_OR_RETURN(StepResult r, env_->Step(action));
+    standardize_.Apply(env_->observation(), next_f.data());
+    for (int i = 0; i < act_dim; ++i) act_f[i] = static_cast<float>(action[i]);
+    // ALGO: stored with the episode's conditioning; truncation bootstraps
+    buffer_.Add(obs_f, act_f, static_cast<float>(r.reward), next_f,
+                r.terminated, demos_[demo_].cond);
+    run_.episode_return += r.reward;
+    ++run_.episode_length;
+    ++run_.step;
+    if (r.terminated || r.truncated) {
+      run_.last_train = run_.episode_return;
+      ++run_.episodes;
+      run_.episode_return = 0;
+      run_.episode_length = 0;
+      env_->Reset();
+      // ALGO: the next episode imitates a random held-out demonstration
+      demo_ = static_cast<int>(rng_.UniformInt(demos_.size()));
+      set_episode_cond();
+    }
+
+    // ALGO: updates_per_step updates per step, each on an online and an
+    // expert batch
+    if (run_.step > origin_step_) {
+      const int64_t due =
+          origin_count_ +
+          static_cast<int64_t>(std::floor((run_.step - origin_step_) *
+                                          config.updates_per_step()));
+      while (iq_->updates() < due) {
+        const ReplayBatch& pb = buffer_.Sample(config.batch_size(), rng_);
+        const ReplayBatch& eb = expert_.Sample(config.batch_size(), rng_);
+        const double c0 = ThreadCpuSeconds();
+        last_metrics_ = iq_->Update(pb, eb, gen_);
+        update_cpu_ += ThreadCpuSeconds() - c0;
+        ++updates_timed_;
+      }
+    }
+
+    // bookkeeping: imitation evaluation, checkpoint, progress line
+    const double wall =
+        run_.wall_before + absl::ToDoubleSeconds(absl::Now() - started_);
+    if (run_.step % config.eval_every() == 0 ||
+        run_.step == config.total_steps()) {
+      VTE_RETURN_IF_ERROR(Evaluate(wall, *csv));
+    }
+    if (run_.step % config.checkpoint_every() == 0 ||
+        run_.step == config.total_steps()) {
+      VTE_RETURN_IF_ERROR(Checkpoint(wall));
+    }
+    if (options_.progress) {
+      progress.Update(
+          run_.step,
+          absl::StrFormat("error %.1f%% | train ep %.1f | Q exp %.3g "
+                          "pol %.3g | %lld eps",
+                          100.0 * run_.last_eval, run_.last_train,
+                          last_metrics_.q_expert, last_metrics_.q_policy,
+                          static_cast<long long>(run_.episodes)));
+    }
+  }
+  if (run_.step >= config.total_steps()) {
+    VTE_RETURN_IF_ERROR(SaveActor(iq_->actor(), out_ + "/policy.pt"));
+  }
+  if (options_.progress)
+    progress.Finish(absl::StrFormat("error %.1f%%", 100.0 * run_.last_eval));
+  return absl::OkStatus();
+}
+
+absl::Status IqLearnLoop::Evaluate(double wall, CsvWriter& csv) {
+  const int num_levels = static_cast<int>(levels_.size());
+  auto result = EvaluateImitation(
+      spec_.id, demos_, config_.eval_episodes_per_demo(), kEvalSeedBase,
+      num_levels, [&](const torch::Tensor& o, const torch::Tensor& c) {
+        return iq_->Act(standardize_.Apply(o), c, /*deterministic=*/true, gen_);
+      });
+  if (!result.ok()) return result.status();
+  run_.last_eval = result->overall.error_mean;
+  const double secs = absl::ToDoubleSeconds(absl::Now() - started_);
+  std::vector<double> row = {
+      static_cast<double>(run_.step), wall, result->overall.error_mean,
+      result->overall.error_std, result->overall.return_mean};
+  for (const auto& s : result->per_level) row.push_back(s.return_mean);
+  for (const auto& s : result->per_level) row.push_back(s.error_mean);
+  const IqUpdateMetrics& m = last_metrics_;
+  for (double v :
+       {m.critic_loss, m.expert_term, m.value_term, m.chi2_term, m.actor_loss,
+        m.entropy, m.q_expert, m.q_policy, m.reward_expert, m.reward_policy,
+        run_.last_train,
+        secs > 0 ? (iq_->updates() - updates_at_start_) / secs : 0.0,
+        updates_timed_ > 0 ? 1000.0 * update_cpu_ / updates_timed_ : 0.0})
+    row.push_back(v);
+  update_cpu_ = 0;
+  updates_timed_ = 0;
+  VTE_RETURN_IF_ERROR(csv.Append(row));
+  if (config_.save_eval_actors()) {
+    VTE_RETURN_IF_ERROR(SaveActor(
+        iq_->actor(), out_ + "/actors/" + StepName("actor", run_.step, ".pt")));
+  }
+  WriteCurves(out_, spec_.id, levels_, demo_level_return_);
+  return absl::OkStatus();
+}
+
+absl::Status IqLearnLoop::Checkpoint(double wall) {
+  // a .tmp folder renamed when complete
+  TrainingCheckpoint c = CaptureRunState(run_, rng_, gen_, *env_, wall);
+  c.set_episode_demo(demo_);
+  c.set_update_origin_step(origin_step_);
+  c.set_update_origin_count(origin_count_);
+  VTE_ASSIGN_OR_RETURN(
+      const std::string final_dir,
+      WriteOnlineCheckpoint(
+          out_, &c, [&](const std::string& p) { return iq_->Save(p); }, buffer_,
+          config_, config_.keep_checkpoints()));
+  return WriteMilestone(final_dir, out_ + "/milestone", c, run_files_);
+}
+
 }  // namespace
 
 absl::Status ValidateIqLearnConfig(const IqLearnConfig& c) {
@@ -207,7 +699,6 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
         "online episodes on");
   }
   const auto& levels = ds.attrs.level_names;
-  const int num_levels = static_cast<int>(levels.size());
   IqLearnRunInfo info = in.info;
   VTE_ASSIGN_OR_RETURN(
       const ObsStandardizer standardize,
@@ -221,313 +712,17 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
   info.set_hidden_width(config.hidden_width());
   info.set_hidden_layers(config.hidden_layers());
 
-  // bookkeeping: resume or start; the conditioning always comes back from
-  // conditioning.csv so a fresh and a resumed run use identical vectors
-  TrainingCheckpoint ckpt;
-  auto latest = NewestValidCheckpoint(out, &ckpt);
-  VTE_RETURN_IF_ERROR(RefuseToOverwrite(out, latest.ok(), options.resume));
-  const std::string cond_csv = out + "/conditioning.csv";
-  const std::vector<std::string> run_files = {
-      out + "/config.pbtxt", out + "/run.pbtxt", cond_csv, out + "/eval.csv"};
-  const bool warm = !latest.ok() && !options.warm_start_dir.empty();
-  const bool continuing = latest.ok() || warm;  // an earlier run's folder
-  if (warm) {
-    // the milestone's run continues here: its own files come first
-    const std::string& m = options.warm_start_dir;
-    VTE_RETURN_IF_ERROR(ReadVerifiedCheckpoint(m, &ckpt));
-    for (const std::string& f : run_files) {
-      const std::string name = fs::path(f).filename().string();
-      if (!FileExists(m + "/" + name)) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            m, " has no ", name, ": not the milestone of an IQ-Learn run"));
-      }
-      VTE_ASSIGN_OR_RETURN(const std::string bytes, ReadFile(m + "/" + name));
-      VTE_RETURN_IF_ERROR(WriteFileAtomically(f, bytes));
-    }
-  }
-  if (continuing) {
-    VTE_ASSIGN_OR_RETURN(const IqLearnRunInfo stored, ReadIqLearnRunInfo(out));
-    info.set_conditioning(stored.conditioning());
-    info.set_cond_dim(stored.cond_dim());
-    VTE_RETURN_IF_ERROR(CheckRunInfoMatches(stored, info, out));
-    VTE_RETURN_IF_ERROR(CheckResumeConfig(config, ckpt.step(), out));
-    if (latest.ok() && !FileExists(out + "/milestone/state.pbtxt")) {
-      // a run checkpointed by a build that wrote no milestone
-      VTE_RETURN_IF_ERROR(
-          WriteMilestone(*latest, out + "/milestone", ckpt, run_files));
-    }
-  } else {
-    ConditioningTable given = in.conditioning;
-    if (given.values.empty() && FileExists(cond_csv)) {
-      // a run killed before its first checkpoint: its own conditioning
-      VTE_ASSIGN_OR_RETURN(const IqLearnRunInfo stored,
-                           ReadIqLearnRunInfo(out));
-      VTE_ASSIGN_OR_RETURN(
-          given, ReadConditioningCsv(cond_csv, stored.conditioning()));
-    }
-    VTE_RETURN_IF_ERROR(ValidateConditioning(given, ds));
-    info.set_conditioning(given.kind);
-    info.set_cond_dim(given.dim);
-    VTE_RETURN_IF_ERROR(WriteConditioningCsv(cond_csv, ds, given));
-    VTE_RETURN_IF_ERROR(WriteTextProto(out + "/run.pbtxt", info));
-    VTE_RETURN_IF_ERROR(WriteTextProto(out + "/config.pbtxt", config));
-  }
-  VTE_ASSIGN_OR_RETURN(const ConditioningTable cond,
-                       ReadConditioningCsv(cond_csv, info.conditioning()));
-  VTE_RETURN_IF_ERROR(ValidateConditioning(cond, ds));
-  if (continuing && !in.conditioning.values.empty()) {
-    for (size_t i = 0; i < cond.values.size(); ++i) {
-      if (in.conditioning.values.size() != cond.values.size() ||
-          std::abs(in.conditioning.values[i] - cond.values[i]) > 1e-4f) {
-        return absl::FailedPreconditionError(
-            absl::StrCat(cond_csv,
-                         " differs from the conditioning given for this resume "
-                         "(another bundle?)"));
-      }
-    }
-  }
-  const int cond_dim = cond.dim;
-
-  // ALGO: the expert buffer: demonstrations with their own conditioning
-  std::vector<int> expert_eps;
-  int64_t expert_steps = 0;
-  for (int e = 0; e < ds.num_episodes(); ++e) {
-    const int split = ds.episodes[e].split;
-    if (config.expert_episodes() == IqLearnConfig::ALL_EPISODES ||
-        (config.expert_episodes() == IqLearnConfig::DEMONSTRATIONS &&
-         split == 1) ||
-        (config.expert_episodes() == IqLearnConfig::TRAINING_EPISODES &&
-         split == 0)) {
-      expert_eps.push_back(e);
-      expert_steps += ds.episodes[e].length;
-    }
-  }
-  if (expert_eps.empty())
-    return absl::InvalidArgumentError(
-        "no dataset episodes for expert_episodes");
-  ReplayBuffer expert(expert_steps, obs_dim, act_dim, cond_dim);
-  {
-    std::vector<float> o(obs_dim), n(obs_dim);
-    for (int e : expert_eps) {
-      const EpisodeInfo& ep = ds.episodes[e];
-      for (int64_t t = ep.start; t < ep.start + ep.length; ++t) {
-        standardize.Apply(
-            absl::MakeConstSpan(ds.observations).subspan(t * obs_dim, obs_dim),
-            o.data());
-        standardize.Apply(absl::MakeConstSpan(ds.next_observations)
-                              .subspan(t * obs_dim, obs_dim),
-                          n.data());
-        expert.Add(
-            o, absl::MakeConstSpan(ds.actions).subspan(t * act_dim, act_dim),
-            ds.rewards[t], n, ds.terminals[t] != 0, cond.Row(e));
-      }
-    }
-  }
-  std::vector<Demonstration> demos;
-  std::vector<double> demo_level_return(num_levels, 0.0);
-  std::vector<int> demo_level_count(num_levels, 0);
-  for (int e : demo_episodes) {
-    const EpisodeInfo& ep = ds.episodes[e];
-    const auto row = cond.Row(e);
-    demos.push_back({e, ep.level, ep.ret, {row.begin(), row.end()}});
-    if (ep.level >= 0 && ep.level < num_levels) {
-      demo_level_return[ep.level] += ep.ret;
-      ++demo_level_count[ep.level];
-    }
-  }
-  for (int l = 0; l < num_levels; ++l)
-    demo_level_return[l] /= std::max(demo_level_count[l], 1);
-
-  torch::manual_seed(config.seed());  // network initialisation
-  IqLearn iq(obs_dim, cond_dim, act_dim, IqLearnHyper::FromConfig(config));
-  ReplayBuffer buffer(config.buffer_capacity(), obs_dim, act_dim, cond_dim);
-  Rng rng(config.seed() ^ 0x1C0'1EA2'0000'0000ULL);
-  at::Generator gen =
-      at::make_generator<at::CPUGeneratorImpl>(config.seed() + 1);
-
-  OnlineRunState run;  // last_eval: the mean relative imitation error
-  int demo = 0;        // the unfinished episode's demonstration
-  // updates are due at origin_count + (step - origin_step) * updates_per_step
-  int64_t origin_step = config.learning_starts(), origin_count = 0;
-  if (latest.ok()) {
-    VTE_RETURN_IF_ERROR(ReadOnlineCheckpointFiles(
-        *latest, [&](const std::string& p) { return iq.Load(p); }, &buffer));
-    VTE_RETURN_IF_ERROR(RestoreRunState(ckpt, &run, &rng, gen, env.get()));
-    if (ckpt.update_origin_step() != 0 || ckpt.update_origin_count() != 0) {
-      origin_step = ckpt.update_origin_step();
-      origin_count = ckpt.update_origin_count();
-    }
-  } else if (warm) {
-    RestoreFromMilestone(ckpt, &run, &rng, gen);  // verified above
-    VTE_RETURN_IF_ERROR(iq.Load(options.warm_start_dir + "/agent.pt"));
-    // the empty buffer refills for learning_starts steps before updates go on
-    origin_step = run.step + config.learning_starts();
-    origin_count = iq.updates();
-    env->Reset(config.seed() + static_cast<uint64_t>(run.step));
-  } else {
-    env->Reset(config.seed());
-    demo = static_cast<int>(rng.UniformInt(demos.size()));
-  }
-  if (continuing) {
-    demo = ckpt.episode_demo();
-    if (demo < 0 || demo >= static_cast<int>(demos.size())) {
-      return absl::DataLossError(
-          absl::StrCat(warm ? options.warm_start_dir : *latest,
-                       ": episode_demo ", demo, " out of range"));
-    }
-    VTE_RETURN_IF_ERROR(CsvWriter::TruncateAfter(
-        out + "/eval.csv", static_cast<double>(run.step)));
-    std::fprintf(stderr, "%s IQ-Learn on %s from step %lld (%s)\n",
-                 warm ? "warm start (empty replay buffer) of" : "resuming",
-                 spec.id.c_str(), static_cast<long long>(run.step),
-                 warm ? options.warm_start_dir.c_str() : latest->c_str());
-  }
-  VTE_ASSIGN_OR_RETURN(auto csv,
-                       CsvWriter::Open(out + "/eval.csv", EvalColumns(levels)));
-
-  const int64_t stop_at =
-      options.stop_after_steps >= 0
-          ? std::min<int64_t>(config.total_steps(),
-                              run.step + options.stop_after_steps)
-          : config.total_steps();
-  ProgressLine progress(absl::StrCat("iq-learn ", spec.id),
-                        config.total_steps(), run.step);
-  const absl::Time started = absl::Now();
-  const int64_t updates_at_start = iq.updates();
-  IqUpdateMetrics last_metrics;
-  // CPU time of the updates since the last evaluation (this thread does
-  // all the tensor work with one compute thread)
-  double update_cpu = 0;
-  int64_t updates_timed = 0;
-
-  std::vector<double> action(act_dim);
-  std::vector<float> obs_f(obs_dim), act_f(act_dim), next_f(obs_dim);
-  torch::Tensor obs_t = torch::empty({1, obs_dim});
-  torch::Tensor cond_t = torch::empty({1, cond_dim});
-  auto set_episode_cond = [&] {
-    const auto& c = demos[demo].cond;
-    std::copy(c.begin(), c.end(), cond_t.data_ptr<float>());
-  };
-  set_episode_cond();
-
-  while (run.step < stop_at) {
-    // ALGO: act (uniform random before learning starts, then sampled from
-    // pi(.|x, c) with c the episode's demonstration)
-    standardize.Apply(env->observation(), obs_f.data());
-    if (run.step < config.learning_starts()) {
-      for (double& a : action) a = rng.Uniform(-1.0, 1.0);
-    } else {
-      std::memcpy(obs_t.data_ptr<float>(), obs_f.data(),
-                  obs_dim * sizeof(float));
-      auto a = iq.Act(obs_t, cond_t, /*deterministic=*/false, gen);
-      const float* ap = a.data_ptr<float>();
-      for (int i = 0; i < act_dim; ++i) action[i] = ap[i];
-    }
-    VTE_ASSIGN_OR_RETURN(StepResult r, env->Step(action));
-    standardize.Apply(env->observation(), next_f.data());
-    for (int i = 0; i < act_dim; ++i) act_f[i] = static_cast<float>(action[i]);
-    // ALGO: stored with the episode's conditioning; truncation bootstraps
-    buffer.Add(obs_f, act_f, static_cast<float>(r.reward), next_f, r.terminated,
-               demos[demo].cond);
-    run.episode_return += r.reward;
-    ++run.episode_length;
-    ++run.step;
-    if (r.terminated || r.truncated) {
-      run.last_train = run.episode_return;
-      ++run.episodes;
-      run.episode_return = 0;
-      run.episode_length = 0;
-      env->Reset();
-      // ALGO: the next episode imitates a random held-out demonstration
-      demo = static_cast<int>(rng.UniformInt(demos.size()));
-      set_episode_cond();
-    }
-
-    // ALGO: updates_per_step updates per step, each on an online and an
-    // expert batch
-    if (run.step > origin_step) {
-      const int64_t due =
-          origin_count +
-          static_cast<int64_t>(
-              std::floor((run.step - origin_step) * config.updates_per_step()));
-      while (iq.updates() < due) {
-        const ReplayBatch& pb = buffer.Sample(config.batch_size(), rng);
-        const ReplayBatch& eb = expert.Sample(config.batch_size(), rng);
-        const double c0 = ThreadCpuSeconds();
-        last_metrics = iq.Update(pb, eb, gen);
-        update_cpu += ThreadCpuSeconds() - c0;
-        ++updates_timed;
-      }
-    }
-
-    // bookkeeping: imitation evaluation, actor snapshot, log, curves
-    const double wall =
-        run.wall_before + absl::ToDoubleSeconds(absl::Now() - started);
-    if (run.step % config.eval_every() == 0 ||
-        run.step == config.total_steps()) {
-      auto result = EvaluateImitation(
-          spec.id, demos, config.eval_episodes_per_demo(), kEvalSeedBase,
-          num_levels, [&](const torch::Tensor& o, const torch::Tensor& c) {
-            return iq.Act(standardize.Apply(o), c, /*deterministic=*/true, gen);
-          });
-      if (!result.ok()) return result.status();
-      run.last_eval = result->overall.error_mean;
-      const double secs = absl::ToDoubleSeconds(absl::Now() - started);
-      std::vector<double> row = {
-          static_cast<double>(run.step), wall, result->overall.error_mean,
-          result->overall.error_std, result->overall.return_mean};
-      for (const auto& s : result->per_level) row.push_back(s.return_mean);
-      for (const auto& s : result->per_level) row.push_back(s.error_mean);
-      const IqUpdateMetrics& m = last_metrics;
-      for (double v :
-           {m.critic_loss, m.expert_term, m.value_term, m.chi2_term,
-            m.actor_loss, m.entropy, m.q_expert, m.q_policy, m.reward_expert,
-            m.reward_policy, run.last_train,
-            secs > 0 ? (iq.updates() - updates_at_start) / secs : 0.0,
-            updates_timed > 0 ? 1000.0 * update_cpu / updates_timed : 0.0})
-        row.push_back(v);
-      update_cpu = 0;
-      updates_timed = 0;
-      VTE_RETURN_IF_ERROR(csv->Append(row));
-      if (config.save_eval_actors()) {
-        VTE_RETURN_IF_ERROR(SaveActor(
-            iq.actor(), out + "/actors/" + StepName("actor", run.step, ".pt")));
-      }
-      WriteCurves(out, spec.id, levels, demo_level_return);
-    }
-
-    // bookkeeping: atomic checkpoint (a .tmp folder renamed when complete)
-    if (run.step % config.checkpoint_every() == 0 ||
-        run.step == config.total_steps()) {
-      TrainingCheckpoint c = CaptureRunState(run, rng, gen, *env, wall);
-      c.set_episode_demo(demo);
-      c.set_update_origin_step(origin_step);
-      c.set_update_origin_count(origin_count);
-      VTE_ASSIGN_OR_RETURN(
-          const std::string final_dir,
-          WriteOnlineCheckpoint(
-              out, &c, [&](const std::string& p) { return iq.Save(p); }, buffer,
-              config, config.keep_checkpoints()));
-      VTE_RETURN_IF_ERROR(
-          WriteMilestone(final_dir, out + "/milestone", c, run_files));
-    }
-
-    if (options.progress) {
-      progress.Update(
-          run.step,
-          absl::StrFormat("error %.1f%% | train ep %.1f | Q exp %.3g "
-                          "pol %.3g | %lld eps",
-                          100.0 * run.last_eval, run.last_train,
-                          last_metrics.q_expert, last_metrics.q_policy,
-                          static_cast<long long>(run.episodes)));
-    }
-  }
-  if (run.step >= config.total_steps()) {
-    VTE_RETURN_IF_ERROR(SaveActor(iq.actor(), out + "/policy.pt"));
-  }
-  if (options.progress)
-    progress.Finish(absl::StrFormat("error %.1f%%", 100.0 * run.last_eval));
-  return absl::OkStatus();
+  VTE_ASSIGN_OR_RETURN(const OpenedRun opened,
+                       OpenRun(config, in, options, std::move(info)));
+  VTE_ASSIGN_OR_RETURN(ReplayBuffer expert,
+                       BuildExpertBuffer(config.expert_episodes(), ds,
+                                         opened.cond, standardize));
+  IqLearnLoop loop(
+      config, options, standardize, ds, opened, std::move(env),
+      std::move(expert),
+      MakeConditionedDemonstrations(ds, demo_episodes, opened.cond));
+  VTE_RETURN_IF_ERROR(loop.Start(opened));
+  return loop.Run();
 }
 
 }  // namespace vte
