@@ -1,8 +1,10 @@
 # bundle: the libtorch servable behind vte::Bundle (vte/serving/servable.h),
-# loaded by LoadBundle, and the exporters that publish version folders
+# loaded by LoadBundle with one trajectory encoder per manifest kind
+# (trajectory_encoder), and the exporters that publish version folders
 # (export/: bundle, cloned policy, IQ-Learn policy, search index).
 vte_add_library(vte_bundle TORCH
-  SOURCES torch_bundle.cc bundle_policy.cc policy_conditioning.cc
+  SOURCES torch_bundle.cc trajectory_encoder.cc saved_weight_dims.cc
+          bundle_policy.cc policy_conditioning.cc
           dataset_embedding.cc
           export/bundle_export.cc export/bc_policy_export.cc
           export/iq_policy_export.cc export/search_index_export.cc

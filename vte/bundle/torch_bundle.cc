@@ -1,6 +1,7 @@
 // LoadBundle and the torch implementation behind the torch-free Bundle
-// interface: manifest checks, digest checks, module loading, then a shape
-// check of the weights against the manifest's dimensions.
+// interface: manifest checks, digest checks, then the modules (the encoder
+// of the manifest's kind, the heads, the policy), each weight file checked
+// against the manifest's dimensions before it is loaded.
 #include "vte/bundle/torch_bundle.h"
 
 #include <torch/torch.h>
@@ -8,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <tuple>
 #include <utility>
@@ -16,13 +18,11 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
-#include "absl/strings/str_split.h"
+#include "vte/bundle/saved_weight_dims.h"
+#include "vte/bundle/trajectory_encoder.h"
 #include "vte/math/ood_statistics.h"
 #include "vte/models/gcpc.h"
 #include "vte/models/heads.h"
-#include "vte/models/love.h"
-#include "vte/models/trajectory_batch.h"
-#include "vte/models/vte.h"
 #include "vte/nn/module_archive.h"
 #include "vte/nn/squashed_gaussian_actor.h"
 #include "vte/rl/conditioning_table.h"
@@ -38,8 +38,6 @@ namespace {
 namespace fs = std::filesystem;
 using vte::v1::ModelManifest;
 
-constexpr char kManifest[] = "manifest.pbtxt";
-
 std::vector<int64_t> Hidden(int layers, int width) {
   return std::vector<int64_t>(static_cast<size_t>(std::max(layers, 0)), width);
 }
@@ -50,63 +48,18 @@ std::string FolderName(std::string dir) {
   return fs::path(dir).filename().string();
 }
 
-// A tensor of a saved module by its dotted checkpoint key
-// ("decoder.net.0.weight"); an undefined tensor if the file has no such key.
-absl::StatusOr<torch::Tensor> ReadSavedTensor(const std::string& path,
-                                              const std::string& key) {
-  try {
-    torch::serialize::InputArchive archive;
-    archive.load_from(path);
-    std::vector<std::string> parts = absl::StrSplit(key, '.');
-    torch::serialize::InputArchive* current = &archive;
-    std::vector<torch::serialize::InputArchive> nested(parts.size());
-    for (size_t i = 0; i + 1 < parts.size(); ++i) {
-      if (!current->try_read(parts[i], nested[i])) return torch::Tensor();
-      current = &nested[i];
-    }
-    torch::Tensor t;
-    if (!current->try_read(parts.back(), t) &&
-        !current->try_read(parts.back(), t, /*is_buffer=*/true)) {
-      return torch::Tensor();
-    }
-    return t;
-  } catch (const c10::Error& e) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("cannot read ", path, ": ", e.what_without_backtrace()));
-  }
-}
-
-// Checks that dimension `dim` of the saved tensor `key` equals `expected`;
-// otherwise an error naming the manifest field.
-absl::Status CheckSavedDim(const std::string& path, const std::string& key,
-                           int64_t dim, int64_t expected, int64_t offset,
-                           const std::string& field) {
-  VTE_ASSIGN_OR_RETURN(torch::Tensor t, ReadSavedTensor(path, key));
-  if (!t.defined() || t.dim() <= dim) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        path, ": no parameter ", key, " of the expected architecture"));
-  }
-  const int64_t got = t.size(dim) - offset;
-  if (got != expected) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        kManifest, ": ", field, " is ", expected, " but the weights in ", path,
-        " have ", got, " (", key, ")"));
-  }
-  return absl::OkStatus();
-}
-
 absl::Status CheckStats(const vte::v1::Standardization& s, int dim,
                         const std::string& field) {
   if (s.mean_size() != dim || s.std_size() != dim) {
     return absl::InvalidArgumentError(absl::StrCat(
-        kManifest, ": ", field, " needs ", dim, " means and stds, has ",
+        kManifestFile, ": ", field, " needs ", dim, " means and stds, has ",
         s.mean_size(), " and ", s.std_size()));
   }
   for (int i = 0; i < dim; ++i) {
     if (!std::isfinite(s.mean(i)) || !(s.std(i) > 0) ||
         !std::isfinite(s.std(i))) {
       return absl::InvalidArgumentError(
-          absl::StrCat(kManifest, ": ", field, " entry ", i,
+          absl::StrCat(kManifestFile, ": ", field, " entry ", i,
                        " must be finite with a positive std"));
     }
   }
@@ -129,21 +82,21 @@ bool UsesPolicyFile(const ModelManifest& m) {
 absl::Status CheckGcpcManifest(const ModelManifest& m) {
   if (!m.has_gcpc()) {
     return absl::InvalidArgumentError(
-        absl::StrCat(kManifest, ": gcpc must be set for encoder ",
+        absl::StrCat(kManifestFile, ": gcpc must be set for encoder ",
                      ModelManifest::Encoder_Name(m.encoder())));
   }
   if (absl::Status s = ValidateGcpcConfig(m.gcpc()); !s.ok())
     return absl::InvalidArgumentError(
-        absl::StrCat(kManifest, ": ", s.message()));
+        absl::StrCat(kManifestFile, ": ", s.message()));
   if (m.gcpc().use_return() != (m.encoder() == ModelManifest::GCPC)) {
     return absl::InvalidArgumentError(absl::StrCat(
-        kManifest, ": gcpc.use_return must be ",
+        kManifestFile, ": gcpc.use_return must be ",
         m.encoder() == ModelManifest::GCPC ? "true" : "false", " for encoder ",
         ModelManifest::Encoder_Name(m.encoder())));
   }
   if (GcpcEmbeddingDim(m.gcpc()) != m.embedding_dim()) {
     return absl::InvalidArgumentError(absl::StrCat(
-        kManifest, ": embedding_dim is ", m.embedding_dim(),
+        kManifestFile, ": embedding_dim is ", m.embedding_dim(),
         " but gcpc.num_slots x gcpc.slot_dim is ", GcpcEmbeddingDim(m.gcpc())));
   }
   return absl::OkStatus();
@@ -152,7 +105,7 @@ absl::Status CheckGcpcManifest(const ModelManifest& m) {
 absl::Status CheckManifest(const ModelManifest& m, const std::string& folder) {
   auto missing = [](const std::string& field) {
     return absl::InvalidArgumentError(
-        absl::StrCat(kManifest, ": ", field, " must be set"));
+        absl::StrCat(kManifestFile, ": ", field, " must be set"));
   };
   if (m.name().empty()) return missing("name");
   if (m.version() <= 0) return missing("version");
@@ -160,7 +113,7 @@ absl::Status CheckManifest(const ModelManifest& m, const std::string& folder) {
   if (!absl::SimpleAtoi(folder, &folder_version) ||
       folder_version != m.version()) {
     return absl::InvalidArgumentError(
-        absl::StrCat(kManifest, ": version ", m.version(),
+        absl::StrCat(kManifestFile, ": version ", m.version(),
                      " differs from the folder name \"", folder, "\""));
   }
   if (m.env_id().empty()) return missing("env_id");
@@ -201,50 +154,51 @@ absl::Status CheckManifest(const ModelManifest& m, const std::string& folder) {
                           : vte::v1::VteConfig::OBS_ACTION_MLP;
     if (m.vte().input() != want) {
       return absl::InvalidArgumentError(
-          absl::StrCat(kManifest, ": vte.input must be ",
+          absl::StrCat(kManifestFile, ": vte.input must be ",
                        vte::v1::VteConfig::Input_Name(want), " for encoder ",
                        ModelManifest::Encoder_Name(m.encoder())));
     }
     if (m.vte().embedding_dim() != m.embedding_dim()) {
       return absl::InvalidArgumentError(
-          absl::StrCat(kManifest, ": embedding_dim is ", m.embedding_dim(),
+          absl::StrCat(kManifestFile, ": embedding_dim is ", m.embedding_dim(),
                        " but vte.embedding_dim is ", m.vte().embedding_dim()));
     }
   } else if (m.love().num_skills() != m.embedding_dim()) {
     return absl::InvalidArgumentError(
-        absl::StrCat(kManifest, ": embedding_dim is ", m.embedding_dim(),
+        absl::StrCat(kManifestFile, ": embedding_dim is ", m.embedding_dim(),
                      " but a skill-pooling embedding has love.num_skills = ",
                      m.love().num_skills(), " dimensions"));
   }
   if (m.act_policy() == ModelManifest::VTE_DECODER &&
       (m.encoder() == ModelManifest::SKILL_POOLING || IsGcpc(m))) {
     return absl::InvalidArgumentError(absl::StrCat(
-        kManifest, ": act_policy VTE_DECODER needs a VTE encoder"));
+        kManifestFile, ": act_policy VTE_DECODER needs a VTE encoder"));
   }
   if (m.has_search_index() && m.files().count("search_index") == 0) {
     return absl::InvalidArgumentError(absl::StrCat(
-        kManifest, ": search_index is set but files[search_index] is missing"));
+        kManifestFile,
+        ": search_index is set but files[search_index] is missing"));
   }
   if (m.has_ood()) {
     if (absl::Status s = ValidateOodCalibration(m.ood(), m.embedding_dim());
         !s.ok()) {
       return absl::InvalidArgumentError(
-          absl::StrCat(kManifest, ": ", s.message()));
+          absl::StrCat(kManifestFile, ": ", s.message()));
     }
     if (m.ood().score() == vte::v1::OodCalibration::ACTION_NLL &&
         (m.encoder() == ModelManifest::SKILL_POOLING || IsGcpc(m))) {
       return absl::InvalidArgumentError(absl::StrCat(
-          kManifest, ": ood.score ACTION_NLL needs a VTE decoder"));
+          kManifestFile, ": ood.score ACTION_NLL needs a VTE decoder"));
     }
   }
   if (UsesPolicyFile(m)) {
     if (m.act_conditioning() != kEmbeddingConditioning &&
         m.act_conditioning() != kOneHotLevelConditioning &&
         !m.act_conditioning().empty()) {
-      return absl::UnimplementedError(
-          absl::StrCat(kManifest, ": act_conditioning \"", m.act_conditioning(),
-                       "\" is not served (", kEmbeddingConditioning, " or ",
-                       kOneHotLevelConditioning, ")"));
+      return absl::UnimplementedError(absl::StrCat(
+          kManifestFile, ": act_conditioning \"", m.act_conditioning(),
+          "\" is not served (", kEmbeddingConditioning, " or ",
+          kOneHotLevelConditioning, ")"));
     }
     if (m.act_hidden() <= 0 || m.act_layers() <= 0)
       return missing("act_hidden and act_layers");
@@ -269,20 +223,23 @@ absl::Status CheckFiles(const ModelManifest& m, const std::string& dir) {
     if (ref.path().empty() || rel.is_absolute() ||
         rel.lexically_normal().string().rfind("..", 0) == 0) {
       return absl::InvalidArgumentError(
-          absl::StrCat(kManifest, ": files[", role, "].path \"", ref.path(),
+          absl::StrCat(kManifestFile, ": files[", role, "].path \"", ref.path(),
                        "\" must be relative to the version folder"));
     }
     const absl::Status verified =
         VerifyFileDigest(dir + "/" + ref.path(), ref.size(), ref.fnv1a64());
     if (!verified.ok()) {
-      return absl::Status(
-          verified.code(),
-          absl::StrCat(kManifest, " files[", role, "]: ", verified.message()));
+      return absl::Status(verified.code(),
+                          absl::StrCat(kManifestFile, " files[", role,
+                                       "]: ", verified.message()));
     }
   }
   return absl::OkStatus();
 }
 
+// The servable: one trajectory encoder, the two heads and (for CONDITIONAL_IQ
+// or BEHAVIOUR_CLONING) the conditional policy; a VTE_DECODER policy is the
+// encoder's own decoder.
 class TorchBundle : public Bundle {
  public:
   struct Passkey {};
@@ -307,7 +264,7 @@ class TorchBundle : public Bundle {
       absl::Span<const float> embeddings,
       std::vector<float>* log_likelihoods) const override;
   int64_t EncodedSteps(int64_t steps) const override {
-    return PreprocessedLength(steps, manifest_.preprocessing());
+    return encoder_->EncodedSteps(steps);
   }
   const SearchIndex* search_index() const override {
     return search_index_.get();
@@ -315,110 +272,66 @@ class TorchBundle : public Bundle {
   absl::Status WarmUp() const override;
 
  private:
-  // Checks the inputs and packs them as the encoder sees them.
-  absl::StatusOr<TrajectoryBatch> Pack(
-      absl::Span<const TrajectoryInput> trajs) const;
   std::string FilePath(const std::string& dir, const std::string& role) const {
     return dir + "/" + manifest_.files().at(role).path();
   }
-  // GCPC's goal input: each trajectory's return, the sum of its rewards (all
-  // given steps, before preprocessing: the return-to-go at step 0). GCPC-NR
-  // reads none (zeros).
-  absl::StatusOr<torch::Tensor> Returns(
-      absl::Span<const TrajectoryInput> trajs) const;
+  absl::Status LoadHeads(const std::string& dir);
+  absl::Status LoadPolicy(const std::string& dir);
+  absl::Status LoadSearchIndex(const std::string& dir);
   // [N, embedding_dim] from a flat span; InvalidArgument if it does not fit.
   absl::StatusOr<torch::Tensor> EmbeddingTensor(
-      absl::Span<const float> embeddings) const;
+      absl::Span<const float> embeddings) const {
+    return EmbeddingRows(embeddings, manifest_.embedding_dim());
+  }
 
   ModelManifest manifest_;
+  std::unique_ptr<const TrajectoryEncoder> encoder_;
   // mutable: the holders' forward methods are non-const, but in eval mode
   // under InferenceMode they do not change the modules (thread-safe).
-  mutable Love love_{nullptr};
-  mutable Vte vte_{nullptr};
-  mutable Gcpc gcpc_{nullptr};
   mutable Head classifier_{nullptr};
   mutable Head regressor_{nullptr};
-  mutable SquashedGaussianActor policy_{nullptr};
-  torch::Tensor obs_mean_, obs_std_;  // empty unless standardising
+  mutable SquashedGaussianActor policy_{nullptr};  // when UsesPolicyFile
+  torch::Tensor obs_mean_, obs_std_;               // empty unless standardising
   torch::Tensor emb_mean_, emb_std_;  // empty without embedding_stats
   std::unique_ptr<SearchIndex> search_index_;
 };
 
+torch::Tensor StatsTensor(
+    const google::protobuf::RepeatedField<float>& values) {
+  return torch::tensor(std::vector<float>(values.begin(), values.end()));
+}
+
 absl::Status TorchBundle::LoadModules(const std::string& dir) {
   const ModelManifest& m = manifest_;
+  // every file is checked for presence before any is read
   std::vector<std::string> roles = {"classifier", "regressor"};
-  const bool with_gcpc = IsGcpc(m);
-  const bool with_love = m.encoder() != ModelManifest::VTE_MLP && !with_gcpc;
-  const bool with_vte =
-      m.encoder() != ModelManifest::SKILL_POOLING && !with_gcpc;
-  if (with_love) roles.push_back("love");
-  if (with_vte) roles.push_back("vte");
-  if (with_gcpc) roles.push_back("gcpc");
+  for (std::string& role : EncoderFileRoles(m))
+    roles.push_back(std::move(role));
   if (UsesPolicyFile(m)) roles.push_back("policy");
   for (const auto& role : roles) {
     if (m.files().count(role) == 0) {
       return absl::InvalidArgumentError(
-          absl::StrCat(kManifest, ": files[", role, "] is missing"));
+          absl::StrCat(kManifestFile, ": files[", role, "] is missing"));
     }
   }
+  VTE_ASSIGN_OR_RETURN(encoder_, LoadTrajectoryEncoder(m, dir));
+  VTE_RETURN_IF_ERROR(LoadHeads(dir));
+  if (UsesPolicyFile(m)) VTE_RETURN_IF_ERROR(LoadPolicy(dir));
+  if (m.preprocessing().standardize_observations()) {
+    obs_mean_ = StatsTensor(m.observation_stats().mean());
+    obs_std_ = StatsTensor(m.observation_stats().std());
+  }
+  if (m.has_embedding_stats()) {
+    emb_mean_ = StatsTensor(m.embedding_stats().mean());
+    emb_std_ = StatsTensor(m.embedding_stats().std());
+  }
+  if (m.has_search_index()) VTE_RETURN_IF_ERROR(LoadSearchIndex(dir));
+  return absl::OkStatus();
+}
+
+absl::Status TorchBundle::LoadHeads(const std::string& dir) {
+  const ModelManifest& m = manifest_;
   const int64_t e_dim = m.embedding_dim();
-  if (with_love) {
-    const std::string path = FilePath(dir, "love");
-    VTE_RETURN_IF_ERROR(CheckSavedDim(path, "obs_encoder.weight", 1,
-                                      m.obs_dim(), 0, "obs_dim"));
-    VTE_RETURN_IF_ERROR(CheckSavedDim(path, "action_encoder.weight", 1,
-                                      m.act_dim(), 0, "act_dim"));
-    auto love = LoadLove(path, m.obs_dim(), m.act_dim(), m.love());
-    if (!love.ok()) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "files[love] does not fit the manifest: ", love.status().message()));
-    }
-    love_ = *love;
-  }
-  if (with_vte) {
-    const std::string path = FilePath(dir, "vte");
-    VTE_RETURN_IF_ERROR(
-        CheckSavedDim(path, "mu_head.weight", 0, e_dim, 0, "embedding_dim"));
-    VTE_RETURN_IF_ERROR(CheckSavedDim(path, "decoder.net.0.weight", 1,
-                                      m.obs_dim(), e_dim, "obs_dim"));
-    if (m.vte().input() == vte::v1::VteConfig::OBS_ACTION_MLP) {
-      VTE_RETURN_IF_ERROR(CheckSavedDim(path, "obs_action_mlp.0.weight", 1,
-                                        m.act_dim(), m.obs_dim(), "act_dim"));
-    } else {
-      VTE_RETURN_IF_ERROR(CheckSavedDim(path, "skill_mlp.0.weight", 1,
-                                        m.love().num_skills(), 0,
-                                        "love.num_skills"));
-    }
-    VteDims dims;
-    dims.obs_dim = m.obs_dim();
-    dims.act_dim = m.act_dim();
-    dims.num_skills = m.love().num_skills();
-    auto vte = LoadVte(path, m.vte(), dims);
-    if (!vte.ok()) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "files[vte] does not fit the manifest: ", vte.status().message()));
-    }
-    vte_ = *vte;
-    if ((*vte)->decoder()->act_dim() != m.act_dim()) {
-      return absl::InvalidArgumentError(
-          absl::StrCat(kManifest, ": act_dim disagrees with ", path));
-    }
-  }
-  if (with_gcpc) {
-    const std::string path = FilePath(dir, "gcpc");
-    VTE_RETURN_IF_ERROR(
-        CheckSavedDim(path, "obs_embed.weight", 1, m.obs_dim(), 0, "obs_dim"));
-    VTE_RETURN_IF_ERROR(CheckSavedDim(path, "slots", 0, m.gcpc().num_slots(), 0,
-                                      "gcpc.num_slots"));
-    VTE_RETURN_IF_ERROR(CheckSavedDim(path, "bottleneck.weight", 0,
-                                      m.gcpc().slot_dim(), 0, "gcpc.slot_dim"));
-    auto gcpc = LoadGcpc(path, m.gcpc(), GcpcDims{m.obs_dim(), m.act_dim()});
-    if (!gcpc.ok()) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "files[gcpc] does not fit the manifest: ", gcpc.status().message()));
-    }
-    gcpc_ = *gcpc;
-  }
   const std::vector<int64_t> hidden(m.heads().hidden().begin(),
                                     m.heads().hidden().end());
   for (const auto& [role, out_dim, head] :
@@ -440,53 +353,44 @@ absl::Status TorchBundle::LoadModules(const std::string& dir) {
     }
     *head = *loaded;
   }
-  if (UsesPolicyFile(m)) {
-    const std::string path = FilePath(dir, "policy");
-    const int64_t cond_dim = PolicyConditioningDim(m);
-    VTE_RETURN_IF_ERROR(CheckSavedDim(path, "net.0.weight", 1, m.obs_dim(),
-                                      cond_dim, "obs_dim"));
-    SquashedGaussianActor policy(m.obs_dim() + cond_dim, m.act_dim(),
-                                 Hidden(m.act_layers(), m.act_hidden()));
-    VTE_RETURN_IF_ERROR(LoadModuleChecked(
-        *policy, "the policy", path,
-        " (act_hidden / act_layers / act_dim of the manifest)"));
-    policy_ = policy;
+  return absl::OkStatus();
+}
+
+absl::Status TorchBundle::LoadPolicy(const std::string& dir) {
+  const ModelManifest& m = manifest_;
+  const std::string path = FilePath(dir, "policy");
+  const int64_t cond_dim = PolicyConditioningDim(m);
+  VTE_RETURN_IF_ERROR(
+      CheckSavedDim(path, "net.0.weight", 1, m.obs_dim(), cond_dim, "obs_dim"));
+  SquashedGaussianActor policy(m.obs_dim() + cond_dim, m.act_dim(),
+                               Hidden(m.act_layers(), m.act_hidden()));
+  VTE_RETURN_IF_ERROR(LoadModuleChecked(
+      *policy, "the policy", path,
+      " (act_hidden / act_layers / act_dim of the manifest)"));
+  policy_ = policy;
+  return absl::OkStatus();
+}
+
+absl::Status TorchBundle::LoadSearchIndex(const std::string& dir) {
+  const ModelManifest& m = manifest_;
+  const std::string path = FilePath(dir, "search_index");
+  VTE_ASSIGN_OR_RETURN(SearchIndexData data, ReadSearchIndexFile(path));
+  if (data.dim != m.embedding_dim() ||
+      static_cast<int64_t>(data.entries.size()) != m.search_index().entries()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(path, ": ", data.entries.size(), " entries of ", data.dim,
+                     " dims, the manifest says search_index.entries = ",
+                     m.search_index().entries(),
+                     " and embedding_dim = ", m.embedding_dim()));
   }
-  if (m.preprocessing().standardize_observations()) {
-    obs_mean_ =
-        torch::tensor(std::vector<float>(m.observation_stats().mean().begin(),
-                                         m.observation_stats().mean().end()));
-    obs_std_ =
-        torch::tensor(std::vector<float>(m.observation_stats().std().begin(),
-                                         m.observation_stats().std().end()));
+  auto index = SearchIndex::Create(
+      std::move(data), m.search_index(),
+      m.has_embedding_stats() ? &m.embedding_stats() : nullptr);
+  if (!index.ok()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(path, ": ", index.status().message()));
   }
-  if (m.has_embedding_stats()) {
-    emb_mean_ = torch::tensor(std::vector<float>(
-        m.embedding_stats().mean().begin(), m.embedding_stats().mean().end()));
-    emb_std_ = torch::tensor(std::vector<float>(
-        m.embedding_stats().std().begin(), m.embedding_stats().std().end()));
-  }
-  if (m.has_search_index()) {
-    const std::string path = FilePath(dir, "search_index");
-    VTE_ASSIGN_OR_RETURN(SearchIndexData data, ReadSearchIndexFile(path));
-    if (data.dim != m.embedding_dim() ||
-        static_cast<int64_t>(data.entries.size()) !=
-            m.search_index().entries()) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          path, ": ", data.entries.size(), " entries of ", data.dim,
-          " dims, the manifest says search_index.entries = ",
-          m.search_index().entries(),
-          " and embedding_dim = ", m.embedding_dim()));
-    }
-    auto index = SearchIndex::Create(
-        std::move(data), m.search_index(),
-        m.has_embedding_stats() ? &m.embedding_stats() : nullptr);
-    if (!index.ok()) {
-      return absl::InvalidArgumentError(
-          absl::StrCat(path, ": ", index.status().message()));
-    }
-    search_index_ = *std::move(index);
-  }
+  search_index_ = *std::move(index);
   return absl::OkStatus();
 }
 
@@ -495,68 +399,14 @@ void CopyOut(const torch::Tensor& t, std::vector<float>* out) {
   out->assign(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
 }
 
-absl::StatusOr<TrajectoryBatch> TorchBundle::Pack(
-    absl::Span<const TrajectoryInput> trajs) const {
-  if (trajs.empty()) return absl::InvalidArgumentError("no trajectories");
-  const int obs_dim = manifest_.obs_dim(), act_dim = manifest_.act_dim();
-  std::vector<TrajectoryView> views;
-  views.reserve(trajs.size());
-  for (size_t i = 0; i < trajs.size(); ++i) {
-    const TrajectoryInput& t = trajs[i];
-    if (t.steps <= 0 ||
-        static_cast<int64_t>(t.obs.size()) != t.steps * obs_dim ||
-        static_cast<int64_t>(t.act.size()) != t.steps * act_dim) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "trajectory ", i, ": needs steps > 0 and steps x ", obs_dim,
-          " observations and steps x ", act_dim, " actions"));
-    }
-    views.push_back({t.obs, t.act, t.steps});
-  }
-  return PackTrajectories(views, obs_dim, act_dim, manifest_.preprocessing(),
-                          manifest_.preprocessing().standardize_observations()
-                              ? &manifest_.observation_stats()
-                              : nullptr);
-}
-
 absl::Status TorchBundle::Embed(absl::Span<const TrajectoryInput> trajs,
                                 std::vector<float>* mu,
                                 std::vector<float>* logvar) const {
   try {
     torch::InferenceMode guard;
-    VTE_ASSIGN_OR_RETURN(const TrajectoryBatch batch, Pack(trajs));
-    torch::Tensor m, lv;
-    switch (manifest_.encoder()) {
-      case ModelManifest::VTE: {
-        const SkillLogits s = love_->Extract(batch);
-        const VtePosterior q = vte_->Encode(
-            SkillLogitFeatures(s.skill_logits, s.boundary_logits), batch.mask);
-        m = q.mu;
-        lv = q.logvar;
-        break;
-      }
-      case ModelManifest::VTE_MLP: {
-        const VtePosterior q =
-            vte_->Encode(ObsActionFeatures(batch), batch.mask);
-        m = q.mu;
-        lv = q.logvar;
-        break;
-      }
-      case ModelManifest::GCPC:
-      case ModelManifest::GCPC_NR: {
-        VTE_ASSIGN_OR_RETURN(const torch::Tensor returns, Returns(trajs));
-        m = gcpc_->Embed(batch.obs, batch.mask, returns);
-        lv = torch::zeros_like(m);  // a point embedding
-        break;
-      }
-      default: {  // SKILL_POOLING: a point embedding
-        const SkillLogits s = love_->Extract(batch);
-        m = SkillPoolingEmbedding(s.skill_logits, batch.mask);
-        lv = torch::zeros_like(m);
-        break;
-      }
-    }
-    CopyOut(m, mu);
-    CopyOut(lv, logvar);
+    VTE_ASSIGN_OR_RETURN(const EncoderPosterior q, encoder_->Embed(trajs));
+    CopyOut(q.mu, mu);
+    CopyOut(q.logvar, logvar);
   } catch (const c10::Error& e) {
     return absl::InternalError(
         absl::StrCat("Embed: ", e.what_without_backtrace()));
@@ -567,58 +417,16 @@ absl::Status TorchBundle::Embed(absl::Span<const TrajectoryInput> trajs,
 absl::Status TorchBundle::ActionLogLikelihood(
     absl::Span<const TrajectoryInput> trajs, absl::Span<const float> embeddings,
     std::vector<float>* log_likelihoods) const {
-  if (!vte_) {
-    return absl::UnimplementedError(absl::StrCat(manifest_.name(), " version ",
-                                                 manifest_.version(),
-                                                 " has no VTE decoder"));
-  }
   try {
     torch::InferenceMode guard;
-    VTE_ASSIGN_OR_RETURN(const TrajectoryBatch batch, Pack(trajs));
-    VTE_ASSIGN_OR_RETURN(torch::Tensor e, EmbeddingTensor(embeddings));
-    if (e.size(0) != batch.batch()) {
-      return absl::InvalidArgumentError(
-          "ActionLogLikelihood: one embedding per trajectory needed");
-    }
-    const torch::Tensor per_step = vte_->DecoderLogProb(
-        batch.obs, e.unsqueeze(1).expand({-1, batch.steps(), -1}), batch.act);
-    CopyOut(MaskedMean(per_step.unsqueeze(-1), batch.mask).reshape({-1}),
-            log_likelihoods);
+    VTE_ASSIGN_OR_RETURN(const torch::Tensor per_trajectory,
+                         encoder_->ActionLogLikelihood(trajs, embeddings));
+    CopyOut(per_trajectory, log_likelihoods);
   } catch (const c10::Error& e) {
     return absl::InternalError(
         absl::StrCat("ActionLogLikelihood: ", e.what_without_backtrace()));
   }
   return absl::OkStatus();
-}
-
-absl::StatusOr<torch::Tensor> TorchBundle::Returns(
-    absl::Span<const TrajectoryInput> trajs) const {
-  std::vector<float> returns(trajs.size(), 0.0f);
-  if (manifest_.encoder() != ModelManifest::GCPC) return torch::tensor(returns);
-  for (size_t i = 0; i < trajs.size(); ++i) {
-    const TrajectoryInput& t = trajs[i];
-    if (static_cast<int64_t>(t.rewards.size()) != t.steps) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "trajectory ", i, ": rewards has ", t.rewards.size(),
-          " values; a GCPC model needs one per step (", t.steps, ")"));
-    }
-    double sum = 0;
-    for (float r : t.rewards) sum += r;
-    returns[i] = static_cast<float>(sum);
-  }
-  return torch::tensor(returns);
-}
-
-absl::StatusOr<torch::Tensor> TorchBundle::EmbeddingTensor(
-    absl::Span<const float> embeddings) const {
-  const int64_t e_dim = manifest_.embedding_dim();
-  if (embeddings.empty() || embeddings.size() % e_dim != 0) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "embeddings: ", embeddings.size(), " values are not N x ", e_dim));
-  }
-  const int64_t n = static_cast<int64_t>(embeddings.size()) / e_dim;
-  return torch::from_blob(const_cast<float*>(embeddings.data()), {n, e_dim},
-                          torch::kFloat32);
 }
 
 absl::Status TorchBundle::Classify(absl::Span<const float> embeddings,
@@ -676,7 +484,7 @@ absl::Status TorchBundle::Act(absl::Span<const float> states,
     if (!deterministic) gen = at::detail::createCPUGenerator(seed);
     torch::Tensor a;
     if (manifest_.act_policy() == ModelManifest::VTE_DECODER) {
-      a = vte_->Act(x, e, deterministic, gen);
+      VTE_ASSIGN_OR_RETURN(a, encoder_->DecoderAct(x, e, deterministic, gen));
     } else {
       // the policy's conditioning: the z-scored embedding, or (Known-Abl)
       // the one-hot level the classifier reads from it
@@ -699,23 +507,26 @@ absl::Status TorchBundle::Act(absl::Span<const float> states,
 }
 
 absl::Status TorchBundle::WarmUp() const {
-  const int64_t steps = 4;
-  const int obs_dim = manifest_.obs_dim(), act_dim = manifest_.act_dim();
-  std::vector<float> obs(steps * obs_dim, 0.0f), act(steps * act_dim, 0.0f);
-  if (obs_mean_.defined()) {
-    for (int64_t t = 0; t < steps; ++t)
-      for (int d = 0; d < obs_dim; ++d)
-        obs[t * obs_dim + d] = manifest_.observation_stats().mean(d);
+  VTE_ASSIGN_OR_RETURN(const torch::Tensor e, encoder_->WarmUp());
+  std::vector<float> mu, out;
+  try {
+    torch::InferenceMode guard;
+    CopyOut(e, &mu);
+  } catch (const c10::Error& err) {
+    return absl::InternalError(
+        absl::StrCat("WarmUp: ", err.what_without_backtrace()));
   }
-  const std::vector<float> rewards(steps, 0.0f);
-  const TrajectoryInput traj{obs, act, steps, rewards};
-  std::vector<float> mu, logvar, out;
-  VTE_RETURN_IF_ERROR(Embed({traj}, &mu, &logvar));
   VTE_RETURN_IF_ERROR(Classify(mu, &out));
   VTE_RETURN_IF_ERROR(PredictReturn(mu, &out));
   if (manifest_.act_policy() != ModelManifest::ACT_POLICY_UNSPECIFIED) {
-    VTE_RETURN_IF_ERROR(Act(absl::MakeConstSpan(obs).subspan(0, obs_dim), mu,
-                            /*deterministic=*/false, /*seed=*/1, &out));
+    // the state the encoder warmed up on: the observation mean, or zero
+    std::vector<float> state(manifest_.obs_dim(), 0.0f);
+    if (obs_mean_.defined()) {
+      for (int d = 0; d < manifest_.obs_dim(); ++d)
+        state[d] = manifest_.observation_stats().mean(d);
+    }
+    VTE_RETURN_IF_ERROR(
+        Act(state, mu, /*deterministic=*/false, /*seed=*/1, &out));
   }
   return absl::OkStatus();
 }
@@ -726,7 +537,7 @@ namespace internal {
 
 absl::StatusOr<std::unique_ptr<Bundle>> LoadBundleAs(
     const std::string& version_dir, const std::string& folder_name) {
-  const std::string manifest_path = version_dir + "/" + kManifest;
+  const std::string manifest_path = version_dir + "/" + kManifestFile;
   VTE_ASSIGN_OR_RETURN(ModelManifest manifest,
                        ReadTextProto<ModelManifest>(manifest_path));
   if (absl::Status s = CheckManifest(manifest, folder_name); !s.ok()) {
