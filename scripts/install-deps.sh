@@ -15,6 +15,8 @@ packages=(
   libhnswlib-dev  # header-only HNSW for the search index (vte/search)
   python3 python3-h5py python3-numpy python3-grpcio python3-grpc-tools
   python3-yaml prometheus  # the deploy tests (tests/deploy)
+  python3-protobuf python3-setuptools python3-pip python3-venv  # the Python SDK (python/)
+  python3-pytest openssl  # its tests (tests/python)
   curl
 )
 
