@@ -24,13 +24,21 @@ struct EnvSpec {
   int max_episode_steps = 0;  // truncation limit
 };
 
-// The reward split into its terms, as Gymnasium's `info` reports them.
+// The reward split into its terms, as Gymnasium's `info` reports them. A
+// term a task does not have stays 0.
 struct RewardTerms {
   double forward = 0.0;    // forward_reward_weight * x_velocity
-  double ctrl_cost = 0.0;  // subtracted
-  double healthy = 0.0;    // healthy_reward (0 for HalfCheetah)
+  double ctrl_cost = 0.0;  // the weighted control cost, subtracted
+  double healthy = 0.0;    // the constant paid every step: healthy_reward (0
+                           // for HalfCheetah and Pusher), HumanoidStandup's +1
   double x_position = 0.0;
   double x_velocity = 0.0;
+  // Pusher, unweighted (reward = dist - ctrl_cost + 0.5 * near)
+  double reward_dist = 0.0;  // -|p_object - p_goal|
+  double reward_near = 0.0;  // -|p_object - p_tips_arm|
+  // HumanoidStandup (reward = linup - ctrl_cost + impact + healthy)
+  double reward_linup = 0.0;   // torso height / model timestep
+  double reward_impact = 0.0;  // -min(0.5e-6 * sum(cfrc_ext^2), 10)
 };
 
 // What Step returns besides the new observation.

@@ -3,8 +3,8 @@
 
 namespace vte {
 
-LocomotionTask HalfCheetahTask() {
-  LocomotionTask t;
+MujocoTask HalfCheetahTask() {
+  MujocoTask t;
   t.spec = {.id = "HalfCheetah-v4",
             .obs_dim = 17,
             .act_dim = 6,
@@ -12,12 +12,14 @@ LocomotionTask HalfCheetahTask() {
             .max_episode_steps = 1000};
   t.model_file = "half_cheetah.xml";
   t.frame_skip = 5;
-  t.ctrl_cost_weight = 0.1;
-  t.healthy_reward = 0.0;
-  t.is_healthy = nullptr;
-  t.obs_velocity_clip = std::nullopt;
-  t.reset_noise = LocomotionTask::ResetNoise::kUniformNormal;
-  t.reset_noise_scale = 0.1;
+  LocomotionParams p;
+  p.ctrl_cost_weight = 0.1;
+  p.healthy_reward = 0.0;
+  p.is_healthy = nullptr;
+  p.obs_velocity_clip = std::nullopt;
+  p.reset_noise = ResetNoise::kUniformNormal;
+  p.reset_noise_scale = 0.1;
+  t.rules = LocomotionRules(p);
   return t;
 }
 

@@ -21,8 +21,8 @@ bool HopperIsHealthy(const mjModel& m, const mjData& d) {
 
 }  // namespace
 
-LocomotionTask HopperTask() {
-  LocomotionTask t;
+MujocoTask HopperTask() {
+  MujocoTask t;
   t.spec = {.id = "Hopper-v4",
             .obs_dim = 11,
             .act_dim = 3,
@@ -30,12 +30,14 @@ LocomotionTask HopperTask() {
             .max_episode_steps = 1000};
   t.model_file = "hopper.xml";
   t.frame_skip = 4;
-  t.ctrl_cost_weight = 1e-3;
-  t.healthy_reward = 1.0;
-  t.is_healthy = &HopperIsHealthy;
-  t.obs_velocity_clip = 10.0;
-  t.reset_noise = LocomotionTask::ResetNoise::kUniform;
-  t.reset_noise_scale = 5e-3;
+  LocomotionParams p;
+  p.ctrl_cost_weight = 1e-3;
+  p.healthy_reward = 1.0;
+  p.is_healthy = &HopperIsHealthy;
+  p.obs_velocity_clip = 10.0;
+  p.reset_noise = ResetNoise::kUniform;
+  p.reset_noise_scale = 5e-3;
+  t.rules = LocomotionRules(p);
   return t;
 }
 

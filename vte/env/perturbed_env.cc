@@ -7,7 +7,7 @@
 
 namespace vte {
 
-absl::StatusOr<std::unique_ptr<LocomotionEnv>> MakePerturbedEnv(
+absl::StatusOr<std::unique_ptr<MujocoEnv>> MakePerturbedEnv(
     absl::string_view name, const EnvPerturbation& p) {
   if (!(p.body_mass_scale > 0) || !std::isfinite(p.body_mass_scale)) {
     return absl::InvalidArgumentError(
@@ -29,7 +29,7 @@ absl::StatusOr<std::unique_ptr<LocomotionEnv>> MakePerturbedEnv(
   }
   MjDataPtr data(mj_makeData(model.get()));
   mj_setConst(model.get(), data.get());
-  return LocomotionEnv::Create(*task, SharedMjModel(std::move(model)));
+  return MujocoEnv::Create(*task, SharedMjModel(std::move(model)));
 }
 
 }  // namespace vte

@@ -9,7 +9,7 @@
 
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
-#include "vte/env/locomotion_env.h"
+#include "vte/env/mujoco_env.h"
 
 namespace vte {
 
@@ -20,7 +20,7 @@ struct EnvPerturbation {
 // A new instance of task `name` on its own copy of the compiled model with
 // the perturbation applied (derived constants recomputed with mj_setConst).
 // InvalidArgument for a scale that is not positive and finite.
-absl::StatusOr<std::unique_ptr<LocomotionEnv>> MakePerturbedEnv(
+absl::StatusOr<std::unique_ptr<MujocoEnv>> MakePerturbedEnv(
     absl::string_view name, const EnvPerturbation& perturbation);
 
 }  // namespace vte

@@ -5,9 +5,27 @@
 #include "absl/strings/str_join.h"
 
 namespace vte {
+namespace {
+
+struct Registered {
+  const char* id;
+  MujocoTask (*make)();
+};
+
+constexpr Registered kTasks[] = {
+    {"Hopper-v4", &HopperTask},
+    {"Walker2d-v4", &Walker2dTask},
+    {"HalfCheetah-v4", &HalfCheetahTask},
+    {"Pusher-v4", &PusherTask},
+    {"HumanoidStandup-v4", &HumanoidStandupTask},
+};
+
+}  // namespace
 
 std::vector<std::string> EnvIds() {
-  return {"Hopper-v4", "Walker2d-v4", "HalfCheetah-v4"};
+  std::vector<std::string> ids;
+  for (const Registered& t : kTasks) ids.emplace_back(t.id);
+  return ids;
 }
 
 absl::StatusOr<std::string> CanonicalEnvId(absl::string_view name) {
@@ -19,25 +37,28 @@ absl::StatusOr<std::string> CanonicalEnvId(absl::string_view name) {
   }
   if (lower == "half_cheetah" || lower == "cheetah")
     return std::string("HalfCheetah-v4");
-  return absl::InvalidArgumentError(absl::StrCat(
-      "unknown environment '", name, "'; known: ",
-      absl::StrJoin(EnvIds(), ", "), " (or hopper, walker2d, halfcheetah)"));
+  return absl::InvalidArgumentError(
+      absl::StrCat("unknown environment '", name,
+                   "'; known: ", absl::StrJoin(EnvIds(), ", "),
+                   " (or hopper, walker2d, halfcheetah, pusher, "
+                   "humanoidstandup)"));
 }
 
-absl::StatusOr<LocomotionTask> TaskFor(absl::string_view name) {
+absl::StatusOr<MujocoTask> TaskFor(absl::string_view name) {
   auto id = CanonicalEnvId(name);
   if (!id.ok()) return id.status();
-  if (*id == "Hopper-v4") return HopperTask();
-  if (*id == "Walker2d-v4") return Walker2dTask();
-  return HalfCheetahTask();
+  for (const Registered& t : kTasks) {
+    if (*id == t.id) return t.make();
+  }
+  return absl::InternalError(absl::StrCat("no task registered for ", *id));
 }
 
-absl::StatusOr<std::unique_ptr<LocomotionEnv>> MakeEnv(absl::string_view name) {
+absl::StatusOr<std::unique_ptr<MujocoEnv>> MakeEnv(absl::string_view name) {
   auto task = TaskFor(name);
   if (!task.ok()) return task.status();
   auto model = SharedEmbeddedModel(task->model_file);
   if (!model.ok()) return model.status();
-  return LocomotionEnv::Create(*task, *std::move(model));
+  return MujocoEnv::Create(*task, *std::move(model));
 }
 
 }  // namespace vte

@@ -1,4 +1,4 @@
-// The three shipped tasks and the registry that makes them by id.
+// The shipped tasks and the registry that makes them by id.
 #ifndef VTE_ENV_TASKS_H_
 #define VTE_ENV_TASKS_H_
 
@@ -10,26 +10,33 @@
 #include "absl/strings/string_view.h"
 #include "vte/env/env.h"
 #include "vte/env/locomotion_env.h"
+#include "vte/env/mujoco_env.h"
+#include "vte/env/mujoco_task.h"
 
 namespace vte {
 
-// Gymnasium v4 task definitions (see hopper.cc, walker2d.cc, half_cheetah.cc).
-LocomotionTask HopperTask();
-LocomotionTask Walker2dTask();
-LocomotionTask HalfCheetahTask();
+// Gymnasium v4 task definitions (see hopper.cc, walker2d.cc, half_cheetah.cc,
+// pusher.cc, humanoid_standup.cc).
+MujocoTask HopperTask();
+MujocoTask Walker2dTask();
+MujocoTask HalfCheetahTask();
+MujocoTask PusherTask();
+MujocoTask HumanoidStandupTask();
 
-// The canonical ids: "Hopper-v4", "Walker2d-v4", "HalfCheetah-v4".
+// The canonical ids: "Hopper-v4", "Walker2d-v4", "HalfCheetah-v4",
+// "Pusher-v4", "HumanoidStandup-v4".
 std::vector<std::string> EnvIds();
 
-// Maps an id or a short alias ("hopper", "walker2d", "halfcheetah",
-// case-insensitive) to the canonical id, or InvalidArgument listing the ids.
+// Maps an id or a short alias ("hopper", "walker2d", "halfcheetah", "pusher",
+// "humanoidstandup", case-insensitive) to the canonical id, or
+// InvalidArgument listing the ids.
 absl::StatusOr<std::string> CanonicalEnvId(absl::string_view name);
 
 // The task for an id or alias.
-absl::StatusOr<LocomotionTask> TaskFor(absl::string_view name);
+absl::StatusOr<MujocoTask> TaskFor(absl::string_view name);
 
 // A new environment instance (sharing the compiled model per process).
-absl::StatusOr<std::unique_ptr<LocomotionEnv>> MakeEnv(absl::string_view name);
+absl::StatusOr<std::unique_ptr<MujocoEnv>> MakeEnv(absl::string_view name);
 
 }  // namespace vte
 

@@ -13,7 +13,7 @@ absl::StatusOr<std::unique_ptr<VectorEnv>> VectorEnv::Create(
     return absl::InvalidArgumentError(
         absl::StrCat("num_envs must be positive, got ", num_envs));
   }
-  std::vector<std::unique_ptr<LocomotionEnv>> envs;
+  std::vector<std::unique_ptr<MujocoEnv>> envs;
   for (int i = 0; i < num_envs; ++i) {
     auto env = MakeEnv(env_id);
     if (!env.ok()) return env.status();
@@ -22,7 +22,7 @@ absl::StatusOr<std::unique_ptr<VectorEnv>> VectorEnv::Create(
   return std::make_unique<VectorEnv>(Key(), std::move(envs));
 }
 
-VectorEnv::VectorEnv(Key, std::vector<std::unique_ptr<LocomotionEnv>> envs)
+VectorEnv::VectorEnv(Key, std::vector<std::unique_ptr<MujocoEnv>> envs)
     : envs_(std::move(envs)),
       seeds_(envs_.size(), 0),
       obs_(envs_.size() * envs_[0]->spec().obs_dim, 0.0) {}

@@ -11,7 +11,7 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
 #include "vte/env/env.h"
-#include "vte/env/locomotion_env.h"
+#include "vte/env/mujoco_env.h"
 
 namespace vte {
 
@@ -51,12 +51,12 @@ class VectorEnv {
   Env& env(int slot) { return *envs_[slot]; }
 
   // Use Create.
-  VectorEnv(Key, std::vector<std::unique_ptr<LocomotionEnv>> envs);
+  VectorEnv(Key, std::vector<std::unique_ptr<MujocoEnv>> envs);
 
  private:
   void CopyObservation(int slot);
 
-  std::vector<std::unique_ptr<LocomotionEnv>> envs_;
+  std::vector<std::unique_ptr<MujocoEnv>> envs_;
   std::vector<uint64_t> seeds_;
   std::vector<double> obs_;
   uint64_t next_seed_ = 0;

@@ -12,8 +12,8 @@ bool Walker2dIsHealthy(const mjModel&, const mjData& d) {
 
 }  // namespace
 
-LocomotionTask Walker2dTask() {
-  LocomotionTask t;
+MujocoTask Walker2dTask() {
+  MujocoTask t;
   t.spec = {.id = "Walker2d-v4",
             .obs_dim = 17,
             .act_dim = 6,
@@ -21,12 +21,14 @@ LocomotionTask Walker2dTask() {
             .max_episode_steps = 1000};
   t.model_file = "walker2d.xml";
   t.frame_skip = 4;
-  t.ctrl_cost_weight = 1e-3;
-  t.healthy_reward = 1.0;
-  t.is_healthy = &Walker2dIsHealthy;
-  t.obs_velocity_clip = 10.0;
-  t.reset_noise = LocomotionTask::ResetNoise::kUniform;
-  t.reset_noise_scale = 5e-3;
+  LocomotionParams p;
+  p.ctrl_cost_weight = 1e-3;
+  p.healthy_reward = 1.0;
+  p.is_healthy = &Walker2dIsHealthy;
+  p.obs_velocity_clip = 10.0;
+  p.reset_noise = ResetNoise::kUniform;
+  p.reset_noise_scale = 5e-3;
+  t.rules = LocomotionRules(p);
   return t;
 }
 
