@@ -1,10 +1,13 @@
-// Gymnasium v4 semantics of the three tasks, checked against values computed
-// here by hand from the raw MuJoCo state.
+// Gymnasium v4 semantics of the locomotion tasks and what every task shares
+// (registry, seeding, state round trips, the vector env), checked against
+// values computed here by hand from the raw MuJoCo state. Pusher and
+// HumanoidStandup have their own files.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "tests/env/mujoco_fixture.h"
@@ -17,7 +20,7 @@ namespace {
 
 using EnvTest = testing::MujocoTest;
 
-std::unique_ptr<LocomotionEnv> Make(const char* id) {
+std::unique_ptr<MujocoEnv> Make(const char* id) {
   auto env = MakeEnv(id);
   EXPECT_TRUE(env.ok()) << env.status();
   return *std::move(env);
@@ -28,6 +31,19 @@ TEST_F(EnvTest, IdsAndAliasesResolve) {
   EXPECT_EQ(*CanonicalEnvId("Walker2d-v4"), "Walker2d-v4");
   EXPECT_EQ(*CanonicalEnvId("HalfCheetah"), "HalfCheetah-v4");
   EXPECT_EQ(*CanonicalEnvId("halfcheetah"), "HalfCheetah-v4");
+  EXPECT_EQ(*CanonicalEnvId("pusher"), "Pusher-v4");
+  EXPECT_EQ(*CanonicalEnvId("Pusher-v4"), "Pusher-v4");
+  EXPECT_EQ(*CanonicalEnvId("humanoidstandup"), "HumanoidStandup-v4");
+  EXPECT_EQ(*CanonicalEnvId("HumanoidStandup-v4"), "HumanoidStandup-v4");
+  EXPECT_EQ(EnvIds(), (std::vector<std::string>{"Hopper-v4", "Walker2d-v4",
+                                                "HalfCheetah-v4", "Pusher-v4",
+                                                "HumanoidStandup-v4"}));
+  for (const std::string& id : EnvIds()) {
+    auto task = TaskFor(id);
+    ASSERT_TRUE(task.ok()) << task.status();
+    EXPECT_EQ(task->spec.id, id);
+    EXPECT_NE(task->rules, nullptr);
+  }
   auto bad = CanonicalEnvId("Ant-v4");
   EXPECT_EQ(bad.status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_THAT(bad.status().message(), ::testing::HasSubstr("Ant-v4"));
@@ -204,7 +220,7 @@ TEST_F(EnvTest, HalfCheetahNeverTerminatesAndTruncatesAtTheTimeLimit) {
             absl::StatusCode::kFailedPrecondition);
 }
 
-std::vector<double> Episode(LocomotionEnv& env, uint64_t seed, int steps) {
+std::vector<double> Episode(MujocoEnv& env, uint64_t seed, int steps) {
   env.Reset(seed);
   Rng rng(seed + 100);
   std::vector<double> trace;
@@ -222,7 +238,8 @@ std::vector<double> Episode(LocomotionEnv& env, uint64_t seed, int steps) {
 }
 
 TEST_F(EnvTest, SameSeedIsBitIdenticalDifferentSeedsDiffer) {
-  for (const char* id : {"hopper", "walker2d", "halfcheetah"}) {
+  for (const char* id :
+       {"hopper", "walker2d", "halfcheetah", "pusher", "humanoidstandup"}) {
     auto a = Make(id);
     auto b = Make(id);
     const auto t1 = Episode(*a, 42, 200);
@@ -231,6 +248,75 @@ TEST_F(EnvTest, SameSeedIsBitIdenticalDifferentSeedsDiffer) {
     EXPECT_EQ(t1, t2) << id;  // exact, bit for bit
     EXPECT_NE(t1, t3) << id;
   }
+}
+
+// Steps `env` with seeded random actions, recording observations and rewards.
+std::vector<double> Continue(MujocoEnv& env, uint64_t action_seed, int steps) {
+  Rng rng(action_seed);
+  std::vector<double> trace;
+  std::vector<double> a(env.spec().act_dim);
+  for (int t = 0; t < steps; ++t) {
+    for (double& x : a) x = rng.Uniform(-1.0, 1.0);
+    auto r = env.Step(a);
+    EXPECT_TRUE(r.ok()) << r.status();
+    if (!r.ok()) break;
+    trace.insert(trace.end(), env.observation().begin(),
+                 env.observation().end());
+    trace.push_back(r->reward);
+    if (r->terminated || r->truncated) break;
+  }
+  return trace;
+}
+
+TEST_F(EnvTest, SimStateContinuesEveryTaskBitExactly) {
+  for (const std::string& id : EnvIds()) {
+    auto env = Make(id.c_str());
+    env->Reset(21);
+    Continue(*env, 1, 10);
+    const MujocoEnv::SimState state = env->GetSimState();
+    ASSERT_EQ(state.observation.size(),
+              static_cast<size_t>(env->spec().obs_dim));
+    const std::vector<double> expected = Continue(*env, 2, 30);
+
+    auto restored = Make(id.c_str());
+    ASSERT_TRUE(restored->SetSimState(state).ok()) << id;
+    EXPECT_EQ(Continue(*restored, 2, 30), expected) << id;
+    if (id.find("Pusher") != std::string::npos ||
+        id.find("HumanoidStandup") != std::string::npos) {
+      continue;
+    }
+    // the locomotion observation is qpos and qvel: recomputing it is exact
+    MujocoEnv::SimState without = state;
+    without.observation.clear();
+    auto recomputed = Make(id.c_str());
+    ASSERT_TRUE(recomputed->SetSimState(without).ok()) << id;
+    EXPECT_EQ(Continue(*recomputed, 2, 30), expected) << id;
+  }
+}
+
+TEST_F(EnvTest, PusherAndHumanoidObservationsAreNotRecomputableFromTheState) {
+  for (const char* id : {"pusher", "humanoidstandup"}) {
+    auto env = Make(id);
+    env->Reset(4);
+    Continue(*env, 3, 10);
+    MujocoEnv::SimState state = env->GetSimState();
+    state.observation.clear();
+    auto recomputed = Make(id);
+    ASSERT_TRUE(recomputed->SetSimState(state).ok());
+    EXPECT_NE(std::vector<double>(recomputed->observation().begin(),
+                                  recomputed->observation().end()),
+              std::vector<double>(env->observation().begin(),
+                                  env->observation().end()))
+        << id << ": SimState must carry the observation";
+  }
+}
+
+TEST_F(EnvTest, SimStateWithAWrongSizedObservationIsRefused) {
+  auto env = Make("hopper");
+  env->Reset(0);
+  MujocoEnv::SimState state = env->GetSimState();
+  state.observation.resize(3);
+  EXPECT_EQ(env->SetSimState(state).code(), absl::StatusCode::kInvalidArgument);
 }
 
 TEST_F(EnvTest, ResetWithoutSeedContinuesTheGenerator) {
