@@ -29,7 +29,8 @@ class HumanoidStandup final : public TaskRules {
   }
 
   void ResetState(const mjModel& m, Rng& rng, mjData* d) const override {
-    // every qpos entry, the quaternion's too (not renormalised)
+    // every qpos entry, the quaternion's too; the env's mj_forward then
+    // normalises the quaternion in qpos
     ApplyResetNoise(m, ResetNoise::kUniform, 0.01, rng, d);
   }
 
