@@ -1,7 +1,7 @@
-// Environment steps per second of LocomotionEnv::Step versus a bare MuJoCo
-// loop doing the same physics on the same compiled model, so that the cost of
-// our wrapper (validation, reward terms, health check, observation copy,
-// StatusOr) is measured rather than guessed.
+// Environment steps per second of MujocoEnv::Step versus a bare MuJoCo loop
+// doing the same physics on the same compiled model, so that the cost of our
+// wrapper (validation, reward terms, health check, observation copy,
+// StatusOr) is measured rather than guessed, and set beside the 5 % limit.
 //
 // Both variants replay one pre-generated random action sequence, reset every
 // episode that ends (terminated by the task's health check or truncated at the
@@ -13,7 +13,7 @@
 // shared machine (which preempt us) do not count; --clock=wall measures
 // elapsed time instead. On an idle machine the two agree.
 //
-//   env_bench [--envs=Hopper-v4,Walker2d-v4,HalfCheetah-v4] [--steps=20000]
+//   env_bench [--envs=Hopper-v4,...,HumanoidStandup-v4] [--steps=20000]
 //             [--reps=5] [--seed=1] [--clock=cpu|wall]
 #include <mujoco/mujoco.h>
 #include <time.h>
@@ -38,8 +38,11 @@
 namespace vte {
 namespace {
 
+// The wrapper may cost at most this much extra time per step.
+constexpr double kOverheadLimitPercent = 5.0;
+
 struct Config {
-  std::string envs = "Hopper-v4,Walker2d-v4,HalfCheetah-v4";
+  std::string envs = absl::StrJoin(EnvIds(), ",");
   int64_t steps = 20000;
   int reps = 5;
   int64_t seed = 1;
@@ -79,7 +82,7 @@ struct RepResult {
 // episode. The health check is a few comparisons; it is kept here so both
 // variants see the same distribution of episode lengths (a fallen, flailing
 // body has a different contact load than a fresh one).
-RepResult RunBare(const LocomotionTask& task, const mjModel& m, mjData* d,
+RepResult RunBare(const MujocoTask& task, const mjModel& m, mjData* d,
                   absl::Span<const double> actions, bool cpu_clock) {
   const int act_dim = task.spec.act_dim;
   const int64_t steps = static_cast<int64_t>(actions.size()) / act_dim;
@@ -93,8 +96,7 @@ RepResult RunBare(const LocomotionTask& task, const mjModel& m, mjData* d,
     for (int k = 0; k < task.frame_skip; ++k) mj_step(&m, d);
     mj_rnePostConstraint(&m, d);
     ++elapsed;
-    const bool terminated =
-        task.is_healthy != nullptr && !task.is_healthy(m, *d);
+    const bool terminated = task.rules->Terminated(m, *d);
     if (terminated || elapsed >= task.spec.max_episode_steps) {
       mj_resetData(&m, d);
       elapsed = 0;
@@ -105,7 +107,7 @@ RepResult RunBare(const LocomotionTask& task, const mjModel& m, mjData* d,
   return {static_cast<double>(steps) / seconds, episodes};
 }
 
-absl::StatusOr<RepResult> RunOurs(LocomotionEnv& env, uint64_t seed,
+absl::StatusOr<RepResult> RunOurs(MujocoEnv& env, uint64_t seed,
                                   absl::Span<const double> actions,
                                   bool cpu_clock) {
   const int act_dim = env.spec().act_dim;
@@ -143,20 +145,23 @@ struct EnvFigures {
 
 absl::StatusOr<EnvFigures> BenchOne(const std::string& name,
                                     const Config& cfg) {
-  absl::StatusOr<LocomotionTask> task = TaskFor(name);
+  absl::StatusOr<MujocoTask> task = TaskFor(name);
   if (!task.ok()) return task.status();
-  absl::StatusOr<std::unique_ptr<LocomotionEnv>> env = MakeEnv(name);
+  absl::StatusOr<std::unique_ptr<MujocoEnv>> env = MakeEnv(name);
   if (!env.ok()) return env.status();
   const mjModel& model = (*env)->model();  // the shared compiled model
   MjDataPtr bare_data(mj_makeData(&model));
   if (bare_data == nullptr) return absl::InternalError("mj_makeData failed");
 
-  // One action sequence for every repetition of both variants, uniform in the
-  // actuators' ctrlrange [-1, 1].
+  // One action sequence for every repetition of both variants, uniform in
+  // each actuator's ctrlrange (the action space).
   const int act_dim = task->spec.act_dim;
   Rng rng(static_cast<uint64_t>(cfg.seed));
   std::vector<double> actions(static_cast<size_t>(cfg.steps) * act_dim);
-  for (double& a : actions) a = rng.Uniform(-1.0, 1.0);
+  for (size_t i = 0; i < actions.size(); ++i) {
+    const mjtNum* range = model.actuator_ctrlrange + 2 * (i % act_dim);
+    actions[i] = rng.Uniform(range[0], range[1]);
+  }
 
   // Warm caches and the CPU's clock before timing anything.
   const absl::Span<const double> all(actions);
@@ -239,8 +244,9 @@ int Main(int argc, char** argv) {
       cfg.clock == "cpu" ? "thread CPU" : "wall");
   std::printf(
       "| Environment | frame_skip | bare steps/s (min-max) | "
-      "LocomotionEnv steps/s (min-max) | overhead |\n");
-  std::printf("|---|--:|--:|--:|--:|\n");
+      "MujocoEnv steps/s (min-max) | overhead | limit %.0f %% |\n",
+      kOverheadLimitPercent);
+  std::printf("|---|--:|--:|--:|--:|:-:|\n");
   for (const EnvFigures& f : figures) {
     const double bare = Median(f.bare);
     const double ours = Median(f.ours);
@@ -250,11 +256,12 @@ int Main(int argc, char** argv) {
         std::minmax_element(f.ours.begin(), f.ours.end());
     // Extra time per step relative to the bare loop.
     const double overhead = 100.0 * (bare / ours - 1.0);
-    std::printf("| %s | %d | %s (%s-%s) | %s (%s-%s) | %+.1f%% |\n",
+    std::printf("| %s | %d | %s (%s-%s) | %s (%s-%s) | %+.1f%% | %s |\n",
                 f.id.c_str(), f.frame_skip, Rate(bare).c_str(),
                 Rate(*bare_min).c_str(), Rate(*bare_max).c_str(),
                 Rate(ours).c_str(), Rate(*ours_min).c_str(),
-                Rate(*ours_max).c_str(), overhead);
+                Rate(*ours_max).c_str(), overhead,
+                overhead <= kOverheadLimitPercent ? "within" : "OVER");
   }
   std::printf(
       "\nsteps/s: medians over repetitions; overhead = bare/ours - 1 (extra "

@@ -1,5 +1,6 @@
 // vte-trainer env-info.
 #include <iostream>
+#include <string>
 
 #include "absl/strings/str_format.h"
 #include "trainer/commands.h"
@@ -8,6 +9,28 @@
 #include "vte/util/random.h"
 
 namespace vte::trainer {
+namespace {
+
+// "[lo, hi]^n" when every actuator shares one ctrlrange, else one range per
+// actuator.
+std::string ActionSpace(const mjModel& m) {
+  const mjtNum* r = m.actuator_ctrlrange;
+  bool shared = true;
+  for (int i = 1; i < m.nu; ++i) {
+    shared = shared && r[2 * i] == r[0] && r[2 * i + 1] == r[1];
+  }
+  if (shared && m.nu > 0) {
+    return absl::StrFormat("[%g, %g]^%d", r[0], r[1], m.nu);
+  }
+  std::string out;
+  for (int i = 0; i < m.nu; ++i) {
+    absl::StrAppendFormat(&out, "%s[%g, %g]", i == 0 ? "" : " ", r[2 * i],
+                          r[2 * i + 1]);
+  }
+  return out;
+}
+
+}  // namespace
 
 int EnvInfo(const Args& args) {
   int64_t seed = 0;
@@ -39,6 +62,8 @@ int EnvInfo(const Args& args) {
   absl::PrintF(
       "  model: nq %d, nv %d, nu %d, timestep %.4f, total mass %.3f kg\n", m.nq,
       m.nv, m.nu, m.opt.timestep, mj_getTotalmass(&m));
+  absl::PrintF("  action space: %s (the actuators' ctrlrange)\n",
+               ActionSpace(m));
 
   Rng rng(static_cast<uint64_t>(seed) ^ 0x5eedULL);
   (*env)->Reset(static_cast<uint64_t>(seed));
@@ -47,7 +72,11 @@ int EnvInfo(const Args& args) {
   int t = 0;
   bool terminated = false;
   for (; t < steps; ++t) {
-    for (double& a : action) a = rng.Uniform(-1.0, 1.0);
+    // uniform in the action space
+    for (int i = 0; i < spec.act_dim; ++i) {
+      action[i] = rng.Uniform(m.actuator_ctrlrange[2 * i],
+                              m.actuator_ctrlrange[2 * i + 1]);
+    }
     auto r = (*env)->Step(action);
     if (!r.ok()) {
       std::cerr << "vte-trainer env-info: " << r.status().message() << "\n";
