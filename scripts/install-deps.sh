@@ -10,6 +10,7 @@ packages=(
   libgl-dev libglx-dev libopengl-dev  # FindOpenGL, from mujocoConfig.cmake's find_dependency(OpenGL)
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libabsl-dev prometheus-cpp-dev
+  libmicrohttpd-dev  # the /metrics endpoint (vte/serving/metrics_http_server.h)
   libgtest-dev libgmock-dev
   libhdf5-dev
   libhnswlib-dev  # header-only HNSW for the search index (vte/search)

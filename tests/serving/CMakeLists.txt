@@ -11,7 +11,7 @@ target_precompile_headers(vte_test_bundle REUSE_FROM vte_torch_pch)
 
 vte_add_test(serving_test
   SOURCES log_test.cc server_config_test.cc request_validation_test.cc
-          inference_pool_test.cc metrics_test.cc
+          inference_pool_test.cc metrics_test.cc metrics_http_server_test.cc
   LIBS vte_serving LABELS unit)
 # (vte_add_test's ENVIRONMENT list loses VTE_SOURCE_DIR, so pass it in)
 target_compile_definitions(serving_test PRIVATE VTE_SOURCE_ROOT="${PROJECT_SOURCE_DIR}")

@@ -9,6 +9,11 @@ vte_add_library(vte_servable SOURCES ood_score.cc DEPS vte_math vte_proto vte_ut
 
 vte_add_library(vte_grpc_status SOURCES grpc_status.cc DEPS gRPC::grpc++ absl::status)
 
+# /metrics is served by libmicrohttpd (metrics_http_server.h says why not
+# prometheus-cpp's civetweb exposer).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MICROHTTPD REQUIRED IMPORTED_TARGET GLOBAL libmicrohttpd)
+
 vte_add_library(vte_serving
   SOURCES clock.cc log.cc rpc.cc server_config.cc metrics.cc
           metrics_http_server.cc model_repository.cc request_validation.cc
@@ -16,4 +21,5 @@ vte_add_library(vte_serving
           stream_embed.cc server.cc
   DEPS vte_servable vte_grpc_status vte_search vte_util vte_proto
        gRPC::grpc++ gRPC::grpc++_reflection prometheus-cpp::core
-       absl::flat_hash_map absl::time Threads::Threads)
+       absl::flat_hash_map absl::time Threads::Threads
+  PRIVATE_DEPS PkgConfig::MICROHTTPD)

@@ -1,44 +1,71 @@
 #include "vte/serving/metrics_http_server.h"
 
+#include <microhttpd.h>
 #include <netdb.h>
 #include <netinet/in.h>
-#include <poll.h>
 #include <prometheus/text_serializer.h>
 #include <sys/socket.h>
-#include <sys/time.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 
-#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 
 namespace vte::serving {
+
+struct MetricsHttpCallbacks {
+  static MHD_Result Reply(MHD_Connection* connection, unsigned int code,
+                          const char* type, const std::string& body) {
+    MHD_Response* response = MHD_create_response_from_buffer(
+        body.size(), const_cast<char*>(body.data()), MHD_RESPMEM_MUST_COPY);
+    if (response == nullptr) return MHD_NO;
+    MHD_add_response_header(response, MHD_HTTP_HEADER_CONTENT_TYPE, type);
+    MHD_add_response_header(response, MHD_HTTP_HEADER_CONNECTION, "close");
+    const MHD_Result queued = MHD_queue_response(connection, code, response);
+    MHD_destroy_response(response);
+    return queued;
+  }
+
+  // Called once the request head is complete; the answer needs no body.
+  static MHD_Result Answer(void* self, MHD_Connection* connection,
+                           const char* url, const char* method,
+                           const char* /*version*/, const char* /*upload_data*/,
+                           size_t* /*upload_data_size*/, void** /*request*/) {
+    const auto* server = static_cast<const MetricsHttpServer*>(self);
+    if (std::strcmp(method, MHD_HTTP_METHOD_GET) != 0) {
+      return Reply(connection, MHD_HTTP_METHOD_NOT_ALLOWED, "text/plain",
+                   "GET only\n");
+    }
+    if (std::strcmp(url, "/metrics") != 0) {
+      return Reply(connection, MHD_HTTP_NOT_FOUND, "text/plain",
+                   "see /metrics\n");
+    }
+    return Reply(
+        connection, MHD_HTTP_OK, "text/plain; version=0.0.4; charset=utf-8",
+        prometheus::TextSerializer().Serialize(server->registry_->Collect()));
+  }
+
+  static void Notify(void* self, MHD_Connection* connection,
+                     void** /*socket_context*/,
+                     MHD_ConnectionNotificationCode code) {
+    auto* server = static_cast<MetricsHttpServer*>(self);
+    if (code == MHD_CONNECTION_NOTIFY_STARTED) {
+      const MHD_ConnectionInfo* info = MHD_get_connection_info(
+          connection, MHD_CONNECTION_INFO_CONNECTION_FD);
+      server->Track(connection, info == nullptr ? -1 : info->connect_fd, true);
+    } else {
+      server->Track(connection, -1, false);
+    }
+  }
+};
+
 namespace {
 
-bool WriteAll(int fd, const std::string& data) {
-  size_t done = 0;
-  while (done < data.size()) {
-    ssize_t n = send(fd, data.data() + done, data.size() - done, MSG_NOSIGNAL);
-    if (n <= 0) return false;
-    done += static_cast<size_t>(n);
-  }
-  return true;
-}
-
-std::string Response(absl::string_view status, absl::string_view type,
-                     const std::string& body) {
-  return absl::StrCat("HTTP/1.1 ", status, "\r\nContent-Type: ", type,
-                      "\r\nContent-Length: ", body.size(),
-                      "\r\nConnection: close\r\n\r\n", body);
-}
-
-}  // namespace
-
-absl::StatusOr<std::unique_ptr<MetricsHttpServer>> MetricsHttpServer::Start(
-    const std::string& address,
-    std::shared_ptr<prometheus::Registry> registry) {
+// A bound, listening, non-blocking socket for "host:port".
+absl::StatusOr<int> Listen(const std::string& address) {
   const size_t colon = address.rfind(':');
   if (colon == std::string::npos) {
     return absl::InvalidArgumentError(
@@ -63,11 +90,12 @@ absl::StatusOr<std::unique_ptr<MetricsHttpServer>> MetricsHttpServer::Start(
   int fd = -1;
   std::string error = "no address";
   for (addrinfo* a = found; a != nullptr && fd < 0; a = a->ai_next) {
-    fd = socket(a->ai_family, a->ai_socktype | SOCK_CLOEXEC, a->ai_protocol);
+    fd = socket(a->ai_family, a->ai_socktype | SOCK_CLOEXEC | SOCK_NONBLOCK,
+                a->ai_protocol);
     if (fd < 0) continue;
     int one = 1;
     setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof(one));
-    if (bind(fd, a->ai_addr, a->ai_addrlen) != 0 || listen(fd, 16) != 0) {
+    if (bind(fd, a->ai_addr, a->ai_addrlen) != 0 || listen(fd, 64) != 0) {
       error = strerror(errno);
       close(fd);
       fd = -1;
@@ -78,67 +106,107 @@ absl::StatusOr<std::unique_ptr<MetricsHttpServer>> MetricsHttpServer::Start(
     return absl::UnavailableError(absl::StrCat(
         "metrics_address: cannot listen on ", address, ": ", error));
   }
+  return fd;
+}
+
+int BoundPort(int fd) {
   sockaddr_storage bound = {};
   socklen_t len = sizeof(bound);
   getsockname(fd, reinterpret_cast<sockaddr*>(&bound), &len);
-  const int bound_port =
-      bound.ss_family == AF_INET6
-          ? ntohs(reinterpret_cast<sockaddr_in6*>(&bound)->sin6_port)
-          : ntohs(reinterpret_cast<sockaddr_in*>(&bound)->sin_port);
-  auto server = std::make_unique<MetricsHttpServer>(Key(), fd, bound_port,
-                                                    std::move(registry));
-  server->thread_ = std::thread([s = server.get()] { s->Serve(); });
+  return bound.ss_family == AF_INET6
+             ? ntohs(reinterpret_cast<sockaddr_in6*>(&bound)->sin6_port)
+             : ntohs(reinterpret_cast<sockaddr_in*>(&bound)->sin_port);
+}
+
+}  // namespace
+
+absl::StatusOr<std::unique_ptr<MetricsHttpServer>> MetricsHttpServer::Start(
+    const std::string& address, std::shared_ptr<prometheus::Registry> registry,
+    Limits limits) {
+  auto fd = Listen(address);
+  if (!fd.ok()) return fd.status();
+  auto server = std::make_unique<MetricsHttpServer>(
+      Key(), BoundPort(*fd), std::move(registry), limits.request_deadline);
+  server->deadline_thread_ =
+      std::thread([s = server.get()] { s->EnforceDeadlines(); });
+  const auto idle_seconds = static_cast<unsigned int>(
+      std::max(1.0, std::ceil(absl::ToDoubleSeconds(limits.idle_timeout))));
+  // (MHD owns the listening socket from here on and closes it when stopped)
+  server->daemon_ = MHD_start_daemon(
+      MHD_USE_AUTO_INTERNAL_THREAD, 0, nullptr, nullptr,
+      &MetricsHttpCallbacks::Answer, server.get(), MHD_OPTION_LISTEN_SOCKET,
+      static_cast<MHD_socket>(*fd), MHD_OPTION_THREAD_POOL_SIZE,
+      static_cast<unsigned int>(std::max(1, limits.threads)),
+      MHD_OPTION_CONNECTION_LIMIT,
+      static_cast<unsigned int>(std::max(1, limits.max_connections)),
+      MHD_OPTION_CONNECTION_TIMEOUT, idle_seconds, MHD_OPTION_NOTIFY_CONNECTION,
+      &MetricsHttpCallbacks::Notify, server.get(), MHD_OPTION_END);
+  if (server->daemon_ == nullptr) {
+    close(*fd);
+    return absl::UnavailableError(
+        absl::StrCat("metrics_address: cannot serve HTTP on ", address,
+                     " (libmicrohttpd did not start)"));
+  }
   return server;
 }
 
+absl::StatusOr<std::unique_ptr<MetricsHttpServer>> MetricsHttpServer::Start(
+    const std::string& address,
+    std::shared_ptr<prometheus::Registry> registry) {
+  return Start(address, std::move(registry), Limits());
+}
+
 MetricsHttpServer::MetricsHttpServer(
-    Key, int fd, int port, std::shared_ptr<prometheus::Registry> registry)
-    : fd_(fd), port_(port), registry_(std::move(registry)) {}
+    Key, int port, std::shared_ptr<prometheus::Registry> registry,
+    absl::Duration request_deadline)
+    : port_(port),
+      registry_(std::move(registry)),
+      request_deadline_(request_deadline) {}
 
 MetricsHttpServer::~MetricsHttpServer() {
-  stop_ = true;
-  if (thread_.joinable()) thread_.join();
-  close(fd_);
+  // (stopping the daemon reports every connection closed through Track)
+  if (daemon_ != nullptr) MHD_stop_daemon(daemon_);
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    stopping_ = true;
+  }
+  wake_.notify_all();
+  if (deadline_thread_.joinable()) deadline_thread_.join();
 }
 
-void MetricsHttpServer::Serve() {
-  while (!stop_) {
-    pollfd p = {fd_, POLLIN, 0};
-    if (poll(&p, 1, 100) <= 0) continue;  // wakes to check stop_
-    int connection = accept4(fd_, nullptr, nullptr, SOCK_CLOEXEC);
-    if (connection < 0) continue;
-    Answer(connection);
-    close(connection);
+void MetricsHttpServer::Track(MHD_Connection* connection, int fd, bool opened) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (!opened) {
+      open_.erase(connection);
+      return;
+    }
+    if (fd < 0) return;
+    open_[connection] = {fd, absl::Now() + request_deadline_};
   }
+  wake_.notify_all();
 }
 
-void MetricsHttpServer::Answer(int connection) {
-  timeval timeout = {2, 0};
-  setsockopt(connection, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof(timeout));
-  setsockopt(connection, SOL_SOCKET, SO_SNDTIMEO, &timeout, sizeof(timeout));
-  // the request head, at most 8 KiB
-  std::string request;
-  char buf[2048];
-  while (request.find("\r\n\r\n") == std::string::npos &&
-         request.size() < 8192) {
-    ssize_t n = recv(connection, buf, sizeof(buf), 0);
-    if (n <= 0) break;
-    request.append(buf, static_cast<size_t>(n));
-  }
-  const std::string line = request.substr(0, request.find("\r\n"));
-  if (absl::StartsWith(line, "GET /metrics ") ||
-      absl::StartsWith(line, "GET /metrics?")) {
-    std::string body =
-        prometheus::TextSerializer().Serialize(registry_->Collect());
-    WriteAll(
-        connection,
-        Response("200 OK", "text/plain; version=0.0.4; charset=utf-8", body));
-  } else if (absl::StartsWith(line, "GET ")) {
-    WriteAll(connection,
-             Response("404 Not Found", "text/plain", "see /metrics\n"));
-  } else {
-    WriteAll(connection,
-             Response("405 Method Not Allowed", "text/plain", "GET only\n"));
+void MetricsHttpServer::EnforceDeadlines() {
+  std::unique_lock<std::mutex> lock(mu_);
+  while (!stopping_) {
+    const absl::Time now = absl::Now();
+    absl::Time next = absl::InfiniteFuture();
+    for (auto& [connection, open] : open_) {
+      if (open.deadline <= now) {
+        // the connection's thread sees the socket end and closes it; the
+        // socket stays ours to touch until Track forgets it
+        shutdown(open.fd, SHUT_RDWR);
+        open.deadline = absl::InfiniteFuture();
+      } else {
+        next = std::min(next, open.deadline);
+      }
+    }
+    if (next == absl::InfiniteFuture()) {
+      wake_.wait(lock);
+    } else {
+      wake_.wait_for(lock, absl::ToChronoNanoseconds(next - now));
+    }
   }
 }
 
