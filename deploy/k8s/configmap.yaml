@@ -31,17 +31,33 @@ data:
       max_queue_delay_micros: 0
     }
 
+    # Each limit bounds something else; together they admit at most 64
+    # full-length episodes per call (65536 steps x 24 floats x 4 B ~ 6.3 MiB for
+    # Walker2d), well inside the message limit.
     limits {
-      max_message_bytes: 67108864     # 64 MiB (gRPC's default is 4 MiB)
-      max_steps_per_trajectory: 1000
-      max_trajectories_per_call: 256
-      max_states_per_call: 4096
-      max_total_steps_per_call: 262144
-      queue_size: 256
+      max_message_bytes: 67108864     # 64 MiB: transport memory per call, before any other check (gRPC's default is 4 MiB)
+      max_steps_per_trajectory: 1000  # one trajectory's sequence length (the shipped environments' episode limit)
+      max_trajectories_per_call: 256  # one forward pass's batch, and the response size
+      max_states_per_call: 4096       # one Act forward pass's batch
+      max_total_steps_per_call: 65536 # the encoder's work per call (below 256 x 1000, so it binds)
+      queue_size: 256                 # calls waiting for a worker; more are shed
     }
 
+    # StreamEmbed: a stream that sends no first message within 5 s, or nothing
+    # for 60 s, is closed; one client address holds at most 16 of the 64 slots.
+    streaming {
+      max_streams: 64
+      max_streams_per_peer: 16
+      first_message_timeout_seconds: 5
+      idle_timeout_seconds: 60
+    }
+
+    # After a reload, the replaced version answers calls pinned to it for 60 s.
+    retain_previous_seconds: 60
+
     # On SIGTERM: NOT_SERVING for 2 s while still answering (probes and
-    # balancers move away), then calls in flight get the rest of the 10 s.
+    # balancers move away), then calls in flight get the rest of the 10 s; the
+    # process exits at most 1 s later, whatever is still computing.
     drain_notice_seconds: 2
     shutdown_grace_seconds: 10
     error_logs_per_second: 10

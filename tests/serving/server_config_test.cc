@@ -31,6 +31,9 @@ TEST(ServerConfigTest, DefaultsFillEveryUnsetField) {
   EXPECT_EQ(c.limits().max_steps_per_trajectory(), 1000);
   EXPECT_EQ(c.limits().queue_size(), 256);
   EXPECT_EQ(c.shutdown_grace_seconds(), 10.0);
+  EXPECT_EQ(c.streaming().first_message_timeout_seconds(), 5.0);
+  EXPECT_EQ(c.streaming().max_streams_per_peer(), 16);
+  EXPECT_EQ(c.retain_previous_seconds(), 60.0);
   EXPECT_THAT(ValidateServerConfig(c), IsOk());
 }
 
@@ -38,9 +41,11 @@ TEST(ServerConfigTest, ExplicitZeroPollIntervalAndGraceAreKept) {
   v1::ServerConfig c;
   c.set_poll_interval_seconds(0);
   c.set_shutdown_grace_seconds(0);
+  c.set_retain_previous_seconds(0);
   c = WithDefaults(c);
   EXPECT_EQ(c.poll_interval_seconds(), 0.0);
   EXPECT_EQ(c.shutdown_grace_seconds(), 0.0);
+  EXPECT_EQ(c.retain_previous_seconds(), 0.0);
 }
 
 TEST(ServerConfigTest, BadFieldsAreNamed) {
@@ -59,6 +64,21 @@ TEST(ServerConfigTest, BadFieldsAreNamed) {
   EXPECT_THAT(
       ValidateServerConfig(c),
       StatusIs(absl::StatusCode::kInvalidArgument, "poll_interval_seconds"));
+  c = WithDefaults({});
+  c.mutable_streaming()->set_first_message_timeout_seconds(-1);
+  EXPECT_THAT(ValidateServerConfig(c),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       "streaming.first_message_timeout_seconds: -1"));
+  c = WithDefaults({});
+  c.mutable_streaming()->set_max_streams_per_peer(-3);
+  EXPECT_THAT(ValidateServerConfig(c),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       "streaming.max_streams_per_peer: -3"));
+  c = WithDefaults({});
+  c.set_retain_previous_seconds(-1);
+  EXPECT_THAT(
+      ValidateServerConfig(c),
+      StatusIs(absl::StatusCode::kInvalidArgument, "retain_previous_seconds"));
   c = WithDefaults({});
   c.set_metrics_address("none");
   EXPECT_THAT(ValidateServerConfig(c), IsOk());
@@ -102,6 +122,23 @@ TEST(ServerConfigTest, ShippedConfigLoads) {
   EXPECT_EQ(c->listen_address(), "0.0.0.0:8500");
   EXPECT_EQ(c->metrics_address(), "0.0.0.0:8501");
   EXPECT_EQ(c->model_repository(), "models");
+  // every shipped limit can bind: the total is below what the per-trajectory
+  // limits admit, and the largest request it admits (Walker2d: 17 + 6
+  // floats a step, and its reward) fits in a message
+  const v1::ServerLimits& l = c->limits();
+  EXPECT_LT(l.max_total_steps_per_call(),
+            l.max_trajectories_per_call() * l.max_steps_per_trajectory());
+  EXPECT_GE(l.max_total_steps_per_call(), l.max_steps_per_trajectory());
+  EXPECT_GT(l.max_message_bytes(), l.max_total_steps_per_call() * 24 * 4);
+  EXPECT_LE(c->streaming().max_streams_per_peer(),
+            c->streaming().max_streams());
+}
+
+TEST(ServerConfigTest, DefaultLimitsCanEachBind) {
+  const v1::ServerLimits l = WithDefaults({}).limits();
+  EXPECT_LT(l.max_total_steps_per_call(),
+            l.max_trajectories_per_call() * l.max_steps_per_trajectory());
+  EXPECT_GT(l.max_message_bytes(), l.max_total_steps_per_call() * 24 * 4);
 }
 
 }  // namespace

@@ -42,14 +42,18 @@ v1::ServerConfig WithDefaults(v1::ServerConfig c) {
     l->set_max_trajectories_per_call(256);
   if (l->max_states_per_call() == 0) l->set_max_states_per_call(4096);
   if (l->max_total_steps_per_call() == 0)
-    l->set_max_total_steps_per_call(262144);
+    l->set_max_total_steps_per_call(65536);
   if (l->queue_size() == 0) l->set_queue_size(256);
   if (l->max_search_k() == 0) l->set_max_search_k(100);
   v1::StreamingConfig* st = c.mutable_streaming();
   if (st->max_streams() == 0) st->set_max_streams(64);
   if (st->idle_timeout_seconds() == 0) st->set_idle_timeout_seconds(60.0);
+  if (st->first_message_timeout_seconds() == 0)
+    st->set_first_message_timeout_seconds(5.0);
+  if (st->max_streams_per_peer() == 0) st->set_max_streams_per_peer(16);
   if (!c.has_shutdown_grace_seconds()) c.set_shutdown_grace_seconds(10.0);
   if (c.error_logs_per_second() == 0) c.set_error_logs_per_second(10);
+  if (!c.has_retain_previous_seconds()) c.set_retain_previous_seconds(60.0);
   return c;
 }
 
@@ -77,6 +81,12 @@ absl::Status ValidateServerConfig(const v1::ServerConfig& c) {
     return absl::InvalidArgumentError(absl::StrCat(
         "drain_notice_seconds: ", c.drain_notice_seconds(), ", must be >= 0"));
   }
+  if (!(c.retain_previous_seconds() >= 0.0) ||
+      !std::isfinite(c.retain_previous_seconds())) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("retain_previous_seconds: ", c.retain_previous_seconds(),
+                     ", must be >= 0"));
+  }
   const v1::ServerLimits& l = c.limits();
   for (const auto& [field, value, min] : {
            std::make_tuple("worker_threads", int64_t{c.worker_threads()},
@@ -103,6 +113,9 @@ absl::Status ValidateServerConfig(const v1::ServerConfig& c) {
                            int64_t{1}),
            std::make_tuple("streaming.max_streams",
                            int64_t{c.streaming().max_streams()}, int64_t{1}),
+           std::make_tuple("streaming.max_streams_per_peer",
+                           int64_t{c.streaming().max_streams_per_peer()},
+                           int64_t{1}),
            std::make_tuple("error_logs_per_second",
                            int64_t{c.error_logs_per_second()}, int64_t{1}),
        }) {
@@ -113,6 +126,12 @@ absl::Status ValidateServerConfig(const v1::ServerConfig& c) {
     return absl::InvalidArgumentError(
         absl::StrCat("streaming.idle_timeout_seconds: ",
                      c.streaming().idle_timeout_seconds(), ", must be > 0"));
+  }
+  if (!(c.streaming().first_message_timeout_seconds() > 0.0) ||
+      !std::isfinite(c.streaming().first_message_timeout_seconds())) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "streaming.first_message_timeout_seconds: ",
+        c.streaming().first_message_timeout_seconds(), ", must be > 0"));
   }
   if (l.max_message_bytes() > int64_t{2047} << 20) {
     return absl::InvalidArgumentError(
@@ -143,6 +162,12 @@ absl::Duration DrainNotice(const v1::ServerConfig& c) {
 }
 absl::Duration StreamIdleTimeout(const v1::ServerConfig& c) {
   return absl::Seconds(c.streaming().idle_timeout_seconds());
+}
+absl::Duration StreamFirstMessageTimeout(const v1::ServerConfig& c) {
+  return absl::Seconds(c.streaming().first_message_timeout_seconds());
+}
+absl::Duration RetainPrevious(const v1::ServerConfig& c) {
+  return absl::Seconds(c.retain_previous_seconds());
 }
 absl::Duration MaxQueueDelay(const v1::ServerConfig& c) {
   return absl::Microseconds(c.batching().max_queue_delay_micros());

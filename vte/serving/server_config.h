@@ -28,6 +28,8 @@ absl::Duration PollInterval(const v1::ServerConfig& config);
 absl::Duration ShutdownGrace(const v1::ServerConfig& config);
 absl::Duration DrainNotice(const v1::ServerConfig& config);
 absl::Duration StreamIdleTimeout(const v1::ServerConfig& c);
+absl::Duration StreamFirstMessageTimeout(const v1::ServerConfig& c);
+absl::Duration RetainPrevious(const v1::ServerConfig& c);
 absl::Duration MaxQueueDelay(const v1::ServerConfig& config);
 
 }  // namespace vte::serving
