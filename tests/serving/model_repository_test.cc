@@ -14,6 +14,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/synchronization/notification.h"
 #include "absl/time/time.h"
+#include "tests/serving/fake_clock.h"
 #include "tests/serving/test_bundle.h"
 #include "tests/test_util/status_matchers.h"
 #include "tests/test_util/wait_until.h"
@@ -138,6 +139,97 @@ TEST_F(ModelRepositoryTest, NewVersionSwapsInWhileHeldVersionFinishes) {
   EXPECT_FALSE(watch.expired());
   held = absl::NotFoundError("released");  // the last request lets go
   EXPECT_TRUE(watch.expired());
+}
+
+TEST_F(ModelRepositoryTest, AReplacedVersionAnswersCallsNamingItUntilRetired) {
+  WriteConfig("models { name: \"hopper\" }\n");
+  Publish("hopper", 1);
+  FakeClock clock;
+  auto repo =
+      ModelRepository::Create({root_, absl::ZeroDuration(), &LoadTestBundle,
+                               &metrics_, absl::Seconds(60), &clock});
+  ASSERT_THAT(repo, IsOk());
+  Publish("hopper", 2);
+  auto changes = (*repo)->Reload();
+  ASSERT_THAT(changes, IsOk());
+  ASSERT_EQ(changes->size(), 2u);
+  EXPECT_EQ((*changes)[0].kind, Kind::kLoaded);
+  EXPECT_EQ((*changes)[0].version, 2);
+  EXPECT_EQ((*changes)[1].kind, Kind::kRetiring);
+  EXPECT_EQ((*changes)[1].version, 1);
+
+  // calls without a version get 2; calls pinned to 1 still get 1
+  EXPECT_EQ((*repo)->Get("hopper", 0)->version, 2);
+  auto pinned = (*repo)->Get("hopper", 1);
+  ASSERT_THAT(pinned, IsOk());
+  EXPECT_EQ(pinned->bundle->manifest().version(), 1);
+  EXPECT_THAT((*repo)->AvailableVersions("hopper"),
+              ::testing::ElementsAre(1, 2));
+  auto list = (*repo)->List();
+  ASSERT_EQ(list[0].versions.size(), 2u);
+  EXPECT_TRUE(list[0].versions[0].retiring);
+  EXPECT_TRUE(list[0].versions[0].available);
+  EXPECT_EQ(list[0].versions[0].retire_at, clock.Now() + absl::Seconds(60));
+  EXPECT_FALSE(list[0].versions[1].retiring);
+  EXPECT_EQ(list[0].latest_version, 2);
+  EXPECT_THAT(Scrape(),
+              HasSubstr("vte_model_versions_loaded{model=\"hopper\"} 2"));
+  // a reload before its time keeps it
+  clock.Advance(absl::Seconds(59));
+  changes = (*repo)->Reload();
+  ASSERT_THAT(changes, IsOk());
+  EXPECT_TRUE(changes->empty());
+  EXPECT_THAT((*repo)->Get("hopper", 1), IsOk());
+
+  // its time passes: the repository thread unloads it, and a call still
+  // holding it finishes on it
+  std::weak_ptr<const Bundle> watch = pinned->bundle;
+  clock.Advance(absl::Seconds(2));
+  EXPECT_TRUE(WaitUntil([&] { return !(*repo)->Get("hopper", 1).ok(); },
+                        absl::Seconds(20)));
+  EXPECT_THAT((*repo)->Get("hopper", 1),
+              StatusIs(absl::StatusCode::kNotFound, "(available: 2)"));
+  EXPECT_THAT((*repo)->AvailableVersions("hopper"), ::testing::ElementsAre(2));
+  EXPECT_THAT(Scrape(),
+              HasSubstr("vte_model_versions_loaded{model=\"hopper\"} 1"));
+  EXPECT_FALSE(watch.expired());
+  std::vector<float> obs(11 * 2, 0.1f), act(3 * 2, 0.2f), mu, logvar;
+  TrajectoryInput t{obs, act, 2, {}};
+  EXPECT_THAT(pinned->bundle->Embed({&t, 1}, &mu, &logvar), IsOk());
+  pinned = absl::NotFoundError("released");
+  EXPECT_TRUE(watch.expired());
+}
+
+TEST_F(ModelRepositoryTest, ARollbackServesTheRetiringVersionWithoutLoading) {
+  WriteConfig("models { name: \"hopper\" }\n");
+  Publish("hopper", 1);
+  FakeClock clock;
+  auto repo =
+      ModelRepository::Create({root_, absl::ZeroDuration(), &LoadTestBundle,
+                               &metrics_, absl::Seconds(60), &clock});
+  ASSERT_THAT(repo, IsOk());
+  auto first = (*repo)->Get("hopper", 0);
+  ASSERT_THAT(first, IsOk());
+  Publish("hopper", 2);
+  ASSERT_THAT((*repo)->Reload(), IsOk());
+  ASSERT_EQ((*repo)->Get("hopper", 0)->version, 2);
+
+  // version 2 is withdrawn: 1 serves again, the same bundle; 2 is not
+  // retained (nothing newer replaced it)
+  fs::remove_all(root_ + "/hopper/2");
+  auto changes = (*repo)->Reload();
+  ASSERT_THAT(changes, IsOk());
+  ASSERT_EQ(changes->size(), 2u);
+  EXPECT_EQ((*changes)[0].kind, Kind::kLoaded);
+  EXPECT_EQ((*changes)[0].version, 1);
+  EXPECT_EQ((*changes)[1].kind, Kind::kUnloaded);
+  EXPECT_EQ((*changes)[1].version, 2);
+  auto served = (*repo)->Get("hopper", 0);
+  ASSERT_THAT(served, IsOk());
+  EXPECT_EQ(served->version, 1);
+  EXPECT_EQ(served->bundle.get(), first->bundle.get());
+  EXPECT_FALSE((*repo)->Get("hopper", 2).ok());
+  EXPECT_FALSE((*repo)->List()[0].versions[0].retiring);
 }
 
 TEST_F(ModelRepositoryTest, BrokenVersionIsRefusedAndThePreviousKeepsServing) {

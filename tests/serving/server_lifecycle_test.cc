@@ -1,5 +1,7 @@
-// vte-server's life under traffic: hot reload, a broken new version,
-// SIGTERM with calls in flight, deadlines, load shedding, dynamic batching.
+// vte-server's life under traffic: hot reload, clients pinned to a version
+// across a reload, a broken new version, SIGTERM with calls in flight (and
+// with calls that outlast the grace), deadlines, load shedding, dynamic
+// batching.
 #include <signal.h>
 
 #include <atomic>
@@ -31,13 +33,16 @@ v1::ActRequest HopperAct(int states = 1) {
 }
 
 // Several threads calling Act until stopped; every answer is recorded.
+// With `pin`, each call names the version it holds then (0: the latest).
 class ActLoad {
  public:
-  ActLoad(const client::VteClient& client, int threads) {
+  ActLoad(const client::VteClient& client, int threads,
+          const std::atomic<int64_t>* pin = nullptr) {
     for (int t = 0; t < threads; ++t) {
-      threads_.emplace_back([this, &client] {
+      threads_.emplace_back([this, &client, pin] {
         v1::ActRequest r = HopperAct();
         while (!stop_) {
+          if (pin != nullptr) r.mutable_model_spec()->set_version(pin->load());
           auto a = client.Act(r);
           std::lock_guard<std::mutex> lock(mu_);
           if (a.ok()) {
@@ -110,7 +115,7 @@ TEST_F(ServerLifecycleTest, HotReloadUnderLoadLosesNoRequest) {
   // each version answers this many calls under load before the next arrives
   constexpr int kCallsPerVersion = 40;
   WriteRepository({SpecFor("hopper", 1)});
-  StartServer("poll_interval_seconds: 0.05\n");
+  StartServer("poll_interval_seconds: 0.05\nretain_previous_seconds: 0.5\n");
   ActLoad load(*client_, 4);
   auto serves_load = [&](int64_t version) {
     return WaitUntil(
@@ -150,6 +155,67 @@ TEST_F(ServerLifecycleTest, HotReloadUnderLoadLosesNoRequest) {
         << event << " not in the log:\n"
         << server_->Log();
   }
+}
+
+TEST_F(ServerLifecycleTest, ClientsPinnedToAVersionMoveOnAcrossAReload) {
+  constexpr int kCalls = 20;  // answered per step of the rollout
+  WriteRepository({SpecFor("hopper", 1)});
+  StartServer("poll_interval_seconds: 0\nretain_previous_seconds: 5\n");
+  std::atomic<int64_t> pin{1};
+  ActLoad pinned(*client_, 2, &pin);
+  ActLoad latest(*client_, 1);
+  auto answered = [&](int64_t version, int at_least) {
+    return WaitUntil([&] { return pinned.answered_by(version) >= at_least; },
+                     absl::Seconds(30));
+  };
+  EXPECT_TRUE(answered(1, kCalls));
+
+  ASSERT_THAT(PublishTestBundle(repo_ + "/hopper", SpecFor("hopper", 2)),
+              IsOk());
+  auto reloaded = client_->ReloadModels();
+  ASSERT_THAT(reloaded, IsOk());
+  ASSERT_EQ(reloaded->changes_size(), 2);
+  EXPECT_EQ(reloaded->changes(0).version(), 2);
+  EXPECT_EQ(reloaded->changes(0).kind(),
+            v1::ReloadModelsResponse::Change::LOADED);
+  EXPECT_EQ(reloaded->changes(1).version(), 1);
+  EXPECT_EQ(reloaded->changes(1).kind(),
+            v1::ReloadModelsResponse::Change::RETIRING);
+  // the new version serves unpinned calls; the replaced one still answers
+  // the clients pinned to it, and says it is retiring
+  auto list = client_->ListModels();
+  ASSERT_THAT(list, IsOk());
+  EXPECT_EQ(list->models(0).latest_version(), 2);
+  ASSERT_EQ(list->models(0).versions_size(), 2);
+  EXPECT_EQ(list->models(0).versions(0).state(),
+            v1::ModelVersionStatus::RETIRING);
+  EXPECT_EQ(list->models(0).versions(1).state(),
+            v1::ModelVersionStatus::AVAILABLE);
+  auto meta = client_->GetModelMetadata("hopper");
+  ASSERT_THAT(meta, IsOk());
+  EXPECT_EQ(meta->model_spec().version(), 2);
+  EXPECT_THAT(meta->loaded_versions(), ::testing::ElementsAre(1, 2));
+  EXPECT_TRUE(answered(1, pinned.answered_by(1) + kCalls));
+  EXPECT_TRUE(WaitUntil([&] { return latest.answered_by(2) >= kCalls; },
+                        absl::Seconds(30)));
+
+  // the pinned clients move to the new version; the old one then retires
+  pin = 2;
+  EXPECT_TRUE(answered(2, kCalls));
+  EXPECT_TRUE(WaitUntil(
+      [&] {
+        auto l = client_->ListModels();
+        return l.ok() && l->models(0).versions_size() == 1;
+      },
+      absl::Seconds(30)))
+      << "version 1 never retired";
+  EXPECT_THAT(server_->Log(),
+              HasSubstr("event=model_version_unloaded model=hopper version=1 "
+                        "reason=retired"));
+  pinned.Stop();
+  latest.Stop();
+  EXPECT_THAT(pinned.errors(), ::testing::IsEmpty());
+  EXPECT_THAT(latest.errors(), ::testing::IsEmpty());
 }
 
 TEST_F(ServerLifecycleTest, BrokenVersionIsRefusedAndTheOldOneKeepsServing) {

@@ -209,8 +209,6 @@ absl::StatusOr<ServableRef> ModelRepository::Get(absl::string_view name,
         "' is not served (serving: ", absl::StrJoin(names, ", "), ")"));
   }
   const ModelEntry& entry = it->second;
-  std::vector<int64_t> available;
-  for (const auto& [v, b] : entry.available) available.push_back(v);
   if (version == 0) {
     if (entry.available.empty()) {
       return absl::NotFoundError(absl::StrCat("model_spec.name: model '", name,
@@ -219,13 +217,14 @@ absl::StatusOr<ServableRef> ModelRepository::Get(absl::string_view name,
     return ServableRef{entry.available.rbegin()->second,
                        entry.available.rbegin()->first};
   }
-  auto v = entry.available.find(version);
-  if (v == entry.available.end()) {
-    return absl::NotFoundError(absl::StrCat(
-        "model_spec.version: model '", name, "' has no available version ",
-        version, " (available: ", absl::StrJoin(available, ", "), ")"));
-  }
-  return ServableRef{v->second, version};
+  if (auto v = entry.available.find(version); v != entry.available.end())
+    return ServableRef{v->second, version};
+  if (auto r = entry.retiring.find(version); r != entry.retiring.end())
+    return ServableRef{r->second.bundle, version};
+  return absl::NotFoundError(absl::StrCat(
+      "model_spec.version: model '", name, "' has no available version ",
+      version, " (available: ", absl::StrJoin(AvailableVersions(name), ", "),
+      ")"));
 }
 
 std::vector<int64_t> ModelRepository::AvailableVersions(
@@ -235,6 +234,8 @@ std::vector<int64_t> ModelRepository::AvailableVersions(
   auto it = snap->models.find(name);
   if (it == snap->models.end()) return out;
   for (const auto& [v, b] : it->second.available) out.push_back(v);
+  for (const auto& [v, r] : it->second.retiring) out.push_back(v);
+  std::sort(out.begin(), out.end());
   return out;
 }
 
@@ -251,6 +252,8 @@ std::vector<ModelRepository::ModelState> ModelRepository::List() const {
     m.name = name;
     std::map<int64_t, VersionState> versions;
     for (const auto& [v, b] : entry.available) versions[v] = {v, true, ""};
+    for (const auto& [v, r] : entry.retiring)
+      versions[v] = {v, true, "", /*retiring=*/true, r.retire_at};
     for (const auto& [v, f] : entry.failed) versions[v] = {v, false, f.error};
     for (auto& [v, s] : versions) m.versions.push_back(std::move(s));
     if (!entry.available.empty()) {
@@ -281,29 +284,126 @@ void ModelRepository::ReloadAsync(
 }
 
 void ModelRepository::ThreadMain() {
+  const Clock& clock = *options_.clock;
   const bool polling = options_.poll_interval > absl::ZeroDuration();
-  auto next_poll = std::chrono::steady_clock::now() +
-                   absl::ToChronoNanoseconds(options_.poll_interval);
+  absl::Time next_poll =
+      polling ? clock.Now() + options_.poll_interval : absl::InfiniteFuture();
   while (true) {
     std::deque<std::function<void(absl::StatusOr<std::vector<Change>>)>>
         waiting;
     {
       std::unique_lock<std::mutex> lock(thread_mu_);
-      auto wake = [&] { return stopping_ || !pending_.empty(); };
-      if (polling) {
-        thread_cv_.wait_until(lock, next_poll, wake);
-      } else {
-        thread_cv_.wait(lock, wake);
+      // (Publish wakes this wait when a reload elsewhere retires a version)
+      while (!stopping_ && pending_.empty()) {
+        const absl::Time wake = std::min(next_poll, NextRetirement());
+        if (clock.Now() >= wake) break;
+        if (wake == absl::InfiniteFuture()) {
+          thread_cv_.wait(lock);
+        } else {
+          clock.WaitUntil(thread_cv_, lock, wake);
+        }
       }
       if (stopping_) return;
       waiting.swap(pending_);
     }
-    absl::StatusOr<std::vector<Change>> result = Reload();
-    for (auto& done : waiting) done(result);
-    if (polling) {
-      next_poll = std::chrono::steady_clock::now() +
-                  absl::ToChronoNanoseconds(options_.poll_interval);
+    if (!waiting.empty() || clock.Now() >= next_poll) {
+      absl::StatusOr<std::vector<Change>> result = Reload();
+      for (auto& done : waiting) done(result);
+      if (polling) next_poll = clock.Now() + options_.poll_interval;
+    } else {
+      std::lock_guard<std::mutex> lock(reload_mu_);
+      UnloadRetiredLocked();
     }
+  }
+}
+
+absl::Time ModelRepository::NextRetirement() const {
+  std::shared_ptr<const Snapshot> snap = snapshot();
+  absl::Time next = absl::InfiniteFuture();
+  for (const auto& [name, entry] : snap->models) {
+    for (const auto& [v, r] : entry.retiring)
+      next = std::min(next, r.retire_at);
+  }
+  return next;
+}
+
+void ModelRepository::Publish(std::shared_ptr<const Snapshot> next) {
+  if (options_.metrics) {
+    for (const auto& [name, entry] : next->models) {
+      options_.metrics->SetLoadedVersions(
+          name, entry.available.size() + entry.retiring.size());
+    }
+  }
+  {
+    std::lock_guard<std::mutex> lock(snapshot_mu_);
+    snapshot_ = std::move(next);
+  }
+  // the repository thread may be waiting for an older retirement time
+  { std::lock_guard<std::mutex> lock(thread_mu_); }
+  thread_cv_.notify_all();
+}
+
+void ModelRepository::UnloadRetiredLocked() {
+  std::shared_ptr<const Snapshot> prev = snapshot();
+  const absl::Time now = options_.clock->Now();
+  auto next = std::make_shared<Snapshot>(*prev);
+  bool changed = false;
+  for (auto& [name, entry] : next->models) {
+    for (auto it = entry.retiring.begin(); it != entry.retiring.end();) {
+      if (it->second.retire_at > now) {
+        ++it;
+        continue;
+      }
+      // (held by `prev`, by `next` and by the requests still using it)
+      Log(LogLevel::kInfo, "model_version_unloaded",
+          {{"model", name},
+           {"version", it->first},
+           {"reason", "retired"},
+           {"in_use", it->second.bundle.use_count() - 2}});
+      it = entry.retiring.erase(it);
+      changed = true;
+    }
+  }
+  if (changed) Publish(std::move(next));
+}
+
+void ModelRepository::RetireOrUnload(const ModelEntry& old, absl::Time now,
+                                     ModelEntry* entry,
+                                     std::vector<Change>* changes) const {
+  const int64_t latest =
+      entry->available.empty() ? 0 : entry->available.rbegin()->first;
+  const bool retain = options_.retain_previous > absl::ZeroDuration();
+  for (const auto& [version, bundle] : old.available) {
+    if (entry->available.count(version)) continue;
+    if (retain && version < latest) {
+      const absl::Time at = now + options_.retain_previous;
+      entry->retiring.emplace(version, RetiringVersion{bundle, at});
+      changes->push_back({old.name, version, Change::Kind::kRetiring, ""});
+      Log(LogLevel::kInfo, "model_version_retiring",
+          {{"model", old.name},
+           {"version", version},
+           {"replaced_by", latest},
+           {"retain_ms", absl::ToInt64Milliseconds(options_.retain_previous)}});
+      continue;
+    }
+    changes->push_back({old.name, version, Change::Kind::kUnloaded, ""});
+    Log(LogLevel::kInfo, "model_version_unloaded",
+        {{"model", old.name},
+         {"version", version},
+         {"in_use", bundle.use_count() - 1}});
+  }
+  for (const auto& [version, retiring] : old.retiring) {
+    if (entry->available.count(version)) continue;  // served again
+    if (retiring.retire_at > now && version < latest) {
+      entry->retiring.emplace(version, retiring);
+      continue;
+    }
+    changes->push_back({old.name, version, Change::Kind::kUnloaded, ""});
+    Log(LogLevel::kInfo, "model_version_unloaded",
+        {{"model", old.name},
+         {"version", version},
+         {"reason", "retired"},
+         {"in_use", retiring.bundle.use_count() - 1}});
   }
 }
 
@@ -368,6 +468,7 @@ ModelRepository::ReloadLocked(bool initial) {
   std::shared_ptr<const Snapshot> prev = snapshot();
   auto next = std::make_shared<Snapshot>();
   std::vector<Change> changes;
+  const absl::Time now = options_.clock->Now();
 
   for (const auto& m : config->models()) {
     if (options_.metrics) options_.metrics->AddModel(m.name());
@@ -401,6 +502,15 @@ ModelRepository::ReloadLocked(bool initial) {
         if (auto it = old->available.find(version);
             it != old->available.end()) {
           entry.available.emplace(version, it->second);
+          if (!entry.serve_all) break;
+          continue;
+        }
+        // served again (a rollback): the retiring bundle, not a new load
+        if (auto it = old->retiring.find(version); it != old->retiring.end()) {
+          entry.available.emplace(version, it->second.bundle);
+          changes.push_back({m.name(), version, Change::Kind::kLoaded, ""});
+          Log(LogLevel::kInfo, "model_version_restored",
+              {{"model", m.name()}, {"version", version}});
           if (!entry.serve_all) break;
           continue;
         }
@@ -441,15 +551,7 @@ ModelRepository::ReloadLocked(bool initial) {
     // failures of folders that are gone are forgotten; of folders below the
     // served latest version are kept for ListModels
     if (old != nullptr) {
-      for (const auto& [version, bundle] : old->available) {
-        if (!entry.available.count(version)) {
-          changes.push_back({m.name(), version, Change::Kind::kUnloaded, ""});
-          Log(LogLevel::kInfo, "model_version_unloaded",
-              {{"model", m.name()},
-               {"version", version},
-               {"in_use", bundle.use_count() - 1}});
-        }
-      }
+      RetireOrUnload(*old, now, &entry, &changes);
       for (const auto& [version, failed] : old->failed) {
         if (entry.failed.count(version) || entry.available.count(version))
           continue;
@@ -468,7 +570,12 @@ ModelRepository::ReloadLocked(bool initial) {
   }
   for (const auto& [name, old] : prev->models) {
     if (next->models.find(name) != next->models.end()) continue;
-    for (const auto& [version, bundle] : old.available) {
+    std::vector<int64_t> versions;
+    for (const auto& [version, bundle] : old.available)
+      versions.push_back(version);
+    for (const auto& [version, retiring] : old.retiring)
+      versions.push_back(version);
+    for (int64_t version : versions) {
       changes.push_back({name, version, Change::Kind::kUnloaded, ""});
       Log(LogLevel::kInfo, "model_version_unloaded",
           {{"model", name},
@@ -477,15 +584,7 @@ ModelRepository::ReloadLocked(bool initial) {
     }
     if (options_.metrics) options_.metrics->SetLoadedVersions(name, 0);
   }
-  if (options_.metrics) {
-    for (const auto& [name, entry] : next->models) {
-      options_.metrics->SetLoadedVersions(name, entry.available.size());
-    }
-  }
-  {
-    std::lock_guard<std::mutex> lock(snapshot_mu_);
-    snapshot_ = std::move(next);
-  }
+  Publish(std::move(next));
   return changes;
 }
 

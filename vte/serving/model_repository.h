@@ -24,11 +24,21 @@
 // request finishes on the version it started with, and a version that is
 // no longer served is freed after its last request lets go.
 //
+// Retirement: a version that stops being served while a newer one of its
+// model serves (replaced by a reload, or its folder removed) stays loaded
+// for `retain_previous` and keeps answering Get calls that name it, listed
+// as retiring, so that clients pinned to it can move to the new version
+// without a failed call. It then unloads on the repository thread (or at
+// the next reload), and is freed once its last request lets go. A version
+// the serving one falls back to (a rollback) is served again at once,
+// without loading; a model removed from models.pbtxt unloads at once.
+//
 // A bad models.pbtxt fails Create; at a later poll it is logged and the
 // previous configuration is kept.
 //
 // Thread-safe: Get and List may be called from any thread at any time;
 // reloads are serialised on the repository thread (or the caller of Reload).
+// Time (retirement, the poll interval) is read from `clock`.
 #ifndef VTE_SERVING_MODEL_REPOSITORY_H_
 #define VTE_SERVING_MODEL_REPOSITORY_H_
 
@@ -47,6 +57,7 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
 #include "absl/time/time.h"
+#include "vte/serving/clock.h"
 #include "vte/serving/metrics.h"
 #include "vte/serving/servable.h"
 #include "vte/v1/model_manifest.pb.h"
@@ -71,11 +82,15 @@ class ModelRepository {
     absl::Duration poll_interval = absl::Seconds(1);
     BundleLoader loader;
     ServingMetrics* metrics = nullptr;  // optional; must outlive the repository
+    // How long a replaced version keeps answering calls that name it; zero
+    // unloads it at once.
+    absl::Duration retain_previous = absl::ZeroDuration();
+    const Clock* clock = Clock::Real();  // must outlive the repository
   };
 
   // What a reload changed.
   struct Change {
-    enum class Kind { kLoaded, kUnloaded, kFailed };
+    enum class Kind { kLoaded, kUnloaded, kFailed, kRetiring };
     std::string model;
     int64_t version = 0;
     Kind kind = Kind::kLoaded;
@@ -86,6 +101,9 @@ class ModelRepository {
     int64_t version = 0;
     bool available = false;  // false: refused, see `error`
     std::string error;
+    // Available, but replaced: answers calls naming it until `retire_at`.
+    bool retiring = false;
+    absl::Time retire_at = absl::InfiniteFuture();
   };
   struct ModelState {
     std::string name;
@@ -108,13 +126,15 @@ class ModelRepository {
   ModelRepository(const ModelRepository&) = delete;
   ModelRepository& operator=(const ModelRepository&) = delete;
 
-  // The bundle that answers `name` at `version` (0 = latest). NotFound names
-  // the model or version and lists what is available. The pointer keeps the
-  // version loaded: hold it for the duration of one request, not longer.
+  // The bundle that answers `name` at `version` (0 = latest; a retiring
+  // version answers only when named). NotFound names the model or version
+  // and lists what is available. The pointer keeps the version loaded: hold
+  // it for the duration of one request, not longer.
   absl::StatusOr<ServableRef> Get(absl::string_view name,
                                   int64_t version) const;
 
-  // Every available version of `name`, ascending (empty if unknown).
+  // Every version of `name` that answers calls naming it (served and
+  // retiring), ascending (empty if unknown).
   std::vector<int64_t> AvailableVersions(absl::string_view name) const;
 
   // Whether `name` is in the current models.pbtxt.
@@ -151,11 +171,16 @@ class ModelRepository {
     std::string fingerprint;  // of the folder when it failed
     std::string error;
   };
+  struct RetiringVersion {
+    std::shared_ptr<const Bundle> bundle;
+    absl::Time retire_at;
+  };
   struct ModelEntry {
     std::string name;
     std::string base_path;
     bool serve_all = false;
     std::map<int64_t, std::shared_ptr<const Bundle>> available;
+    std::map<int64_t, RetiringVersion> retiring;  // none of them available
     std::map<int64_t, FailedVersion> failed;
     // why the version folders could not be listed at the last poll; a poll
     // logs it only when it changes, not every poll interval
@@ -167,6 +192,15 @@ class ModelRepository {
   };
 
   absl::StatusOr<std::vector<Change>> ReloadLocked(bool initial);
+  // Decides the fate of the versions `old` served or retired that `entry`
+  // (its next state) no longer serves: retiring, or unloaded.
+  void RetireOrUnload(const ModelEntry& old, absl::Time now, ModelEntry* entry,
+                      std::vector<Change>* changes) const;
+  // Unloads the retiring versions whose time is up (reload_mu_ held).
+  void UnloadRetiredLocked();
+  // The earliest retire_at in the snapshot (InfiniteFuture if none).
+  absl::Time NextRetirement() const;
+  void Publish(std::shared_ptr<const Snapshot> next);
   absl::StatusOr<std::shared_ptr<const Bundle>> LoadAndValidate(
       const std::string& model, int64_t version, const std::string& dir) const;
   std::shared_ptr<const Snapshot> snapshot() const;

@@ -40,6 +40,7 @@ absl::StatusOr<std::unique_ptr<VteServer>> VteServer::Start(Options options) {
   repo.poll_interval = PollInterval(config);
   repo.loader = s.options_.loader;
   repo.metrics = s.metrics_.get();
+  repo.retain_previous = RetainPrevious(config);
   auto repository = ModelRepository::Create(std::move(repo));
   if (!repository.ok()) return repository.status();
   s.repository_ = *std::move(repository);

@@ -35,6 +35,8 @@ v1::ReloadModelsResponse::Change::Kind ToProto(
       return v1::ReloadModelsResponse::Change::UNLOADED;
     case ModelRepository::Change::Kind::kFailed:
       return v1::ReloadModelsResponse::Change::FAILED;
+    case ModelRepository::Change::Kind::kRetiring:
+      return v1::ReloadModelsResponse::Change::RETIRING;
   }
   return v1::ReloadModelsResponse::Change::KIND_UNSPECIFIED;
 }
@@ -237,8 +239,9 @@ grpc::ServerUnaryReactor* VteServiceImpl::ListModels(
     for (const ModelRepository::VersionState& v : m.versions) {
       v1::ModelVersionStatus* vs = s->add_versions();
       vs->set_version(v.version);
-      vs->set_state(v.available ? v1::ModelVersionStatus::AVAILABLE
-                                : v1::ModelVersionStatus::FAILED);
+      vs->set_state(v.retiring    ? v1::ModelVersionStatus::RETIRING
+                    : v.available ? v1::ModelVersionStatus::AVAILABLE
+                                  : v1::ModelVersionStatus::FAILED);
       vs->set_error(v.error);
     }
   }
