@@ -1,6 +1,7 @@
 // vte-server as a process on a loopback port, called by real clients: every
 // RPC against in-process inference, health, reflection, the metrics
-// endpoint, every malformed request, and a Python client.
+// endpoint, the StreamEmbed admission limits, every malformed request, and
+// a Python client.
 #include <grpcpp/generic/generic_stub.h>
 
 #include <cstdlib>
@@ -359,6 +360,79 @@ TEST_F(ServerEndToEndTest, GcpcModelNeedsTheRewardsAndNamesTheField) {
   ASSERT_THAT(stream, IsOk());
   EXPECT_THAT((*stream)->Close(),
               StatusIs(Code::kFailedPrecondition, "needs each step's reward"));
+}
+
+// How a stream ends whose only message is `first` (then half-closed).
+absl::Status StreamStatus(const client::VteClient& client,
+                          const v1::StreamEmbedRequest& first) {
+  grpc::ClientContext context;
+  context.set_deadline(absl::ToChronoTime(absl::Now() + absl::Seconds(30)));
+  auto stream = client.stub().StreamEmbed(&context);
+  stream->Write(first);
+  stream->WritesDone();
+  v1::StreamEmbedResponse ignored;
+  while (stream->Read(&ignored)) {
+  }
+  return ToAbsl(stream->Finish());
+}
+
+TEST_F(ServerEndToEndTest, SilentStreamsCloseSoonAndOneAddressCannotTakeAll) {
+  WriteRepository({SpecFor("hopper", 1)});
+  StartServer(
+      "poll_interval_seconds: 0\n"
+      "streaming { max_streams: 8 max_streams_per_peer: 2 "
+      "first_message_timeout_seconds: 0.3 }\n");
+  // a stream that never says which model: closed after 0.3 s, not the 60 s
+  // idle timeout
+  {
+    grpc::ClientContext context;
+    context.set_deadline(absl::ToChronoTime(absl::Now() + absl::Seconds(30)));
+    const absl::Time start = absl::Now();
+    auto silent = client_->stub().StreamEmbed(&context);
+    v1::StreamEmbedResponse ignored;
+    EXPECT_FALSE(silent->Read(&ignored));  // until the server ends it
+    EXPECT_THAT(ToAbsl(silent->Finish()),
+                StatusIs(Code::kDeadlineExceeded,
+                         "streaming.first_message_timeout_seconds"));
+    EXPECT_GE(absl::Now() - start, absl::Milliseconds(250));
+    EXPECT_LT(absl::Now() - start, absl::Seconds(10));
+  }
+
+  // two streams from 127.0.0.1 are open (each answered an update)...
+  client::EmbedStream::Options options;
+  options.model = "hopper";
+  options.update_every = 1;
+  const v1::Trajectory t = MakeTrajectory(1, 11, 3, 7);
+  const auto obs = absl::MakeConstSpan(t.observations().data(), 11);
+  const auto act = absl::MakeConstSpan(t.actions().data(), 3);
+  std::vector<std::unique_ptr<client::EmbedStream>> open;
+  for (int i = 0; i < 2; ++i) {
+    auto s = client::EmbedStream::Open(*client_, options);
+    ASSERT_THAT(s, IsOk());
+    auto update = (*s)->Send(obs, act, 1);
+    ASSERT_THAT(update, IsOk());
+    EXPECT_TRUE(update->has_value());
+    open.push_back(*std::move(s));
+  }
+  // ...so a third from the same address is refused, on another channel too
+  client::VteClient other(client::MakeChannel(server_->address()),
+                          absl::Seconds(30));
+  v1::StreamEmbedRequest first;
+  first.mutable_model_spec()->set_name("hopper");
+  first.set_update_every(4);
+  EXPECT_THAT(
+      StreamStatus(other, first),
+      StatusIs(Code::kResourceExhausted, "streaming.max_streams_per_peer"));
+  // one ends: the address has a slot again
+  auto last = open.front()->Close();
+  ASSERT_THAT(last, IsOk());
+  EXPECT_EQ(last->steps(), 1);
+  EXPECT_THAT(StreamStatus(other, first), IsOk());
+  EXPECT_THAT(open.back()->Close(), IsOk());
+  auto metrics = HttpGet(server_->metrics_port(), "/metrics");
+  ASSERT_THAT(metrics, IsOk());
+  EXPECT_THAT(*metrics, HasSubstr("vte_streams_closed_total{reason=\"first_"
+                                  "message_timeout\"} 1"));
 }
 
 TEST_F(ServerEndToEndTest, EveryMalformedRequestGetsItsCodeAndNamesTheField) {

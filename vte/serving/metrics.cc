@@ -120,8 +120,8 @@ ServingMetrics::ServingMetrics()
                          .Name("vte_streams_closed_total")
                          .Help("StreamEmbed streams ended, by reason.")
                          .Register(*registry_);
-  for (const char* reason :
-       {"completed", "cancelled", "idle_timeout", "refused", "error"}) {
+  for (const char* reason : {"completed", "cancelled", "idle_timeout",
+                             "first_message_timeout", "refused", "error"}) {
     streams_closed_->Add({{"reason", reason}});
   }
   stream_updates_ = &prometheus::BuildCounter()

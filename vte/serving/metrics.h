@@ -15,7 +15,9 @@
 //   vte_model_load_failures_total{model}           counter, versions refused
 //   vte_streams_open                               gauge, StreamEmbed streams
 //   vte_streams_closed_total{reason}               counter: completed, cancelled,
-//                                                  idle_timeout, refused, error
+//                                                  idle_timeout,
+//                                                  first_message_timeout,
+//                                                  refused, error
 //   vte_stream_updates_total                       counter, updates sent
 // clang-format on
 //

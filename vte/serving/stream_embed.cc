@@ -6,6 +6,7 @@
 #include <utility>
 #include <vector>
 
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
@@ -26,7 +27,7 @@ class StreamEmbedReactor final
   // Registered streams read; a refused one (`refusal` not OK) finishes at
   // once.
   StreamEmbedReactor(StreamRegistry* registry,
-                     grpc::CallbackServerContext* context,
+                     grpc::CallbackServerContext* context, std::string peer,
                      const absl::Status& refusal);
 
   void OnReadDone(bool ok) override;
@@ -34,8 +35,11 @@ class StreamEmbedReactor final
   void OnDone() override;
 
   // From the reaper (registry lock held, so the stream is alive): closes a
-  // stream that waited for its client for longer than `timeout`.
-  void CloseIfIdle(absl::Time now, absl::Duration timeout);
+  // stream that waited for its first message for longer than
+  // `first_message_timeout`, or for any later one longer than
+  // `idle_timeout`.
+  void CloseIfIdle(absl::Time now, absl::Duration idle_timeout,
+                   absl::Duration first_message_timeout);
 
   // From the inference pool.
   void RunUpdate();
@@ -59,12 +63,14 @@ class StreamEmbedReactor final
 
   StreamRegistry* const registry_;
   grpc::CallbackServerContext* const context_;
+  const std::string peer_;  // the client address the registry counts
   const absl::Time start_;
   const bool registered_;
 
   std::mutex mu_;
   Phase phase_ = Phase::kReading;  // guarded by mu_
   absl::Time last_heard_;          // guarded by mu_
+  bool heard_first_ = false;       // guarded by mu_
   absl::Status status_;            // how it finished; guarded by mu_
   const char* reason_ = "completed";
 
@@ -99,13 +105,25 @@ class StreamUpdateTask final : public InferencePool::Task {
   StreamEmbedReactor* stream_;
 };
 
+// The client address of a gRPC peer ("ipv4:10.0.0.7:51234" ->
+// "ipv4:10.0.0.7", "ipv6:[::1]:5000" -> "ipv6:[::1]"); other peers (a unix
+// socket) as they are.
+std::string PeerAddress(const std::string& peer) {
+  if (!absl::StartsWith(peer, "ipv4:") && !absl::StartsWith(peer, "ipv6:"))
+    return peer;
+  const size_t colon = peer.rfind(':');
+  return colon > 4 ? peer.substr(0, colon) : peer;
+}
+
 }  // namespace
 
 StreamEmbedReactor::StreamEmbedReactor(StreamRegistry* registry,
                                        grpc::CallbackServerContext* context,
+                                       std::string peer,
                                        const absl::Status& refusal)
     : registry_(registry),
       context_(context),
+      peer_(std::move(peer)),
       start_(absl::Now()),
       registered_(refusal.ok()),
       last_heard_(start_) {
@@ -134,19 +152,34 @@ void StreamEmbedReactor::End(const absl::Status& status, const char* reason) {
     status_ = status;
     reason_ = reason;
   }
-  if (registered_) registry_->Release();
+  if (registered_) registry_->Release(peer_);
   Finish(ToGrpcStatus(status));
 }
 
-void StreamEmbedReactor::CloseIfIdle(absl::Time now, absl::Duration timeout) {
+void StreamEmbedReactor::CloseIfIdle(absl::Time now,
+                                     absl::Duration idle_timeout,
+                                     absl::Duration first_message_timeout) {
+  bool first_due;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    if (phase_ != Phase::kReading || now - last_heard_ <= timeout) return;
+    if (phase_ != Phase::kReading) return;
+    first_due = !heard_first_ && first_message_timeout < idle_timeout;
+    const absl::Duration limit =
+        first_due ? first_message_timeout : idle_timeout;
+    if (now - last_heard_ <= limit) return;
+  }
+  if (first_due) {
+    return End(absl::DeadlineExceededError(absl::StrFormat(
+                   "stream silent: no first message (model_spec and "
+                   "update_every) within %g s of opening "
+                   "(streaming.first_message_timeout_seconds)",
+                   absl::ToDoubleSeconds(first_message_timeout))),
+               "first_message_timeout");
   }
   End(absl::DeadlineExceededError(absl::StrFormat(
           "stream idle: no message from the client for more than %g s "
           "(streaming.idle_timeout_seconds)",
-          absl::ToDoubleSeconds(timeout))),
+          absl::ToDoubleSeconds(idle_timeout))),
       "idle_timeout");
 }
 
@@ -154,6 +187,7 @@ void StreamEmbedReactor::OnReadDone(bool ok) {
   {
     std::lock_guard<std::mutex> lock(mu_);
     if (phase_ == Phase::kFinished) return;  // closed while reading
+    heard_first_ = true;
   }
   if (!ok) {
     if (context_->IsCancelled()) {
@@ -339,6 +373,7 @@ void StreamEmbedReactor::OnDone() {
 StreamRegistry::StreamRegistry(const VteServiceImpl* service)
     : service_(service),
       idle_timeout_(StreamIdleTimeout(service->config())),
+      first_message_timeout_(StreamFirstMessageTimeout(service->config())),
       reaper_([this] { ReaperMain(); }) {}
 
 StreamRegistry::~StreamRegistry() {
@@ -353,18 +388,31 @@ StreamRegistry::~StreamRegistry() {
 grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>*
 StreamRegistry::Open(grpc::CallbackServerContext* context) {
   absl::Status refusal;
-  const int max = service_->config().streaming().max_streams();
+  const v1::StreamingConfig& config = service_->config().streaming();
+  std::string peer = PeerAddress(context->peer());
   std::unique_lock<std::mutex> lock(mu_);
-  if (admitted_.load() >= max) {
+  std::lock_guard<std::mutex> peers_lock(peers_mu_);
+  int& from_peer = per_peer_[peer];
+  if (admitted_.load() >= config.max_streams()) {
     refusal = absl::ResourceExhaustedError(absl::StrCat(
-        "streams: ", max,
+        "streams: ", config.max_streams(),
         " streams are open, the server limit max_streams; retry later"));
+  } else if (from_peer >= config.max_streams_per_peer()) {
+    refusal = absl::ResourceExhaustedError(absl::StrCat(
+        "streams: ", from_peer, " streams are open from ", peer,
+        ", the server limit streaming.max_streams_per_peer; close one or "
+        "retry later"));
   } else if (service_->draining()) {
     refusal = absl::UnavailableError(
         "the server is draining (shutting down); retry elsewhere");
   }
+  if (refusal.ok()) {
+    ++from_peer;
+  } else if (from_peer == 0) {
+    per_peer_.erase(peer);
+  }
   // (registered before it can finish, so that Remove always finds it)
-  auto* stream = new StreamEmbedReactor(this, context, refusal);
+  auto* stream = new StreamEmbedReactor(this, context, peer, refusal);
   if (refusal.ok()) {
     streams_.insert(stream);
     const int64_t open = ++admitted_;
@@ -373,8 +421,13 @@ StreamRegistry::Open(grpc::CallbackServerContext* context) {
   return stream;
 }
 
-void StreamRegistry::Release() {
+void StreamRegistry::Release(const std::string& peer) {
   // (no mu_: the reaper holds it when it closes an idle stream)
+  {
+    std::lock_guard<std::mutex> lock(peers_mu_);
+    auto it = per_peer_.find(peer);
+    if (it != per_peer_.end() && --it->second <= 0) per_peer_.erase(it);
+  }
   const int64_t open = --admitted_;
   if (ServingMetrics* m = service_->metrics()) m->SetOpenStreams(open);
 }
@@ -390,13 +443,15 @@ void StreamRegistry::ReaperMain() {
   // a quarter of the timeout between checks: a stream is closed within
   // 1.25 timeouts of its client's last message
   const absl::Duration period =
-      std::clamp(idle_timeout_ / 4, absl::Milliseconds(10), absl::Seconds(1));
+      std::clamp(std::min(idle_timeout_, first_message_timeout_) / 4,
+                 absl::Milliseconds(10), absl::Seconds(1));
   std::unique_lock<std::mutex> lock(mu_);
   while (!stopping_) {
     wake_.wait_for(lock, absl::ToChronoNanoseconds(period));
     if (stopping_) break;
     const absl::Time now = absl::Now();
-    for (StreamEmbedReactor* s : streams_) s->CloseIfIdle(now, idle_timeout_);
+    for (StreamEmbedReactor* s : streams_)
+      s->CloseIfIdle(now, idle_timeout_, first_message_timeout_);
   }
 }
 
