@@ -312,6 +312,44 @@ TEST_F(ServerLifecycleTest, SigtermCompletesCallsInFlightThenExitsZero) {
   EXPECT_FALSE(probe.Act(HopperAct()).ok());
 }
 
+TEST_F(ServerLifecycleTest, SigtermExitsOnTimeWhenCallsOutlastTheGrace) {
+  TestBundleSpec slow = SpecFor("hopper", 1);
+  slow.act_delay_ms = 4000;  // far longer than notice + grace + 1 s
+  WriteRepository({slow});
+  StartServer(
+      "poll_interval_seconds: 0\nworker_threads: 2\n"
+      "drain_notice_seconds: 0.2\nshutdown_grace_seconds: 0.5\n");
+  // three slow calls: two computing, one queued
+  std::vector<std::thread> callers;
+  std::mutex mu;
+  std::vector<absl::Status> results;
+  for (int i = 0; i < 3; ++i) {
+    callers.emplace_back([&] {
+      auto a = client_->Act(HopperAct());
+      std::lock_guard<std::mutex> lock(mu);
+      results.push_back(a.status());
+    });
+  }
+  EXPECT_TRUE(WaitUntil(
+      [&] {
+        const double taken = QueueWaits(*server_);
+        return taken >= 2 && taken + Scraped(*server_, "vte_queue_depth") >= 3;
+      },
+      absl::Seconds(10)));
+  const absl::Time signalled = absl::Now();
+  server_->Signal(SIGTERM);
+  EXPECT_EQ(server_->Wait(absl::Seconds(20)), 0);
+  const absl::Duration took = absl::Now() - signalled;
+  EXPECT_LT(took, absl::Seconds(0.2 + 0.5 + 1)) << "exited after " << took;
+  for (auto& t : callers) t.join();
+  // no call could finish; each client heard so instead of hanging
+  ASSERT_EQ(results.size(), 3u);
+  for (const absl::Status& s : results) EXPECT_FALSE(s.ok());
+  const std::string log = server_->Log();
+  EXPECT_THAT(log, HasSubstr("event=server_draining"));
+  EXPECT_THAT(log, HasSubstr("event=server_exit_forced"));
+}
+
 TEST_F(ServerLifecycleTest, ExpiredDeadlinesAndAFullQueueAreAnsweredNotHung) {
   TestBundleSpec slow = SpecFor("hopper", 1);
   slow.delay_ms = 200;

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <filesystem>
 #include <thread>
+#include <utility>
 
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
@@ -19,6 +20,7 @@ namespace fs = std::filesystem;
 
 constexpr char kWeights[] = "weights.pt";
 constexpr char kOptions[] = "test_delay_ms";
+constexpr char kActDelay[] = "test_act_delay_ms";
 
 struct TestNetImpl : torch::nn::Module {
   TestNetImpl(int obs, int act, int dim, int levels)
@@ -47,10 +49,11 @@ void Out(const torch::Tensor& t, std::vector<float>* out) {
 class TestBundle final : public Bundle {
  public:
   TestBundle(v1::ModelManifest manifest, TestNet net, int delay_ms,
-             bool with_policy)
+             int act_delay_ms, bool with_policy)
       : manifest_(std::move(manifest)),
         net_(std::move(net)),
         delay_ms_(delay_ms),
+        act_delay_ms_(act_delay_ms),
         with_policy_(with_policy) {
     net_->eval();
   }
@@ -105,6 +108,8 @@ class TestBundle final : public Bundle {
     if (!with_policy_)
       return absl::FailedPreconditionError("test bundle: no policy");
     Delay();
+    if (act_delay_ms_ > 0)
+      std::this_thread::sleep_for(std::chrono::milliseconds(act_delay_ms_));
     c10::InferenceMode guard;
     torch::Tensor x = torch::cat(
         {Rows(states, manifest_.obs_dim()), Rows(e, manifest_.embedding_dim())},
@@ -130,6 +135,7 @@ class TestBundle final : public Bundle {
   mutable TestNet
       net_;  // forward() is not const, but eval-mode forwards are thread-safe
   int delay_ms_;
+  int act_delay_ms_;
   bool with_policy_;
 };
 
@@ -190,9 +196,12 @@ absl::Status WriteTestBundle(const std::string& dir,
   f.set_fnv1a64(Fnv1a64(*bytes));
   f.set_size(static_cast<int64_t>(bytes->size()));
   m.mutable_provenance()->set_command_line("tests/serving/test_bundle.cc");
-  if (spec.delay_ms > 0) {
-    if (auto s = WriteFileAtomically((fs::path(dir) / kOptions).string(),
-                                     absl::StrCat(spec.delay_ms));
+  for (const auto& [file, ms] :
+       {std::make_pair(kOptions, spec.delay_ms),
+        std::make_pair(kActDelay, spec.act_delay_ms)}) {
+    if (ms <= 0) continue;
+    if (auto s = WriteFileAtomically((fs::path(dir) / file).string(),
+                                     absl::StrCat(ms));
         !s.ok()) {
       return s;
     }
@@ -244,15 +253,18 @@ absl::StatusOr<std::unique_ptr<Bundle>> LoadTestBundle(const std::string& dir) {
     return absl::InvalidArgumentError(
         absl::StrCat(weights, ": ", e.what_without_backtrace()));
   }
-  int delay_ms = 0;
-  if (auto d = ReadFile((fs::path(dir) / kOptions).string()); d.ok()) {
-    if (!absl::SimpleAtoi(absl::StripAsciiWhitespace(*d), &delay_ms))
-      delay_ms = 0;
-  }
+  auto read_ms = [&](const char* file) {
+    int ms = 0;
+    if (auto d = ReadFile((fs::path(dir) / file).string()); d.ok()) {
+      if (!absl::SimpleAtoi(absl::StripAsciiWhitespace(*d), &ms)) ms = 0;
+    }
+    return ms;
+  };
   const bool with_policy =
       m->act_policy() != v1::ModelManifest::ACT_POLICY_UNSPECIFIED;
   return std::unique_ptr<Bundle>(std::make_unique<TestBundle>(
-      *std::move(m), std::move(net), delay_ms, with_policy));
+      *std::move(m), std::move(net), read_ms(kOptions), read_ms(kActDelay),
+      with_policy));
 }
 
 }  // namespace vte::testing

@@ -7,7 +7,9 @@
 //   Act:            tanh(Linear(concat(x, e)) [+ 0.5 * N(0, 1) when sampled,
 //                   from a generator seeded with the call's seed])
 // Every method may sleep `delay_ms` first, which makes a slow model for the
-// drain, deadline and queue tests.
+// drain, deadline and queue tests; Act may sleep `act_delay_ms` more, which
+// makes slow calls without slowing the repository's one validation call of
+// each method by as much.
 #ifndef VTE_TESTS_SERVING_TEST_BUNDLE_H_
 #define VTE_TESTS_SERVING_TEST_BUNDLE_H_
 
@@ -33,6 +35,7 @@ struct TestBundleSpec {
   uint64_t seed = 1;  // of the weights
   int delay_ms =
       0;  // slept at the start of Embed, Classify, PredictReturn, Act
+  int act_delay_ms = 0;     // slept at the start of Act, after delay_ms
   bool with_policy = true;  // false: Act answers FailedPrecondition
   // What the manifest says the encoder is (the weights stay the test
   // network's); GCPC makes the server require trajectory rewards.

@@ -21,5 +21,5 @@ vte_add_library(vte_serving
           stream_embed.cc server.cc
   DEPS vte_servable vte_grpc_status vte_search vte_util vte_proto
        gRPC::grpc++ gRPC::grpc++_reflection prometheus-cpp::core
-       absl::flat_hash_map absl::time Threads::Threads
+       absl::flat_hash_map absl::synchronization absl::time Threads::Threads
   PRIVATE_DEPS PkgConfig::MICROHTTPD)

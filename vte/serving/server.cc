@@ -6,12 +6,15 @@
 
 #include <algorithm>
 #include <csignal>
+#include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <iostream>
 #include <thread>
 #include <utility>
 
 #include "absl/strings/str_cat.h"
+#include "absl/synchronization/notification.h"
 #include "absl/time/clock.h"
 #include "vte/serving/log.h"
 #include "vte/serving/metrics_http_server.h"
@@ -118,7 +121,13 @@ void VteServer::Drain(absl::Duration grace, absl::Duration notice) {
     service_->StartDraining();
     const bool finished = service_->WaitIdle(start + grace);
     const int64_t cancelled = finished ? 0 : service_->in_flight();
-    server_->Shutdown(absl::ToChronoTime(absl::Now()));
+    // a call that just finished may still be sending its status, which
+    // cancelling it would replace: gRPC waits a moment for it (only a
+    // moment, since it waits for idle clients' connections as well)
+    constexpr absl::Duration kStatusFlush = absl::Milliseconds(200);
+    const bool flush = finished && grace > absl::ZeroDuration();
+    server_->Shutdown(absl::ToChronoTime(
+        absl::Now() + (flush ? kStatusFlush : absl::ZeroDuration())));
     pool_->Shutdown();
     repository_->Stop();
     server_->Wait();
@@ -146,6 +155,31 @@ void InstallSignalHandlers() {
   reload.sa_handler = OnReloadSignal;
   sigemptyset(&reload.sa_mask);
   sigaction(SIGHUP, &reload, nullptr);
+}
+
+// Drains; if calls still computing when the grace ends (a forward pass
+// cannot be interrupted) keep the drain from finishing within
+// kExitSlack after it, ends the process with exit code 0 instead of
+// waiting for them (their clients were cancelled when the grace ended).
+void DrainOrExit(VteServer& server, absl::Duration grace,
+                 absl::Duration notice) {
+  constexpr absl::Duration kExitSlack = absl::Milliseconds(500);
+  const absl::Time start = absl::Now();
+  absl::Notification drained;
+  std::thread drain([&] {
+    server.Drain(grace, notice);
+    drained.Notify();
+  });
+  if (drained.WaitForNotificationWithDeadline(start + grace + kExitSlack)) {
+    drain.join();
+    return;
+  }
+  Log(LogLevel::kWarning, "server_exit_forced",
+      {{"drain_ms", absl::ToInt64Milliseconds(absl::Now() - start)},
+       {"reason", "calls still computing after the grace"}});
+  std::cout.flush();
+  std::fflush(nullptr);
+  std::_Exit(0);
 }
 
 }  // namespace
@@ -216,7 +250,7 @@ int ServerMain(int argc, char** argv, const ServerMainHooks& hooks) {
   }
   Log(LogLevel::kInfo, "signal_received",
       {{"signal", g_stop_signal == SIGTERM ? "SIGTERM" : "SIGINT"}});
-  (*server)->Drain(ShutdownGrace(*config), DrainNotice(*config));
+  DrainOrExit(**server, ShutdownGrace(*config), DrainNotice(*config));
   return 0;
 }
 

@@ -87,7 +87,9 @@ struct ServerMainHooks {
 
 // The whole vte-server program: `--config <file>` plus overrides, signal
 // handling (SIGTERM/SIGINT drain, SIGHUP reloads the models), and the exit
-// code (0 after a clean drain, 1 when start-up fails, 2 for bad flags).
+// code (0 after a drain, 1 when start-up fails, 2 for bad flags). When calls
+// still computing keep the drain from finishing within 0.5 s after the
+// grace, it ends the process itself, with exit code 0, instead of returning.
 int ServerMain(int argc, char** argv, const ServerMainHooks& hooks);
 
 }  // namespace vte::serving
