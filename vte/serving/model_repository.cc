@@ -48,6 +48,31 @@ std::string Fingerprint(const std::string& dir) {
   return absl::StrJoin(parts, ";");
 }
 
+// The names and version policies of a models.pbtxt read from `path`.
+absl::Status CheckModels(const v1::ModelRepositoryConfig& config,
+                         const std::string& path) {
+  std::set<std::string> seen;
+  for (int i = 0; i < config.models_size(); ++i) {
+    const auto& m = config.models(i);
+    if (!IsValidModelName(m.name())) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          path, ": models[", i, "].name: '", m.name(),
+          "' is not a model name (letters, digits, '_', '-', '.')"));
+    }
+    if (!seen.insert(m.name()).second) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          path, ": models[", i, "].name: '", m.name(), "' appears twice"));
+    }
+    if (!m.version_policy().empty() && m.version_policy() != "latest" &&
+        m.version_policy() != "all") {
+      return absl::InvalidArgumentError(absl::StrCat(
+          path, ": models[", i, "].version_policy: '", m.version_policy(),
+          "', expected \"latest\" or \"all\""));
+    }
+  }
+  return absl::OkStatus();
+}
+
 bool AllFinite(const std::vector<float>& v) {
   return std::all_of(v.begin(), v.end(),
                      [](float x) { return std::isfinite(x); });
@@ -435,27 +460,7 @@ ModelRepository::ReloadLocked(bool initial) {
       (fs::path(options_.root) / "models.pbtxt").string();
   auto config = ReadTextProto<v1::ModelRepositoryConfig>(config_path);
   absl::Status config_status = config.status();
-  if (config_status.ok()) {
-    std::set<std::string> seen;
-    for (int i = 0; i < config->models_size() && config_status.ok(); ++i) {
-      const auto& m = config->models(i);
-      if (!IsValidModelName(m.name())) {
-        config_status = absl::InvalidArgumentError(absl::StrCat(
-            config_path, ": models[", i, "].name: '", m.name(),
-            "' is not a model name (letters, digits, '_', '-', '.')"));
-      } else if (!seen.insert(m.name()).second) {
-        config_status = absl::InvalidArgumentError(
-            absl::StrCat(config_path, ": models[", i, "].name: '", m.name(),
-                         "' appears twice"));
-      } else if (!m.version_policy().empty() &&
-                 m.version_policy() != "latest" &&
-                 m.version_policy() != "all") {
-        config_status = absl::InvalidArgumentError(absl::StrCat(
-            config_path, ": models[", i, "].version_policy: '",
-            m.version_policy(), "', expected \"latest\" or \"all\""));
-      }
-    }
-  }
+  if (config_status.ok()) config_status = CheckModels(*config, config_path);
   if (!config_status.ok()) {
     if (initial) return config_status;
     Log(LogLevel::kError, "model_config_rejected",
