@@ -67,8 +67,7 @@ HeadTrainingResult Fit(Head head, const torch::Tensor& x,
   for (int epoch = 1; epoch <= config.epochs(); ++epoch) {
     // ALGO: one pass over the training split in random order
     head->train();
-    for (size_t i = order.size(); i > 1; --i)
-      std::swap(order[i - 1], order[rng.UniformInt(i)]);
+    Shuffle(order, rng);
     double sum = 0;
     for (int64_t start = 0; start < n; start += bs) {
       const auto idx = Index(std::vector<int>(

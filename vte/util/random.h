@@ -6,7 +6,10 @@
 
 #include <array>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
+#include <utility>
+#include <vector>
 
 namespace vte {
 
@@ -88,6 +91,15 @@ class Rng {
   bool has_spare_normal_ = false;
   double spare_normal_ = 0.0;
 };
+
+// Fisher-Yates with the portable generator (std::shuffle is
+// implementation-defined): swaps v[i - 1] with v[UniformInt(i)] for i from
+// v.size() down to 2.
+template <typename T>
+void Shuffle(std::vector<T>& v, Rng& rng) {
+  for (size_t i = v.size(); i > 1; --i)
+    std::swap(v[i - 1], v[rng.UniformInt(i)]);
+}
 
 }  // namespace vte
 
