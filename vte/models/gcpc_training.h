@@ -1,6 +1,6 @@
 // Training GCPC / GCPC-NR (vte/models/gcpc.h) on a trajectory dataset, then
 // the conditional policy that answers Act for it. Resumable after kill -9
-// from the newest complete checkpoint (vte/rl/checkpoint_folder.h),
+// from the newest complete checkpoint (vte/train/epoch_loop.h),
 // bit-exactly with one compute thread.
 //
 // Data use, as for VTE: the encoder is unsupervised and trains on every

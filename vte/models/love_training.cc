@@ -7,18 +7,16 @@
 #include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "absl/time/clock.h"
 #include "vte/env/tasks.h"
 #include "vte/math/clustering.h"
 #include "vte/models/trajectory_batch.h"
 #include "vte/nn/compute_threads.h"
-#include "vte/nn/module_archive.h"
 #include "vte/plot/plot.h"
 #include "vte/train/checkpoint_folder.h"
+#include "vte/train/epoch_loop.h"
 #include "vte/train/file_ref.h"
 #include "vte/util/csv_writer.h"
 #include "vte/util/file_util.h"
-#include "vte/util/progress.h"
 #include "vte/util/proto_text.h"
 #include "vte/util/random.h"
 #include "vte/util/status_macros.h"
@@ -57,11 +55,9 @@ std::vector<TrajectoryView> Views(const TrajectoryDataset& data,
 // The trajectory order of `epoch`: a permutation seeded by (seed, epoch), so
 // a resumed run needs no generator state for it.
 std::vector<int> EpochOrder(int n, uint64_t seed, int64_t epoch) {
-  std::vector<int> order(n);
-  for (int i = 0; i < n; ++i) order[i] = i;
+  std::vector<int> order = Rows(n);
   Rng rng(seed ^ (0x10BE'0000'0000'0000ULL + static_cast<uint64_t>(epoch)));
-  for (int i = n - 1; i > 0; --i)
-    std::swap(order[i], order[rng.UniformInt(i + 1)]);
+  Shuffle(order, rng);
   return order;
 }
 
@@ -72,17 +68,6 @@ double Temperature(const LoveConfig& c, int64_t step) {
       std::min(1.0, static_cast<double>(step) / c.temperature_anneal_steps());
   return c.temperature_start() *
          std::pow(c.temperature_end() / c.temperature_start(), f);
-}
-
-// Weights and optimiser moments in one archive.
-absl::Status SaveTrainingState(Love& love, torch::optim::Adam& opt,
-                               const std::string& path) {
-  return SaveModuleAndOptimizer(*love, opt, "love", path);
-}
-
-absl::Status LoadTrainingState(Love& love, torch::optim::Adam& opt,
-                               const std::string& path) {
-  return LoadModuleAndOptimizer(*love, opt, "love", path);
 }
 
 // Held-out loss terms in eval mode (deterministic), averaged over batches
@@ -130,45 +115,192 @@ LoveLoss HeldoutLoss(Love& love, const std::vector<TrajectoryView>& views,
   return sum;
 }
 
-void WritePlots(const std::string& out, const std::string& env_id) {
-  if (auto t = CsvWriter::Read(out + "/train.csv");
-      t.ok() && !t->rows.empty()) {
-    std::vector<Series> series;
-    const int step = t->Column("step");
-    for (const char* name :
-         {"loss", "recon", "kl_s", "kl_m", "vq", "infocost"}) {
-      const int c = t->Column(name);
-      Series s{name, {}, {}, {}};
-      for (const auto& row : t->rows) {
-        s.x.push_back(row[step]);
-        s.y.push_back(row[c]);
-      }
-      series.push_back(std::move(s));
+// The curves of a run folder: training loss terms and the selection signal.
+std::vector<LossCurve> LoveCurves(const std::string& env_id) {
+  LossCurve loss{"train.csv", "loss_curve.svg", "step", {}, {}};
+  for (const char* name : {"loss", "recon", "kl_s", "kl_m", "vq", "infocost"})
+    loss.series.push_back({name, name});
+  loss.chart.title =
+      absl::StrCat("LOVE skill extractor on ", env_id, ": training loss terms");
+  loss.chart.x_label = "optimiser steps";
+  loss.chart.y_label = "loss term (batch mean)";
+  LossCurve error{"eval.csv",
+                  "clustering_error.svg",
+                  "step",
+                  {{"held-out clustering error", "clustering_error"}},
+                  {}};
+  error.chart.title = absl::StrCat(
+      "LOVE on ", env_id, ": K-Means clustering error of pooled skill logits");
+  error.chart.x_label = "optimiser steps";
+  error.chart.y_label = "fraction misassigned";
+  error.chart.y_min = 0.0;
+  return {loss, error};
+}
+
+// The loop of a run: counted in steps, the extractor and its optimiser in
+// model.pt.
+EpochLoopOptions LoveLoopOptions(const PipelineConfig& config,
+                                 const std::string& env_id,
+                                 const LoveRunOptions& options,
+                                 int64_t steps_per_epoch) {
+  const LoveConfig& lc = config.love();
+  EpochLoopOptions o;
+  o.out_dir = options.out_dir;
+  o.label = absl::StrCat("love ", env_id);
+  o.steps_per_epoch = steps_per_epoch;
+  o.epochs = lc.epochs();
+  o.count = EpochLoopOptions::Count::kSteps;
+  o.stop_after = options.stop_after_steps;
+  o.checkpoint_every = lc.checkpoint_every() > 0
+                           ? static_cast<int64_t>(lc.checkpoint_every())
+                           : steps_per_epoch;
+  o.keep_checkpoints = kKeepCheckpoints;
+  o.resume = options.resume;
+  o.progress = options.progress;
+  o.model_file = "model.pt";
+  o.model_key = "love";
+  o.config = &config;
+  o.logs = {{"train.csv", kTrainColumns}, {"eval.csv", kEvalColumns}};
+  o.curves = LoveCurves(env_id);
+  return o;
+}
+
+// The manifest that travels with love.pt (its file and metrics are added
+// when a model is selected).
+vte::v1::ModelManifest LoveManifest(const TrajectoryDataset& data,
+                                    const PipelineConfig& config,
+                                    const std::string& env_id,
+                                    const vte::v1::Standardization& stats,
+                                    const std::string& dataset_path) {
+  vte::v1::ModelManifest manifest;
+  manifest.set_name(absl::AsciiStrToLower(env_id.substr(0, env_id.find('-'))));
+  manifest.set_env_id(env_id);
+  manifest.set_obs_dim(data.attrs.obs_dim);
+  manifest.set_act_dim(data.attrs.act_dim);
+  for (const auto& n : data.attrs.level_names) manifest.add_level_names(n);
+  *manifest.mutable_preprocessing() = config.preprocessing();
+  *manifest.mutable_observation_stats() = stats;
+  *manifest.mutable_love() = config.love();
+  manifest.mutable_provenance()->set_dataset_path(dataset_path);
+  if (!dataset_path.empty()) {
+    if (auto digest = FileFnv1a64(dataset_path); digest.ok()) {
+      manifest.mutable_provenance()->set_dataset_fnv1a64(*digest);
     }
-    ChartOptions opt;
-    opt.title = absl::StrCat("LOVE skill extractor on ", env_id,
-                             ": training loss terms");
-    opt.x_label = "optimiser steps";
-    opt.y_label = "loss term (batch mean)";
-    WriteSvg(out + "/loss_curve.svg", LinePlotSvg(series, opt)).IgnoreError();
   }
+  (*manifest.mutable_provenance()->mutable_seeds())["love"] =
+      config.love().seed();
+  return manifest;
+}
+
+// love.pt, the selected extractor, and its manifest in the run folder.
+class SelectedLove {
+ public:
+  SelectedLove(std::string out_dir, vte::v1::ModelManifest manifest)
+      : out_(std::move(out_dir)), manifest_(std::move(manifest)) {}
+
+  // `love` is the selected model, with its selection signal at `step`.
+  absl::Status Select(Love& love, double selection, int64_t step) {
+    VTE_RETURN_IF_ERROR(SaveLove(love, out_ + "/love.pt"));
+    return WriteManifest(selection, step);
+  }
+  // love.pt as of the checkpoint `dir` (its best.pt).
+  absl::Status Restore(const std::string& dir, double selection, int64_t step) {
+    VTE_ASSIGN_OR_RETURN(std::string bytes, ReadFile(dir + "/best.pt"));
+    VTE_RETURN_IF_ERROR(WriteFileAtomically(out_ + "/love.pt", bytes));
+    return WriteManifest(selection, step);
+  }
+  // love.pt into the checkpoint folder `dir` as best.pt, listed in `state`.
+  absl::Status CopyInto(const std::string& dir,
+                        LoveTrainingCheckpoint* state) const {
+    VTE_ASSIGN_OR_RETURN(std::string bytes, ReadFile(out_ + "/love.pt"));
+    VTE_RETURN_IF_ERROR(WriteFileAtomically(dir + "/best.pt", bytes));
+    return AddFileDigest(dir, "best.pt", state->mutable_files());
+  }
+
+ private:
+  absl::Status WriteManifest(double selection, int64_t step) {
+    VTE_ASSIGN_OR_RETURN((*manifest_.mutable_files())["love"],
+                         ReadFileRef(out_, "love.pt"));
+    (*manifest_.mutable_metrics())["love_selection"] = selection;
+    (*manifest_.mutable_metrics())["love_best_step"] =
+        static_cast<double>(step);
+    return WriteTextProto(out_ + "/love_manifest.pbtxt", manifest_);
+  }
+
+  const std::string out_;
+  vte::v1::ModelManifest manifest_;
+};
+
+// What a run carries across checkpoints besides the loop's counters: the
+// InfoCost coefficient, the selected model's step and signal, and the
+// unfinished train.csv window (sums of its columns and its step count).
+struct LoveRunState {
+  explicit LoveRunState(const LoveConfig& c) : coef(c.infocost_init()) {}
+
+  void Restore(const LoveTrainingCheckpoint& s) {
+    coef = s.infocost_coef();
+    if (s.best_step() >= 0) best = s.best_selection();
+    best_step = s.best_step();
+    last_neg_elbo = s.last_neg_elbo();
+    if (s.log_window_sums_size() == static_cast<int>(window.size())) {
+      window.assign(s.log_window_sums().begin(), s.log_window_sums().end());
+      window_steps = s.log_window_steps();
+    }
+  }
+  void Capture(LoveTrainingCheckpoint* s) const {
+    s->set_infocost_coef(coef);
+    s->set_best_selection(best_step >= 0 ? best : 0.0);
+    s->set_best_step(best_step);
+    s->set_last_neg_elbo(last_neg_elbo);
+    *s->mutable_log_window_sums() = {window.begin(), window.end()};
+    s->set_log_window_steps(window_steps);
+  }
+  // Adds the train.csv terms of a step (columns 3 .. n-2).
+  void Accumulate(const std::vector<double>& terms) {
+    for (size_t i = 0; i < terms.size(); ++i) window[3 + i] += terms[i];
+    ++window_steps;
+  }
+  // The train.csv row of the window (its means), which then restarts.
+  std::vector<double> TakeRow(const EpochLoopBase& loop, double rate) {
+    std::vector<double> row(kTrainColumns.size());
+    row[0] = static_cast<double>(loop.step());
+    row[1] = static_cast<double>(loop.step()) / loop.steps_per_epoch();
+    row[2] = loop.wall_seconds();
+    for (size_t i = 3; i + 1 < row.size(); ++i)
+      row[i] = window[i] / window_steps;
+    row.back() = rate;
+    std::fill(window.begin(), window.end(), 0.0);
+    window_steps = 0;
+    return row;
+  }
+
+  double coef;
+  double best = std::numeric_limits<double>::infinity();
+  int64_t best_step = -1;
+  double last_neg_elbo = kNaN;
+  std::vector<double> window = std::vector<double>(kTrainColumns.size(), 0.0);
+  int64_t window_steps = 0;
+};
+
+// The result of a run as the loop and the selection left it.
+LoveTrainingResult Summarize(const EpochLoopBase& loop, const LoveRunState& run,
+                             const std::string& out, int train, int heldout) {
+  LoveTrainingResult result;
+  result.model_path = run.best_step >= 0 ? out + "/love.pt" : "";
+  result.steps = loop.step();
+  result.total_steps = loop.total_steps();
+  result.steps_per_epoch = loop.steps_per_epoch();
+  result.best_step = run.best_step;
+  result.best_selection = run.best_step >= 0 ? run.best : kNaN;
   if (auto t = CsvWriter::Read(out + "/eval.csv"); t.ok() && !t->rows.empty()) {
-    Series s{"held-out clustering error", {}, {}, {}};
-    const int step = t->Column("step"), c = t->Column("clustering_error");
-    for (const auto& row : t->rows) {
-      s.x.push_back(row[step]);
-      s.y.push_back(row[c]);
-    }
-    ChartOptions opt;
-    opt.title =
-        absl::StrCat("LOVE on ", env_id,
-                     ": K-Means clustering error of pooled skill logits");
-    opt.x_label = "optimiser steps";
-    opt.y_label = "fraction misassigned";
-    opt.y_min = 0.0;
-    WriteSvg(out + "/clustering_error.svg", LinePlotSvg({s}, opt))
-        .IgnoreError();
+    result.selection_is_clustering =
+        std::isfinite(t->rows.back()[t->Column("clustering_error")]);
   }
+  result.stopped_early = loop.stopped();
+  result.seconds_per_epoch = loop.seconds_per_epoch();
+  result.train_trajectories = train;
+  result.heldout_trajectories = heldout;
+  return result;
 }
 
 }  // namespace
@@ -201,9 +333,7 @@ LoveSplit SplitEpisodes(const TrajectoryDataset& data,
   else
     held = 0;
   Rng rng(config.seed() ^ 0x5E1EC7ULL);
-  for (int i = static_cast<int>(train.size()) - 1; i > 0; --i) {
-    std::swap(train[i], train[rng.UniformInt(i + 1)]);
-  }
+  Shuffle(train, rng);
   split.heldout.assign(train.begin(), train.begin() + held);
   split.train.assign(train.begin() + held, train.end());
   std::sort(split.heldout.begin(), split.heldout.end());
@@ -315,7 +445,6 @@ absl::StatusOr<LoveTrainingResult> TrainLove(const TrajectoryDataset& data,
   const LoveConfig& lc = config.love();
   const vte::v1::SequencePreprocessing& pre = config.preprocessing();
   const std::string& out = options.out_dir;
-  VTE_RETURN_IF_ERROR(MakeDirectories(out + "/checkpoints"));
   const int obs_dim = data.attrs.obs_dim, act_dim = data.attrs.act_dim;
 
   // data: split, observation statistics of the training episodes, views
@@ -327,15 +456,12 @@ absl::StatusOr<LoveTrainingResult> TrainLove(const TrajectoryDataset& data,
   const std::vector<TrajectoryView> train_views = Views(data, split.train);
   const std::vector<TrajectoryView> heldout_views = Views(data, split.heldout);
   const int n_train = static_cast<int>(train_views.size());
-  const int64_t steps_per_epoch =
-      (n_train + lc.batch_size() - 1) / lc.batch_size();
-  const int64_t total_steps = steps_per_epoch * lc.epochs();
+  const int64_t steps_per_epoch = BatchesPerEpoch(n_train, lc.batch_size());
   auto every = [&](int v) {
     return v > 0 ? static_cast<int64_t>(v) : steps_per_epoch;
   };
   const int64_t log_every = every(lc.log_every()),
                 eval_every = every(lc.eval_every());
-  const int64_t checkpoint_every = every(lc.checkpoint_every());
 
   // model, optimiser, noise generator
   torch::manual_seed(lc.seed());
@@ -344,267 +470,116 @@ absl::StatusOr<LoveTrainingResult> TrainLove(const TrajectoryDataset& data,
                          torch::optim::AdamOptions(lc.lr()).amsgrad(true));
   at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(lc.seed() + 1);
 
-  // the manifest that travels with love.pt
-  vte::v1::ModelManifest manifest;
-  manifest.set_name(absl::AsciiStrToLower(env_id.substr(0, env_id.find('-'))));
-  manifest.set_env_id(env_id);
-  manifest.set_obs_dim(obs_dim);
-  manifest.set_act_dim(act_dim);
-  for (const auto& n : data.attrs.level_names) manifest.add_level_names(n);
-  *manifest.mutable_preprocessing() = pre;
-  *manifest.mutable_observation_stats() = stats;
-  *manifest.mutable_love() = lc;
-  manifest.mutable_provenance()->set_dataset_path(options.dataset_path);
-  if (!options.dataset_path.empty()) {
-    if (auto digest = FileFnv1a64(options.dataset_path); digest.ok()) {
-      manifest.mutable_provenance()->set_dataset_fnv1a64(*digest);
+  // bookkeeping: resume (love.pt and its manifest as of the checkpoint) or
+  // start
+  SelectedLove selected(
+      out, LoveManifest(data, config, env_id, stats, options.dataset_path));
+  EpochLoop<LoveTrainingCheckpoint> loop(
+      LoveLoopOptions(config, env_id, options, steps_per_epoch), *love, opt,
+      gen);
+  VTE_RETURN_IF_ERROR(loop.Start());
+  LoveRunState run(lc);
+  if (loop.resumed()) {
+    run.Restore(loop.state());
+    if (run.best_step >= 0) {
+      VTE_RETURN_IF_ERROR(
+          selected.Restore(loop.resumed_from(), run.best, run.best_step));
     }
   }
-  (*manifest.mutable_provenance()->mutable_seeds())["love"] = lc.seed();
-  auto export_best = [&](double selection, int64_t step) -> absl::Status {
-    VTE_ASSIGN_OR_RETURN((*manifest.mutable_files())["love"],
-                         ReadFileRef(out, "love.pt"));
-    (*manifest.mutable_metrics())["love_selection"] = selection;
-    (*manifest.mutable_metrics())["love_best_step"] = static_cast<double>(step);
-    return WriteTextProto(out + "/love_manifest.pbtxt", manifest);
-  };
-
-  LoveTrainingResult result;
-  result.total_steps = total_steps;
-  result.steps_per_epoch = steps_per_epoch;
-  result.train_trajectories = n_train;
-  result.heldout_trajectories = static_cast<int>(heldout_views.size());
-  int64_t step = 0, best_step = -1;
-  double coef = lc.infocost_init(),
-         best = std::numeric_limits<double>::infinity();
-  double wall_before = 0.0, last_neg_elbo = kNaN;
-  bool stopped = false;
-
-  // bookkeeping: resume or start
-  std::vector<double> restored_window;
-  int64_t restored_window_steps = 0;
-  LoveTrainingCheckpoint state;
-  auto latest = NewestValidCheckpoint(out, &state);
-  VTE_RETURN_IF_ERROR(RefuseToOverwrite(out, latest.ok(), options.resume));
-  if (latest.ok()) {
-    VTE_RETURN_IF_ERROR(LoadTrainingState(love, opt, *latest + "/model.pt"));
-    SetGeneratorState(gen, state.torch_generator());
-    step = state.step();
-    coef = state.infocost_coef();
-    best = state.best_step() >= 0 ? state.best_selection() : best;
-    best_step = state.best_step();
-    wall_before = state.wall_seconds();
-    stopped = state.stopped();
-    last_neg_elbo = state.last_neg_elbo();
-    restored_window.assign(state.log_window_sums().begin(),
-                           state.log_window_sums().end());
-    restored_window_steps = state.log_window_steps();
-    // love.pt and its manifest as of that checkpoint
-    if (best_step >= 0) {
-      VTE_ASSIGN_OR_RETURN(std::string bytes, ReadFile(*latest + "/best.pt"));
-      VTE_RETURN_IF_ERROR(WriteFileAtomically(out + "/love.pt", bytes));
-      VTE_RETURN_IF_ERROR(export_best(best, best_step));
-    }
-    VTE_RETURN_IF_ERROR(CsvWriter::TruncateAfter(out + "/train.csv",
-                                                 static_cast<double>(step)));
-    VTE_RETURN_IF_ERROR(
-        CsvWriter::TruncateAfter(out + "/eval.csv", static_cast<double>(step)));
-    std::fprintf(stderr, "resuming LOVE on %s from step %lld (%s)\n",
-                 env_id.c_str(), static_cast<long long>(step), latest->c_str());
-  } else {
-    std::string text;
-    google::protobuf::TextFormat::PrintToString(config, &text);
-    VTE_RETURN_IF_ERROR(WriteFileAtomically(out + "/config.pbtxt", text));
-  }
-  VTE_ASSIGN_OR_RETURN(auto train_csv,
-                       CsvWriter::Open(out + "/train.csv", kTrainColumns));
-  VTE_ASSIGN_OR_RETURN(auto eval_csv,
-                       CsvWriter::Open(out + "/eval.csv", kEvalColumns));
-
-  const int64_t stop_at =
-      options.stop_after_steps >= 0
-          ? std::min(total_steps, step + options.stop_after_steps)
-          : total_steps;
-  ProgressLine progress(absl::StrCat("love ", env_id), total_steps, step);
-  const absl::Time started = absl::Now();
-  const int64_t first_step = step;
   std::vector<int> order;
   int64_t order_epoch = -1;
-  // sums of the train.csv columns since the last row (kept in checkpoints)
-  std::vector<double> acc(kTrainColumns.size(), 0.0);
-  int64_t acc_steps = 0;
-  if (restored_window.size() == acc.size()) {
-    acc = restored_window;
-    acc_steps = restored_window_steps;
-  }
   double last_eval = kNaN;
   love->train();
 
-  while (step < stop_at && !stopped) {
+  while (loop.Running()) {
     // ALGO: a batch of whole trajectories in this epoch's seeded order
-    const int64_t epoch = step / steps_per_epoch, pos = step % steps_per_epoch;
-    if (epoch != order_epoch) {
-      order = EpochOrder(n_train, lc.seed(), epoch);
-      order_epoch = epoch;
+    if (loop.epoch() != order_epoch) {
+      order_epoch = loop.epoch();
+      order = EpochOrder(n_train, lc.seed(), order_epoch);
     }
     std::vector<TrajectoryView> views;
-    for (int64_t i = pos * lc.batch_size();
-         i < std::min<int64_t>(n_train, (pos + 1) * lc.batch_size()); ++i) {
-      views.push_back(train_views[order[i]]);
-    }
+    for (int i : BatchRows(order, lc.batch_size(), loop.step_in_epoch()))
+      views.push_back(train_views[i]);
     TrajectoryBatch batch =
         PackTrajectories(views, obs_dim, act_dim, pre, &stats);
 
     // ALGO: one Adam (amsgrad) step at the annealed temperature, clipped
-    const double temperature = Temperature(lc, step);
+    const double temperature = Temperature(lc, loop.step());
     opt.zero_grad();
-    LoveLoss loss = love->Loss(batch, temperature, coef, gen);
+    LoveLoss loss = love->Loss(batch, temperature, run.coef, gen);
     if (!std::isfinite(loss.total.item<double>())) {
       return absl::InternalError(
-          absl::StrCat("LOVE loss is not finite at step ", step));
+          absl::StrCat("LOVE loss is not finite at step ", loop.step()));
     }
     loss.total.backward();
     if (lc.grad_clip() > 0)
       torch::nn::utils::clip_grad_norm_(love->parameters(), lc.grad_clip());
     opt.step();
-    ++step;
-    last_neg_elbo = loss.neg_elbo;
+    loop.StepDone();
+    run.last_neg_elbo = loss.neg_elbo;
 
     // ALGO: the InfoCost coefficient rises while the negative ELBO is within
     // the budget C and falls otherwise (a Lagrange-style multiplier)
-    coef =
-        std::clamp(coef + lc.infocost_lr() * (lc.elbo_budget() - loss.neg_elbo),
-                   0.0, lc.infocost_max());
+    run.coef = std::clamp(
+        run.coef + lc.infocost_lr() * (lc.elbo_budget() - loss.neg_elbo), 0.0,
+        lc.infocost_max());
 
     // bookkeeping: train.csv row every log_every steps (means since the last)
-    const double wall =
-        wall_before + absl::ToDoubleSeconds(absl::Now() - started);
-    const std::vector<double> terms = {0,
-                                       0,
-                                       0,
-                                       temperature,
-                                       coef,
-                                       loss.total.item<double>(),
-                                       loss.recon,
-                                       loss.kl_z,
-                                       loss.kl_s,
-                                       loss.kl_m,
-                                       loss.infocost,
-                                       loss.vq,
-                                       loss.neg_elbo,
-                                       loss.segments,
-                                       0};
-    for (size_t i = 3; i + 1 < terms.size(); ++i) acc[i] += terms[i];
-    ++acc_steps;
-    const double secs = absl::ToDoubleSeconds(absl::Now() - started);
-    const double rate = secs > 0 ? (step - first_step) / secs : 0.0;
-    if (step % log_every == 0 || step == total_steps) {
-      std::vector<double> row(kTrainColumns.size());
-      row[0] = static_cast<double>(step);
-      row[1] = static_cast<double>(step) / steps_per_epoch;
-      row[2] = wall;
-      for (size_t i = 3; i + 1 < row.size(); ++i) row[i] = acc[i] / acc_steps;
-      row.back() = rate;
-      VTE_RETURN_IF_ERROR(train_csv->Append(row));
-      std::fill(acc.begin(), acc.end(), 0.0);
-      acc_steps = 0;
+    run.Accumulate({temperature, run.coef, loss.total.item<double>(),
+                    loss.recon, loss.kl_z, loss.kl_s, loss.kl_m, loss.infocost,
+                    loss.vq, loss.neg_elbo, loss.segments});
+    if (loop.EveryStep(log_every)) {
+      VTE_RETURN_IF_ERROR(
+          loop.Log("train.csv", run.TakeRow(loop, loop.steps_per_second())));
     }
 
     // bookkeeping: selection signal, love.pt, early stop
-    if (step % eval_every == 0 || step == total_steps) {
+    if (loop.EveryStep(eval_every)) {
       const double error = HeldoutClusteringError(love, data, split.heldout,
                                                   pre, stats, lc.seed() + 17);
       LoveLoss held = HeldoutLoss(love, heldout_views, obs_dim, act_dim, pre,
                                   stats, temperature, gen);
       const bool by_clustering = std::isfinite(error);
       const double selection = by_clustering ? error : held.neg_elbo;
-      if (selection < best || best_step < 0) {
-        best = selection;
-        best_step = step;
-        VTE_RETURN_IF_ERROR(SaveLove(love, out + "/love.pt"));
-        VTE_RETURN_IF_ERROR(export_best(best, best_step));
+      if (selection < run.best || run.best_step < 0) {
+        run.best = selection;
+        run.best_step = loop.step();
+        VTE_RETURN_IF_ERROR(selected.Select(love, run.best, run.best_step));
       }
-      if (by_clustering && error <= lc.stop_clustering_error()) stopped = true;
+      if (by_clustering && error <= lc.stop_clustering_error()) loop.Stop();
       last_eval = error;
-      VTE_RETURN_IF_ERROR(eval_csv->Append(
-          {static_cast<double>(step),
-           static_cast<double>(step) / steps_per_epoch, wall, error,
-           held.total.item<double>(), held.recon, held.neg_elbo, held.segments,
-           static_cast<double>(best_step)}));
-      WritePlots(out, env_id);
+      const double step = static_cast<double>(loop.step());
+      VTE_RETURN_IF_ERROR(loop.Log(
+          "eval.csv", {step, step / steps_per_epoch, loop.wall_seconds(), error,
+                       held.total.item<double>(), held.recon, held.neg_elbo,
+                       held.segments, static_cast<double>(run.best_step)}));
+      loop.DrawCurves();
     }
 
-    // bookkeeping: atomic checkpoint (a .tmp folder renamed when complete)
-    if (step % checkpoint_every == 0 || step == total_steps || stopped) {
-      VTE_ASSIGN_OR_RETURN(const std::string tmp_dir,
-                           BeginCheckpoint(out, step));
-      VTE_RETURN_IF_ERROR(SaveTrainingState(love, opt, tmp_dir + "/model.pt"));
-      LoveTrainingCheckpoint ckpt;
-      ckpt.set_step(step);
-      ckpt.set_torch_generator(GeneratorState(gen));
-      ckpt.set_infocost_coef(coef);
-      ckpt.set_best_selection(best_step >= 0 ? best : 0.0);
-      ckpt.set_best_step(best_step);
-      ckpt.set_wall_seconds(wall);
-      ckpt.set_stopped(stopped);
-      ckpt.set_last_neg_elbo(last_neg_elbo);
-      *ckpt.mutable_log_window_sums() = {acc.begin(), acc.end()};
-      ckpt.set_log_window_steps(acc_steps);
-      VTE_RETURN_IF_ERROR(
-          AddFileDigest(tmp_dir, "model.pt", ckpt.mutable_files()));
-      if (best_step >= 0) {
-        VTE_ASSIGN_OR_RETURN(std::string bytes, ReadFile(out + "/love.pt"));
-        VTE_RETURN_IF_ERROR(WriteFileAtomically(tmp_dir + "/best.pt", bytes));
-        VTE_RETURN_IF_ERROR(
-            AddFileDigest(tmp_dir, "best.pt", ckpt.mutable_files()));
-      }
-      google::protobuf::TextFormat::PrintToString(config,
-                                                  ckpt.mutable_config_text());
-      VTE_RETURN_IF_ERROR(
-          CommitCheckpoint(out, step, ckpt, kKeepCheckpoints).status());
+    // bookkeeping: atomic checkpoint, the selected model beside the state
+    if (loop.CheckpointDue()) {
+      VTE_RETURN_IF_ERROR(loop.Checkpoint(
+          [&](const std::string& dir, LoveTrainingCheckpoint* state) {
+            run.Capture(state);
+            return run.best_step >= 0 ? selected.CopyInto(dir, state)
+                                      : absl::OkStatus();
+          }));
     }
-
-    if (options.progress) {
-      progress.Update(step,
-                      absl::StrFormat("loss %.4g | recon %.4g | kl_m %.3g | vq "
-                                      "%.3g | info %.3g x %.2g | "
-                                      "seg %.1f | tau %.2f | held-out err %.3f",
-                                      loss.total.item<double>(), loss.recon,
-                                      loss.kl_m, loss.vq, loss.infocost, coef,
-                                      loss.segments, temperature, last_eval));
-    }
+    loop.Progress(absl::StrFormat(
+        "loss %.4g | recon %.4g | kl_m %.3g | vq %.3g | info %.3g x %.2g | "
+        "seg %.1f | tau %.2f | held-out err %.3f",
+        loss.total.item<double>(), loss.recon, loss.kl_m, loss.vq,
+        loss.infocost, run.coef, loss.segments, temperature, last_eval));
   }
   // bookkeeping: the partial log window of an early stop
-  if (stopped && acc_steps > 0) {
-    std::vector<double> row(kTrainColumns.size());
-    row[0] = static_cast<double>(step);
-    row[1] = static_cast<double>(step) / steps_per_epoch;
-    row[2] = wall_before + absl::ToDoubleSeconds(absl::Now() - started);
-    for (size_t i = 3; i + 1 < row.size(); ++i) row[i] = acc[i] / acc_steps;
-    row.back() = 0.0;
-    VTE_RETURN_IF_ERROR(train_csv->Append(row));
-  }
-  if (options.progress) {
-    progress.Finish(absl::StrFormat("best %.4f at step %lld%s", best,
-                                    static_cast<long long>(best_step),
-                                    stopped ? " (early stop)" : ""));
-  }
-  WritePlots(out, env_id);
-
-  const double secs = absl::ToDoubleSeconds(absl::Now() - started);
-  result.steps = step;
-  result.best_step = best_step;
-  result.best_selection = best_step >= 0 ? best : kNaN;
-  result.selection_is_clustering = false;
-  if (auto t = CsvWriter::Read(out + "/eval.csv"); t.ok() && !t->rows.empty()) {
-    result.selection_is_clustering =
-        std::isfinite(t->rows.back()[t->Column("clustering_error")]);
-  }
-  result.stopped_early = stopped;
-  result.model_path = best_step >= 0 ? out + "/love.pt" : "";
-  if (step > first_step)
-    result.seconds_per_epoch = secs / (step - first_step) * steps_per_epoch;
-  return result;
+  if (loop.stopped() && run.window_steps > 0)
+    VTE_RETURN_IF_ERROR(loop.Log("train.csv", run.TakeRow(loop, 0.0)));
+  loop.Finish(absl::StrFormat("best %.4f at step %lld%s", run.best,
+                              static_cast<long long>(run.best_step),
+                              loop.stopped() ? " (early stop)" : ""));
+  loop.DrawCurves();
+  return Summarize(loop, run, out, n_train,
+                   static_cast<int>(heldout_views.size()));
 }
 
 absl::StatusOr<TrainedLove> LoadTrainedLove(const std::string& out_dir) {

@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <mutex>
-#include <numeric>
 
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
@@ -13,14 +11,13 @@
 #include "vte/models/love_training.h"
 #include "vte/models/training_statistics.h"
 #include "vte/nn/compute_threads.h"
-#include "vte/nn/module_archive.h"
-#include "vte/plot/plot.h"
 #include "vte/train/checkpoint_folder.h"
+#include "vte/train/epoch_loop.h"
 #include "vte/train/file_ref.h"
+#include "vte/train/monitor_set.h"
 #include "vte/util/build_info.h"
 #include "vte/util/csv_writer.h"
 #include "vte/util/file_util.h"
-#include "vte/util/progress.h"
 #include "vte/util/proto_text.h"
 #include "vte/util/random.h"
 #include "vte/util/status_macros.h"
@@ -40,32 +37,6 @@ const std::vector<std::string> kColumns = {
     "epoch",  "step",      "wall_seconds",  "loss",
     "bc",     "kl",        "val_loss",      "val_bc",
     "val_kl", "mu_change", "posterior_std", "steps_per_second"};
-constexpr uint64_t kMonitorSeedSalt = 0x4D4F'4E49'544F'52ULL;  // "MONITOR"
-
-// ---------------------------------------------------------------------------
-// bookkeeping helpers: the default generator, file digests
-
-// The default CPU generator drives dropout and the reparameterisation noise.
-std::string DefaultGeneratorState() {
-  at::Generator gen = at::detail::getDefaultCPUGenerator();
-  return GeneratorState(gen);
-}
-
-void SetDefaultGeneratorState(const std::string& bytes) {
-  at::Generator gen = at::detail::getDefaultCPUGenerator();  // shares the state
-  std::lock_guard<std::mutex> lock(gen.mutex());
-  SetGeneratorState(gen, bytes);
-}
-
-absl::Status SaveState(Vte& model, torch::optim::Adam& opt,
-                       const std::string& path) {
-  return SaveModuleAndOptimizer(*model, opt, "model", path);
-}
-
-absl::Status LoadState(Vte& model, torch::optim::Adam& opt,
-                       const std::string& path) {
-  return LoadModuleAndOptimizer(*model, opt, "model", path);
-}
 
 // ---------------------------------------------------------------------------
 // data: decoder transitions
@@ -112,53 +83,156 @@ std::pair<torch::Tensor, torch::Tensor> SampleTransitions(
   return {obs, act};
 }
 
-std::vector<int> Rows(int64_t n) {
-  std::vector<int> r(n);
-  std::iota(r.begin(), r.end(), 0);
-  return r;
-}
-
-// Fisher-Yates with the portable generator (std::shuffle is
-// implementation-defined).
-void Shuffle(std::vector<int>& v, Rng& rng) {
-  for (size_t i = v.size(); i > 1; --i)
-    std::swap(v[i - 1], v[rng.UniformInt(i)]);
-}
-
 // ---------------------------------------------------------------------------
-// outputs
+// bookkeeping: the loop, the outputs of a finished run
 
-void WriteLossCurve(const std::string& out_dir, const std::string& title) {
-  auto table = CsvWriter::Read(out_dir + "/train.csv");
-  if (!table.ok() || table->rows.empty()) return;
-  const int ep = table->Column("epoch");
-  auto series = [&](const std::string& name, const std::string& col) {
-    Series s{name, {}, {}, {}};
-    const int c = table->Column(col);
-    for (const auto& row : table->rows) {
-      s.x.push_back(row[ep]);
-      s.y.push_back(row[c]);
+// The loss terms and the monitor set's mu change per epoch.
+std::vector<LossCurve> VteCurves(const std::string& label) {
+  LossCurve loss{"train.csv",
+                 "loss_curve.svg",
+                 "epoch",
+                 {{"train BC (-log p)", "bc"},
+                  {"train KL", "kl"},
+                  {"monitor BC (e = mu)", "val_bc"},
+                  {"monitor KL", "val_kl"}},
+                 {}};
+  loss.chart.title = absl::StrCat(label, ": loss terms per epoch");
+  loss.chart.x_label = "epoch";
+  loss.chart.y_label = "loss";
+  LossCurve mu{
+      "train.csv", "mu_change.svg", "epoch", {{"mu change", "mu_change"}}, {}};
+  mu.chart.title = absl::StrCat(
+      label, ": mean |change| of the monitor set's posterior means");
+  mu.chart.x_label = "epoch";
+  mu.chart.y_label = "mu change";
+  mu.chart.height = 300;
+  return {loss, mu};
+}
+
+EpochLoopOptions VteLoopOptions(const PipelineConfig& pc,
+                                const std::string& env_id,
+                                const VteRunOptions& options,
+                                int64_t steps_per_epoch, absl::Time started) {
+  const std::string label = absl::StrCat(
+      pc.vte().input() == VteConfig::SKILL_LOGITS ? "vte " : "vte-mlp ",
+      env_id);
+  EpochLoopOptions o;
+  o.out_dir = options.out_dir;
+  o.label = label;
+  o.steps_per_epoch = steps_per_epoch;
+  o.epochs = pc.vte().epochs();
+  o.stop_after = options.stop_after_epochs;
+  o.keep_checkpoints =
+      pc.vte().keep_checkpoints() > 0 ? pc.vte().keep_checkpoints() : 2;
+  o.resume = options.resume;
+  o.progress = options.progress;
+  o.config = &pc;
+  o.logs = {{"train.csv", kColumns}};
+  o.curves = VteCurves(label);
+  o.started = started;
+  return o;
+}
+
+// The final weights, embedding tables and manifest of a finished run.
+absl::Status FinishVteRun(const VteTrainingInputs& in,
+                          const VteRunOptions& options, Vte& model,
+                          const FeatureCache& cache,
+                          const std::vector<int>& train_eps,
+                          const Standardization* stats,
+                          const EpochLoopBase& loop) {
+  const TrajectoryDataset& ds = *in.dataset;
+  const PipelineConfig& pc = in.config;
+  const VteConfig& config = pc.vte();
+  const std::string& out = options.out_dir;
+  // posterior means of every episode, their statistics over training
+  auto [mu_all, logvar_all] = EmbedCached(model, cache);
+  const ColumnStatistics mu_stats = TrainingColumnStatistics(mu_all, train_eps);
+  ModelManifest manifest;
+  manifest.set_name(pc.env());
+  manifest.set_env_id(ds.attrs.env_id);
+  manifest.set_obs_dim(ds.attrs.obs_dim);
+  manifest.set_act_dim(ds.attrs.act_dim);
+  for (const auto& n : ds.attrs.level_names) manifest.add_level_names(n);
+  manifest.set_encoder(config.input() == VteConfig::SKILL_LOGITS
+                           ? ModelManifest::VTE
+                           : ModelManifest::VTE_MLP);
+  manifest.set_embedding_dim(config.embedding_dim());
+  *manifest.mutable_preprocessing() = pc.preprocessing();
+  if (stats != nullptr) *manifest.mutable_observation_stats() = *stats;
+  *manifest.mutable_embedding_stats() = ToStandardization(mu_stats);
+  *manifest.mutable_vte() = config;
+  if (pc.has_love()) *manifest.mutable_love() = pc.love();
+  if (config.input() == VteConfig::SKILL_LOGITS)
+    manifest.mutable_love()->set_num_skills(in.dims.num_skills);
+  manifest.set_act_policy(ModelManifest::VTE_DECODER);
+  manifest.set_act_conditioning("embedding");
+  manifest.set_act_hidden(config.decoder_hidden());
+  manifest.set_act_layers(config.decoder_layers());
+
+  // weights, embedding tables, provenance
+  VTE_RETURN_IF_ERROR(SaveVte(model, out + "/vte.pt"));
+  VTE_ASSIGN_OR_RETURN((*manifest.mutable_files())["vte"],
+                       ReadFileRef(out, "vte.pt"));
+  if (config.input() == VteConfig::SKILL_LOGITS && !in.love_path.empty()) {
+    vte::v1::FileRef love;
+    love.set_path(in.love_path);
+    if (auto bytes = ReadFile(in.love_path); bytes.ok()) {
+      love.set_size(static_cast<int64_t>(bytes->size()));
+      love.set_fnv1a64(Fnv1a64(*bytes));
     }
-    return s;
-  };
-  ChartOptions opt;
-  opt.title = absl::StrCat(title, ": loss terms per epoch");
-  opt.x_label = "epoch";
-  opt.y_label = "loss";
-  std::string svg = LinePlotSvg(
-      {series("train BC (-log p)", "bc"), series("train KL", "kl"),
-       series("monitor BC (e = mu)", "val_bc"), series("monitor KL", "val_kl")},
-      opt);
-  ChartOptions mopt;
-  mopt.title = absl::StrCat(
-      title, ": mean |change| of the monitor set's posterior means");
-  mopt.x_label = "epoch";
-  mopt.y_label = "mu change";
-  mopt.height = 300;
-  WriteSvg(out_dir + "/loss_curve.svg", svg).IgnoreError();
-  WriteSvg(out_dir + "/mu_change.svg",
-           LinePlotSvg({series("mu change", "mu_change")}, mopt))
-      .IgnoreError();
+    (*manifest.mutable_files())["love"] = love;
+  }
+  const std::vector<int> all_eps = Rows(ds.num_episodes());
+  VTE_RETURN_IF_ERROR(
+      WriteEmbeddingCsv(out + "/embeddings.csv", ds, all_eps,
+                        {{"mu_", mu_all}, {"logvar_", logvar_all}}));
+  if (config.input() == VteConfig::SKILL_LOGITS) {
+    std::vector<torch::Tensor> pooled;
+    for (const auto& f : cache.features) {
+      pooled.push_back(f.index({torch::indexing::Slice(),
+                                torch::indexing::Slice(0, in.dims.num_skills)})
+                           .mean(0));
+    }
+    VTE_RETURN_IF_ERROR(WriteEmbeddingCsv(out + "/skill_pooling.csv", ds,
+                                          all_eps,
+                                          {{"e_", torch::stack(pooled)}}));
+  }
+  auto* prov = manifest.mutable_provenance();
+  prov->set_dataset_path(in.dataset_path);
+  if (!in.dataset_path.empty()) {
+    if (auto digest = FileFnv1a64(in.dataset_path); digest.ok())
+      prov->set_dataset_fnv1a64(*digest);
+  }
+  prov->set_git_commit(GitCommit());
+  prov->set_created(UtcNowIso8601());
+  prov->set_command_line(options.command_line);
+  (*prov->mutable_seeds())["vte"] = config.seed();
+  (*prov->mutable_stage_seconds())["vte"] = loop.wall_seconds();
+  VTE_RETURN_IF_ERROR(WriteTextProto(out + "/model.pbtxt", manifest));
+  if (options.progress) {
+    std::fprintf(stderr,
+                 "wrote %s/vte.pt, model.pbtxt, embeddings.csv (%d episodes)\n",
+                 out.c_str(), ds.num_episodes());
+  }
+  return absl::OkStatus();
+}
+
+// The checks of TrainVte's inputs; InvalidArgument naming the problem.
+absl::Status CheckVteInputs(const VteTrainingInputs& in) {
+  if (in.dataset == nullptr)
+    return absl::InvalidArgumentError("TrainVte: no dataset");
+  if (!in.features)
+    return absl::InvalidArgumentError("TrainVte: no feature function");
+  VTE_RETURN_IF_ERROR(ValidateVteConfig(in.config.vte()));
+  const TrajectoryDataset& ds = *in.dataset;
+  if (in.dims.obs_dim != ds.attrs.obs_dim ||
+      in.dims.act_dim != ds.attrs.act_dim) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("TrainVte: dims ", in.dims.obs_dim, "/", in.dims.act_dim,
+                     " do not match the dataset's ", ds.attrs.obs_dim, "/",
+                     ds.attrs.act_dim));
+  }
+  return absl::OkStatus();
 }
 
 }  // namespace
@@ -283,26 +357,56 @@ std::pair<torch::Tensor, torch::Tensor> EmbedCached(Vte& model,
 // ---------------------------------------------------------------------------
 // the training loop
 
+namespace {
+
+// The features of every dataset episode (cache rows are episode indices),
+// checked against the width the config's input needs.
+absl::StatusOr<FeatureCache> CacheFeatures(const VteTrainingInputs& in,
+                                           const Standardization* stats,
+                                           bool progress) {
+  const TrajectoryDataset& ds = *in.dataset;
+  const VteConfig& config = in.config.vte();
+  const absl::Time start = absl::Now();
+  VTE_ASSIGN_OR_RETURN(
+      FeatureCache cache,
+      ComputeFeatures(ds, Rows(ds.num_episodes()), in.config.preprocessing(),
+                      stats, in.features));
+  if (cache.feature_dim != VteFeatureDim(config, in.dims)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("TrainVte: features have ", cache.feature_dim,
+                     " columns, the ", VteConfig::Input_Name(config.input()),
+                     " input needs ", VteFeatureDim(config, in.dims)));
+  }
+  if (progress) {
+    std::fprintf(
+        stderr, "cached features of %d episodes (%lld columns) in %.1f s; %s\n",
+        ds.num_episodes(), static_cast<long long>(cache.feature_dim),
+        absl::ToDoubleSeconds(absl::Now() - start),
+        DescribeComputeThreads().c_str());
+  }
+  return cache;
+}
+
+// The cached rows `rows` of `cache`.
+FeatureCache SubCache(const FeatureCache& cache, const std::vector<int>& rows) {
+  FeatureCache sub;
+  sub.feature_dim = cache.feature_dim;
+  for (int r : rows) {
+    sub.episodes.push_back(cache.episodes[r]);
+    sub.features.push_back(cache.features[r]);
+  }
+  return sub;
+}
+
+}  // namespace
+
 absl::Status TrainVte(const VteTrainingInputs& in,
                       const VteRunOptions& options) {
-  if (in.dataset == nullptr)
-    return absl::InvalidArgumentError("TrainVte: no dataset");
-  if (!in.features)
-    return absl::InvalidArgumentError("TrainVte: no feature function");
+  VTE_RETURN_IF_ERROR(CheckVteInputs(in));
   const TrajectoryDataset& ds = *in.dataset;
   const PipelineConfig& pc = in.config;
   const VteConfig& config = pc.vte();
-  VTE_RETURN_IF_ERROR(ValidateVteConfig(config));
-  if (in.dims.obs_dim != ds.attrs.obs_dim ||
-      in.dims.act_dim != ds.attrs.act_dim) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("TrainVte: dims ", in.dims.obs_dim, "/", in.dims.act_dim,
-                     " do not match the dataset's ", ds.attrs.obs_dim, "/",
-                     ds.attrs.act_dim));
-  }
   SetComputeThreads(pc.torch_threads() > 0 ? pc.torch_threads() : 1);
-  const std::string& out = options.out_dir;
-  VTE_RETURN_IF_ERROR(MakeDirectories(out + "/checkpoints"));
   const absl::Time started = absl::Now();
 
   // data: training episodes (split 0) and the early-stopping monitor set
@@ -312,15 +416,8 @@ absl::Status TrainVte(const VteTrainingInputs& in,
   }
   if (train_eps.empty())
     return absl::InvalidArgumentError("TrainVte: no training episodes");
-  std::vector<int> monitor_eps = held_out_eps;
-  if (monitor_eps.empty()) {
-    std::vector<int> pool = train_eps;
-    Rng pick(config.seed() ^ kMonitorSeedSalt);
-    Shuffle(pool, pick);
-    pool.resize(std::max<size_t>(1, pool.size() / 10));
-    std::sort(pool.begin(), pool.end());
-    monitor_eps = pool;
-  }
+  const std::vector<int> monitor_eps =
+      MonitorEpisodes(train_eps, held_out_eps, config.seed());
 
   // data: observation statistics and the cached features of every episode
   const bool standardize = pc.preprocessing().standardize_observations();
@@ -329,35 +426,11 @@ absl::Status TrainVte(const VteTrainingInputs& in,
     obs_stats = ComputeObservationStats(ds, train_eps);
   const Standardization* stats = standardize ? &obs_stats : nullptr;
   const ObsTransform transform(ds.attrs.obs_dim, stats);
-  std::vector<int> all_eps = Rows(ds.num_episodes());
-  const absl::Time cache_start = absl::Now();
-  VTE_ASSIGN_OR_RETURN(
-      const FeatureCache cache,
-      ComputeFeatures(ds, all_eps, pc.preprocessing(), stats, in.features));
-  const double cache_seconds = absl::ToDoubleSeconds(absl::Now() - cache_start);
-  if (cache.feature_dim != VteFeatureDim(config, in.dims)) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("TrainVte: features have ", cache.feature_dim,
-                     " columns, the ", VteConfig::Input_Name(config.input()),
-                     " input needs ", VteFeatureDim(config, in.dims)));
-  }
-  if (options.progress) {
-    std::fprintf(
-        stderr, "cached features of %d episodes (%lld columns) in %.1f s; %s\n",
-        ds.num_episodes(), static_cast<long long>(cache.feature_dim),
-        cache_seconds, DescribeComputeThreads().c_str());
-  }
-  // cache rows are dataset episode indices (all_eps is the identity)
-  const std::vector<int>& train_rows = train_eps;
-  const std::vector<int>& monitor_rows = monitor_eps;
-  FeatureCache monitor_cache;
-  monitor_cache.feature_dim = cache.feature_dim;
-  for (int r : monitor_rows) {
-    monitor_cache.episodes.push_back(r);
-    monitor_cache.features.push_back(cache.features[r]);
-  }
+  VTE_ASSIGN_OR_RETURN(const FeatureCache cache,
+                       CacheFeatures(in, stats, options.progress));
+  const FeatureCache monitor_cache = SubCache(cache, monitor_eps);
   // fixed monitor transitions, so the monitor loss is comparable across epochs
-  Rng monitor_rng(config.seed() ^ (kMonitorSeedSalt + 1));
+  Rng monitor_rng(MonitorDrawSeed(config.seed()));
   const auto [monitor_obs, monitor_act] =
       SampleTransitions(ds, monitor_eps, config.transitions_per_trajectory(),
                         transform, monitor_rng);
@@ -368,63 +441,33 @@ absl::Status TrainVte(const VteTrainingInputs& in,
   torch::optim::Adam opt(model->parameters(),
                          torch::optim::AdamOptions(config.lr()));
   Rng rng(config.seed() ^ 0x7E7E'7E7E'7E7E'7E7EULL);
-
-  const int64_t n_train = static_cast<int64_t>(train_rows.size());
   const int64_t batch = config.batch_trajectories();
-  const int64_t steps_per_epoch = (n_train + batch - 1) / batch;
-  int epoch = 0, calm_epochs = 0;
-  int64_t step = 0;
-  bool stopped = false;
-  double wall_before = 0;
-  std::vector<float> prev_mu;
+  const int64_t steps_per_epoch = BatchesPerEpoch(train_eps.size(), batch);
 
   // bookkeeping: resume or start
-  VteTrainingCheckpoint resumed;
-  auto latest = NewestValidCheckpoint(out, &resumed);
-  VTE_RETURN_IF_ERROR(RefuseToOverwrite(out, latest.ok(), options.resume));
-  if (latest.ok()) {
-    VTE_RETURN_IF_ERROR(LoadState(model, opt, *latest + "/state.pt"));
-    rng.set_state(FromProto(resumed.rng()));
-    SetDefaultGeneratorState(resumed.torch_generator());
-    epoch = resumed.epoch();
-    step = resumed.step();
-    wall_before = resumed.wall_seconds();
-    prev_mu.assign(resumed.monitor_mu().begin(), resumed.monitor_mu().end());
-    calm_epochs = resumed.calm_epochs();
-    stopped = resumed.stopped();
-    VTE_RETURN_IF_ERROR(CsvWriter::TruncateAfter(out + "/train.csv", epoch));
-    if (options.progress) {
-      std::fprintf(stderr, "resuming VTE from epoch %d (%s)\n", epoch,
-                   latest->c_str());
-    }
-  } else {
-    VTE_RETURN_IF_ERROR(WriteTextProto(out + "/config.pbtxt", pc));
+  EpochLoop<VteTrainingCheckpoint> loop(
+      VteLoopOptions(pc, ds.attrs.env_id, options, steps_per_epoch, started),
+      *model, opt);
+  VTE_RETURN_IF_ERROR(loop.Start());
+  std::vector<float> prev_mu;
+  int calm_epochs = 0;
+  if (loop.resumed()) {
+    rng.set_state(FromProto(loop.state().rng()));
+    prev_mu.assign(loop.state().monitor_mu().begin(),
+                   loop.state().monitor_mu().end());
+    calm_epochs = loop.state().calm_epochs();
   }
-  VTE_ASSIGN_OR_RETURN(auto csv, CsvWriter::Open(out + "/train.csv", kColumns));
-
-  const std::string label = absl::StrCat(
-      config.input() == VteConfig::SKILL_LOGITS ? "vte " : "vte-mlp ",
-      ds.attrs.env_id);
-  const int stop_epoch =
-      options.stop_after_epochs >= 0
-          ? std::min(config.epochs(), epoch + options.stop_after_epochs)
-          : config.epochs();
-  ProgressLine progress(
-      label, static_cast<int64_t>(config.epochs()) * steps_per_epoch, step);
-  const absl::Time loop_start = absl::Now();
-  const int64_t step_at_start = step;
   double last_change = std::nan("");
 
-  while (!stopped && epoch < stop_epoch) {
+  while (loop.Running()) {
     // ALGO: one epoch over the training trajectories in a fresh random order
+    const int64_t epoch = loop.epoch();
     model->train();
-    std::vector<int> order = train_rows;
+    std::vector<int> order = train_eps;
     Shuffle(order, rng);
     double sum_loss = 0, sum_bc = 0, sum_kl = 0;
     for (int64_t s = 0; s < steps_per_epoch; ++s) {
-      const std::vector<int> rows(
-          order.begin() + s * batch,
-          order.begin() + std::min(n_train, (s + 1) * batch));
+      const std::vector<int> rows = BatchRows(order, batch, s);
       auto [features, mask] = PadFeatures(cache, rows);
       auto [obs, act] = SampleTransitions(
           ds, rows, config.transitions_per_trajectory(), transform, rng);
@@ -433,19 +476,15 @@ absl::Status TrainVte(const VteTrainingInputs& in,
       opt.zero_grad();
       t.loss.backward();
       opt.step();
-      ++step;
+      loop.StepDone();
       sum_loss += t.loss.item<double>();
       sum_bc += t.bc.item<double>();
       sum_kl += t.kl.item<double>();
-      if (options.progress) {
-        progress.Update(
-            step, absl::StrFormat(
-                      "epoch %d | loss %.4g bc %.4g kl %.4g | mu change %.3g",
-                      epoch + 1, t.loss.item<double>(), t.bc.item<double>(),
-                      t.kl.item<double>(), last_change));
-      }
+      loop.Progress(absl::StrFormat(
+          "epoch %d | loss %.4g bc %.4g kl %.4g | mu change %.3g", epoch + 1,
+          t.loss.item<double>(), t.bc.item<double>(), t.kl.item<double>(),
+          last_change));
     }
-    ++epoch;
 
     // ALGO: early stopping once the monitor set's posterior means stop moving
     VteLossTerms val;
@@ -469,124 +508,33 @@ absl::Status TrainVte(const VteTrainingInputs& in,
     }
     prev_mu = mu;
     last_change = change;
-    stopped = calm_epochs >= config.patience();
+    if (calm_epochs >= config.patience()) loop.Stop();
 
-    // bookkeeping: log, plot
-    const double secs = absl::ToDoubleSeconds(absl::Now() - loop_start);
-    const double wall =
-        wall_before + absl::ToDoubleSeconds(absl::Now() - started);
+    // bookkeeping: log, plot, checkpoint
     const double posterior_std =
         torch::exp(0.5 * logvar_t).mean().item<double>();
-    VTE_RETURN_IF_ERROR(csv->Append(
-        {static_cast<double>(epoch), static_cast<double>(step), wall,
-         sum_loss / steps_per_epoch, sum_bc / steps_per_epoch,
-         sum_kl / steps_per_epoch, val.loss.item<double>(),
-         val.bc.item<double>(), val.kl.item<double>(), change, posterior_std,
-         secs > 0 ? (step - step_at_start) / secs : 0.0}));
-    WriteLossCurve(out, label);
-
-    // bookkeeping: atomic checkpoint (a .tmp folder renamed when complete)
-    VTE_ASSIGN_OR_RETURN(const std::string tmp_dir,
-                         BeginCheckpoint(out, epoch));
-    VTE_RETURN_IF_ERROR(SaveState(model, opt, tmp_dir + "/state.pt"));
-    VteTrainingCheckpoint ckpt;
-    ckpt.set_epoch(epoch);
-    ckpt.set_step(step);
-    ToProto(rng.state(), ckpt.mutable_rng());
-    ckpt.set_torch_generator(DefaultGeneratorState());
-    ckpt.set_wall_seconds(wall);
-    *ckpt.mutable_monitor_mu() = {prev_mu.begin(), prev_mu.end()};
-    ckpt.set_calm_epochs(calm_epochs);
-    ckpt.set_stopped(stopped);
+    VTE_RETURN_IF_ERROR(loop.Log(
+        "train.csv",
+        {static_cast<double>(loop.epoch()), static_cast<double>(loop.step()),
+         loop.wall_seconds(), sum_loss / steps_per_epoch,
+         sum_bc / steps_per_epoch, sum_kl / steps_per_epoch,
+         val.loss.item<double>(), val.bc.item<double>(), val.kl.item<double>(),
+         change, posterior_std, loop.steps_per_second()}));
+    loop.DrawCurves();
     VTE_RETURN_IF_ERROR(
-        AddFileDigest(tmp_dir, "state.pt", ckpt.mutable_files()));
-    google::protobuf::TextFormat::PrintToString(pc, ckpt.mutable_config_text());
-    const int keep =
-        config.keep_checkpoints() > 0 ? config.keep_checkpoints() : 2;
-    VTE_RETURN_IF_ERROR(CommitCheckpoint(out, epoch, ckpt, keep).status());
+        loop.Checkpoint([&](const std::string&, VteTrainingCheckpoint* state) {
+          state->set_epoch(static_cast<int32_t>(loop.epoch()));
+          ToProto(rng.state(), state->mutable_rng());
+          *state->mutable_monitor_mu() = {prev_mu.begin(), prev_mu.end()};
+          state->set_calm_epochs(calm_epochs);
+          return absl::OkStatus();
+        }));
   }
-  if (!stopped && epoch < config.epochs()) {
-    if (options.progress)
-      progress.Finish(absl::StrFormat("paused after epoch %d", epoch));
-    return absl::OkStatus();  // stop_after_epochs: resumable, not finished
-  }
-  if (options.progress) {
-    progress.Finish(absl::StrFormat("%s after epoch %d",
-                                    stopped ? "early stop" : "done", epoch));
-  }
-
-  // final: posterior means of every episode, their statistics over training
-  auto [mu_all, logvar_all] = EmbedCached(model, cache);
-  const ColumnStatistics mu_stats =
-      TrainingColumnStatistics(mu_all, train_rows);
-  ModelManifest manifest;
-  manifest.set_name(pc.env());
-  manifest.set_env_id(ds.attrs.env_id);
-  manifest.set_obs_dim(ds.attrs.obs_dim);
-  manifest.set_act_dim(ds.attrs.act_dim);
-  for (const auto& n : ds.attrs.level_names) manifest.add_level_names(n);
-  manifest.set_encoder(config.input() == VteConfig::SKILL_LOGITS
-                           ? ModelManifest::VTE
-                           : ModelManifest::VTE_MLP);
-  manifest.set_embedding_dim(config.embedding_dim());
-  *manifest.mutable_preprocessing() = pc.preprocessing();
-  if (standardize) *manifest.mutable_observation_stats() = obs_stats;
-  *manifest.mutable_embedding_stats() = ToStandardization(mu_stats);
-  *manifest.mutable_vte() = config;
-  if (pc.has_love()) *manifest.mutable_love() = pc.love();
-  if (config.input() == VteConfig::SKILL_LOGITS)
-    manifest.mutable_love()->set_num_skills(in.dims.num_skills);
-  manifest.set_act_policy(ModelManifest::VTE_DECODER);
-  manifest.set_act_conditioning("embedding");
-  manifest.set_act_hidden(config.decoder_hidden());
-  manifest.set_act_layers(config.decoder_layers());
+  loop.Finish(loop.Summary());
+  if (!loop.finished()) return absl::OkStatus();  // paused: resumable
 
   // final: weights, embedding tables, manifest
-  VTE_RETURN_IF_ERROR(SaveVte(model, out + "/vte.pt"));
-  VTE_ASSIGN_OR_RETURN((*manifest.mutable_files())["vte"],
-                       ReadFileRef(out, "vte.pt"));
-  if (config.input() == VteConfig::SKILL_LOGITS && !in.love_path.empty()) {
-    vte::v1::FileRef love;
-    love.set_path(in.love_path);
-    if (auto bytes = ReadFile(in.love_path); bytes.ok()) {
-      love.set_size(static_cast<int64_t>(bytes->size()));
-      love.set_fnv1a64(Fnv1a64(*bytes));
-    }
-    (*manifest.mutable_files())["love"] = love;
-  }
-  VTE_RETURN_IF_ERROR(
-      WriteEmbeddingCsv(out + "/embeddings.csv", ds, all_eps,
-                        {{"mu_", mu_all}, {"logvar_", logvar_all}}));
-  if (config.input() == VteConfig::SKILL_LOGITS) {
-    std::vector<torch::Tensor> pooled;
-    for (const auto& f : cache.features) {
-      pooled.push_back(f.index({torch::indexing::Slice(),
-                                torch::indexing::Slice(0, in.dims.num_skills)})
-                           .mean(0));
-    }
-    VTE_RETURN_IF_ERROR(WriteEmbeddingCsv(out + "/skill_pooling.csv", ds,
-                                          all_eps,
-                                          {{"e_", torch::stack(pooled)}}));
-  }
-  auto* prov = manifest.mutable_provenance();
-  prov->set_dataset_path(in.dataset_path);
-  if (!in.dataset_path.empty()) {
-    if (auto digest = FileFnv1a64(in.dataset_path); digest.ok())
-      prov->set_dataset_fnv1a64(*digest);
-  }
-  prov->set_git_commit(GitCommit());
-  prov->set_created(UtcNowIso8601());
-  prov->set_command_line(options.command_line);
-  (*prov->mutable_seeds())["vte"] = config.seed();
-  (*prov->mutable_stage_seconds())["vte"] =
-      wall_before + absl::ToDoubleSeconds(absl::Now() - started);
-  VTE_RETURN_IF_ERROR(WriteTextProto(out + "/model.pbtxt", manifest));
-  if (options.progress) {
-    std::fprintf(stderr,
-                 "wrote %s/vte.pt, model.pbtxt, embeddings.csv (%d episodes)\n",
-                 out.c_str(), ds.num_episodes());
-  }
-  return absl::OkStatus();
+  return FinishVteRun(in, options, model, cache, train_eps, stats, loop);
 }
 
 absl::StatusOr<VteRun> LoadVteRun(const std::string& dir) {
