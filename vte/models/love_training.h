@@ -37,7 +37,7 @@ struct LoveRunOptions {
   std::string out_dir;
   bool resume = false;
   // Stop (as if killed) after this many steps in this process; -1 = run to
-  // the end. Used by tests and to split work into sessions.
+  // the end. Used by tests and to split a long run into resumed stretches.
   int64_t stop_after_steps = -1;
   bool progress = true;
   // Recorded in the manifest's provenance (and digested) when set.
@@ -46,7 +46,7 @@ struct LoveRunOptions {
 
 struct LoveTrainingResult {
   std::string model_path;   // out_dir/love.pt ("" if no evaluation ran yet)
-  int64_t steps = 0;        // optimiser steps done (over all sessions)
+  int64_t steps = 0;        // optimiser steps done (over every resumption)
   int64_t total_steps = 0;  // epochs x steps per epoch
   int64_t steps_per_epoch = 0;
   int64_t best_step = -1;       // step of the model in love.pt

@@ -107,7 +107,7 @@ struct VteRunOptions {
   std::string out_dir;
   bool resume = false;
   // Stop (as if killed) after this many epochs in this process; -1 = run to
-  // the end. Used by tests and to split work into sessions.
+  // the end. Used by tests and to split a long run into resumed stretches.
   int stop_after_epochs = -1;
   bool progress = true;
   std::string command_line;  // provenance
