@@ -26,4 +26,6 @@ absl::string_view RpcName(Rpc rpc) {
   return "unknown";
 }
 
+bool IsAdminRpc(Rpc rpc) { return rpc == Rpc::kReloadModels; }
+
 }  // namespace vte::serving

@@ -23,6 +23,10 @@ inline constexpr int kNumRpcs = 9;
 // The RPC's method name as in the proto, e.g. "PredictReturn".
 absl::string_view RpcName(Rpc rpc);
 
+// Whether `rpc` changes the server rather than answering from it
+// (ReloadModels); such calls are authorized by admin_authorization.h.
+bool IsAdminRpc(Rpc rpc);
+
 }  // namespace vte::serving
 
 #endif  // VTE_SERVING_RPC_H_

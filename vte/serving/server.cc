@@ -11,20 +11,38 @@
 #include <thread>
 #include <utility>
 
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
 #include "vte/serving/log.h"
 #include "vte/serving/metrics_http_server.h"
 #include "vte/serving/server_config.h"
+#include "vte/serving/server_credentials.h"
 #include "vte/util/cli.h"
 #include "vte/util/file_util.h"
 
 namespace vte::serving {
+namespace {
+
+// For the start-up line: "off", "tls" or "mtls" (client certificates
+// required).
+absl::string_view TlsMode(const v1::TlsConfig& tls) {
+  if (tls.cert_file().empty()) return "off";
+  if (tls.require_client_cert()) return "mtls";
+  return tls.client_ca_file().empty() ? "tls" : "tls_optional_client_cert";
+}
+
+}  // namespace
 
 absl::StatusOr<std::unique_ptr<VteServer>> VteServer::Start(Options options) {
   auto server = std::make_unique<VteServer>(Key(), std::move(options));
   VteServer& s = *server;
   const v1::ServerConfig& config = s.options_.config;
+
+  // a bad TLS file fails before the models load
+  auto credentials = DataPlaneCredentials(config);
+  if (!credentials.ok()) return credentials.status();
+  s.data_plane_credentials_ = *std::move(credentials);
 
   s.metrics_ = std::make_unique<ServingMetrics>();
   if (config.metrics_address() != "none") {
@@ -64,8 +82,14 @@ absl::StatusOr<std::unique_ptr<VteServer>> VteServer::Start(Options options) {
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
-  builder.AddListeningPort(config.listen_address(),
-                           grpc::InsecureServerCredentials(), &s.grpc_port_);
+  builder.AddListeningPort(config.listen_address(), s.data_plane_credentials_,
+                           &s.grpc_port_);
+  const bool admin_listener = config.admin_address() != "none";
+  if (admin_listener) {
+    builder.AddListeningPort(config.admin_address(),
+                             AdminCredentials(config.admin_address()),
+                             &s.admin_port_);
+  }
   builder.RegisterService(s.service_.get());
   // the 4 MiB default refuses a few long trajectories per call
   builder.SetMaxReceiveMessageSize(
@@ -73,13 +97,21 @@ absl::StatusOr<std::unique_ptr<VteServer>> VteServer::Start(Options options) {
   builder.SetMaxSendMessageSize(
       static_cast<int>(config.limits().max_message_bytes()));
   s.server_ = builder.BuildAndStart();
-  if (s.server_ == nullptr || s.grpc_port_ == 0) {
+  // ports are bound in order, so the first one still 0 is the one that failed
+  const bool data_failed = s.grpc_port_ == 0;
+  if (s.server_ == nullptr || data_failed ||
+      (admin_listener && s.admin_port_ == 0)) {
     s.server_.reset();
     s.pool_->Shutdown();
     s.repository_->Stop();
-    return absl::UnavailableError(absl::StrCat(
-        "listen_address: cannot listen on ", config.listen_address()));
+    return absl::UnavailableError(
+        data_failed ? absl::StrCat("listen_address: cannot listen on ",
+                                   config.listen_address())
+                    : absl::StrCat("admin_address: cannot listen on ",
+                                   config.admin_address()));
   }
+  // a Unix socket has no port (gRPC reports 1 for it)
+  if (absl::StartsWith(config.admin_address(), "unix:")) s.admin_port_ = 0;
   grpc::HealthCheckServiceInterface* health =
       s.server_->GetHealthCheckService();
   health->SetServingStatus("", true);
@@ -87,6 +119,9 @@ absl::StatusOr<std::unique_ptr<VteServer>> VteServer::Start(Options options) {
   Log(LogLevel::kInfo, "server_started",
       {{"grpc", config.listen_address()},
        {"grpc_port", s.grpc_port_},
+       {"tls", TlsMode(config.tls())},
+       {"admin", config.admin_address()},
+       {"admin_port", s.admin_port_},
        {"metrics_port", s.metrics_port_},
        {"models", config.model_repository()},
        {"workers", config.worker_threads()},
@@ -151,17 +186,21 @@ void InstallSignalHandlers() {
 
 int ServerMain(int argc, char** argv, const ServerMainHooks& hooks) {
   std::string config_path = "deploy/server.pbtxt";
-  std::string listen_address, metrics_address, model_repository, port_file;
+  std::string listen_address, metrics_address, admin_address, model_repository,
+      port_file;
   FlagSet flags;
   flags.String("config", &config_path,
                "server configuration (text vte.v1.ServerConfig)");
   flags.String("listen_address", &listen_address, "overrides listen_address");
   flags.String("metrics_address", &metrics_address,
                "overrides metrics_address (\"none\" disables)");
+  flags.String("admin_address", &admin_address,
+               "overrides admin_address (\"none\" disables)");
   flags.String("model_repository", &model_repository,
                "overrides model_repository");
   flags.String("port_file", &port_file,
-               "once serving, write \"grpc_port=N\\nmetrics_port=M\\n\" here");
+               "once serving, write \"grpc_port=N\\nmetrics_port=M\\n"
+               "admin_port=A\\n\" here");
   std::vector<std::string> args(argv + 1, argv + argc);
   if (int rc = ParseCommandFlags(
           "vte-server", "--config <server.pbtxt> [flags]", args, flags);
@@ -176,6 +215,7 @@ int ServerMain(int argc, char** argv, const ServerMainHooks& hooks) {
   }
   if (!listen_address.empty()) config->set_listen_address(listen_address);
   if (!metrics_address.empty()) config->set_metrics_address(metrics_address);
+  if (!admin_address.empty()) config->set_admin_address(admin_address);
   if (!model_repository.empty()) config->set_model_repository(model_repository);
   if (auto s = ValidateServerConfig(*config); !s.ok()) {
     std::cerr << "vte-server: " << s.message() << "\n";
@@ -196,7 +236,8 @@ int ServerMain(int argc, char** argv, const ServerMainHooks& hooks) {
     auto s = WriteFileAtomically(
         port_file,
         absl::StrCat("grpc_port=", (*server)->grpc_port(),
-                     "\nmetrics_port=", (*server)->metrics_port(), "\n"));
+                     "\nmetrics_port=", (*server)->metrics_port(),
+                     "\nadmin_port=", (*server)->admin_port(), "\n"));
     if (!s.ok()) {
       Log(LogLevel::kError, "port_file_failed", {{"error", s.message()}});
       (*server)->Drain(absl::ZeroDuration());

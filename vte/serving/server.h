@@ -2,10 +2,16 @@
 // the VteService, the standard health service and server reflection, and
 // the drain on shutdown.
 //
-// Start-up order: metrics (so load failures are counted), the repository
-// (every model loaded and warmed up before the port opens), the workers,
-// then the gRPC server. Health reports SERVING for "" and
-// "vte.v1.VteService" once the port is open.
+// Listeners: the data plane on listen_address (plaintext, or TLS from the
+// tls block, server_credentials.h) and the admin listener on admin_address
+// (local peers only; the one place besides admin_identities where
+// ReloadModels is answered, admin_authorization.h). Both serve every
+// service of the one gRPC server.
+//
+// Start-up order: the TLS files are checked, then metrics (so load failures
+// are counted), the repository (every model loaded and warmed up before the
+// port opens), the workers, then the gRPC server. Health reports SERVING for ""
+// and "vte.v1.VteService" once the port is open.
 //
 // Drain: health turns NOT_SERVING (calls are still accepted for `notice`,
 // so that probes and balancers notice), then the server stops accepting
@@ -46,14 +52,17 @@ class VteServer {
     BundleLoader loader;
   };
 
-  // Everything up and serving, or the first error (a bad models.pbtxt,
-  // an address in use: Unavailable naming the address).
+  // Everything up and serving, or the first error (a bad models.pbtxt, a
+  // TLS file that does not check out: InvalidArgument naming the field and
+  // the file; an address in use: Unavailable naming the field and address).
   static absl::StatusOr<std::unique_ptr<VteServer>> Start(Options options);
 
   // Drains with no grace if Drain was not called.
   ~VteServer();
 
   int grpc_port() const { return grpc_port_; }
+  // The admin listener's port; 0 without one or on a Unix socket.
+  int admin_port() const { return admin_port_; }
   int metrics_port() const { return metrics_port_; }  // 0: no metrics endpoint
   ModelRepository& repository() { return *repository_; }
   ServingMetrics& metrics() { return *metrics_; }
@@ -72,8 +81,12 @@ class VteServer {
   std::unique_ptr<ModelRepository> repository_;
   std::unique_ptr<InferencePool> pool_;
   std::unique_ptr<VteServiceImpl> service_;
+  // (gRPC calls back into these for each new connection, so they outlive
+  // server_)
+  std::shared_ptr<grpc::ServerCredentials> data_plane_credentials_;
   std::unique_ptr<grpc::Server> server_;
   int grpc_port_ = 0;
+  int admin_port_ = 0;
   int metrics_port_ = 0;
   std::once_flag drained_;
 };
@@ -86,8 +99,9 @@ struct ServerMainHooks {
 };
 
 // The whole vte-server program: `--config <file>` plus overrides, signal
-// handling (SIGTERM/SIGINT drain, SIGHUP reloads the models), and the exit
-// code (0 after a clean drain, 1 when start-up fails, 2 for bad flags).
+// handling (SIGTERM/SIGINT drain, SIGHUP reloads the models, whatever the
+// admin listener's settings), and the exit code (0 after a clean drain, 1
+// when start-up fails, 2 for bad flags).
 int ServerMain(int argc, char** argv, const ServerMainHooks& hooks);
 
 }  // namespace vte::serving

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <tuple>
 
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "vte/util/proto_text.h"
 
@@ -20,6 +21,67 @@ absl::Status HostPort(absl::string_view field, const std::string& address) {
   if (colon == std::string::npos || colon + 1 == address.size()) {
     return absl::InvalidArgumentError(
         absl::StrCat(field, ": '", address, "' is not host:port"));
+  }
+  return absl::OkStatus();
+}
+
+// The admin listener takes local peers only, so its host must be one.
+absl::Status AdminAddress(const v1::ServerConfig& c) {
+  const std::string& a = c.admin_address();
+  if (a == "none") return absl::OkStatus();
+  if (absl::StartsWith(a, "unix:")) {
+    if (a.size() > 5) return absl::OkStatus();
+    return absl::InvalidArgumentError("admin_address: 'unix:' names no path");
+  }
+  if (auto s = HostPort("admin_address", a); !s.ok()) return s;
+  const absl::string_view host = absl::string_view(a).substr(0, a.rfind(':'));
+  if (host != "localhost" && host != "[::1]" &&
+      !absl::StartsWith(host, "127.")) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "admin_address: '", a,
+        "' is not a loopback address (127.0.0.1:PORT, [::1]:PORT, "
+        "localhost:PORT), unix:PATH or none; remote admin calls go through "
+        "admin_identities over mutual TLS"));
+  }
+  // (port 0 picks a free port per listener, so only fixed ports collide)
+  if (!absl::EndsWith(a, ":0") &&
+      (a == c.listen_address() || a == c.metrics_address())) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "admin_address: '", a, "' is also listen_address or metrics_address"));
+  }
+  return absl::OkStatus();
+}
+
+// Which TLS fields go together (the files themselves are checked when the
+// server starts, tls_files.h).
+absl::Status TlsFields(const v1::ServerConfig& c) {
+  const v1::TlsConfig& t = c.tls();
+  if (t.cert_file().empty() != t.key_file().empty()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(t.cert_file().empty() ? "tls.cert_file" : "tls.key_file",
+                     ": unset, but ",
+                     t.cert_file().empty() ? "tls.key_file" : "tls.cert_file",
+                     " is set; TLS needs both"));
+  }
+  if (t.cert_file().empty() && !t.client_ca_file().empty()) {
+    return absl::InvalidArgumentError(
+        "tls.client_ca_file: set without tls.cert_file and tls.key_file");
+  }
+  if (t.require_client_cert() && t.client_ca_file().empty()) {
+    return absl::InvalidArgumentError(
+        "tls.require_client_cert: needs tls.client_ca_file (the CA client "
+        "certificates are verified against)");
+  }
+  if (c.admin_identities_size() > 0 && t.client_ca_file().empty()) {
+    return absl::InvalidArgumentError(
+        "admin_identities: need tls.client_ca_file (identities are read from "
+        "verified client certificates)");
+  }
+  for (int i = 0; i < c.admin_identities_size(); ++i) {
+    if (c.admin_identities(i).empty()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("admin_identities[", i, "]: empty"));
+    }
   }
   return absl::OkStatus();
 }
@@ -50,6 +112,7 @@ v1::ServerConfig WithDefaults(v1::ServerConfig c) {
   if (st->idle_timeout_seconds() == 0) st->set_idle_timeout_seconds(60.0);
   if (!c.has_shutdown_grace_seconds()) c.set_shutdown_grace_seconds(10.0);
   if (c.error_logs_per_second() == 0) c.set_error_logs_per_second(10);
+  if (c.admin_address().empty()) c.set_admin_address("127.0.0.1:8502");
   return c;
 }
 
@@ -60,6 +123,8 @@ absl::Status ValidateServerConfig(const v1::ServerConfig& c) {
     if (auto s = HostPort("metrics_address", c.metrics_address()); !s.ok())
       return s;
   }
+  if (auto s = AdminAddress(c); !s.ok()) return s;
+  if (auto s = TlsFields(c); !s.ok()) return s;
   if (!(c.poll_interval_seconds() >= 0.0) ||
       !std::isfinite(c.poll_interval_seconds())) {
     return absl::InvalidArgumentError(

@@ -129,6 +129,15 @@ int64_t VteServiceImpl::in_flight() const {
 }
 
 bool VteServiceImpl::Admit(Call& call) const {
+  if (IsAdminRpc(call.rpc())) {
+    absl::Status allowed = admin_policy_.Authorize(
+        RpcName(call.rpc()),
+        PeerIdentityOf(call.context()->auth_context().get()));
+    if (!allowed.ok()) {
+      call.Finish(allowed);
+      return false;
+    }
+  }
   if (!draining_) return true;
   call.Finish(absl::UnavailableError(
       "the server is draining (shutting down); retry elsewhere"));
@@ -137,6 +146,7 @@ bool VteServiceImpl::Admit(Call& call) const {
 
 VteServiceImpl::VteServiceImpl(Options options)
     : options_(std::move(options)),
+      admin_policy_(options_.config),
       error_log_limiter_(options_.config.error_logs_per_second()),
       streams_(std::make_unique<StreamRegistry>(this)) {}
 

@@ -12,6 +12,9 @@
 // and no message, where the API promises INVALID_ARGUMENT. The response is
 // serialised when the call finishes OK.
 //
+// Admin RPCs (ReloadModels) are answered only to the callers
+// admin_authorization.h admits; the others get PERMISSION_DENIED.
+//
 // Every finished call is counted and timed (ServingMetrics) and every failed
 // one logged, rate-limited.
 #ifndef VTE_SERVING_VTE_SERVICE_IMPL_H_
@@ -27,6 +30,7 @@
 #include "absl/status/status.h"
 #include "absl/time/time.h"
 #include "google/protobuf/message.h"
+#include "vte/serving/admin_authorization.h"
 #include "vte/serving/inference_pool.h"
 #include "vte/serving/log.h"
 #include "vte/serving/metrics.h"
@@ -143,8 +147,9 @@ class VteServiceImpl final : public RawVteService {
   int64_t in_flight() const;
 
  private:
-  // Refuses the call while draining (and finishes it); returns whether to go
-  // on.
+  // Refuses an admin call its peer may not make (PERMISSION_DENIED, see
+  // admin_authorization.h) and any call while draining, finishing it;
+  // returns whether to go on. Every handler calls it.
   bool Admit(Call& call) const;
   // Resolves the model version or finishes the call; returns whether to go on.
   bool Resolve(Call& call, const v1::ModelSpec& spec,
@@ -158,6 +163,7 @@ class VteServiceImpl final : public RawVteService {
                                          grpc::ByteBuffer* wire_response);
 
   const Options options_;
+  const AdminPolicy admin_policy_;
   mutable LogRateLimiter error_log_limiter_;
   std::atomic<bool> draining_{false};
   mutable std::mutex in_flight_mu_;
