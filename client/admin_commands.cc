@@ -1,4 +1,8 @@
-// vte-client models, health, reload.
+// vte-client models, health, reload. reload calls the admin RPC
+// ReloadModels, so its --server defaults to the admin listener
+// (127.0.0.1:8502, plaintext, local callers only); on the data plane the
+// server answers it only over mutual TLS for a client certificate listed in
+// its admin_identities (pass --server and the --tls_* flags).
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "client/commands.h"
@@ -16,7 +20,9 @@ int Models(const Args& args) {
       rc >= 0) {
     return rc;
   }
-  client::VteClient client = server.Connect();
+  auto connected = server.Connect();
+  if (!connected.ok()) return Fail("models", connected.status());
+  client::VteClient& client = *connected;
   auto list = client.ListModels();
   if (!list.ok()) return Fail("models", list.status());
   for (const v1::ModelSummary& m : list->models()) {
@@ -73,7 +79,9 @@ int Health(const Args& args) {
       rc >= 0) {
     return rc;
   }
-  client::VteClient client = server.Connect();
+  auto connected = server.Connect();
+  if (!connected.ok()) return Fail("health", connected.status());
+  client::VteClient& client = *connected;
   auto status = client.Health(service);
   if (!status.ok()) return Fail("health", status.status());
   std::cout << grpc::health::v1::HealthCheckResponse::ServingStatus_Name(
@@ -84,6 +92,7 @@ int Health(const Args& args) {
 
 int Reload(const Args& args) {
   ServerFlags server;
+  server.server = kDefaultAdminServer;
   server.timeout_seconds = 300.0;
   FlagSet flags;
   server.Register(flags);
@@ -91,7 +100,9 @@ int Reload(const Args& args) {
       rc >= 0) {
     return rc;
   }
-  client::VteClient client = server.Connect();
+  auto connected = server.Connect();
+  if (!connected.ok()) return Fail("reload", connected.status());
+  client::VteClient& client = *connected;
   auto changes = client.ReloadModels();
   if (!changes.ok()) return Fail("reload", changes.status());
   if (changes->changes().empty()) std::cout << "no changes\n";

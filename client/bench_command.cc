@@ -42,7 +42,9 @@ int Bench(const Args& args) {
                  "--concurrency/--steps/--trajectories/--states/--duration\n";
     return 2;
   }
-  client::VteClient client = server.Connect();
+  auto connected = server.Connect();
+  if (!connected.ok()) return Fail("bench", connected.status());
+  client::VteClient& client = *connected;
   auto meta = client.GetModelMetadata(model);
   if (!meta.ok()) return Fail("bench", meta.status());
 

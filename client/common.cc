@@ -12,11 +12,20 @@ void ServerFlags::Register(FlagSet& flags) {
   flags.String("server", &server,
                "host:port, or dns:///name:port to balance over every address");
   flags.Double("timeout", &timeout_seconds, "deadline of each call, seconds");
+  flags.String("tls_ca", &tls.ca_file,
+               "PEM CA certificates the server's certificate must chain to; "
+               "set: TLS (default: plaintext)");
+  flags.String("tls_cert", &tls.cert_file,
+               "PEM client certificate chain, for mutual TLS (with --tls_key)");
+  flags.String("tls_key", &tls.key_file, "PEM private key of --tls_cert");
+  flags.String("tls_server_name", &tls.server_name,
+               "name the server's certificate must carry (default: the host "
+               "of --server)");
 }
 
-client::VteClient ServerFlags::Connect() const {
-  return client::VteClient(client::MakeChannel(server),
-                           absl::Seconds(timeout_seconds));
+absl::StatusOr<client::VteClient> ServerFlags::Connect() const {
+  return client::VteClient::Connect(server, tls,
+                                    absl::Seconds(timeout_seconds));
 }
 
 int Fail(const std::string& command, const absl::Status& status) {

@@ -15,12 +15,19 @@
 
 namespace vte::client_cli {
 
-// --server and --timeout, common to every command.
+// The data plane's default address, and the admin listener's (the admin
+// commands' default; it speaks plaintext).
+inline constexpr char kDefaultServer[] = "localhost:8500";
+inline constexpr char kDefaultAdminServer[] = "127.0.0.1:8502";
+
+// --server, --timeout and the --tls_* flags, common to every command.
 struct ServerFlags {
-  std::string server = "localhost:8500";
+  std::string server = kDefaultServer;
   double timeout_seconds = 30.0;
+  client::ChannelSecurity tls;
   void Register(FlagSet& flags);
-  client::VteClient Connect() const;
+  // Errors name the flag (a TLS file that does not check out).
+  absl::StatusOr<client::VteClient> Connect() const;
 };
 
 // Prints "vte-client <command>: <status>" to stderr and returns 1.

@@ -49,7 +49,9 @@ int RunDatasetCommand(const std::string& name, Task task, const Args& args) {
   auto episodes = SelectEpisodes(*ds, split, shard_index, shard_count);
   if (!episodes.ok()) return Fail(name, episodes.status());
 
-  client::VteClient client = server.Connect();
+  auto connected = server.Connect();
+  if (!connected.ok()) return Fail(name, connected.status());
+  client::VteClient& client = *connected;
   auto meta = client.GetModelMetadata(model);
   if (!meta.ok()) return Fail(name, meta.status());
   const int64_t version =

@@ -24,7 +24,9 @@ int main(int argc, char** argv) {
                  vte::client_cli::Models);
   app.AddCommand("health", "grpc.health.v1 check; exit 0 if SERVING",
                  vte::client_cli::Health);
-  app.AddCommand("reload", "ask the server to re-read its model repository now",
+  app.AddCommand("reload",
+                 "ask the server to re-read its model repository now (an "
+                 "admin call: --server defaults to the admin listener)",
                  vte::client_cli::Reload);
   app.AddCommand("bench", "closed-loop load test of Act or Embed",
                  vte::client_cli::Bench);

@@ -64,7 +64,9 @@ int Rollout(const Args& args) {
                                demo_path, ds->num_episodes(), demo_episode)));
   }
 
-  client::VteClient client = server.Connect();
+  auto connected = server.Connect();
+  if (!connected.ok()) return Fail("rollout", connected.status());
+  client::VteClient& client = *connected;
   auto meta = client.GetModelMetadata(model);
   if (!meta.ok()) return Fail("rollout", meta.status());
   if (meta->obs_dim() != ds->attrs.obs_dim ||

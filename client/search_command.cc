@@ -68,7 +68,9 @@ int Search(const Args& args) {
     }
     e->set_count(1);
   }
-  client::VteClient client = server.Connect();
+  auto connected = server.Connect();
+  if (!connected.ok()) return Fail("search", connected.status());
+  client::VteClient& client = *connected;
   auto answer = client.Search(request);
   if (!answer.ok()) return Fail("search", answer.status());
   absl::PrintF("model %s version %d, %s index of %d trajectories\n", model,

@@ -2,4 +2,4 @@
 # and a closed-loop load generator (vte-client and the tests use them).
 vte_add_library(vte_client
   SOURCES vte_client.cc embed_stream.cc rollout.cc load_generator.cc
-  DEPS vte_grpc_status vte_env vte_proto gRPC::grpc++ absl::time absl::str_format)
+  DEPS vte_grpc_status vte_tls_files vte_env vte_proto gRPC::grpc++ absl::time absl::str_format)
