@@ -27,7 +27,8 @@ done
 echo "bundles: $(du -sh "$work/models/hopper/1" | cut -f1) each (hopper)"
 
 "$build/server/vte-server" --config "$here/deploy/server.pbtxt" --model_repository "$work/models" \
-  --listen_address 127.0.0.1:0 --metrics_address 127.0.0.1:0 --port_file "$work/ports" \
+  --listen_address 127.0.0.1:0 --metrics_address 127.0.0.1:0 --admin_address 127.0.0.1:0 \
+  --port_file "$work/ports" \
   2>"$work/server.log" &
 pid=$!
 until [ -f "$work/ports" ]; do

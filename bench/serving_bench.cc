@@ -345,7 +345,8 @@ absl::StatusOr<Server> StartVteServer(const Config& c, const Model& m,
       s.process,
       ChildProcess::Start(
           {binary, "--config", config_path, "--listen_address", "127.0.0.1:0",
-           "--metrics_address", "127.0.0.1:0", "--port_file", port_file},
+           "--metrics_address", "127.0.0.1:0", "--admin_address", "127.0.0.1:0",
+           "--port_file", port_file},
           c.work_dir + "/" + tag + ".log", port_file, absl::Minutes(3)));
   s.metrics_port = s.process->ports().count("metrics_port")
                        ? s.process->ports().at("metrics_port")

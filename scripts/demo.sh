@@ -103,9 +103,9 @@ for env in "${demo_envs[@]}"; do
   echo "models { name: \"$env\" base_path: \"$models/$env\" }"
 done >"$work/repository/models.pbtxt"
 
-# loopback, free ports (the config's 8500/8501 may be taken)
+# loopback, free ports (the config's 8500/8501/8502 may be taken)
 "$server" --config "$here/deploy/server.pbtxt" --model_repository "$work/repository" \
-  --listen_address 127.0.0.1:0 --metrics_address 127.0.0.1:0 \
+  --listen_address 127.0.0.1:0 --metrics_address 127.0.0.1:0 --admin_address 127.0.0.1:0 \
   --port_file "$work/ports" 2>"$work/server.log" &
 server_pid=$!
 started=$(date +%s)

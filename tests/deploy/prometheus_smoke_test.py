@@ -62,7 +62,8 @@ class PrometheusScrapesServerTest(unittest.TestCase):
         cls.server = cls.procs.start("vte-server", [
             ARGS.server, "--config", os.path.join(ARGS.source, "deploy/server.pbtxt"),
             "--model_repository", repo, "--listen_address", "127.0.0.1:0",
-            "--metrics_address", "127.0.0.1:0", "--port_file", port_file])
+            "--metrics_address", "127.0.0.1:0", "--admin_address", "127.0.0.1:0",
+            "--port_file", port_file])
         ports = wait_for("vte-server ports", lambda: read_port_file(port_file), 120,
                          alive=lambda: cls.server.poll() is None)
         cls.grpc = "127.0.0.1:%d" % ports["grpc_port"]

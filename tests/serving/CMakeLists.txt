@@ -9,10 +9,12 @@ target_link_libraries(vte_test_bundle PUBLIC vte_util vte_proto absl::statusor
 target_compile_options(vte_test_bundle PRIVATE ${VTE_WARNINGS})
 target_precompile_headers(vte_test_bundle REUSE_FROM vte_torch_pch)
 
+# (test_certificates.cc runs the openssl command through vte_test_util)
 vte_add_test(serving_test
   SOURCES log_test.cc server_config_test.cc request_validation_test.cc
-          inference_pool_test.cc metrics_test.cc
-  LIBS vte_serving LABELS unit)
+          inference_pool_test.cc metrics_test.cc admin_authorization_test.cc
+          tls_certificate_reloader_test.cc test_certificates.cc
+  LIBS vte_serving vte_test_util LABELS unit)
 # (vte_add_test's ENVIRONMENT list loses VTE_SOURCE_DIR, so pass it in)
 target_compile_definitions(serving_test PRIVATE VTE_SOURCE_ROOT="${PROJECT_SOURCE_DIR}")
 vte_add_test(ood_score_test SOURCES ood_score_test.cc LIBS vte_servable LABELS unit)
@@ -38,6 +40,15 @@ target_compile_definitions(serving_integration_test PRIVATE
   VTE_CLIENT_BINARY="$<TARGET_FILE:vte-client>"
   VTE_SOURCE_ROOT="${PROJECT_SOURCE_DIR}")
 add_dependencies(serving_integration_test vte-server-test vte-client)
+
+# TLS, mutual TLS, certificate rotation and who may call ReloadModels,
+# against the real server program, with certificates the openssl command
+# makes at test time.
+vte_add_test(tls_test
+  SOURCES tls_test.cc test_certificates.cc
+  LIBS vte_test_util vte_client vte_test_bundle vte_util
+  LABELS integration TIMEOUT 600)
+add_dependencies(tls_test vte-server-test vte-client)
 
 # Seeded fuzzing of the request path against the real vte-server on an
 # untrained bundle (vte-untrained-bundle, tests/deploy).

@@ -1,5 +1,6 @@
 // Shared set-up of the end-to-end serving tests: a model repository of test
-// bundles on disk, a server process over it, a client, in-process copies of
+// bundles on disk, a server process over it, clients of its data plane and
+// of its admin listener, in-process copies of
 // the same bundles to compare answers with, and synthetic trajectories.
 #ifndef VTE_TESTS_SERVING_END_TO_END_FIXTURE_H_
 #define VTE_TESTS_SERVING_END_TO_END_FIXTURE_H_
@@ -73,6 +74,8 @@ class EndToEndTest : public ::testing::Test {
     server_ = *std::move(server);
     client_ = std::make_unique<client::VteClient>(
         client::MakeChannel(server_->address()), absl::Seconds(30));
+    admin_client_ = std::make_unique<client::VteClient>(
+        client::MakeChannel(server_->admin_address()), absl::Seconds(30));
   }
 
   // The same bundle the server loaded, in this process.
@@ -85,6 +88,8 @@ class EndToEndTest : public ::testing::Test {
   std::string dir_, repo_;
   std::unique_ptr<ServerProcess> server_;
   std::unique_ptr<client::VteClient> client_;
+  // on the admin listener, where ReloadModels is answered
+  std::unique_ptr<client::VteClient> admin_client_;
 };
 
 // Element-wise |a - b| <= tol * max(1, |b|).

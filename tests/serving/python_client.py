@@ -6,8 +6,9 @@ python3-grpc-tools) into a temporary folder, then calls every RPC of
 vte.v1.VteService and grpc.health.v1.Health and checks the answers and the
 error codes. Prints "PYTHON CLIENT OK" at the end; any failure raises.
 
-usage: python_client.py --target 127.0.0.1:PORT --proto_root <repo>/proto
-                        --work <tmp dir> --model hopper
+usage: python_client.py --target 127.0.0.1:PORT --admin_target 127.0.0.1:PORT
+                        --proto_root <repo>/proto --work <tmp dir> --model hopper
+(--admin_target: the admin listener, where ReloadModels is answered)
 """
 
 import argparse
@@ -48,6 +49,7 @@ def expect_error(fn, code, substring):
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--target", required=True)
+    parser.add_argument("--admin_target", required=True)
     parser.add_argument("--proto_root", required=True)
     parser.add_argument("--work", required=True)
     parser.add_argument("--model", default="hopper")
@@ -158,7 +160,12 @@ def main():
     expect_error(lambda: list(stub.StreamEmbed(bad, timeout=10)),
                  grpc.StatusCode.INVALID_ARGUMENT, "update_every")
 
-    reload = stub.ReloadModels(pb.ReloadModelsRequest(), timeout=60)
+    # an admin RPC: refused on the plaintext data plane, answered on the
+    # admin listener
+    expect_error(lambda: stub.ReloadModels(pb.ReloadModelsRequest(), timeout=60),
+                 grpc.StatusCode.PERMISSION_DENIED, "admin RPC")
+    admin = pb_grpc.VteServiceStub(grpc.insecure_channel(args.admin_target))
+    reload = admin.ReloadModels(pb.ReloadModelsRequest(), timeout=60)
     assert len(reload.changes) == 0, reload
 
     # error codes, with the field named

@@ -31,7 +31,68 @@ TEST(ServerConfigTest, DefaultsFillEveryUnsetField) {
   EXPECT_EQ(c.limits().max_steps_per_trajectory(), 1000);
   EXPECT_EQ(c.limits().queue_size(), 256);
   EXPECT_EQ(c.shutdown_grace_seconds(), 10.0);
+  EXPECT_EQ(c.admin_address(), "127.0.0.1:8502");
+  EXPECT_FALSE(c.has_tls());
   EXPECT_THAT(ValidateServerConfig(c), IsOk());
+}
+
+TEST(ServerConfigTest, AdminAddressIsLoopbackUnixOrNone) {
+  for (const char* ok : {"127.0.0.1:8502", "127.0.0.1:0", "localhost:9000",
+                         "[::1]:8502", "unix:/run/vte/admin.sock", "none"}) {
+    v1::ServerConfig c;
+    c.set_admin_address(ok);
+    EXPECT_THAT(ValidateServerConfig(WithDefaults(c)), IsOk()) << ok;
+  }
+  v1::ServerConfig c;
+  c.set_admin_address("0.0.0.0:8502");
+  EXPECT_THAT(ValidateServerConfig(WithDefaults(c)),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       "admin_address: '0.0.0.0:8502' is not a loopback"));
+  c.set_admin_address("unix:");
+  EXPECT_THAT(ValidateServerConfig(WithDefaults(c)),
+              StatusIs(absl::StatusCode::kInvalidArgument, "admin_address"));
+  c.set_listen_address("127.0.0.1:8500");
+  c.set_admin_address("127.0.0.1:8500");
+  EXPECT_THAT(
+      ValidateServerConfig(WithDefaults(c)),
+      StatusIs(absl::StatusCode::kInvalidArgument, "is also listen_address"));
+}
+
+TEST(ServerConfigTest, TlsFieldsThatGoTogetherAreNamed) {
+  auto with = [](auto edit) {
+    v1::ServerConfig c = WithDefaults({});
+    edit(c);
+    return ValidateServerConfig(c);
+  };
+  EXPECT_THAT(with([](v1::ServerConfig& c) {
+                c.mutable_tls()->set_cert_file("/etc/vte/tls/tls.crt");
+                c.mutable_tls()->set_key_file("/etc/vte/tls/tls.key");
+                c.mutable_tls()->set_client_ca_file("/etc/vte/tls/ca.crt");
+                c.mutable_tls()->set_require_client_cert(true);
+                c.add_admin_identities("CN=ops,O=vte");
+              }),
+              IsOk());
+  EXPECT_THAT(with([](v1::ServerConfig& c) {
+                c.mutable_tls()->set_cert_file("/etc/vte/tls/tls.crt");
+              }),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       "tls.key_file: unset, but tls.cert_file is set"));
+  EXPECT_THAT(with([](v1::ServerConfig& c) {
+                c.mutable_tls()->set_client_ca_file("/etc/vte/tls/ca.crt");
+              }),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       "tls.client_ca_file: set without tls.cert_file"));
+  EXPECT_THAT(with([](v1::ServerConfig& c) {
+                c.mutable_tls()->set_cert_file("/etc/vte/tls/tls.crt");
+                c.mutable_tls()->set_key_file("/etc/vte/tls/tls.key");
+                c.mutable_tls()->set_require_client_cert(true);
+              }),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       "tls.require_client_cert: needs tls.client_ca_file"));
+  EXPECT_THAT(
+      with([](v1::ServerConfig& c) { c.add_admin_identities("CN=ops,O=vte"); }),
+      StatusIs(absl::StatusCode::kInvalidArgument,
+               "admin_identities: need tls.client_ca_file"));
 }
 
 TEST(ServerConfigTest, ExplicitZeroPollIntervalAndGraceAreKept) {

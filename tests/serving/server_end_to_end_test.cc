@@ -520,8 +520,9 @@ TEST_F(ServerEndToEndTest, PythonClientCallsEveryRpc) {
   std::filesystem::create_directories(work);
   CommandResult r = RunCommand(
       {python, std::string(src) + "/tests/serving/python_client.py", "--target",
-       server_->address(), "--proto_root", std::string(src) + "/proto",
-       "--work", work, "--model", "hopper"});
+       server_->address(), "--admin_target", server_->admin_address(),
+       "--proto_root", std::string(src) + "/proto", "--work", work, "--model",
+       "hopper"});
   EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
   EXPECT_THAT(r.out, HasSubstr("PYTHON CLIENT OK")) << r.err;
 }

@@ -125,7 +125,7 @@ TEST_F(ServerLifecycleTest, HotReloadUnderLoadLosesNoRequest) {
   EXPECT_TRUE(serves_load(2));
   ASSERT_THAT(PublishTestBundle(repo_ + "/hopper", SpecFor("hopper", 3)),
               IsOk());
-  auto reloaded = client_->ReloadModels();
+  auto reloaded = admin_client_->ReloadModels();
   ASSERT_THAT(reloaded, IsOk());
   WaitForVersion(*client_, 3);
   EXPECT_TRUE(serves_load(3));
@@ -160,7 +160,7 @@ TEST_F(ServerLifecycleTest, BrokenVersionIsRefusedAndTheOldOneKeepsServing) {
               IsOk());
   ASSERT_THAT(WriteFileAtomically(repo_ + "/hopper/2/weights.pt", "not torch"),
               IsOk());
-  auto reloaded = client_->ReloadModels();
+  auto reloaded = admin_client_->ReloadModels();
   ASSERT_THAT(reloaded, IsOk());
   ASSERT_EQ(reloaded->changes_size(), 1);
   EXPECT_EQ(reloaded->changes(0).version(), 2);
@@ -186,8 +186,8 @@ TEST_F(ServerLifecycleTest, BrokenVersionIsRefusedAndTheOldOneKeepsServing) {
               HasSubstr("event=model_version_refused model=hopper version=2"));
 
   // the vte-client reload command reports nothing new, exit 0
-  CommandResult r =
-      RunCommand({ClientBinary(), "reload", "--server", server_->address()});
+  CommandResult r = RunCommand(
+      {ClientBinary(), "reload", "--server", server_->admin_address()});
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("no changes"));
 }

@@ -12,6 +12,7 @@
 #include <cstring>
 #include <filesystem>
 
+#include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
@@ -91,10 +92,16 @@ absl::StatusOr<std::unique_ptr<ServerProcess>> ServerProcess::StartProgram(
   if (auto s = WriteFileAtomically(config, config_text); !s.ok()) return s;
   auto p = std::make_unique<ServerProcess>(Key());
   p->log_path_ = work_dir + "/server.log";
-  p->pid_ =
-      Spawn({binary, "--config", config, "--listen_address", "127.0.0.1:0",
-             "--metrics_address", "127.0.0.1:0", "--port_file", port_file},
-            work_dir + "/server.out", p->log_path_);
+  std::vector<std::string> argv = {
+      binary,        "--config",          config,        "--listen_address",
+      "127.0.0.1:0", "--metrics_address", "127.0.0.1:0", "--port_file",
+      port_file};
+  // (a fixed admin port would collide between servers run side by side)
+  if (!absl::StrContains(config_text, "admin_address")) {
+    argv.push_back("--admin_address");
+    argv.push_back("127.0.0.1:0");
+  }
+  p->pid_ = Spawn(argv, work_dir + "/server.out", p->log_path_);
   // serving once the port file is there (written atomically), or dead
   const bool settled = WaitUntil(
       [&] {
@@ -106,6 +113,7 @@ absl::StatusOr<std::unique_ptr<ServerProcess>> ServerProcess::StartProgram(
             if (!absl::SimpleAtoi(kv.second, &v)) continue;
             if (kv.first == "grpc_port") p->grpc_port_ = v;
             if (kv.first == "metrics_port") p->metrics_port_ = v;
+            if (kv.first == "admin_port") p->admin_port_ = v;
           }
           return true;
         }
@@ -134,6 +142,10 @@ ServerProcess::~ServerProcess() {
 
 std::string ServerProcess::address() const {
   return absl::StrCat("127.0.0.1:", grpc_port_);
+}
+
+std::string ServerProcess::admin_address() const {
+  return absl::StrCat("127.0.0.1:", admin_port_);
 }
 
 void ServerProcess::Signal(int signal) const {

@@ -26,7 +26,8 @@ class ServerProcess {
 
  public:
   // Starts `TestServerBinary()` with `config_text` (a ServerConfig; its
-  // listen and metrics addresses are overridden to 127.0.0.1:0) and waits
+  // listen and metrics addresses are overridden to 127.0.0.1:0, and so is
+  // its admin address unless `config_text` sets admin_address) and waits
   // until it serves. The server's stderr goes to <work_dir>/server.log.
   static absl::StatusOr<std::unique_ptr<ServerProcess>> Start(
       const std::string& work_dir, const std::string& config_text,
@@ -40,8 +41,12 @@ class ServerProcess {
   ~ServerProcess();  // SIGKILL if still running
 
   std::string address() const;  // "127.0.0.1:<grpc port>"
+  // "127.0.0.1:<admin port>", the admin listener (ReloadModels) when it
+  // listens on a loopback port.
+  std::string admin_address() const;
   int grpc_port() const { return grpc_port_; }
   int metrics_port() const { return metrics_port_; }
+  int admin_port() const { return admin_port_; }
   pid_t pid() const { return pid_; }
 
   void Signal(int signal) const;
@@ -56,6 +61,7 @@ class ServerProcess {
   pid_t pid_ = -1;
   int grpc_port_ = 0;
   int metrics_port_ = 0;
+  int admin_port_ = 0;
   std::string log_path_;
 };
 
