@@ -9,6 +9,7 @@ packages=(
   libmujoco-dev libqhull-dev
   libgl-dev libglx-dev libopengl-dev  # FindOpenGL, from mujocoConfig.cmake's find_dependency(OpenGL)
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
+  libssl-dev  # OpenSSL's libcrypto: the TLS file checks (vte/serving/tls_files.cc)
   libabsl-dev prometheus-cpp-dev
   libgtest-dev libgmock-dev
   libhdf5-dev
@@ -16,6 +17,7 @@ packages=(
   python3 python3-h5py python3-numpy python3-grpcio python3-grpc-tools
   python3-yaml prometheus  # the deploy tests (tests/deploy)
   curl
+  openssl  # certificates made at test time (tests/serving/test_certificates.cc)
 )
 
 missing=()

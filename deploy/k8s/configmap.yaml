@@ -19,6 +19,26 @@ data:
     model_repository: "models"        # models.pbtxt + <model>/<version>/
     poll_interval_seconds: 1          # new versions are picked up within a second
 
+    # ReloadModels is answered here only (and to admin_identities below):
+    # plaintext, local callers only (kubectl exec / port-forward reach it).
+    admin_address: "127.0.0.1:8502"
+
+    # TLS on listen_address: uncomment with the Secret vte-tls mounted at
+    # /etc/vte/tls (deploy/k8s/deployment.yaml). The files are re-read when the
+    # Secret is updated; a bad update is logged and the current certificate kept.
+    # With require_client_cert, clients need a certificate issued by ca.crt
+    # (mutual TLS), and the kubelet's gRPC probes (plaintext) must become exec
+    # probes: vte-client health --server 127.0.0.1:8502.
+    # tls {
+    #   cert_file: "/etc/vte/tls/tls.crt"
+    #   key_file: "/etc/vte/tls/tls.key"
+    #   client_ca_file: "/etc/vte/tls/ca.crt"
+    #   require_client_cert: true
+    # }
+    # Client certificates that may call ReloadModels over mutual TLS: the
+    # subject in RFC 2253 form or a subjectAltName value.
+    # admin_identities: "CN=vte-deployer,O=vte"
+
     # One worker per core, one libtorch thread each (no over-subscription).
     worker_threads: 2
     torch_threads_per_worker: 1

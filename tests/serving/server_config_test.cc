@@ -7,6 +7,9 @@
 #include <cstdlib>
 #include <string>
 
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
 #include "tests/test_util/status_matchers.h"
 #include "vte/util/file_util.h"
 
@@ -163,6 +166,35 @@ TEST(ServerConfigTest, ShippedConfigLoads) {
   EXPECT_EQ(c->listen_address(), "0.0.0.0:8500");
   EXPECT_EQ(c->metrics_address(), "0.0.0.0:8501");
   EXPECT_EQ(c->model_repository(), "models");
+  EXPECT_EQ(c->admin_address(), "127.0.0.1:8502");
+  EXPECT_FALSE(c->has_tls());
+}
+
+TEST(ServerConfigTest, ShippedConfigsCommentedTlsExampleIsValid) {
+  const char* src = VTE_SOURCE_ROOT;
+  auto text = ReadFile(std::string(src) + "/deploy/server.pbtxt");
+  ASSERT_THAT(text, IsOk());
+  // uncomment the tls block and the admin_identities line
+  std::string uncommented;
+  bool in_block = false;
+  for (absl::string_view line : absl::StrSplit(*text, '\n')) {
+    const bool opens = absl::StartsWith(line, "# tls {");
+    const bool identity = absl::StartsWith(line, "# admin_identities:");
+    if (opens || in_block || identity) {
+      in_block = (opens || in_block) && !absl::StartsWith(line, "# }");
+      line.remove_prefix(2);
+    }
+    absl::StrAppend(&uncommented, line, "\n");
+  }
+  const std::string path = ::testing::TempDir() + "/server_tls.pbtxt";
+  ASSERT_THAT(WriteFileAtomically(path, uncommented), IsOk());
+  auto c = LoadServerConfig(path);
+  ASSERT_THAT(c, IsOk());
+  EXPECT_EQ(c->tls().cert_file(), "/etc/vte/tls/tls.crt");
+  EXPECT_EQ(c->tls().key_file(), "/etc/vte/tls/tls.key");
+  EXPECT_EQ(c->tls().client_ca_file(), "/etc/vte/tls/ca.crt");
+  EXPECT_TRUE(c->tls().require_client_cert());
+  EXPECT_EQ(c->admin_identities_size(), 1);
 }
 
 }  // namespace

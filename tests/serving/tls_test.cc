@@ -312,7 +312,7 @@ TEST_F(TlsTest, RotatedCertificatesArePickedUpAndBadOnesAreNot) {
   EXPECT_THAT(
       server_->Log(),
       HasSubstr("event=tls_reloaded subject=\"CN=vte-server-2,O=vte\""));
-  // the connection from before keeps its session
+  // the connection from before keeps working
   EXPECT_THAT(before.ListModels(), IsOk());
 }
 
