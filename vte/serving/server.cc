@@ -24,8 +24,8 @@
 namespace vte::serving {
 namespace {
 
-// For the start-up line: "off", "tls" or "mtls" (client certificates
-// required).
+// For the start-up line: "off", "tls", "tls_optional_client_cert" (client
+// certificates verified when presented) or "mtls" (required).
 absl::string_view TlsMode(const v1::TlsConfig& tls) {
   if (tls.cert_file().empty()) return "off";
   if (tls.require_client_cert()) return "mtls";
