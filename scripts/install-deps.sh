@@ -11,11 +11,14 @@ packages=(
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libssl-dev  # OpenSSL's libcrypto: the TLS file checks (vte/serving/tls_files.cc)
   libabsl-dev prometheus-cpp-dev
+  libmicrohttpd-dev  # the /metrics endpoint (vte/serving/metrics_http_server.h)
   libgtest-dev libgmock-dev
   libhdf5-dev
   libhnswlib-dev  # header-only HNSW for the search index (vte/search)
   python3 python3-h5py python3-numpy python3-grpcio python3-grpc-tools
   python3-yaml prometheus  # the deploy tests (tests/deploy)
+  python3-protobuf python3-setuptools python3-pip python3-venv  # the Python SDK (python/)
+  python3-pytest openssl  # its tests (tests/python)
   curl
   openssl  # certificates made at test time (tests/serving/test_certificates.cc)
 )

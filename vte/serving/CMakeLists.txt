@@ -9,6 +9,11 @@ vte_add_library(vte_servable SOURCES ood_score.cc DEPS vte_math vte_proto vte_ut
 
 vte_add_library(vte_grpc_status SOURCES grpc_status.cc DEPS gRPC::grpc++ absl::status)
 
+# /metrics is served by libmicrohttpd (metrics_http_server.h says why not
+# prometheus-cpp's civetweb exposer).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MICROHTTPD REQUIRED IMPORTED_TARGET GLOBAL libmicrohttpd)
+
 # Reading and checking PEM certificate and key files (OpenSSL), for the
 # server's tls block and vte-client's --tls_* flags.
 vte_add_library(vte_tls_files SOURCES tls_files.cc
@@ -23,4 +28,5 @@ vte_add_library(vte_serving
           admin_authorization.cc server.cc
   DEPS vte_servable vte_grpc_status vte_tls_files vte_search vte_util
        vte_proto gRPC::grpc++ gRPC::grpc++_reflection prometheus-cpp::core
-       absl::flat_hash_map absl::time Threads::Threads)
+       absl::flat_hash_map absl::synchronization absl::time Threads::Threads
+  PRIVATE_DEPS PkgConfig::MICROHTTPD)

@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <csignal>
+#include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <iostream>
 #include <thread>
@@ -13,6 +15,7 @@
 
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
+#include "absl/synchronization/notification.h"
 #include "absl/time/clock.h"
 #include "vte/serving/log.h"
 #include "vte/serving/metrics_http_server.h"
@@ -58,6 +61,7 @@ absl::StatusOr<std::unique_ptr<VteServer>> VteServer::Start(Options options) {
   repo.poll_interval = PollInterval(config);
   repo.loader = s.options_.loader;
   repo.metrics = s.metrics_.get();
+  repo.retain_previous = RetainPrevious(config);
   auto repository = ModelRepository::Create(std::move(repo));
   if (!repository.ok()) return repository.status();
   s.repository_ = *std::move(repository);
@@ -152,7 +156,13 @@ void VteServer::Drain(absl::Duration grace, absl::Duration notice) {
     service_->StartDraining();
     const bool finished = service_->WaitIdle(start + grace);
     const int64_t cancelled = finished ? 0 : service_->in_flight();
-    server_->Shutdown(absl::ToChronoTime(absl::Now()));
+    // a call that just finished may still be sending its status, which
+    // cancelling it would replace: gRPC waits a moment for it (only a
+    // moment, since it waits for idle clients' connections as well)
+    constexpr absl::Duration kStatusFlush = absl::Milliseconds(200);
+    const bool flush = finished && grace > absl::ZeroDuration();
+    server_->Shutdown(absl::ToChronoTime(
+        absl::Now() + (flush ? kStatusFlush : absl::ZeroDuration())));
     pool_->Shutdown();
     repository_->Stop();
     server_->Wait();
@@ -180,6 +190,31 @@ void InstallSignalHandlers() {
   reload.sa_handler = OnReloadSignal;
   sigemptyset(&reload.sa_mask);
   sigaction(SIGHUP, &reload, nullptr);
+}
+
+// Drains; if calls still computing when the grace ends (a forward pass
+// cannot be interrupted) keep the drain from finishing within
+// kExitSlack after it, ends the process with exit code 0 instead of
+// waiting for them (their clients were cancelled when the grace ended).
+void DrainOrExit(VteServer& server, absl::Duration grace,
+                 absl::Duration notice) {
+  constexpr absl::Duration kExitSlack = absl::Milliseconds(500);
+  const absl::Time start = absl::Now();
+  absl::Notification drained;
+  std::thread drain([&] {
+    server.Drain(grace, notice);
+    drained.Notify();
+  });
+  if (drained.WaitForNotificationWithDeadline(start + grace + kExitSlack)) {
+    drain.join();
+    return;
+  }
+  Log(LogLevel::kWarning, "server_exit_forced",
+      {{"drain_ms", absl::ToInt64Milliseconds(absl::Now() - start)},
+       {"reason", "calls still computing after the grace"}});
+  std::cout.flush();
+  std::fflush(nullptr);
+  std::_Exit(0);
 }
 
 }  // namespace
@@ -256,7 +291,7 @@ int ServerMain(int argc, char** argv, const ServerMainHooks& hooks) {
   }
   Log(LogLevel::kInfo, "signal_received",
       {{"signal", g_stop_signal == SIGTERM ? "SIGTERM" : "SIGINT"}});
-  (*server)->Drain(ShutdownGrace(*config), DrainNotice(*config));
+  DrainOrExit(**server, ShutdownGrace(*config), DrainNotice(*config));
   return 0;
 }
 

@@ -100,8 +100,10 @@ struct ServerMainHooks {
 
 // The whole vte-server program: `--config <file>` plus overrides, signal
 // handling (SIGTERM/SIGINT drain, SIGHUP reloads the models, whatever the
-// admin listener's settings), and the exit code (0 after a clean drain, 1
-// when start-up fails, 2 for bad flags).
+// admin listener's settings), and the exit code (0 after a drain, 1 when
+// start-up fails, 2 for bad flags). When calls still computing keep the
+// drain from finishing within 0.5 s after the grace, it ends the process
+// itself, with exit code 0, instead of returning.
 int ServerMain(int argc, char** argv, const ServerMainHooks& hooks);
 
 }  // namespace vte::serving
