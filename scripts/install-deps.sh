@@ -9,6 +9,7 @@ packages=(
   libmujoco-dev libqhull-dev
   libgl-dev libglx-dev libopengl-dev  # FindOpenGL, from mujocoConfig.cmake's find_dependency(OpenGL)
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
+  libssl-dev  # OpenSSL's libcrypto: the TLS file checks (vte/serving/tls_files.cc)
   libabsl-dev prometheus-cpp-dev
   libmicrohttpd-dev  # the /metrics endpoint (vte/serving/metrics_http_server.h)
   libgtest-dev libgmock-dev
@@ -19,6 +20,7 @@ packages=(
   python3-protobuf python3-setuptools python3-pip python3-venv  # the Python SDK (python/)
   python3-pytest openssl  # its tests (tests/python)
   curl
+  openssl  # certificates made at test time (tests/serving/test_certificates.cc)
 )
 
 missing=()

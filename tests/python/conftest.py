@@ -81,7 +81,9 @@ def servers(request, workdir, repository):
         for name, limits in SERVER_LIMITS.items():
             config = os.path.join(workdir, name + ".pbtxt")
             with open(config, "w") as f:
+                # (free ports for all three listeners: servers run side by side)
                 f.write('listen_address: "127.0.0.1:0"\nmetrics_address: "127.0.0.1:0"\n'
+                        'admin_address: "127.0.0.1:0"\n'
                         'model_repository: "%s"\nworker_threads: 1\n'
                         'limits { %s }\nstreaming { idle_timeout_seconds: 60 }\n'
                         % (repository, limits))

@@ -14,12 +14,19 @@ vte_add_library(vte_grpc_status SOURCES grpc_status.cc DEPS gRPC::grpc++ absl::s
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MICROHTTPD REQUIRED IMPORTED_TARGET GLOBAL libmicrohttpd)
 
+# Reading and checking PEM certificate and key files (OpenSSL), for the
+# server's tls block and vte-client's --tls_* flags.
+vte_add_library(vte_tls_files SOURCES tls_files.cc
+  DEPS vte_util absl::status absl::statusor absl::time
+  PRIVATE_DEPS OpenSSL::Crypto)
+
 vte_add_library(vte_serving
   SOURCES clock.cc log.cc rpc.cc server_config.cc metrics.cc
           metrics_http_server.cc model_repository.cc request_validation.cc
           inference_pool.cc vte_service_impl.cc inference_tasks.cc
-          stream_embed.cc server.cc
-  DEPS vte_servable vte_grpc_status vte_search vte_util vte_proto
-       gRPC::grpc++ gRPC::grpc++_reflection prometheus-cpp::core
+          stream_embed.cc tls_certificate_reloader.cc server_credentials.cc
+          admin_authorization.cc server.cc
+  DEPS vte_servable vte_grpc_status vte_tls_files vte_search vte_util
+       vte_proto gRPC::grpc++ gRPC::grpc++_reflection prometheus-cpp::core
        absl::flat_hash_map absl::synchronization absl::time Threads::Threads
   PRIVATE_DEPS PkgConfig::MICROHTTPD)
