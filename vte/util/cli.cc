@@ -1,5 +1,6 @@
 #include "vte/util/cli.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 
@@ -14,6 +15,20 @@ bool IsHelp(const std::string& a) {
   return a == "--help" || a == "-h" || a == "help";
 }
 
+// "--a", "--a and --b", "--a, --b and --c" (`last` instead of "and").
+std::string FlagList(const std::vector<std::string>& names,
+                     const char* last = "and") {
+  std::string out;
+  for (size_t i = 0; i < names.size(); ++i) {
+    if (i > 0) {
+      absl::StrAppend(&out, i + 1 == names.size() ? absl::StrCat(" ", last, " ")
+                                                  : std::string(", "));
+    }
+    absl::StrAppend(&out, "--", names[i]);
+  }
+  return out;
+}
+
 }  // namespace
 
 void FlagSet::String(const std::string& name, std::string* target,
@@ -22,7 +37,8 @@ void FlagSet::String(const std::string& name, std::string* target,
                     [target](const std::string& v) {
                       *target = v;
                       return absl::OkStatus();
-                    }});
+                    },
+                    target});
 }
 
 void FlagSet::Int(const std::string& name, int64_t* target,
@@ -142,6 +158,37 @@ absl::Status FlagSet::Parse(const std::vector<std::string>& args,
     f->set = true;
     if (auto s = f->assign(value); !s.ok()) return s;
   }
+  return CheckRequirements();
+}
+
+absl::Status FlagSet::CheckRequirements() const {
+  for (const Requirement& r : requirements_) {
+    std::vector<std::string> given, missing;
+    for (const std::string& name : r.names) {
+      auto f = std::find_if(flags_.begin(), flags_.end(),
+                            [&](const Flag& g) { return g.name == name; });
+      if (f == flags_.end()) {
+        return absl::InternalError(
+            absl::StrCat("required flag --", name, " is not registered"));
+      }
+      const bool present =
+          f->set && (f->string_value == nullptr || !f->string_value->empty());
+      (present ? given : missing).push_back(name);
+    }
+    if (!r.exactly_one && !missing.empty()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(FlagList(missing),
+                       missing.size() == 1 ? " is required" : " are required"));
+    }
+    if (r.exactly_one && given.empty()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("one of ", FlagList(r.names, "or"), " is required"));
+    }
+    if (r.exactly_one && given.size() > 1) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "only one of ", FlagList(r.names, "or"), " may be given"));
+    }
+  }
   return absl::OkStatus();
 }
 
@@ -202,10 +249,15 @@ int ParseCommandFlags(const std::string& command_path, const std::string& usage,
     }
   }
   if (auto s = flags.Parse(args, positional); !s.ok()) {
-    std::cerr << command_path << ": " << s.message() << "\n";
-    return 2;
+    return PrintCommandError(command_path, s.message(), 2);
   }
   return -1;
+}
+
+int PrintCommandError(absl::string_view command_path, absl::string_view message,
+                      int exit_code) {
+  std::cerr << command_path << ": " << message << "\n";
+  return exit_code;
 }
 
 }  // namespace vte

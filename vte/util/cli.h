@@ -1,8 +1,8 @@
 // Subcommand-style command lines: `prog <command> [--flag=value ...]`.
 //
 // Each command declares its own typed flags, so `prog <command> --help` lists
-// exactly what that command takes, and an unknown flag or a bad value is
-// refused with one line naming the flag.
+// exactly what that command takes, and an unknown flag, a bad value or a
+// missing required flag is refused with one line naming the flag.
 #ifndef VTE_UTIL_CLI_H_
 #define VTE_UTIL_CLI_H_
 
@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "absl/status/status.h"
+#include "absl/strings/string_view.h"
 
 namespace vte {
 
@@ -25,9 +26,25 @@ class FlagSet {
   void Double(const std::string& name, double* target, const std::string& help);
   void Bool(const std::string& name, bool* target, const std::string& help);
 
+  // Requires every named flag: Parse refuses a command line that does not
+  // give it, or gives a string flag the empty value. Names are registered
+  // flags, without the leading "--".
+  template <typename... Names>
+  void Require(const Names&... names) {
+    requirements_.push_back({/*exactly_one=*/false, {std::string(names)...}});
+  }
+  // Requires exactly one of the named flags (given as for Require): Parse
+  // refuses none and more than one.
+  template <typename... Names>
+  void RequireOneOf(const Names&... names) {
+    requirements_.push_back({/*exactly_one=*/true, {std::string(names)...}});
+  }
+
   // Parses `--name=value`, `--name value`, `--flag`/`--noflag` for booleans.
   // Non-flag arguments are appended to `positional` if given, else refused.
-  // Returns InvalidArgument naming the flag on any problem.
+  // Then checks the requirements (Require, RequireOneOf). Returns
+  // InvalidArgument naming the flag on any problem; Internal for a
+  // requirement naming an unregistered flag.
   absl::Status Parse(const std::vector<std::string>& args,
                      std::vector<std::string>* positional = nullptr);
 
@@ -45,9 +62,17 @@ class FlagSet {
     bool is_bool = false;
     bool set = false;
     std::function<absl::Status(const std::string&)> assign;
+    // the bound value of a string flag, null for the other kinds
+    const std::string* string_value = nullptr;
+  };
+  struct Requirement {
+    bool exactly_one = false;  // else: all of `names`
+    std::vector<std::string> names;
   };
   Flag* Find(const std::string& name);
+  absl::Status CheckRequirements() const;
   std::vector<Flag> flags_;
+  std::vector<Requirement> requirements_;
 };
 
 // A program made of subcommands.
@@ -82,6 +107,11 @@ class CommandLineApp {
 int ParseCommandFlags(const std::string& command_path, const std::string& usage,
                       const std::vector<std::string>& args, FlagSet& flags,
                       std::vector<std::string>* positional = nullptr);
+
+// A command's one error line: prints "<command_path>: <message>" to stderr
+// and returns `exit_code`.
+int PrintCommandError(absl::string_view command_path, absl::string_view message,
+                      int exit_code);
 
 }  // namespace vte
 
