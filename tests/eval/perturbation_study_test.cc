@@ -123,5 +123,30 @@ TEST(PerturbationStudyTest, MarkdownHasARowPerDimensionAndLevel) {
   EXPECT_NE(md.find("| 1 |"), std::string::npos);
 }
 
+TEST(PerturbationStudyTest, BaseConditioningIsTheMeanDemonstrationEmbedding) {
+  TrajectoryDataset ds;
+  ds.attrs.level_names = {"low", "medium", "expert"};
+  // episodes: 0 low train, 1 low demo, 2 unknown-level demo, 3 low demo,
+  // 4 expert demo; medium has no demonstration
+  const int levels[] = {0, 0, -1, 0, 2};
+  const int splits[] = {0, 1, 1, 1, 1};
+  DatasetEmbeddings raw;
+  raw.dim = 2;
+  for (int e = 0; e < 5; ++e) {
+    EpisodeInfo info;
+    info.level = levels[e];
+    info.split = static_cast<uint8_t>(splits[e]);
+    ds.episodes.push_back(info);
+    raw.episodes.push_back(e);
+    raw.mu.insert(raw.mu.end(), {static_cast<float>(e), 10.0f * e});
+  }
+  const std::vector<std::vector<float>> base =
+      DemonstrationMeanEmbeddings(ds, raw);
+  ASSERT_EQ(base.size(), 3u);
+  EXPECT_EQ(base[0], (std::vector<float>{2.0f, 20.0f}));  // episodes 1 and 3
+  EXPECT_TRUE(base[1].empty());
+  EXPECT_EQ(base[2], (std::vector<float>{4.0f, 40.0f}));
+}
+
 }  // namespace
 }  // namespace vte

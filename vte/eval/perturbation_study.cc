@@ -6,6 +6,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "vte/rl/conditioning_table.h"
 #include "vte/rollout/policy_evaluation.h"
 #include "vte/util/file_util.h"
 
@@ -49,6 +50,29 @@ const PerturbationCell* PerturbationResult::Find(int level, int dim,
       return &c;
   }
   return nullptr;
+}
+
+std::vector<std::vector<float>> DemonstrationMeanEmbeddings(
+    const TrajectoryDataset& ds, const DatasetEmbeddings& raw) {
+  const int dim = raw.dim;
+  const int levels = static_cast<int>(ds.attrs.level_names.size());
+  std::vector<std::vector<float>> base(levels, std::vector<float>(dim, 0.0f));
+  std::vector<int> count(levels, 0);
+  for (int e : DemonstrationEpisodes(ds)) {
+    const int l = ds.episodes[e].level;
+    if (l < 0 || l >= levels) continue;
+    for (int d = 0; d < dim; ++d)
+      base[l][d] += raw.mu[static_cast<size_t>(e) * dim + d];
+    ++count[l];
+  }
+  for (int l = 0; l < levels; ++l) {
+    if (count[l] == 0) {
+      base[l].clear();
+      continue;
+    }
+    for (float& v : base[l]) v /= count[l];
+  }
+  return base;
 }
 
 absl::StatusOr<PerturbationResult> RunPerturbationStudy(

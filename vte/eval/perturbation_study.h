@@ -16,6 +16,8 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "vte/bundle/dataset_embedding.h"
+#include "vte/data/trajectory_dataset.h"
 #include "vte/rollout/imitation_evaluation.h"
 
 namespace vte {
@@ -45,6 +47,12 @@ struct PerturbationResult {
   // The cell of (level, dim, shift); the base cell for dim -1.
   const PerturbationCell* Find(int level, int dim, double shift) const;
 };
+
+// The study's base conditioning: per level of `ds`, the mean raw embedding
+// (posterior mean; `raw` is EmbedDataset of `ds`) of the level's held-out
+// demonstrations (split 1). A level without any gets an empty row.
+std::vector<std::vector<float>> DemonstrationMeanEmbeddings(
+    const TrajectoryDataset& ds, const DatasetEmbeddings& raw);
 
 // `base[l]` is level l's conditioning, `dim_std[d]` the scale of dimension d
 // (both of the policy's conditioning width). InvalidArgument on mismatched

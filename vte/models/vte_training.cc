@@ -557,6 +557,32 @@ absl::StatusOr<VteRun> LoadVteRun(const std::string& dir) {
   return run;
 }
 
+FeatureFn FrozenLoveFeatures(Love love) {
+  return
+      [love](
+          const TrajectoryBatch& b) mutable -> absl::StatusOr<torch::Tensor> {
+        try {
+          const SkillLogits s = love->Extract(b);
+          return SkillLogitFeatures(s.skill_logits, s.boundary_logits);
+        } catch (const c10::Error& e) {
+          return absl::InternalError(
+              absl::StrCat("LOVE Extract: ", e.what_without_backtrace()));
+        }
+      };
+}
+
+bool EmbeddingTableDescribes(const EmbeddingTable& table,
+                             const TrajectoryDataset& ds) {
+  bool same = static_cast<int>(table.episodes.size()) == ds.num_episodes();
+  for (size_t i = 0; same && i < table.episodes.size(); ++i) {
+    const EpisodeInfo& e = ds.episodes[table.episodes[i]];
+    same = e.level == table.levels[i] && e.split == table.splits[i] &&
+           std::abs(e.ret - table.returns[i]) <=
+               1e-6 * std::max(1.0, std::abs(e.ret));
+  }
+  return same;
+}
+
 absl::StatusOr<EmbeddingTable> ReadEmbeddingTable(const std::string& path) {
   VTE_ASSIGN_OR_RETURN(CsvWriter::Table t, CsvWriter::Read(path));
   const int ep = t.Column("episode"), lv = t.Column("level"),

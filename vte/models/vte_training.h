@@ -38,6 +38,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "vte/data/trajectory_dataset.h"
+#include "vte/models/love.h"
 #include "vte/models/trajectory_batch.h"
 #include "vte/models/vte.h"
 #include "vte/v1/model_config.pb.h"
@@ -51,6 +52,10 @@ namespace vte {
 // ObsActionFeatures.
 using FeatureFn =
     std::function<absl::StatusOr<torch::Tensor>(const TrajectoryBatch& batch)>;
+
+// The SKILL_LOGITS features of the frozen extractor `love`. A libtorch
+// error in Extract comes back as Internal("LOVE Extract: ...").
+FeatureFn FrozenLoveFeatures(Love love);
 
 // Cached features of some dataset episodes: features[i] is [T_i, F] for
 // dataset episode episodes[i] (T_i its preprocessed length).
@@ -136,6 +141,11 @@ struct EmbeddingTable {
   torch::Tensor e;  // [N, dim] float32
 };
 absl::StatusOr<EmbeddingTable> ReadEmbeddingTable(const std::string& path);
+
+// Whether `table` lists every episode of `ds` in order with its level,
+// split and return (to 1e-6 relative).
+bool EmbeddingTableDescribes(const EmbeddingTable& table,
+                             const TrajectoryDataset& ds);
 
 }  // namespace vte
 

@@ -671,6 +671,30 @@ absl::StatusOr<IqLearnRunInfo> ReadIqLearnRunInfo(const std::string& run_dir) {
   return ReadTextProto<IqLearnRunInfo>(run_dir + "/run.pbtxt");
 }
 
+absl::StatusOr<ConditionalPolicy> IqRunActorPolicy(const IqLearnRunInfo& info,
+                                                   const std::string& path) {
+  VTE_ASSIGN_OR_RETURN(
+      SquashedGaussianActor actor,
+      LoadActor(path, info.obs_dim() + info.cond_dim(), info.act_dim(),
+                info.hidden_layers(), info.hidden_width()));
+  torch::Tensor obs_mean, obs_std;
+  if (info.standardize_observations()) {
+    const auto& st = info.observation_stats();
+    obs_mean =
+        torch::tensor(std::vector<float>(st.mean().begin(), st.mean().end()));
+    obs_std =
+        torch::tensor(std::vector<float>(st.std().begin(), st.std().end()));
+  }
+  return ConditionalPolicy(
+      [actor, obs_mean, obs_std](const torch::Tensor& obs,
+                                 const torch::Tensor& cond) mutable {
+        torch::NoGradGuard no_grad;
+        const torch::Tensor x =
+            obs_mean.defined() ? (obs - obs_mean) / obs_std : obs;
+        return actor->Deterministic(torch::cat({x, cond}, -1));
+      });
+}
+
 absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
                           const IqLearnRunOptions& options) {
   VTE_RETURN_IF_ERROR(ValidateIqLearnConfig(config));

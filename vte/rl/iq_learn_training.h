@@ -35,6 +35,7 @@
 #include "absl/status/statusor.h"
 #include "vte/data/trajectory_dataset.h"
 #include "vte/rl/conditioning_table.h"
+#include "vte/rollout/imitation_evaluation.h"
 #include "vte/v1/iq_learn_config.pb.h"
 
 namespace vte {
@@ -79,6 +80,13 @@ absl::Status TrainIqLearn(const vte::v1::IqLearnConfig& config,
 // A run folder's run.pbtxt.
 absl::StatusOr<vte::v1::IqLearnRunInfo> ReadIqLearnRunInfo(
     const std::string& run_dir);
+
+// The deterministic policy of an actor file of the run `info` describes
+// (its policy.pt or an actors/actor-<step>.pt): the observations
+// standardised as the run standardised them, then the conditioning. The
+// policy holds the actor. LoadActor's errors.
+absl::StatusOr<ConditionalPolicy> IqRunActorPolicy(
+    const vte::v1::IqLearnRunInfo& info, const std::string& actor_path);
 
 }  // namespace vte
 
