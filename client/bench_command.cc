@@ -30,17 +30,19 @@ int Bench(const Args& args) {
   flags.Bool("sample", &sample,
              "act: sampled actions (never batched by the server)");
   flags.String("csv", &csv, "append one result row to this CSV file");
+  flags.Require("model");
   if (int rc = ParseCommandFlags("vte-client bench",
                                  "--model <name> --rpc act|embed [flags]", args,
                                  flags);
       rc >= 0) {
     return rc;
   }
-  if (model.empty() || (rpc != "act" && rpc != "embed") || concurrency < 1 ||
-      steps < 1 || states < 1 || trajectories < 1 || !(duration > 0)) {
-    std::cerr << "vte-client bench: need --model, --rpc act|embed, positive "
-                 "--concurrency/--steps/--trajectories/--states/--duration\n";
-    return 2;
+  if ((rpc != "act" && rpc != "embed") || concurrency < 1 || steps < 1 ||
+      states < 1 || trajectories < 1 || !(duration > 0)) {
+    return UsageError("bench",
+                      "need --rpc act|embed, positive "
+                      "--concurrency/--steps/--trajectories/--states/"
+                      "--duration");
   }
   auto connected = server.Connect();
   if (!connected.ok()) return Fail("bench", connected.status());

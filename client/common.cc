@@ -29,8 +29,12 @@ absl::StatusOr<client::VteClient> ServerFlags::Connect() const {
 }
 
 int Fail(const std::string& command, const absl::Status& status) {
-  std::cerr << "vte-client " << command << ": " << status << "\n";
-  return 1;
+  return PrintCommandError(absl::StrCat("vte-client ", command),
+                           status.ToString(), 1);
+}
+
+int UsageError(const std::string& command, absl::string_view message) {
+  return PrintCommandError(absl::StrCat("vte-client ", command), message, 2);
 }
 
 absl::Status ParseDemo(const std::string& spec, std::string* path,

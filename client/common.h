@@ -9,6 +9,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
 #include "vte/client/vte_client.h"
 #include "vte/data/trajectory_dataset.h"
 #include "vte/util/cli.h"
@@ -30,8 +31,14 @@ struct ServerFlags {
   absl::StatusOr<client::VteClient> Connect() const;
 };
 
-// Prints "vte-client <command>: <status>" to stderr and returns 1.
+// Prints "vte-client <command>: <status>" (code and message: the client's
+// failures are mostly RPC errors, whose code matters) to stderr and
+// returns 1.
 int Fail(const std::string& command, const absl::Status& status);
+
+// Prints "vte-client <command>: <message>" to stderr and returns 2: a flag
+// was refused.
+int UsageError(const std::string& command, absl::string_view message);
 
 // "<path>:<episode>" -> (path, episode).
 absl::Status ParseDemo(const std::string& spec, std::string* path,

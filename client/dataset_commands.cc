@@ -33,16 +33,13 @@ int RunDatasetCommand(const std::string& name, Task task, const Args& args) {
   flags.Int("shard_index", &shard_index,
             "this process's shard (e.g. $JOB_COMPLETION_INDEX)");
   flags.Int("shard_count", &shard_count, "number of shards");
+  flags.Require("model", "dataset", "out");
   const std::string command = "vte-client " + name;
   if (int rc = ParseCommandFlags(
           command, "--model <name> --dataset <file.h5> --out <file.csv>", args,
           flags);
       rc >= 0) {
     return rc;
-  }
-  if (model.empty() || dataset.empty() || out.empty()) {
-    std::cerr << command << ": --model, --dataset and --out are required\n";
-    return 2;
   }
   auto ds = ReadDataset(dataset);
   if (!ds.ok()) return Fail(name, ds.status());

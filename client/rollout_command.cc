@@ -10,6 +10,24 @@
 #include "vte/env/tasks.h"
 
 namespace vte::client_cli {
+namespace {
+
+// One live (or the final) StreamEmbed estimate of an episode.
+void PrintStreamUpdate(const v1::StreamEmbedResponse& u) {
+  const v1::Classification& c = u.classification();
+  const float p =
+      c.level() < c.probabilities_size() ? c.probabilities(c.level()) : 0.0f;
+  absl::PrintF(
+      "  %s step %4d: level %-8s p=%.2f  [%s]  predicted return %.1f\n",
+      u.final() ? "final" : "live ", u.steps(), c.level_name(), p,
+      absl::StrJoin(
+          c.probabilities(), " ",
+          [](std::string* o, float x) { absl::StrAppendFormat(o, "%.2f", x); }),
+      u.predicted_return());
+  std::fflush(stdout);
+}
+
+}  // namespace
 
 int Rollout(const Args& args) {
   ServerFlags server;
@@ -36,25 +54,20 @@ int Rollout(const Args& args) {
              "level estimate");
   flags.Int("stream_every", &stream_every,
             "with --stream: steps between live updates");
+  flags.Require("model", "demo");
   if (int rc = ParseCommandFlags(
           "vte-client rollout",
           "--model <name> --demo <file.h5>:<episode> [flags]", args, flags);
       rc >= 0) {
     return rc;
   }
-  if (model.empty() || demo.empty()) {
-    std::cerr << "vte-client rollout: --model and --demo are required\n";
-    return 2;
-  }
   if (stream && stream_every < 1) {
-    std::cerr << "vte-client rollout: --stream_every must be >= 1\n";
-    return 2;
+    return UsageError("rollout", "--stream_every must be >= 1");
   }
   std::string demo_path;
   int demo_episode = 0;
   if (auto s = ParseDemo(demo, &demo_path, &demo_episode); !s.ok()) {
-    std::cerr << "vte-client rollout: " << s.message() << "\n";
-    return 2;
+    return UsageError("rollout", s.message());
   }
   auto ds = ReadDataset(demo_path);
   if (!ds.ok()) return Fail("rollout", ds.status());
@@ -110,21 +123,7 @@ int Rollout(const Args& args) {
   options.max_steps = max_steps;
   if (stream) {
     options.stream_every = stream_every;
-    options.on_stream_update = [](const v1::StreamEmbedResponse& u) {
-      const v1::Classification& c = u.classification();
-      const float p = c.level() < c.probabilities_size()
-                          ? c.probabilities(c.level())
-                          : 0.0f;
-      absl::PrintF(
-          "  %s step %4d: level %-8s p=%.2f  [%s]  predicted return %.1f\n",
-          u.final() ? "final" : "live ", u.steps(), c.level_name(), p,
-          absl::StrJoin(c.probabilities(), " ",
-                        [](std::string* o, float x) {
-                          absl::StrAppendFormat(o, "%.2f", x);
-                        }),
-          u.predicted_return());
-      std::fflush(stdout);
-    };
+    options.on_stream_update = PrintStreamUpdate;
   }
 
   TrajectoryDataset rollouts;

@@ -23,6 +23,8 @@ int Search(const Args& args) {
   flags.String("embedding", &embedding,
                "or a query embedding: comma-separated raw posterior mean");
   flags.Int("k", &k, "neighbours to return");
+  flags.Require("model");
+  flags.RequireOneOf("demo", "embedding");
   if (int rc = ParseCommandFlags(
           "vte-client search",
           "--model <name> (--demo <file.h5>:<episode> | --embedding v,v,..)",
@@ -30,11 +32,7 @@ int Search(const Args& args) {
       rc >= 0) {
     return rc;
   }
-  if (model.empty() || demo.empty() == embedding.empty()) {
-    std::cerr << "vte-client search: --model and one of --demo or "
-                 "--embedding are required\n";
-    return 2;
-  }
+
   v1::SearchRequest request;
   request.mutable_model_spec()->set_name(model);
   request.mutable_model_spec()->set_version(version);
@@ -43,8 +41,7 @@ int Search(const Args& args) {
     std::string path;
     int episode = 0;
     if (auto s = ParseDemo(demo, &path, &episode); !s.ok()) {
-      std::cerr << "vte-client search: " << s.message() << "\n";
-      return 2;
+      return UsageError("search", s.message());
     }
     auto ds = ReadDataset(path);
     if (!ds.ok()) return Fail("search", ds.status());
@@ -60,9 +57,8 @@ int Search(const Args& args) {
     for (absl::string_view part : absl::StrSplit(embedding, ',')) {
       float x = 0;
       if (!absl::SimpleAtof(part, &x)) {
-        std::cerr << "vte-client search: --embedding: '" << part
-                  << "' is not a number\n";
-        return 2;
+        return UsageError("search", absl::StrCat("--embedding: '", part,
+                                                 "' is not a number"));
       }
       e->add_values(x);
     }

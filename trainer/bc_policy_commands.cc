@@ -8,6 +8,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "trainer/commands.h"
+#include "trainer/common.h"
 #include "vte/bundle/export/bc_policy_export.h"
 #include "vte/data/trajectory_dataset.h"
 #include "vte/nn/compute_threads.h"
@@ -15,6 +16,11 @@
 #include "vte/util/cli.h"
 
 namespace vte::trainer {
+namespace {
+
+constexpr char kCommand[] = "bc-policy";
+
+}  // namespace
 
 int BcPolicy(const Args& args) {
   BcPolicyExportOptions o;
@@ -45,6 +51,7 @@ int BcPolicy(const Args& args) {
   flags.String("conditioning", &conditioning,
                "\"embedding\" (a new bundle version) or \"one_hot_level\" "
                "(Known-Abl: a run folder in --work_dir, no export)");
+  flags.Require("bundle", "dataset", "work_dir");
   if (int rc = ParseCommandFlags(
           "vte-trainer bc-policy",
           "--bundle DIR --dataset FILE --work_dir DIR [--out_root models] "
@@ -53,32 +60,27 @@ int BcPolicy(const Args& args) {
       rc >= 0) {
     return rc;
   }
-  if (o.bundle_dir.empty() || dataset_path.empty() || o.work_dir.empty() ||
-      steps <= 0) {
-    std::cerr << "vte-trainer bc-policy: --bundle, --dataset and --work_dir "
-                 "are required, --steps must be positive\n";
-    return 2;
+  if (steps <= 0) {
+    return Fail(kCommand,
+                absl::InvalidArgumentError("--steps must be positive"));
   }
   if (validation_demos < 0 || select_every < 0 ||
       (select_every > 0 && validation_demos == 0)) {
-    std::cerr << "vte-trainer bc-policy: --validation_demos and "
-                 "--select_every must be >= 0, and --select_every needs "
-                 "--validation_demos\n";
-    return 2;
+    return Fail(kCommand,
+                absl::InvalidArgumentError(
+                    "--validation_demos and --select_every must be >= 0, and "
+                    "--select_every needs --validation_demos"));
   }
   if (conditioning != kEmbeddingConditioning &&
       conditioning != kOneHotLevelConditioning) {
-    std::cerr << "vte-trainer bc-policy: --conditioning must be embedding or "
-                 "one_hot_level, got "
-              << conditioning << "\n";
-    return 2;
+    return Fail(kCommand, absl::InvalidArgumentError(absl::StrCat(
+                              "--conditioning must be embedding or "
+                              "one_hot_level, got ",
+                              conditioning)));
   }
   SetComputeThreads(1);
   auto ds = ReadDataset(dataset_path);
-  if (!ds.ok()) {
-    std::cerr << "vte-trainer bc-policy: " << ds.status().message() << "\n";
-    return 2;
-  }
+  if (!ds.ok()) return Fail(kCommand, ds.status(), kExitBadInput);
   o.dataset_path = dataset_path;
   o.policy.steps = steps;
   o.policy.seed = static_cast<uint64_t>(seed);
@@ -91,21 +93,15 @@ int BcPolicy(const Args& args) {
   o.command_line =
       absl::StrCat("vte-trainer bc-policy ", absl::StrJoin(args, " "));
   if (conditioning == kOneHotLevelConditioning) {
-    if (auto s = TrainKnownLevelBcPolicy(o, *ds); !s.ok()) {
-      std::cerr << "vte-trainer bc-policy: " << s.message() << "\n";
-      return 1;
-    }
+    if (auto s = TrainKnownLevelBcPolicy(o, *ds); !s.ok())
+      return Fail(kCommand, s, kExitFailed);
     std::cout << "wrote the Known-Abl policy run " << o.work_dir
               << "; evaluate it with vte-trainer imitation-eval --run "
               << o.work_dir << " --dataset " << dataset_path << " --out DIR\n";
     return 0;
   }
   auto version = ExportBcPolicy(o, *ds);
-  if (!version.ok()) {
-    std::cerr << "vte-trainer bc-policy: " << version.status().message()
-              << "\n";
-    return 1;
-  }
+  if (!version.ok()) return Fail(kCommand, version.status(), kExitFailed);
   std::cout << "exported version " << *version << " under " << o.models_root
             << "\n";
   return 0;

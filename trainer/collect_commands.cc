@@ -7,6 +7,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_split.h"
 #include "trainer/commands.h"
+#include "trainer/common.h"
 #include "vte/data/trajectory_dataset.h"
 #include "vte/datagen/collection.h"
 #include "vte/env/tasks.h"
@@ -34,6 +35,9 @@ absl::StatusOr<std::vector<std::pair<std::string, std::string>>> ParsePairs(
     return absl::InvalidArgumentError(absl::StrCat("--", flag, " is empty"));
   return out;
 }
+
+constexpr char kPickLevels[] = "pick-levels";
+constexpr char kCollect[] = "collect";
 
 std::string Joined(const Args& args, const char* cmd) {
   std::string s = absl::StrCat("vte-trainer ", cmd);
@@ -70,22 +74,15 @@ int PickLevels(const Args& args) {
                "under their mean action, as the imitation protocol runs them");
   flags.Int("candidates", &candidates,
             "best logged evaluations re-measured per level");
+  flags.Require("run", "out");
   if (int rc = ParseCommandFlags(
           "vte-trainer pick-levels",
           "--run DIR --targets low=R,medium=R,expert=R --out DIR", args, flags);
       rc >= 0) {
     return rc;
   }
-  if (run.empty() || out.empty()) {
-    std::cerr << "vte-trainer pick-levels: --run and --out are required\n";
-    return 2;
-  }
   auto pairs = ParsePairs("targets", targets);
-  if (!pairs.ok()) {
-    std::cerr << "vte-trainer pick-levels: " << pairs.status().message()
-              << "\n";
-    return 2;
-  }
+  if (!pairs.ok()) return Fail(kPickLevels, pairs.status(), kExitBadInput);
   PickOptions o;
   o.run_dirs = absl::StrSplit(run, ',', absl::SkipEmpty());
   o.seed = static_cast<uint64_t>(seed);
@@ -97,19 +94,15 @@ int PickLevels(const Args& args) {
   for (const auto& [name, value] : *pairs) {
     double v;
     if (!absl::SimpleAtod(value, &v)) {
-      std::cerr << "vte-trainer pick-levels: --targets: '" << value
-                << "' is not a number\n";
-      return 2;
+      return Fail(kPickLevels,
+                  absl::InvalidArgumentError(absl::StrCat(
+                      "--targets: '", value, "' is not a number")));
     }
     o.targets.emplace_back(name, v);
   }
   SetComputeThreads(1);
   auto picked = vte::PickLevels(o, out);
-  if (!picked.ok()) {
-    std::cerr << "vte-trainer pick-levels: " << picked.status().message()
-              << "\n";
-    return 1;
-  }
+  if (!picked.ok()) return Fail(kPickLevels, picked.status(), kExitFailed);
   absl::PrintF("%-8s %8s %10s %12s %18s %20s\n", "level", "target", "step",
                "eval (det)", "sampled mean+-std", "band");
   for (const auto& m : *picked) {
@@ -155,6 +148,8 @@ int Collect(const Args& args) {
             "environments stepped together (part of the determinism key)");
   flags.Int("seed", &seed, "collection seed");
   flags.String("out", &out, "output HDF5 file");
+  flags.Require("out");
+  flags.RequireOneOf("levels", "policies");
   if (int rc = ParseCommandFlags(
           "vte-trainer collect",
           "--env hopper --levels low=DIR,medium=DIR,expert=DIR --seed S --out "
@@ -163,48 +158,37 @@ int Collect(const Args& args) {
       rc >= 0) {
     return rc;
   }
-  if (out.empty() || (levels_flag.empty() == policies.empty())) {
-    std::cerr << "vte-trainer collect: --out and exactly one of --levels / "
-                 "--policies are required\n";
-    return 2;
-  }
   std::vector<std::pair<std::string, std::string>> pairs;
   if (!policies.empty()) {
     for (const char* l : {"low", "medium", "expert"})
       pairs.emplace_back(l, policies + "/" + l);
   } else {
     auto parsed = ParsePairs("levels", levels_flag);
-    if (!parsed.ok()) {
-      std::cerr << "vte-trainer collect: " << parsed.status().message() << "\n";
-      return 2;
-    }
+    if (!parsed.ok()) return Fail(kCollect, parsed.status(), kExitBadInput);
     pairs = *parsed;
   }
   std::vector<LevelPolicy> levels;
   for (const auto& [name, dir] : pairs) {
     auto p = ReadLevelPolicy(name, dir);
     if (!p.ok()) {
-      std::cerr << "vte-trainer collect: --levels " << name << ": "
-                << p.status().message() << "\n";
-      return 2;
+      return Fail(kCollect,
+                  Prefixed(absl::StrCat("--levels ", name, ": "), p.status()),
+                  kExitBadInput);
     }
     if (!env.empty() && p->manifest.env_id() != env) {
       auto id = CanonicalEnvId(env);
       if (!id.ok() || *id != p->manifest.env_id()) {
-        std::cerr << "vte-trainer collect: --env " << env
-                  << " does not match policy " << dir << " ("
-                  << p->manifest.env_id() << ")\n";
-        return 2;
+        return Fail(kCollect, absl::InvalidArgumentError(absl::StrCat(
+                                  "--env ", env, " does not match policy ", dir,
+                                  " (", p->manifest.env_id(), ")")));
       }
     }
     levels.push_back(*std::move(p));
   }
   // Collection takes minutes to hours: make sure its result can be written
   // before starting, not after.
-  if (auto s = CheckWritableOutput(out); !s.ok()) {
-    std::cerr << "vte-trainer collect: --out " << s.message() << "\n";
-    return 2;
-  }
+  if (auto s = CheckWritableOutput(out); !s.ok())
+    return Fail(kCollect, Prefixed("--out ", s), kExitBadInput);
   CollectOptions o;
   o.train_episodes = episodes;
   o.demo_episodes = demos;
@@ -213,14 +197,9 @@ int Collect(const Args& args) {
   o.creator = Joined(args, "collect");
   SetComputeThreads(1);
   auto ds = CollectLevels(levels, o);
-  if (!ds.ok()) {
-    std::cerr << "vte-trainer collect: " << ds.status().message() << "\n";
-    return 1;
-  }
-  if (auto s = WriteDataset(out, *ds); !s.ok()) {
-    std::cerr << "vte-trainer collect: " << s.message() << "\n";
-    return 1;
-  }
+  if (!ds.ok()) return Fail(kCollect, ds.status(), kExitFailed);
+  if (auto s = WriteDataset(out, *ds); !s.ok())
+    return Fail(kCollect, s, kExitFailed);
   std::cout << SummarizeDataset(*ds);
   return 0;
 }

@@ -30,6 +30,7 @@ int BcPolicy(const Args& args);
 int PerturbationStudy(const Args& args);
 int Index(const Args& args);
 int OodEval(const Args& args);
+int UntrainedBundle(const Args& args);
 
 }  // namespace vte::trainer
 

@@ -4,6 +4,7 @@
 
 #include "absl/strings/str_format.h"
 #include "trainer/commands.h"
+#include "trainer/common.h"
 #include "vte/data/trajectory_dataset.h"
 #include "vte/util/cli.h"
 
@@ -22,14 +23,11 @@ int DatasetInfo(const Args& args) {
     return rc;
   }
   if (positional.size() != 1) {
-    std::cerr << "vte-trainer dataset-info: expected one dataset file\n";
-    return 2;
+    return Fail("dataset-info",
+                absl::InvalidArgumentError("expected one dataset file"));
   }
   auto ds = ReadDataset(positional[0]);
-  if (!ds.ok()) {
-    std::cerr << "vte-trainer dataset-info: " << ds.status().message() << "\n";
-    return 1;
-  }
+  if (!ds.ok()) return Fail("dataset-info", ds.status(), kExitFailed);
   std::cout << SummarizeDataset(*ds);
   if (list_episodes) {
     absl::PrintF("\n%7s %-16s %8s %7s %12s %12s  %s\n", "episode", "level",

@@ -4,6 +4,7 @@
 
 #include "absl/strings/str_format.h"
 #include "trainer/commands.h"
+#include "trainer/common.h"
 #include "vte/env/tasks.h"
 #include "vte/util/cli.h"
 #include "vte/util/random.h"
@@ -45,15 +46,11 @@ int EnvInfo(const Args& args) {
     return rc;
   }
   if (positional.size() != 1) {
-    std::cerr << "vte-trainer env-info: expected one environment id, e.g. "
-                 "Hopper-v4\n";
-    return 2;
+    return Fail("env-info", absl::InvalidArgumentError(
+                                "expected one environment id, e.g. Hopper-v4"));
   }
   auto env = MakeEnv(positional[0]);
-  if (!env.ok()) {
-    std::cerr << "vte-trainer env-info: " << env.status().message() << "\n";
-    return 2;
-  }
+  if (!env.ok()) return Fail("env-info", env.status(), kExitBadInput);
   const EnvSpec& spec = (*env)->spec();
   const mjModel& m = (*env)->model();
   absl::PrintF("%s: obs_dim %d, act_dim %d, dt %.3f s, time limit %d steps\n",
@@ -78,10 +75,7 @@ int EnvInfo(const Args& args) {
                               m.actuator_ctrlrange[2 * i + 1]);
     }
     auto r = (*env)->Step(action);
-    if (!r.ok()) {
-      std::cerr << "vte-trainer env-info: " << r.status().message() << "\n";
-      return 1;
-    }
+    if (!r.ok()) return Fail("env-info", r.status(), kExitFailed);
     ret += r->reward;
     if (r->terminated || r->truncated) {
       terminated = r->terminated;

@@ -8,6 +8,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "trainer/commands.h"
+#include "trainer/common.h"
 #include "vte/data/trajectory_dataset.h"
 #include "vte/env/tasks.h"
 #include "vte/models/gcpc_training.h"
@@ -18,10 +19,7 @@
 namespace vte::trainer {
 namespace {
 
-int Fail(const absl::Status& s, int code) {
-  std::cerr << "vte-trainer gcpc: " << s.message() << "\n";
-  return code;
-}
+constexpr char kCommand[] = "gcpc";
 
 // "hopper", "walker2d", "halfcheetah": the default file names.
 std::string ShortEnvName(const std::string& env_id) {
@@ -55,6 +53,7 @@ int Gcpc(const Args& args) {
             "stop after this many epochs in this process (-1: run to the end)");
   flags.Int("epochs", &epochs, "override gcpc.epochs (0: keep)");
   flags.Bool("quiet", &quiet, "no progress line");
+  flags.Require("out");
   if (int rc = ParseCommandFlags("vte-trainer gcpc",
                                  "--env ENV --out DIR [--no-return] "
                                  "[--config FILE] [--dataset FILE] [--resume]",
@@ -64,13 +63,7 @@ int Gcpc(const Args& args) {
   }
   auto env_id = CanonicalEnvId(env);
   if (!env_id.ok()) {
-    std::cerr << "vte-trainer gcpc: --env " << env_id.status().message()
-              << "\n";
-    return 2;
-  }
-  if (out_dir.empty()) {
-    std::cerr << "vte-trainer gcpc: --out is required\n";
-    return 2;
+    return Fail(kCommand, Prefixed("--env ", env_id.status()), kExitBadInput);
   }
   const std::string name = ShortEnvName(*env_id);
   if (config_path.empty())
@@ -79,30 +72,26 @@ int Gcpc(const Args& args) {
 
   GcpcTrainingInputs in;
   auto config = ReadTextProto<vte::v1::GcpcRunConfig>(config_path);
-  if (!config.ok()) return Fail(config.status(), 2);
+  if (!config.ok()) return Fail(kCommand, config.status(), kExitBadInput);
   in.config = *config;
   auto config_env = CanonicalEnvId(in.config.env());
   if (!config_env.ok() || *config_env != *env_id) {
-    return Fail(absl::InvalidArgumentError(
-                    absl::StrCat(config_path, ": GcpcRunConfig.env \"",
-                                 in.config.env(), "\" is not --env ", *env_id)),
-                2);
+    return Fail(kCommand, absl::InvalidArgumentError(absl::StrCat(
+                              config_path, ": GcpcRunConfig.env \"",
+                              in.config.env(), "\" is not --env ", *env_id)));
   }
   auto* gc = in.config.mutable_gcpc();
   gc->set_use_return(!no_return);
   if (epochs > 0) gc->set_epochs(static_cast<int>(epochs));
   if (auto s = ValidateGcpcConfig(*gc); !s.ok()) {
-    return Fail(absl::InvalidArgumentError(
-                    absl::StrCat(config_path, ": ", s.message())),
-                2);
+    return Fail(kCommand, Prefixed(config_path + ": ", s), kExitBadInput);
   }
   auto data = ReadDataset(dataset_path);
-  if (!data.ok()) return Fail(data.status(), 2);
+  if (!data.ok()) return Fail(kCommand, data.status(), kExitBadInput);
   if (data->attrs.env_id != *env_id) {
-    return Fail(
-        absl::InvalidArgumentError(absl::StrCat(
-            dataset_path, " is for ", data->attrs.env_id, ", not ", *env_id)),
-        2);
+    return Fail(kCommand, absl::InvalidArgumentError(absl::StrCat(
+                              dataset_path, " is for ", data->attrs.env_id,
+                              ", not ", *env_id)));
   }
   in.dataset = &*data;
   in.dataset_path = dataset_path;
@@ -114,7 +103,8 @@ int Gcpc(const Args& args) {
   options.progress = !quiet;
   options.command_line =
       absl::StrCat("vte-trainer gcpc ", absl::StrJoin(args, " "));
-  if (auto s = TrainGcpc(in, options); !s.ok()) return Fail(s, 1);
+  if (auto s = TrainGcpc(in, options); !s.ok())
+    return Fail(kCommand, s, kExitFailed);
   return 0;
 }
 

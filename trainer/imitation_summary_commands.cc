@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "trainer/commands.h"
+#include "trainer/common.h"
 #include "vte/report/imitation_summary.h"
 #include "vte/report/paper_numbers.h"
 #include "vte/report/report_section.h"
@@ -30,23 +31,18 @@ int ImitationSummary(const Args& args) {
   }
   auto records = ReadImitationRecords(dir);
   if (!records.ok()) {
-    std::cerr << "vte-trainer imitation-summary: " << records.status().message()
-              << "\n";
-    return 2;
+    return Fail("imitation-summary", records.status(), kExitBadInput);
   }
   auto paper = ReadPaperNumbers(paper_numbers);
   if (!paper.ok()) {
-    std::cerr << "vte-trainer imitation-summary: " << paper.status().message()
-              << "\n";
-    return 2;
+    return Fail("imitation-summary", paper.status(), kExitBadInput);
   }
   const std::string md = ImitationSummaryMarkdown(*records, *paper);
   std::cout << md;
   if (!report.empty()) {
     if (auto s = ReplaceReportSection(report, "imitation summary", md);
         !s.ok()) {
-      std::cerr << "vte-trainer imitation-summary: " << s.message() << "\n";
-      return 1;
+      return Fail("imitation-summary", s, kExitFailed);
     }
   }
   return 0;

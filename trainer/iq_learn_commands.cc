@@ -4,14 +4,13 @@
 // vte-trainer iq-learn-export: a new bundle version = bundle + that policy.
 // vte-trainer imitation-eval: the imitation error of a bundle's policy (or of
 // a run's) on the held-out demonstrations.
-#include <torch/torch.h>
-
 #include <iostream>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "trainer/commands.h"
+#include "trainer/common.h"
 #include "vte/bundle/bundle_policy.h"
 #include "vte/bundle/export/iq_policy_export.h"
 #include "vte/bundle/policy_conditioning.h"
@@ -23,7 +22,6 @@
 #include "vte/nn/compute_threads.h"
 #include "vte/rl/conditioning_table.h"
 #include "vte/rl/iq_learn_training.h"
-#include "vte/rl/sac.h"
 #include "vte/rollout/imitation_evaluation.h"
 #include "vte/serving/servable.h"
 #include "vte/util/cli.h"
@@ -34,12 +32,6 @@ namespace vte::trainer {
 namespace {
 
 constexpr uint64_t kImitationSeedBase = 3'000'000'000ULL;
-
-// Error lines: "vte-trainer <command>: <message>".
-int Fail(const std::string& command, const absl::Status& s, int code) {
-  std::cerr << "vte-trainer " << command << ": " << s.message() << "\n";
-  return code;
-}
 
 }  // namespace
 
@@ -72,6 +64,7 @@ int IqLearn(const Args& args) {
   flags.Int("total_steps", &total_steps,
             "override the config's total_steps (0: keep)");
   flags.Bool("quiet", &quiet, "no progress line");
+  flags.Require("config", "bundle", "dataset", "out");
   const std::string cmd = "iq-learn";
   if (int rc = ParseCommandFlags(
           "vte-trainer iq-learn",
@@ -81,42 +74,32 @@ int IqLearn(const Args& args) {
       rc >= 0) {
     return rc;
   }
-  if (config_path.empty() || bundle_dir.empty() || dataset_path.empty() ||
-      out_dir.empty()) {
-    std::cerr << "vte-trainer iq-learn: --config, --bundle, --dataset and "
-                 "--out are required\n";
-    return 2;
-  }
   if (conditioning != kEmbeddingConditioning &&
       conditioning != kOneHotLevelConditioning) {
-    std::cerr << "vte-trainer iq-learn: --conditioning must be embedding or "
-                 "one_hot_level, got "
-              << conditioning << "\n";
-    return 2;
+    return Fail(cmd, absl::InvalidArgumentError(absl::StrCat(
+                         "--conditioning must be embedding or one_hot_level, "
+                         "got ",
+                         conditioning)));
   }
   auto config = ReadIqLearnConfig(config_path);
-  if (!config.ok()) return Fail(cmd, config.status(), 2);
+  if (!config.ok()) return Fail(cmd, config.status(), kExitBadInput);
   if (total_steps > 0) config->set_total_steps(total_steps);
   SetComputeThreads(config->torch_threads() > 0 ? config->torch_threads() : 1);
   auto data = ReadDataset(dataset_path);
-  if (!data.ok()) return Fail(cmd, data.status(), 2);
+  if (!data.ok()) return Fail(cmd, data.status(), kExitBadInput);
   auto env_id = CanonicalEnvId(config->env());
-  if (!env_id.ok()) return Fail(cmd, env_id.status(), 2);
+  if (!env_id.ok()) return Fail(cmd, env_id.status(), kExitBadInput);
   if (data->attrs.env_id != *env_id) {
-    return Fail(cmd,
-                absl::InvalidArgumentError(
-                    absl::StrCat(dataset_path, " is for ", data->attrs.env_id,
-                                 ", ", config_path, " for ", *env_id)),
-                2);
+    return Fail(cmd, absl::InvalidArgumentError(absl::StrCat(
+                         dataset_path, " is for ", data->attrs.env_id, ", ",
+                         config_path, " for ", *env_id)));
   }
   auto bundle = LoadBundle(bundle_dir);
-  if (!bundle.ok()) return Fail(cmd, bundle.status(), 2);
+  if (!bundle.ok()) return Fail(cmd, bundle.status(), kExitBadInput);
   if ((*bundle)->manifest().env_id() != *env_id) {
-    return Fail(cmd,
-                absl::InvalidArgumentError(absl::StrCat(
-                    bundle_dir, " is a model of ",
-                    (*bundle)->manifest().env_id(), ", not ", *env_id)),
-                2);
+    return Fail(cmd, absl::InvalidArgumentError(absl::StrCat(
+                         bundle_dir, " is a model of ",
+                         (*bundle)->manifest().env_id(), ", not ", *env_id)));
   }
 
   IqLearnInputs in;
@@ -137,7 +120,7 @@ int IqLearn(const Args& args) {
     } else {
       table = OneHotLevelConditioning(*data);
     }
-    if (!table.ok()) return Fail(cmd, table.status(), 2);
+    if (!table.ok()) return Fail(cmd, table.status(), kExitBadInput);
     in.conditioning = std::move(*table);
   }
   IqLearnRunOptions options;
@@ -147,7 +130,7 @@ int IqLearn(const Args& args) {
   options.stop_after_steps = stop_after;
   options.progress = !quiet;
   if (auto s = TrainIqLearn(*config, in, options); !s.ok())
-    return Fail(cmd, s, 1);
+    return Fail(cmd, s, kExitFailed);
   return 0;
 }
 
@@ -164,16 +147,12 @@ int IqLearnExport(const Args& args) {
   flags.String("out_root", &o.models_root,
                "models folder; the new version goes to <out_root>/<name>/");
   flags.String("name", &o.name, "model name (default: the bundle's)");
+  flags.Require("bundle", "run");
   if (int rc = ParseCommandFlags("vte-trainer iq-learn-export",
                                  "--bundle DIR --run DIR [--out_root models]",
                                  args, flags);
       rc >= 0) {
     return rc;
-  }
-  if (o.bundle_dir.empty() || o.run_dir.empty()) {
-    std::cerr << "vte-trainer iq-learn-export: --bundle and --run are "
-                 "required\n";
-    return 2;
   }
   o.command_line =
       absl::StrCat("vte-trainer iq-learn-export ", absl::StrJoin(args, " "));
@@ -181,11 +160,12 @@ int IqLearnExport(const Args& args) {
   if (o.name.empty()) {
     auto m =
         ReadTextProto<vte::v1::ModelManifest>(o.bundle_dir + "/manifest.pbtxt");
-    if (!m.ok()) return Fail("iq-learn-export", m.status(), 2);
+    if (!m.ok()) return Fail("iq-learn-export", m.status(), kExitBadInput);
     o.name = m->name();
   }
   auto version = ExportIqPolicy(o);
-  if (!version.ok()) return Fail("iq-learn-export", version.status(), 1);
+  if (!version.ok())
+    return Fail("iq-learn-export", version.status(), kExitFailed);
   std::cout << "wrote " << o.models_root << "/" << o.name << "/" << *version
             << " (act_policy CONDITIONAL_IQ)\n";
   return 0;
@@ -203,6 +183,7 @@ int IqSelect(const Args& args) {
             "episodes of each level");
   flags.Int("every", &o.every,
             "score only actors whose step is a multiple of this (0: all)");
+  flags.Require("run", "dataset");
   if (int rc = ParseCommandFlags("vte-trainer iq-select",
                                  "--run DIR --dataset FILE "
                                  "[--validation_demos 10] [--every 0]",
@@ -210,21 +191,12 @@ int IqSelect(const Args& args) {
       rc >= 0) {
     return rc;
   }
-  if (o.run_dir.empty() || dataset_path.empty()) {
-    std::cerr << "vte-trainer iq-select: --run and --dataset are required\n";
-    return 2;
-  }
   SetComputeThreads(1);
   auto data = ReadDataset(dataset_path);
-  if (!data.ok()) return Fail("iq-select", data.status(), 2);
+  if (!data.ok()) return Fail("iq-select", data.status(), kExitBadInput);
   o.progress = true;
   auto chosen = SelectIqActor(*data, o);
-  if (!chosen.ok()) {
-    const bool bad_input =
-        chosen.status().code() == absl::StatusCode::kInvalidArgument ||
-        chosen.status().code() == absl::StatusCode::kNotFound;
-    return Fail("iq-select", chosen.status(), bad_input ? 2 : 1);
-  }
+  if (!chosen.ok()) return Fail("iq-select", chosen.status());
   std::cout << absl::StrFormat(
       "selected the actor of step %lld (validation imitation error %.1f %% "
       "over %d demonstrations per level); copied to %s/selected_policy.pt, "
@@ -254,6 +226,8 @@ int ImitationEval(const Args& args) {
   flags.String("out", &out_dir,
                "folder for imitation.csv (per episode) and imitation.md");
   flags.String("title", &title, "title of the markdown table");
+  flags.RequireOneOf("bundle", "run");
+  flags.Require("dataset", "out");
   if (int rc = ParseCommandFlags(
           "vte-trainer imitation-eval",
           "(--bundle DIR | --run DIR) --dataset FILE --out DIR", args, flags);
@@ -261,25 +235,16 @@ int ImitationEval(const Args& args) {
     return rc;
   }
   const std::string cmd = "imitation-eval";
-  if (bundle_dir.empty() == run_dir.empty() || dataset_path.empty() ||
-      out_dir.empty()) {
-    std::cerr << "vte-trainer imitation-eval: one of --bundle or --run, and "
-                 "--dataset and --out are required\n";
-    return 2;
-  }
   if (episodes <= 0) {
-    std::cerr << "vte-trainer imitation-eval: --episodes must be positive\n";
-    return 2;
+    return Fail(cmd, absl::InvalidArgumentError("--episodes must be positive"));
   }
   SetComputeThreads(1);
   auto data = ReadDataset(dataset_path);
-  if (!data.ok()) return Fail(cmd, data.status(), 2);
+  if (!data.ok()) return Fail(cmd, data.status(), kExitBadInput);
   const std::vector<int> demo_eps = DemonstrationEpisodes(*data);
   if (demo_eps.empty()) {
-    return Fail(cmd,
-                absl::InvalidArgumentError(absl::StrCat(
-                    dataset_path, " has no held-out demonstrations")),
-                2);
+    return Fail(cmd, absl::InvalidArgumentError(absl::StrCat(
+                         dataset_path, " has no held-out demonstrations")));
   }
   std::vector<Demonstration> demos;
   for (int e : demo_eps)
@@ -287,25 +252,22 @@ int ImitationEval(const Args& args) {
 
   ConditionalPolicy policy;
   std::unique_ptr<Bundle> bundle;
-  SquashedGaussianActor actor{nullptr};
-  torch::Tensor obs_mean, obs_std;
   std::string what;
   absl::Status act_error;
   if (!bundle_dir.empty()) {
     auto loaded = LoadBundle(bundle_dir);
-    if (!loaded.ok()) return Fail(cmd, loaded.status(), 2);
+    if (!loaded.ok()) return Fail(cmd, loaded.status(), kExitBadInput);
     bundle = std::move(*loaded);
     const auto& m = bundle->manifest();
     if (m.env_id() != data->attrs.env_id) {
       return Fail(cmd,
                   absl::InvalidArgumentError(absl::StrCat(
                       bundle_dir, " is a model of ", m.env_id(), ", ",
-                      dataset_path, " a dataset of ", data->attrs.env_id)),
-                  2);
+                      dataset_path, " a dataset of ", data->attrs.env_id)));
     }
     // the served path: each demonstration's raw embedding into Act
     auto raw = EmbedDataset(*bundle, *data, /*batch_size=*/16);
-    if (!raw.ok()) return Fail(cmd, raw.status(), 1);
+    if (!raw.ok()) return Fail(cmd, raw.status(), kExitFailed);
     const int dim = m.embedding_dim();
     for (auto& d : demos) {
       const auto row = raw->mu.begin() + static_cast<size_t>(d.episode) * dim;
@@ -319,36 +281,20 @@ int ImitationEval(const Args& args) {
                             : "");
   } else {
     auto info = ReadIqLearnRunInfo(run_dir);
-    if (!info.ok()) return Fail(cmd, info.status(), 2);
+    if (!info.ok()) return Fail(cmd, info.status(), kExitBadInput);
     auto table = ReadConditioningCsv(run_dir + "/conditioning.csv",
                                      info->conditioning());
-    if (!table.ok()) return Fail(cmd, table.status(), 2);
+    if (!table.ok()) return Fail(cmd, table.status(), kExitBadInput);
     if (auto s = ValidateConditioning(*table, *data); !s.ok())
-      return Fail(cmd, s, 2);
+      return Fail(cmd, s, kExitBadInput);
     for (auto& d : demos) {
       const auto row = table->Row(d.episode);
       d.cond.assign(row.begin(), row.end());
     }
-    const std::string path =
-        actor_path.empty() ? run_dir + "/policy.pt" : actor_path;
-    auto loaded =
-        LoadActor(path, info->obs_dim() + info->cond_dim(), info->act_dim(),
-                  info->hidden_layers(), info->hidden_width());
-    if (!loaded.ok()) return Fail(cmd, loaded.status(), 2);
-    actor = *loaded;
-    if (info->standardize_observations()) {
-      const auto& st = info->observation_stats();
-      obs_mean =
-          torch::tensor(std::vector<float>(st.mean().begin(), st.mean().end()));
-      obs_std =
-          torch::tensor(std::vector<float>(st.std().begin(), st.std().end()));
-    }
-    policy = [&](const torch::Tensor& obs, const torch::Tensor& cond) {
-      torch::NoGradGuard no_grad;
-      const torch::Tensor x =
-          obs_mean.defined() ? (obs - obs_mean) / obs_std : obs;
-      return actor->Deterministic(torch::cat({x, cond}, -1));
-    };
+    auto run_policy = IqRunActorPolicy(
+        *info, actor_path.empty() ? run_dir + "/policy.pt" : actor_path);
+    if (!run_policy.ok()) return Fail(cmd, run_policy.status(), kExitBadInput);
+    policy = *std::move(run_policy);
     what = absl::StrCat("run ", run_dir, " (", info->conditioning(), ")");
   }
 
@@ -358,16 +304,17 @@ int ImitationEval(const Args& args) {
       data->attrs.env_id, demos, episodes,
       kImitationSeedBase + static_cast<uint64_t>(seed),
       static_cast<int>(data->attrs.level_names.size()), policy);
-  if (!result.ok()) return Fail(cmd, result.status(), 1);
-  if (!act_error.ok()) return Fail(cmd, act_error, 1);
-  if (auto s = MakeDirectories(out_dir); !s.ok()) return Fail(cmd, s, 1);
+  if (!result.ok()) return Fail(cmd, result.status(), kExitFailed);
+  if (!act_error.ok()) return Fail(cmd, act_error, kExitFailed);
+  if (auto s = MakeDirectories(out_dir); !s.ok())
+    return Fail(cmd, s, kExitFailed);
   if (auto s = WriteImitationCsv(out_dir + "/imitation.csv", *result); !s.ok())
-    return Fail(cmd, s, 1);
+    return Fail(cmd, s, kExitFailed);
   const std::string md = ImitationMarkdown(
       *result, data->attrs.level_names,
       title.empty() ? absl::StrCat(data->attrs.env_id, ": ", what) : title);
   if (auto s = WriteFileAtomically(out_dir + "/imitation.md", md); !s.ok())
-    return Fail(cmd, s, 1);
+    return Fail(cmd, s, kExitFailed);
   std::cout << md;
   return 0;
 }

@@ -3,6 +3,7 @@
 
 #include "absl/strings/str_format.h"
 #include "trainer/commands.h"
+#include "trainer/common.h"
 #include "vte/data/trajectory_dataset.h"
 #include "vte/models/love_training.h"
 #include "vte/util/cli.h"
@@ -27,33 +28,20 @@ int Love(const Args& args) {
             "stop after this many steps in this process (-1: run to the end)");
   flags.Int("epochs", &epochs, "override love.epochs (0: keep)");
   flags.Bool("quiet", &quiet, "no progress line");
+  flags.Require("config", "dataset", "out");
   if (int rc = ParseCommandFlags(
           "vte-trainer love",
           "--config FILE --dataset FILE --out DIR [--resume]", args, flags);
       rc >= 0) {
     return rc;
   }
-  if (config_path.empty() || dataset_path.empty() || out_dir.empty()) {
-    std::cerr
-        << "vte-trainer love: --config, --dataset and --out are required\n";
-    return 2;
-  }
   auto config = ReadTextProto<vte::v1::PipelineConfig>(config_path);
-  if (!config.ok()) {
-    std::cerr << "vte-trainer love: " << config.status().message() << "\n";
-    return 2;
-  }
+  if (!config.ok()) return Fail("love", config.status(), kExitBadInput);
   if (epochs > 0) config->mutable_love()->set_epochs(epochs);
-  if (auto s = ValidateLoveStage(*config); !s.ok()) {
-    std::cerr << "vte-trainer love: " << config_path << ": " << s.message()
-              << "\n";
-    return 2;
-  }
+  if (auto s = ValidateLoveStage(*config); !s.ok())
+    return Fail("love", Prefixed(config_path + ": ", s), kExitBadInput);
   auto data = ReadDataset(dataset_path);
-  if (!data.ok()) {
-    std::cerr << "vte-trainer love: " << data.status().message() << "\n";
-    return 2;
-  }
+  if (!data.ok()) return Fail("love", data.status(), kExitBadInput);
 
   LoveRunOptions options;
   options.out_dir = out_dir;
@@ -62,10 +50,7 @@ int Love(const Args& args) {
   options.progress = !quiet;
   options.dataset_path = dataset_path;
   auto result = TrainLove(*data, *config, options);
-  if (!result.ok()) {
-    std::cerr << "vte-trainer love: " << result.status().message() << "\n";
-    return 1;
-  }
+  if (!result.ok()) return Fail("love", result.status(), kExitFailed);
   std::cout << absl::StrFormat(
       "%d training / %d held-out trajectories, %lld of %lld steps (%lld per "
       "epoch), %.1f s per "

@@ -75,5 +75,9 @@ int main(int argc, char** argv) {
                  "measure (and calibrate) a bundle's out-of-distribution "
                  "score",
                  vte::trainer::OodEval);
+  app.AddCommand("untrained-bundle",
+                 "export a freshly initialised bundle (tiny, or a pipeline "
+                 "config's sizes) that vte-server loads like a trained one",
+                 vte::trainer::UntrainedBundle);
   return app.Run(argc, argv);
 }

@@ -21,7 +21,9 @@
 #include "absl/time/clock.h"
 #include "absl/time/time.h"
 #include "trainer/commands.h"
+#include "trainer/common.h"
 #include "vte/bundle/export/bundle_export.h"
+#include "vte/bundle/export/pipeline_bundle.h"
 #include "vte/env/tasks.h"
 #include "vte/util/cli.h"
 #include "vte/util/csv_writer.h"
@@ -35,8 +37,9 @@ namespace vte::trainer {
 namespace {
 
 namespace fs = std::filesystem;
-using vte::v1::ModelManifest;
 using vte::v1::ProvenanceInfo;
+
+constexpr char kCommand[] = "pipeline";
 
 // Short env name ("hopper") for default paths.
 std::string ShortName(const std::string& env_id) {
@@ -69,10 +72,7 @@ int RunStages(const std::vector<Stage>& stages, const std::string& state_path,
   ProvenanceInfo state;
   if (fs::exists(state_path)) {
     auto s = ReadTextProto<ProvenanceInfo>(state_path);
-    if (!s.ok()) {
-      std::cerr << "vte-trainer pipeline: " << s.status().message() << "\n";
-      return 2;
-    }
+    if (!s.ok()) return Fail(kCommand, s.status(), kExitBadInput);
     state = *s;
   }
   // finished stages are reused only for the dataset they were trained on: a
@@ -81,25 +81,22 @@ int RunStages(const std::vector<Stage>& stages, const std::string& state_path,
   if (auto d = FileFnv1a64(dataset_path); d.ok()) {
     digest = *d;
   } else {
-    std::cerr << "vte-trainer pipeline: --dataset: " << d.status().message()
-              << "\n";
-    return 2;
+    return Fail(kCommand, Prefixed("--dataset: ", d.status()), kExitBadInput);
   }
   if (state.dataset_fnv1a64() != 0 && state.dataset_fnv1a64() != digest) {
-    std::cerr << absl::StrFormat(
-        "vte-trainer pipeline: %s was trained on another dataset (%s, "
-        "fnv1a64 %016x); %s is %016x. Use a new --runs folder.\n",
-        fs::path(state_path).parent_path().string(), state.dataset_path(),
-        state.dataset_fnv1a64(), dataset_path, digest);
-    return 2;
+    return Fail(
+        kCommand,
+        absl::InvalidArgumentError(absl::StrFormat(
+            "%s was trained on another dataset (%s, fnv1a64 %016x); "
+            "%s is %016x. Use a new --runs folder.",
+            fs::path(state_path).parent_path().string(), state.dataset_path(),
+            state.dataset_fnv1a64(), dataset_path, digest)));
   }
   if (state.dataset_fnv1a64() == 0) {
     state.set_dataset_path(dataset_path);
     state.set_dataset_fnv1a64(digest);
-    if (auto s = WriteTextProto(state_path, state); !s.ok()) {
-      std::cerr << "vte-trainer pipeline: " << s.message() << "\n";
-      return 1;
-    }
+    if (auto s = WriteTextProto(state_path, state); !s.ok())
+      return Fail(kCommand, s, kExitFailed);
   }
   for (const Stage& stage : stages) {
     if (state.stage_seconds().contains(stage.name)) {
@@ -112,9 +109,10 @@ int RunStages(const std::vector<Stage>& stages, const std::string& state_path,
               << absl::StrJoin(stage.args, " ") << "\n";
     const absl::Time start = absl::Now();
     if (int rc = stage.command(stage.args); rc != 0) {
-      std::cerr << "vte-trainer pipeline: stage " << stage.name
-                << " failed (exit " << rc << ")\n";
-      return rc;
+      return Fail(kCommand,
+                  absl::AbortedError(absl::StrCat("stage ", stage.name,
+                                                  " failed (exit ", rc, ")")),
+                  rc);
     }
     const double seconds =
         StageSeconds((fs::path(state_path).parent_path() / stage.name).string(),
@@ -126,92 +124,10 @@ int RunStages(const std::vector<Stage>& stages, const std::string& state_path,
       for (const auto& [name, sec] : now->stage_seconds())
         state.mutable_stage_seconds()->insert({name, sec});
     }
-    if (auto s = WriteTextProto(state_path, state); !s.ok()) {
-      std::cerr << "vte-trainer pipeline: " << s.message() << "\n";
-      return 1;
-    }
+    if (auto s = WriteTextProto(state_path, state); !s.ok())
+      return Fail(kCommand, s, kExitFailed);
   }
   return 0;
-}
-
-// The bundle's manifest and weights from the finished stage folders: the
-// encoder run's model.pbtxt (dims, preprocessing, statistics, configs) and
-// the heads run's heads.pbtxt (heads config, return statistics, metrics).
-absl::StatusOr<BundleParts> CollectParts(const std::string& encoder_dir,
-                                         const std::string& heads_dir,
-                                         const std::string& love_dir,
-                                         bool skill_pooling) {
-  BundleParts parts;
-  VTE_ASSIGN_OR_RETURN(ModelManifest run, ReadTextProto<ModelManifest>(
-                                              encoder_dir + "/model.pbtxt"));
-  VTE_ASSIGN_OR_RETURN(ModelManifest heads, ReadTextProto<ModelManifest>(
-                                                heads_dir + "/heads.pbtxt"));
-  ModelManifest& m = parts.manifest;
-  m = run;
-  m.clear_files();
-  m.clear_provenance();
-  m.clear_name();
-  m.clear_version();
-  *m.mutable_heads() = heads.heads();
-  m.set_return_mean(heads.return_mean());
-  m.set_return_std(heads.return_std());
-  *m.mutable_metrics() = heads.metrics();
-  if (skill_pooling) {
-    // the embedding is the mean skill logits: no VAE, no decoder
-    m.set_encoder(ModelManifest::SKILL_POOLING);
-    m.set_embedding_dim(heads.embedding_dim());
-    m.clear_embedding_stats();
-    m.clear_vte();
-    m.set_act_policy(ModelManifest::ACT_POLICY_UNSPECIFIED);
-    m.clear_act_conditioning();
-    m.clear_act_hidden();
-    m.clear_act_layers();
-  } else if (m.encoder() == ModelManifest::GCPC ||
-             m.encoder() == ModelManifest::GCPC_NR) {
-    // the encoder and its behaviour-cloned policy, no LOVE
-    parts.weight_files["gcpc"] = encoder_dir + "/gcpc.pt";
-    parts.weight_files["policy"] = encoder_dir + "/policy.pt";
-  } else {
-    parts.weight_files["vte"] = encoder_dir + "/vte.pt";
-  }
-  if (m.encoder() == ModelManifest::VTE ||
-      m.encoder() == ModelManifest::SKILL_POOLING)
-    parts.weight_files["love"] = love_dir + "/love.pt";
-  parts.weight_files["classifier"] = heads_dir + "/classifier.pt";
-  parts.weight_files["regressor"] = heads_dir + "/regressor.pt";
-  parts.dataset_path = run.provenance().dataset_path();
-  parts.seeds.insert(run.provenance().seeds().begin(),
-                     run.provenance().seeds().end());
-  return parts;
-}
-
-// The newest version of models_root/name that already holds these weights
-// (every role with the same digest; files added later, such as a search
-// index or a cloned policy, do not count), or "" if none does.
-std::string ExportedEarlier(const BundleParts& parts,
-                            const std::string& models_root,
-                            const std::string& name) {
-  auto folders = ListVersionFolders((fs::path(models_root) / name).string());
-  if (!folders.ok()) return "";
-  std::map<std::string, uint64_t> digests;
-  for (const auto& [role, path] : parts.weight_files) {
-    auto digest = FileFnv1a64(path);
-    if (!digest.ok()) return "";
-    digests[role] = *digest;
-  }
-  for (auto v = folders->rbegin(); v != folders->rend(); ++v) {
-    const std::string& dir = v->path;
-    auto m = ReadTextProto<ModelManifest>(dir + "/manifest.pbtxt");
-    if (!m.ok()) continue;
-    const bool same = std::all_of(
-        digests.begin(), digests.end(), [&](const auto& role_digest) {
-          auto it = m->files().find(role_digest.first);
-          return it != m->files().end() &&
-                 it->second.fnv1a64() == role_digest.second;
-        });
-    if (same) return dir;
-  }
-  return "";
 }
 
 }  // namespace
@@ -251,17 +167,15 @@ int Pipeline(const Args& args) {
   }
   auto env_id = CanonicalEnvId(env);
   if (!env_id.ok()) {
-    std::cerr << "vte-trainer pipeline: --env " << env_id.status().message()
-              << "\n";
-    return 2;
+    return Fail(kCommand, Prefixed("--env ", env_id.status()), kExitBadInput);
   }
   const bool gcpc = baseline == "gcpc" || baseline == "gcpc-nr";
   if (!baseline.empty() && baseline != "vte-mlp" &&
       baseline != "skill-pooling" && !gcpc) {
-    std::cerr << "vte-trainer pipeline: --baseline must be vte-mlp, "
-                 "skill-pooling, gcpc or gcpc-nr, got "
-              << baseline << "\n";
-    return 2;
+    return Fail(kCommand, absl::InvalidArgumentError(absl::StrCat(
+                              "--baseline must be vte-mlp, skill-pooling, "
+                              "gcpc or gcpc-nr, got ",
+                              baseline)));
   }
   const std::string env_name = ShortName(*env_id);
   if (config_path.empty())
@@ -320,12 +234,9 @@ int Pipeline(const Args& args) {
   const std::string state_path = runs + "/pipeline.pbtxt";
   if (int rc = RunStages(stages, state_path, dataset_path); rc != 0) return rc;
 
-  auto parts =
-      CollectParts(vte_dir, heads_dir, love_dir, baseline == "skill-pooling");
-  if (!parts.ok()) {
-    std::cerr << "vte-trainer pipeline: " << parts.status().message() << "\n";
-    return 1;
-  }
+  auto parts = PipelineBundleParts(vte_dir, heads_dir, love_dir,
+                                   baseline == "skill-pooling");
+  if (!parts.ok()) return Fail(kCommand, parts.status(), kExitFailed);
   auto state = ReadTextProto<ProvenanceInfo>(state_path);
   if (state.ok()) {
     for (const Stage& s : stages)
@@ -334,7 +245,7 @@ int Pipeline(const Args& args) {
   parts->command_line =
       absl::StrCat("vte-trainer pipeline ", absl::StrJoin(args, " "));
   if (version == 0) {
-    if (const std::string dir = ExportedEarlier(*parts, models_root, name);
+    if (const std::string dir = FindExportedVersion(*parts, models_root, name);
         !dir.empty()) {
       std::cout << "these weights were exported earlier as " << dir
                 << "; nothing to do\n";
@@ -342,11 +253,8 @@ int Pipeline(const Args& args) {
     }
   }
   auto v = ExportBundle(*parts, models_root, name, version);
-  if (!v.ok()) {
-    std::cerr << "vte-trainer pipeline: export: " << v.status().message()
-              << "\n";
-    return 1;
-  }
+  if (!v.ok())
+    return Fail(kCommand, Prefixed("export: ", v.status()), kExitFailed);
   const auto& metrics = parts->manifest.metrics();
   std::cout << absl::StrFormat(
       "exported %s/%s/%d: test accuracy %.2f%%, return relative error "

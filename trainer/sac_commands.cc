@@ -2,6 +2,7 @@
 #include <iostream>
 
 #include "trainer/commands.h"
+#include "trainer/common.h"
 #include "vte/rl/sac_training.h"
 #include "vte/util/cli.h"
 
@@ -25,30 +26,22 @@ int Sac(const Args& args) {
       "milestone folder to continue from when --out has no checkpoint");
   flags.Int("total_steps", &total_steps,
             "override the config's total_steps (0: keep)");
+  flags.Require("config", "out");
   if (int rc = ParseCommandFlags(
           "vte-trainer sac", "--config FILE --out DIR [--resume]", args, flags);
       rc >= 0) {
     return rc;
   }
-  if (config_path.empty() || out_dir.empty()) {
-    std::cerr << "vte-trainer sac: --config and --out are required\n";
-    return 2;
-  }
   auto config = ReadSacConfig(config_path);
-  if (!config.ok()) {
-    std::cerr << "vte-trainer sac: " << config.status().message() << "\n";
-    return 2;
-  }
+  if (!config.ok()) return Fail("sac", config.status(), kExitBadInput);
   if (total_steps > 0) config->set_total_steps(total_steps);
   SacRunOptions options;
   options.out_dir = out_dir;
   options.resume = resume;
   options.stop_after_steps = stop_after;
   options.warm_start_dir = warm_start;
-  if (auto s = TrainSac(*config, options); !s.ok()) {
-    std::cerr << "vte-trainer sac: " << s.message() << "\n";
-    return 1;
-  }
+  if (auto s = TrainSac(*config, options); !s.ok())
+    return Fail("sac", s, kExitFailed);
   return 0;
 }
 

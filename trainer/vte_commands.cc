@@ -12,6 +12,7 @@
 #include "absl/strings/str_join.h"
 #include "google/protobuf/util/message_differencer.h"
 #include "trainer/commands.h"
+#include "trainer/common.h"
 #include "vte/data/trajectory_dataset.h"
 #include "vte/env/tasks.h"
 #include "vte/models/heads_training.h"
@@ -80,6 +81,7 @@ int Vte(const Args& args) {
             "stop after this many epochs in this process (-1: run to the end)");
   flags.Int("epochs", &epochs, "override vte.epochs (0: keep)");
   flags.Bool("quiet", &quiet, "no progress line");
+  flags.Require("config", "dataset", "out");
   if (int rc = ParseCommandFlags("vte-trainer vte",
                                  "--config FILE --dataset FILE --love "
                                  "FILE --out DIR [--resume] [--baseline "
@@ -90,36 +92,28 @@ int Vte(const Args& args) {
   }
   const bool mlp = baseline == "vte-mlp";
   if (!baseline.empty() && !mlp) {
-    std::cerr << "vte-trainer vte: --baseline must be vte-mlp, got " << baseline
-              << "\n";
-    return 2;
+    return Fail("vte", absl::InvalidArgumentError(absl::StrCat(
+                           "--baseline must be vte-mlp, got ", baseline)));
   }
-  if (config_path.empty() || dataset_path.empty() || out_dir.empty() ||
-      (!mlp && love_path.empty())) {
-    std::cerr << "vte-trainer vte: --config, --dataset, --out and (without "
-                 "--baseline vte-mlp) --love are required\n";
-    return 2;
+  if (!mlp && love_path.empty()) {
+    return Fail("vte", absl::InvalidArgumentError(
+                           "--love is required (without --baseline vte-mlp)"));
   }
   VteTrainingInputs in;
   TrajectoryDataset data;
   if (auto s = LoadInputs(config_path, dataset_path, &in.config, &data);
       !s.ok()) {
-    std::cerr << "vte-trainer vte: " << s.message() << "\n";
-    return 2;
+    return Fail("vte", s, kExitBadInput);
   }
   if (!in.config.has_vte()) {
-    std::cerr << "vte-trainer vte: " << config_path
-              << ": PipelineConfig.vte is missing\n";
-    return 2;
+    return Fail("vte", absl::InvalidArgumentError(absl::StrCat(
+                           config_path, ": PipelineConfig.vte is missing")));
   }
   VteConfig& vc = *in.config.mutable_vte();
   vc.set_input(mlp ? VteConfig::OBS_ACTION_MLP : VteConfig::SKILL_LOGITS);
   if (epochs > 0) vc.set_epochs(epochs);
-  if (auto s = ValidateVteConfig(vc); !s.ok()) {
-    std::cerr << "vte-trainer vte: " << config_path << ": " << s.message()
-              << "\n";
-    return 2;
-  }
+  if (auto s = ValidateVteConfig(vc); !s.ok())
+    return Fail("vte", Prefixed(config_path + ": ", s), kExitBadInput);
   in.dataset = &data;
   in.dataset_path = dataset_path;
   in.dims = {data.attrs.obs_dim, data.attrs.act_dim, 0};
@@ -133,41 +127,29 @@ int Vte(const Args& args) {
     // the frozen extractor, with the preprocessing and observation
     // statistics it was trained with
     auto love = LoadTrainedLove(LoveRunDir(love_path));
-    if (!love.ok()) {
-      std::cerr << "vte-trainer vte: " << love.status().message() << "\n";
-      return 2;
-    }
+    if (!love.ok()) return Fail("vte", love.status(), kExitBadInput);
     const auto& lm = love->manifest;
     if (lm.obs_dim() != data.attrs.obs_dim ||
         lm.act_dim() != data.attrs.act_dim) {
-      std::cerr << "vte-trainer vte: " << love_path
-                << " was trained for other dimensions than " << dataset_path
-                << "\n";
-      return 2;
+      return Fail("vte", absl::InvalidArgumentError(
+                             absl::StrCat(love_path,
+                                          " was trained for other dimensions "
+                                          "than ",
+                                          dataset_path)));
     }
     if (!google::protobuf::util::MessageDifferencer::Equals(
             lm.preprocessing(), in.config.preprocessing())) {
-      std::cerr << "vte-trainer vte: " << config_path
-                << ": preprocessing differs from the one " << love_path
-                << " was trained with\n";
-      return 2;
+      return Fail("vte", absl::InvalidArgumentError(
+                             absl::StrCat(config_path,
+                                          ": preprocessing differs from the "
+                                          "one ",
+                                          love_path, " was trained with")));
     }
     in.obs_stats = lm.observation_stats();
     *in.config.mutable_love() = lm.love();
     in.dims.num_skills = lm.love().num_skills();
     in.love_path = love_path;
-    ::vte::Love extractor = love->love;
-    in.features =
-        [extractor](
-            const TrajectoryBatch& b) mutable -> absl::StatusOr<torch::Tensor> {
-      try {
-        const SkillLogits s = extractor->Extract(b);
-        return SkillLogitFeatures(s.skill_logits, s.boundary_logits);
-      } catch (const c10::Error& e) {
-        return absl::InternalError(
-            absl::StrCat("LOVE Extract: ", e.what_without_backtrace()));
-      }
-    };
+    in.features = FrozenLoveFeatures(love->love);
   }
 
   VteRunOptions options;
@@ -177,10 +159,8 @@ int Vte(const Args& args) {
   options.progress = !quiet;
   options.command_line =
       absl::StrCat("vte-trainer vte ", absl::StrJoin(args, " "));
-  if (auto s = TrainVte(in, options); !s.ok()) {
-    std::cerr << "vte-trainer vte: " << s.message() << "\n";
-    return 1;
-  }
+  if (auto s = TrainVte(in, options); !s.ok())
+    return Fail("vte", s, kExitFailed);
   return 0;
 }
 
@@ -200,6 +180,7 @@ int Heads(const Args& args) {
   flags.String("encoder", &encoder,
                "\"vte\" (posterior means) or \"skill-pooling\" (mean skill "
                "logits, needs a LOVE-fed run)");
+  flags.Require("config", "dataset", "vte", "out");
   if (int rc = ParseCommandFlags("vte-trainer heads",
                                  "--config FILE --dataset FILE --vte DIR "
                                  "--out DIR [--encoder skill-pooling]",
@@ -207,54 +188,28 @@ int Heads(const Args& args) {
       rc >= 0) {
     return rc;
   }
-  if (config_path.empty() || dataset_path.empty() || vte_dir.empty() ||
-      out_dir.empty()) {
-    std::cerr << "vte-trainer heads: --config, --dataset, --vte and --out are "
-                 "required\n";
-    return 2;
-  }
   if (encoder != "vte" && encoder != "skill-pooling") {
-    std::cerr << "vte-trainer heads: --encoder must be vte or skill-pooling\n";
-    return 2;
+    return Fail("heads", absl::InvalidArgumentError(
+                             "--encoder must be vte or skill-pooling"));
   }
   PipelineConfig config;
   TrajectoryDataset data;
-  if (auto s = LoadInputs(config_path, dataset_path, &config, &data); !s.ok()) {
-    std::cerr << "vte-trainer heads: " << s.message() << "\n";
-    return 2;
-  }
-  if (auto s = ValidateHeadsConfig(config.heads()); !s.ok()) {
-    std::cerr << "vte-trainer heads: " << config_path << ": " << s.message()
-              << "\n";
-    return 2;
-  }
+  if (auto s = LoadInputs(config_path, dataset_path, &config, &data); !s.ok())
+    return Fail("heads", s, kExitBadInput);
+  if (auto s = ValidateHeadsConfig(config.heads()); !s.ok())
+    return Fail("heads", Prefixed(config_path + ": ", s), kExitBadInput);
   const std::string table_path =
       vte_dir + (encoder == "vte" ? "/embeddings.csv" : "/skill_pooling.csv");
   auto table = ReadEmbeddingTable(table_path);
-  if (!table.ok()) {
-    std::cerr << "vte-trainer heads: " << table.status().message() << "\n";
-    return 2;
-  }
-  // the table must describe this dataset's episodes
-  bool same = static_cast<int>(table->episodes.size()) == data.num_episodes();
-  for (size_t i = 0; same && i < table->episodes.size(); ++i) {
-    const EpisodeInfo& e = data.episodes[table->episodes[i]];
-    same = e.level == table->levels[i] && e.split == table->splits[i] &&
-           std::abs(e.ret - table->returns[i]) <=
-               1e-6 * std::max(1.0, std::abs(e.ret));
-  }
-  if (!same) {
-    std::cerr << "vte-trainer heads: " << table_path << " does not describe "
-              << dataset_path << "\n";
-    return 2;
+  if (!table.ok()) return Fail("heads", table.status(), kExitBadInput);
+  if (!EmbeddingTableDescribes(*table, data)) {
+    return Fail("heads", absl::InvalidArgumentError(absl::StrCat(
+                             table_path, " does not describe ", dataset_path)));
   }
   auto run_manifest =
       ReadTextProto<vte::v1::ModelManifest>(vte_dir + "/model.pbtxt");
-  if (!run_manifest.ok()) {
-    std::cerr << "vte-trainer heads: " << run_manifest.status().message()
-              << "\n";
-    return 2;
-  }
+  if (!run_manifest.ok())
+    return Fail("heads", run_manifest.status(), kExitBadInput);
   const auto kind = encoder == "skill-pooling"
                         ? vte::v1::ModelManifest::SKILL_POOLING
                         : run_manifest->encoder();
@@ -267,10 +222,7 @@ int Heads(const Args& args) {
                                                     : "VTE");
   auto report =
       RunHeads(*table, data.attrs.level_names, config.heads(), out_dir, title);
-  if (!report.ok()) {
-    std::cerr << "vte-trainer heads: " << report.status().message() << "\n";
-    return 1;
-  }
+  if (!report.ok()) return Fail("heads", report.status(), kExitFailed);
   // the summary names what was embedded
   auto summary =
       ReadTextProto<vte::v1::ModelManifest>(out_dir + "/heads.pbtxt");
@@ -278,10 +230,8 @@ int Heads(const Args& args) {
     summary->set_name(run_manifest->name());
     summary->set_env_id(data.attrs.env_id);
     summary->set_encoder(kind);
-    if (auto s = WriteTextProto(out_dir + "/heads.pbtxt", *summary); !s.ok()) {
-      std::cerr << "vte-trainer heads: " << s.message() << "\n";
-      return 1;
-    }
+    if (auto s = WriteTextProto(out_dir + "/heads.pbtxt", *summary); !s.ok())
+      return Fail("heads", s, kExitFailed);
   }
   std::cout << absl::StrFormat(
       "%s: %d train / %d validation / %d test trajectories\n"

@@ -1,0 +1,33 @@
+// What every vte-trainer command shares: its exit codes and its one error
+// line, "vte-trainer <command>: <message>" on stderr.
+#ifndef VTE_TRAINER_COMMON_H_
+#define VTE_TRAINER_COMMON_H_
+
+#include "absl/status/status.h"
+#include "absl/strings/string_view.h"
+
+namespace vte::trainer {
+
+// The work failed (a training loop, a rollout, a file that cannot be
+// written).
+inline constexpr int kExitFailed = 1;
+// A flag or an input (config, dataset, bundle) was refused.
+inline constexpr int kExitBadInput = 2;
+
+// kExitBadInput for InvalidArgument and NotFound, kExitFailed otherwise.
+int ExitCodeFor(const absl::Status& status);
+
+// Prints "vte-trainer <command>: <status.message()>" to stderr and returns
+// `exit_code`.
+int Fail(absl::string_view command, const absl::Status& status, int exit_code);
+
+// The same with ExitCodeFor(status).
+int Fail(absl::string_view command, const absl::Status& status);
+
+// `status` (same code) with `prefix` in front of its message, e.g. the flag
+// or the file it concerns.
+absl::Status Prefixed(absl::string_view prefix, const absl::Status& status);
+
+}  // namespace vte::trainer
+
+#endif  // VTE_TRAINER_COMMON_H_
