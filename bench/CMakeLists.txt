@@ -49,19 +49,18 @@ target_compile_options(echo_server PRIVATE ${VTE_WARNINGS})
 
 # serving_bench: Act / Embed latency and calls/s of vte-server (batching off
 # and on) beside echo_server, each its own process, plus the in-process
-# forward cost. Needs the real server and the untrained-bundle tool (tests).
-if(TARGET vte-server AND TARGET vte-untrained-bundle)
-  add_executable(serving_bench serving_bench.cc child_process.cc metrics_scrape.cc)
-  target_include_directories(serving_bench PRIVATE ${PROJECT_SOURCE_DIR})
-  target_link_libraries(serving_bench PRIVATE vte_client vte_bundle vte_data vte_util)
-  target_compile_options(serving_bench PRIVATE ${VTE_WARNINGS})
-  target_compile_definitions(serving_bench PRIVATE
-    VTE_SOURCE_ROOT="${PROJECT_SOURCE_DIR}"
-    VTE_SERVER_BINARY="$<TARGET_FILE:vte-server>"
-    VTE_ECHO_SERVER_BINARY="$<TARGET_FILE:echo_server>"
-    VTE_UNTRAINED_BUNDLE_BINARY="$<TARGET_FILE:vte-untrained-bundle>")
-  add_dependencies(serving_bench echo_server vte-server vte-untrained-bundle)
-endif()
+# forward cost. Runs the real server, and vte-trainer untrained-bundle when
+# no shipped bundle is there.
+add_executable(serving_bench serving_bench.cc child_process.cc metrics_scrape.cc)
+target_include_directories(serving_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(serving_bench PRIVATE vte_client vte_bundle vte_data vte_util)
+target_compile_options(serving_bench PRIVATE ${VTE_WARNINGS})
+target_compile_definitions(serving_bench PRIVATE
+  VTE_SOURCE_ROOT="${PROJECT_SOURCE_DIR}"
+  VTE_SERVER_BINARY="$<TARGET_FILE:vte-server>"
+  VTE_ECHO_SERVER_BINARY="$<TARGET_FILE:echo_server>"
+  VTE_TRAINER_BINARY="$<TARGET_FILE:vte-trainer>")
+add_dependencies(serving_bench echo_server vte-server vte-trainer)
 
 # search_bench: exact against HNSW search (recall@k, query latency, build
 # time) at the datasets' sizes and on a synthetic 1e6-entry index.

@@ -5,7 +5,7 @@
 # vte-client bench load; prints the resident set (VmRSS, peak VmHWM) after
 # each phase and the server's CPU seconds per wall second.
 #   bench/server_footprint.sh        # after building vte-server, vte-client
-#                                    # and vte-untrained-bundle
+#                                    # and vte-trainer
 # The last phase is the worst case the limits allow: every worker embedding
 # a largest call (limits.max_trajectories_per_call x max_steps_per_trajectory).
 set -euo pipefail
@@ -20,7 +20,7 @@ cleanup() {
 trap cleanup EXIT
 
 for env in hopper walker2d halfcheetah; do
-  "$build/tests/deploy/vte-untrained-bundle" --config "$here/configs/pipeline_$env.pbtxt" \
+  "$build/trainer/vte-trainer" untrained-bundle --config "$here/configs/pipeline_$env.pbtxt" \
     --out "$work/models" --version 1 >/dev/null
   echo "models { name: \"$env\" }" >>"$work/models/models.pbtxt"
 done

@@ -18,8 +18,8 @@
 //
 // Model: the first model of <--models>/models.pbtxt with a version folder
 // (the shipped bundles), else an untrained bundle made by
-// vte-untrained-bundle (tiny, or a pipeline config's real sizes with
-// --untrained_config). Trajectory: the first episode of data/<env>.h5 with
+// `vte-trainer untrained-bundle` (tiny, or a pipeline config's real sizes
+// with --untrained_config). Trajectory: the first episode of data/<env>.h5 with
 // at least --steps steps, else seeded random values of the bundle's dims.
 //
 //   serving_bench [--duration=5] [--embed_duration=10] [--rounds=2]
@@ -89,7 +89,7 @@ struct Config {
   std::string work_dir;
   std::string server_binary = VTE_SERVER_BINARY;
   std::string echo_binary = VTE_ECHO_SERVER_BINARY;
-  std::string untrained_binary = VTE_UNTRAINED_BUNDLE_BINARY;
+  std::string trainer_binary = VTE_TRAINER_BINARY;
   std::string compare_binary;
   std::string compare_label = "vte-server baseline";
 };
@@ -167,12 +167,12 @@ absl::StatusOr<Model> FindModel(const Config& c) {
     }
   }
   if (m.version_dir.empty()) {
-    // vte-untrained-bundle names the model after the env
+    // untrained-bundle names the model after the env
     const std::string env = c.model.empty() ? "halfcheetah" : c.model;
     const std::string out = c.work_dir + "/untrained";
-    std::vector<std::string> argv = {c.untrained_binary,  "--out", out,
-                                     "--version",         "1",     "--seed",
-                                     absl::StrCat(c.seed)};
+    std::vector<std::string> argv = {
+        c.trainer_binary, "untrained-bundle",  "--out", out, "--version", "1",
+        "--seed",         absl::StrCat(c.seed)};
     if (c.untrained_config.empty()) {
       argv.insert(argv.end(), {"--env", env});
     } else {
@@ -186,9 +186,9 @@ absl::StatusOr<Model> FindModel(const Config& c) {
         int rc,
         RunToCompletion(argv, c.work_dir + "/untrained.log", absl::Minutes(5)));
     if (rc != 0) {
-      return absl::InternalError(absl::StrCat("vte-untrained-bundle failed (",
-                                              rc, "), see ", c.work_dir,
-                                              "/untrained.log"));
+      return absl::InternalError(
+          absl::StrCat("vte-trainer untrained-bundle failed (", rc, "), see ",
+                       c.work_dir, "/untrained.log"));
     }
     for (const auto& e : fs::directory_iterator(out)) {
       if (!e.is_directory()) continue;
@@ -197,12 +197,14 @@ absl::StatusOr<Model> FindModel(const Config& c) {
       m.name = e.path().filename().string();
       m.version_dir = dir;
       m.origin = c.untrained_config.empty()
-                     ? "untrained tiny bundle (vte-untrained-bundle --env)"
+                     ? "untrained tiny bundle (vte-trainer untrained-bundle "
+                       "--env)"
                      : absl::StrCat("untrained bundle of ", c.untrained_config);
       break;
     }
     if (m.version_dir.empty())
-      return absl::InternalError("vte-untrained-bundle wrote no bundle");
+      return absl::InternalError(
+          "vte-trainer untrained-bundle wrote no bundle");
   }
   const absl::Time t0 = absl::Now();
   VTE_ASSIGN_OR_RETURN(m.bundle, LoadBundle(m.version_dir));
@@ -596,7 +598,8 @@ int Main(int argc, char** argv) {
                "configs, logs, untrained bundle (default: a fresh /tmp dir)");
   flags.String("server_binary", &c.server_binary, "vte-server");
   flags.String("echo_binary", &c.echo_binary, "echo_server");
-  flags.String("untrained_binary", &c.untrained_binary, "vte-untrained-bundle");
+  flags.String("trainer_binary", &c.trainer_binary,
+               "vte-trainer (its untrained-bundle command)");
   flags.String("compare_binary", &c.compare_binary,
                "another vte-server build to measure beside (batching off)");
   flags.String("compare_label", &c.compare_label, "its name in the tables");

@@ -451,7 +451,7 @@ TEST_F(BundleRefusalTest, ExportNumbersVersionsAndNeverPublishesABrokenOne) {
 }
 
 // A version folder of tests/testdata/models (its README says how each was
-// exported by vte-untrained-bundle).
+// exported by `vte-trainer untrained-bundle`).
 std::string TestdataVersion(const std::string& model, int64_t version) {
   return absl::StrCat(VTE_SOURCE_DIR, "/tests/testdata/models/", model, "/",
                       version);

@@ -5,13 +5,8 @@
 # exit code 77 means skipped.
 set(VTE_SYSTEM_PYTHON /usr/bin/python3)
 
-# An untrained but real model bundle (tiny, or a pipeline config's full
-# size) for the tests and the footprint measurement (deploy/README.md).
-add_executable(vte-untrained-bundle untrained_bundle_main.cc)
-target_include_directories(vte-untrained-bundle PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(vte-untrained-bundle PRIVATE vte_bundle)
-target_compile_options(vte-untrained-bundle PRIVATE ${VTE_WARNINGS})
-target_precompile_headers(vte-untrained-bundle REUSE_FROM vte_torch_pch)
+# The tests that serve a model make an untrained but real one with
+# `vte-trainer untrained-bundle`.
 
 add_test(NAME deploy_manifests
   COMMAND ${VTE_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/manifests_test.py
@@ -29,7 +24,7 @@ add_test(NAME deploy_prometheus_smoke
   COMMAND ${VTE_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/prometheus_smoke_test.py
           --source ${PROJECT_SOURCE_DIR} --server $<TARGET_FILE:vte-server>
           --client $<TARGET_FILE:vte-client>
-          --bundle_tool $<TARGET_FILE:vte-untrained-bundle>)
+          --trainer $<TARGET_FILE:vte-trainer>)
 set_tests_properties(deploy_prometheus_smoke PROPERTIES
   LABELS integration TIMEOUT 300 SKIP_RETURN_CODE 77)
 
@@ -43,7 +38,7 @@ set_tests_properties(deploy_demo PROPERTIES
 # from level policies picked from the committed SAC milestone
 add_test(NAME deploy_demo_untrained
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/demo_untrained_test.sh
-          ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR} $<TARGET_FILE:vte-untrained-bundle>)
+          ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR} $<TARGET_FILE:vte-trainer>)
 set_tests_properties(deploy_demo_untrained PROPERTIES
   LABELS integration TIMEOUT 600 SKIP_RETURN_CODE 77)
 

@@ -4,10 +4,10 @@
 # picks from the committed SAC milestone: the table has one row per level,
 # walker2d (no bundle) is skipped with a message, the metrics are scraped,
 # the server stops cleanly, and a second run reuses the demonstrations.
-#   demo_untrained_test.sh <source dir> <build dir> <vte-untrained-bundle>
+#   demo_untrained_test.sh <source dir> <build dir> <vte-trainer>
 # Exit 77 (skipped) without the SAC milestone.
 set -euo pipefail
-source_dir=$1 build_dir=$2 bundle_tool=$3
+source_dir=$1 build_dir=$2 trainer=$3
 milestone=$source_dir/models/sac_milestones/hopper
 if [ ! -f "$milestone/eval.csv" ]; then
   echo "SKIP: no SAC milestone at $milestone to pick level policies from"
@@ -17,8 +17,8 @@ work=$(mktemp -d "${TMPDIR:-/tmp}/vte-demo-test.XXXXXX")
 trap 'rm -rf "$work"' EXIT
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
-"$bundle_tool" --env hopper --out "$work/models" --version 3 >/dev/null
-OPENBLAS_NUM_THREADS=1 "$build_dir/trainer/vte-trainer" pick-levels --run "$milestone" \
+"$trainer" untrained-bundle --env hopper --out "$work/models" --version 3 >/dev/null
+OPENBLAS_NUM_THREADS=1 "$trainer" pick-levels --run "$milestone" \
   --targets low=409,medium=885,expert=3207 --episodes 3 --max_band 0.5 \
   --out "$work/sac/hopper" >/dev/null
 

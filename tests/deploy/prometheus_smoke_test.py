@@ -6,7 +6,7 @@ bundle; Prometheus's HTTP API must report the target up, and the request
 counter it scraped must rise to the server's own count after vte-client
 traffic. Free ports, a temporary folder, every process stopped at the end.
   prometheus_smoke_test.py --source DIR --server BIN --client BIN
-                           --bundle_tool BIN [--prometheus BIN]
+                           --trainer BIN [--prometheus BIN]
 Exit 77 (CTest's skip code) when Prometheus is not installed."""
 import argparse
 import copy
@@ -53,7 +53,8 @@ class PrometheusScrapesServerTest(unittest.TestCase):
         cls.addClassCleanup(cls.cleanup)
         # a tiny real bundle in a repository of its own
         repo = os.path.join(cls.dir, "models")
-        made = run([ARGS.bundle_tool, "--env", "hopper", "--out", repo, "--version", "1"])
+        made = run([ARGS.trainer, "untrained-bundle", "--env", "hopper", "--out", repo,
+                    "--version", "1"])
         assert made.returncode == 0, made.stderr
         with open(os.path.join(repo, "models.pbtxt"), "w") as f:
             f.write('models { name: "hopper" }\n')
@@ -167,7 +168,7 @@ def main():
     parser.add_argument("--source", required=True)
     parser.add_argument("--server", required=True)
     parser.add_argument("--client", required=True)
-    parser.add_argument("--bundle_tool", required=True)
+    parser.add_argument("--trainer", required=True)
     parser.add_argument("--prometheus", default=shutil.which("prometheus") or "/usr/bin/prometheus")
     ARGS, rest = parser.parse_known_args()
     if not os.access(ARGS.prometheus, os.X_OK):

@@ -30,7 +30,7 @@ add_test(NAME python_sdk
   COMMAND ${VTE_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/run_pytest.py
           ${CMAKE_CURRENT_SOURCE_DIR}
           --vte_server $<TARGET_FILE:vte-server>
-          --bundle_tool $<TARGET_FILE:vte-untrained-bundle>
+          --trainer $<TARGET_FILE:vte-trainer>
           --source ${PROJECT_SOURCE_DIR})
 set_tests_properties(python_sdk PROPERTIES
   LABELS integration TIMEOUT 600 SKIP_RETURN_CODE 77

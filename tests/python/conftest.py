@@ -4,7 +4,7 @@ vte-server processes on loopback ports serving it: one with the default
 limits and two with small limits that force the client to split calls
 (few items and steps per call; few bytes per message).
 
-Options (run_pytest.py passes them): --vte_server BIN --bundle_tool BIN
+Options (run_pytest.py passes them): --vte_server BIN --trainer BIN
 --source DIR. Every process is stopped at the end, and killed if the test
 process dies; the servers' logs are printed when a test failed.
 """
@@ -31,7 +31,8 @@ SERVER_LIMITS = {
 
 def pytest_addoption(parser):
     parser.addoption("--vte_server", required=True, help="the vte-server binary")
-    parser.addoption("--bundle_tool", required=True, help="the vte-untrained-bundle binary")
+    parser.addoption("--trainer", required=True,
+                     help="the vte-trainer binary (its untrained-bundle command)")
     parser.addoption("--source", required=True, help="the repository root")
 
 
@@ -62,10 +63,10 @@ def workdir():
 @pytest.fixture(scope="session")
 def repository(request, workdir):
     repo = os.path.join(workdir, "models")
-    tool = request.config.getoption("--bundle_tool")
+    trainer = request.config.getoption("--trainer")
     for version, seed in ((1, 1), (2, 2)):
-        made = run([tool, "--env", "hopper", "--out", repo, "--version", str(version),
-                    "--seed", str(seed)])
+        made = run([trainer, "untrained-bundle", "--env", "hopper", "--out", repo,
+                    "--version", str(version), "--seed", str(seed)])
         assert made.returncode == 0, made.stdout + made.stderr
     with open(os.path.join(repo, "models.pbtxt"), "w") as f:
         f.write('models { name: "hopper" version_policy: "all" }\n')

@@ -52,7 +52,7 @@ vte_add_test(tls_test
 add_dependencies(tls_test vte-server-test vte-client)
 
 # Seeded fuzzing of the request path against the real vte-server on an
-# untrained bundle (vte-untrained-bundle, tests/deploy).
+# untrained bundle (vte-trainer untrained-bundle).
 vte_add_test(request_fuzz_test
     SOURCES request_fuzz_test.cc
     LIBS vte_test_util vte_client vte_serving vte_test_bundle vte_bundle vte_util
@@ -61,8 +61,8 @@ vte_add_test(request_fuzz_test
     VTE_TEST_SERVER_BINARY="$<TARGET_FILE:vte-server-test>"
     VTE_CLIENT_BINARY="$<TARGET_FILE:vte-client>"
     VTE_SERVER_BINARY="$<TARGET_FILE:vte-server>"
-    VTE_UNTRAINED_BUNDLE_BINARY="$<TARGET_FILE:vte-untrained-bundle>")
-  add_dependencies(request_fuzz_test vte-server vte-untrained-bundle)
+    VTE_TRAINER_BINARY="$<TARGET_FILE:vte-trainer>")
+  add_dependencies(request_fuzz_test vte-server vte-trainer)
 
 # Search, the OOD score and StreamEmbed against the real vte-server on a tiny
 # bundle that the real vte-trainer trains, indexes and calibrates.

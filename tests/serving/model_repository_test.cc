@@ -414,8 +414,8 @@ TEST(ValidateBundleTest, AcceptsTheTestBundleAndRefusesAWrongVersion) {
 }
 
 // tests/testdata/models (its README says how it was made): "tiny" versions
-// 1 and 2 exported by vte-untrained-bundle, and "broken" version 1 whose
-// manifest.pbtxt misspells embedding_dim as embeding_dim.
+// 1 and 2 exported by `vte-trainer untrained-bundle`, and "broken" version 1
+// whose manifest.pbtxt misspells embedding_dim as embeding_dim.
 std::string TestdataModels() {
   return std::string(VTE_SOURCE_DIR) + "/tests/testdata/models";
 }

@@ -46,8 +46,9 @@ namespace {
 using ::testing::HasSubstr;
 using ::testing::Not;
 
-// The served bundle (vte-untrained-bundle --env hopper) and the limits the
-// server is started with; small, so that over-limit requests stay cheap.
+// The served bundle (vte-trainer untrained-bundle --env hopper) and the
+// limits the server is started with; small, so that over-limit requests stay
+// cheap.
 constexpr int kObsDim = 11, kActDim = 3, kEmbeddingDim = 4;
 constexpr int kMaxSteps = 40, kMaxTrajectories = 6, kMaxTotalSteps = 100;
 constexpr int kMaxStates = 16;
@@ -605,9 +606,9 @@ class RequestFuzzTest : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = FreshTestDir();
-    CommandResult made =
-        RunCommand({VTE_UNTRAINED_BUNDLE_BINARY, "--env", "hopper", "--out",
-                    dir_ + "/models", "--version", "1", "--seed", "3"});
+    CommandResult made = RunCommand(
+        {VTE_TRAINER_BINARY, "untrained-bundle", "--env", "hopper", "--out",
+         dir_ + "/models", "--version", "1", "--seed", "3"});
     ASSERT_EQ(made.exit_code, 0) << made.err;
     ASSERT_THAT(WriteFileAtomically(dir_ + "/models/models.pbtxt",
                                     "models { name: \"hopper\" }\n"),
