@@ -18,9 +18,8 @@ packages=(
   python3 python3-h5py python3-numpy python3-grpcio python3-grpc-tools
   python3-yaml prometheus  # the deploy tests (tests/deploy)
   python3-protobuf python3-setuptools python3-pip python3-venv  # the Python SDK (python/)
-  python3-pytest openssl  # its tests (tests/python)
+  python3-pytest openssl  # its tests (tests/python); openssl also makes the TLS tests' certificates
   curl
-  openssl  # certificates made at test time (tests/serving/test_certificates.cc)
 )
 
 missing=()
