@@ -19,8 +19,8 @@ struct HeadsSplit {
   std::vector<int> test;
 };
 
-// docs/method.md section 5: `test_trajectories` examples for the test split, the
-// rest split train / validation by `validation_fraction`; both cuts are
+// docs/method.md section 5: `test_trajectories` examples for the test split,
+// the rest split train / validation by `validation_fraction`; both cuts are
 // stratified by level (each level gets its share, largest remainders first)
 // and seeded. InvalidArgument if a level is negative or the sizes do not fit.
 absl::StatusOr<HeadsSplit> SplitForHeads(absl::Span<const int> levels,

@@ -1,7 +1,7 @@
 // The LOVE skill extractor (Jiang et al. 2022, "Learning Options via
 // Compression"), a hierarchical state-space model over state-action
-// trajectories, as used by VTE (docs/method.md section 3). Per step t it infers a
-// boundary m_t (read = a new skill starts, copy = the previous one goes on),
+// trajectories, as used by VTE (docs/method.md section 3). Per step t it infers
+// a boundary m_t (read = a new skill starts, copy = the previous one goes on),
 // a skill z_t from a vector-quantised codebook and an abstract state s_t from
 // which the action a_t is reconstructed.
 //
