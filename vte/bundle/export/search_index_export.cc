@@ -23,6 +23,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// models_root/name/N as a path without a trailing separator.
+fs::path VersionFolder(const std::string& dir) {
+  fs::path p = fs::path(dir).lexically_normal();
+  return p.has_filename() ? p : p.parent_path();
+}
+
 // Publishes the next version of the model at `dir` with its files, plus
 // `extra_files` (role -> source path), after `edit` of the manifest.
 absl::StatusOr<PublishedVersion> PublishNextVersion(
@@ -32,12 +38,8 @@ absl::StatusOr<PublishedVersion> PublishNextVersion(
   VTE_ASSIGN_OR_RETURN(
       vte::v1::ModelManifest m,
       ReadTextProto<vte::v1::ModelManifest>(dir + "/manifest.pbtxt"));
-  const fs::path version_dir = fs::path(dir).lexically_normal();
   const std::string models_root =
-      (version_dir.has_filename() ? version_dir : version_dir.parent_path())
-          .parent_path()
-          .parent_path()
-          .string();
+      VersionFolder(dir).parent_path().parent_path().string();
   BundleParts parts;
   for (const auto& [role, ref] : m.files()) {
     parts.weight_files[role] = dir + "/" + ref.path();
@@ -82,9 +84,7 @@ absl::StatusOr<SearchIndexPublished> AddSearchIndex(
   }
   // the index is written beside the model's versions, then copied into the
   // new version by the exporter
-  fs::path model_dir = fs::path(dir).lexically_normal();
-  if (!model_dir.has_filename()) model_dir = model_dir.parent_path();
-  const std::string staged = (model_dir.parent_path() /
+  const std::string staged = (VersionFolder(dir).parent_path() /
                               absl::StrCat(".search_index.", getpid(), ".bin"))
                                  .string();
   VTE_RETURN_IF_ERROR(WriteSearchIndexFile(staged, data));
