@@ -13,6 +13,7 @@ WORKDIR /src
 COPY scripts/install-deps.sh scripts/
 RUN ./scripts/install-deps.sh && rm -rf /var/lib/apt/lists/*
 COPY CMakeLists.txt ./
+COPY cmake/ cmake/
 COPY proto/ proto/
 COPY vte/ vte/
 COPY trainer/ trainer/

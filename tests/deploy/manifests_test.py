@@ -103,6 +103,20 @@ class DockerfileTest(DeployTest):
         for target in ("vte-trainer", "vte-server", "vte-client"):
             self.assertIn(target, runs)
 
+    def test_build_stage_copies_every_folder_the_build_reads(self):
+        # what the top-level CMakeLists.txt includes and adds, and what the
+        # build script runs: a missing COPY fails at configure, inside the image
+        build = self.docker.stage("build")
+        copied = {c.split()[0].rstrip("/") for c in Dockerfile.all(build, "COPY")}
+        top = REPO.read("CMakeLists.txt")
+        needed = set(re.findall(r"^\s*include\((cmake)/", top, re.M))
+        needed |= set(re.findall(r"^\s*add_subdirectory\((\w+)", top, re.M))
+        self.assertIn("vte", needed)
+        self.assertIn("cmake", needed)
+        for folder in sorted(needed):
+            self.assertIn(folder, copied, "the build stage must COPY %s/" % folder)
+        self.assertIn("CMakeLists.txt", copied)
+
     def test_runtime_stage(self):
         self.assertTrue(self.runtime["from"].startswith("debian:bookworm"))
         runs = " ".join(Dockerfile.all(self.runtime, "RUN"))
