@@ -155,7 +155,7 @@ class DockerfileTest(DeployTest):
     def test_dockerignore_keeps_what_the_image_copies(self):
         ignored = [l.strip().rstrip("/") for l in REPO.read(".dockerignore").splitlines()
                    if l.strip() and not l.startswith("#")]
-        sources = ["CMakeLists.txt", "proto", "vte", "trainer", "server", "client",
+        sources = ["CMakeLists.txt", "cmake", "proto", "vte", "trainer", "server", "client",
                    "tests", "bench", "scripts", "configs", "models", "artifacts/level-policies",
                    "deploy/server.pbtxt", "deploy/runtime-packages.txt"]
         for stage in self.docker.stages:
