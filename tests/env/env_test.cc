@@ -5,12 +5,14 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
 #include <vector>
 
 #include "tests/env/mujoco_fixture.h"
+#include "vte/env/action_box.h"
 #include "vte/env/tasks.h"
 #include "vte/env/vector_env.h"
 #include "vte/util/random.h"
@@ -18,6 +20,7 @@
 namespace vte {
 namespace {
 
+using ::testing::HasSubstr;
 using EnvTest = testing::MujocoTest;
 
 std::unique_ptr<MujocoEnv> Make(const char* id) {
@@ -309,6 +312,57 @@ TEST_F(EnvTest, PusherAndHumanoidObservationsAreNotRecomputableFromTheState) {
                                   env->observation().end()))
         << id << ": SimState must carry the observation";
   }
+}
+
+TEST_F(EnvTest, ActionBoxIsTheCtrlrangeOfEveryActuator) {
+  const std::vector<std::pair<const char*, double>> bounds = {
+      {"hopper", 1.0},
+      {"walker2d", 1.0},
+      {"halfcheetah", 1.0},
+      {"pusher", 2.0},
+      {"humanoidstandup", 0.4}};
+  for (const auto& [id, bound] : bounds) {
+    auto env = Make(id);
+    const EnvSpec& spec = env->spec();
+    ASSERT_EQ(spec.action_low.size(), static_cast<size_t>(spec.act_dim)) << id;
+    for (int i = 0; i < spec.act_dim; ++i) {
+      EXPECT_EQ(spec.action_low[i], -bound) << id << " " << i;
+      EXPECT_EQ(spec.action_high[i], bound) << id << " " << i;
+      EXPECT_EQ(env->model().actuator_ctrlrange[2 * i], -bound) << id;
+    }
+  }
+}
+
+TEST_F(EnvTest, ATaskWhoseBoxDisagreesWithTheModelIsRefused) {
+  auto task = TaskFor("pusher");
+  ASSERT_TRUE(task.ok());
+  SetSymmetricActionBox(&task->spec, 1.0);
+  auto model = SharedEmbeddedModel(task->model_file);
+  ASSERT_TRUE(model.ok());
+  auto env = MujocoEnv::Create(*task, *model);
+  ASSERT_FALSE(env.ok());
+  EXPECT_EQ(env.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(env.status().message(), HasSubstr("ctrlrange"));
+}
+
+TEST_F(EnvTest, UniformActionsFillTheBox) {
+  auto env = Make("pusher");
+  Rng rng(5);
+  std::vector<double> a;
+  double lo = 0, hi = 0;
+  for (int k = 0; k < 200; ++k) {
+    UniformAction(env->spec(), rng, &a);
+    ASSERT_EQ(a.size(), 7u);
+    for (double x : a) lo = std::min(lo, x), hi = std::max(hi, x);
+  }
+  EXPECT_GE(lo, -2.0);
+  EXPECT_LE(hi, 2.0);
+  EXPECT_LT(lo, -1.9);
+  EXPECT_GT(hi, 1.9);
+  // the unit box draws what rng.Uniform(-1, 1) draws
+  Rng r1(8), r2(8);
+  UniformAction(Make("hopper")->spec(), r1, &a);
+  for (double x : a) EXPECT_EQ(x, r2.Uniform(-1.0, 1.0));
 }
 
 TEST_F(EnvTest, SimStateWithAWrongSizedObservationIsRefused) {

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "vte/env/tasks.h"
 #include "vte/rl/sac_training.h"
 #include "vte/util/csv_writer.h"
 #include "vte/util/random.h"
@@ -146,10 +147,12 @@ TEST(SacTest, ConfigValidationNamesTheField) {
   EXPECT_THAT(ValidateSacConfig(c).message(), ::testing::HasSubstr("env"));
 }
 
-TEST(SacTest, ResumedRunEndsWithTheSameWeightsAsAnUninterruptedOne) {
-  const auto config = SmallConfig("hopper", 1200);
-  const std::string a = FreshDir("straight");
-  const std::string b = FreshDir("interrupted");
+// Trains `env` for 1200 steps straight and with a stop after 600 and a
+// resume; both must end with the same weights and evaluations.
+void ExpectResumeIsBitExact(const std::string& env, int obs, int act) {
+  const auto config = SmallConfig(env, 1200);
+  const std::string a = FreshDir(env + "_straight");
+  const std::string b = FreshDir(env + "_interrupted");
   SacRunOptions oa = Options(a, false, -1);
   ASSERT_TRUE(TrainSac(config, oa).ok());
   // b: stopped after 600 steps (as if killed right after the checkpoint)...
@@ -162,8 +165,8 @@ TEST(SacTest, ResumedRunEndsWithTheSameWeightsAsAnUninterruptedOne) {
   ASSERT_TRUE(TrainSac(config, resume).ok());
 
   const std::string ckpt = "/checkpoints/ckpt-0000001200";
-  auto pa = ActorParams(a + ckpt, 11, 3);
-  auto pb = ActorParams(b + ckpt, 11, 3);
+  auto pa = ActorParams(a + ckpt, obs, act);
+  auto pb = ActorParams(b + ckpt, obs, act);
   ASSERT_EQ(pa.size(), pb.size());
   for (size_t i = 0; i < pa.size(); ++i)
     EXPECT_TRUE(torch::equal(pa[i], pb[i])) << i;
@@ -175,6 +178,31 @@ TEST(SacTest, ResumedRunEndsWithTheSameWeightsAsAnUninterruptedOne) {
   const int col = ta->Column("eval_return_mean");
   for (size_t i = 0; i < ta->rows.size(); ++i)
     EXPECT_EQ(ta->rows[i][col], tb->rows[i][col]);
+}
+
+TEST(SacTest, ResumedRunEndsWithTheSameWeightsAsAnUninterruptedOne) {
+  ExpectResumeIsBitExact("hopper", 11, 3);
+}
+
+// Pusher's observation lags the state by a substep, so the checkpoint must
+// carry it; its actions live in [-2, 2].
+TEST(SacTest, PusherResumesBitExactlyFromItsCheckpointedObservation) {
+  ExpectResumeIsBitExact("pusher", 23, 7);
+}
+
+TEST(SacTest, ActionsFillTheTasksActionBox) {
+  auto env = MakeEnv("pusher");
+  ASSERT_TRUE(env.ok());
+  SacHyper h;
+  h.hidden_width = 32;
+  Sac sac(23, 7, h);
+  sac.actor()->SetActionBox((*env)->spec().action_low,
+                            (*env)->spec().action_high);
+  at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(1);
+  torch::NoGradGuard no_grad;
+  const torch::Tensor a = sac.Act(torch::randn({256, 23}), false, gen);
+  EXPECT_LE(a.abs().max().item<float>(), 2.0f);
+  EXPECT_GT(a.abs().max().item<float>(), 1.0f);
 }
 
 TEST(SacTest, TornCheckpointIsDetectedAndThePreviousOneUsed) {

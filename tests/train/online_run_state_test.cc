@@ -6,6 +6,7 @@
 
 #include <ATen/CPUGeneratorImpl.h>
 #include <gmock/gmock.h>
+#include <google/protobuf/text_format.h>
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
@@ -59,6 +60,38 @@ TEST_F(OnlineRunStateTest, CapturedStateRestoresEveryStream) {
   EXPECT_EQ(torch::randn({1}, gen2).item<double>(), n);
   ASSERT_TRUE((*env2)->Step(std::vector<double>{0.0, 0.0, 0.0}).ok());
   EXPECT_EQ((*env2)->observation()[0], x0);
+}
+
+TEST_F(OnlineRunStateTest, CheckpointCarriesTheObservationOfLaggingTasks) {
+  for (const char* id : {"pusher", "humanoidstandup"}) {
+    auto env = MakeEnv(id);
+    ASSERT_TRUE(env.ok());
+    (*env)->Reset(4);
+    Rng act_rng(2);
+    std::vector<double> a((*env)->spec().act_dim);
+    for (int t = 0; t < 5; ++t) {
+      for (double& x : a) x = act_rng.Uniform(-0.3, 0.3);
+      ASSERT_TRUE((*env)->Step(a).ok());
+    }
+    Rng rng(1);
+    at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(1);
+    // through the text format, as checkpoints are stored
+    std::string text;
+    ASSERT_TRUE(google::protobuf::TextFormat::PrintToString(
+        CaptureRunState(OnlineRunState{}, rng, gen, **env, 0.0), &text));
+    TrainingCheckpoint c;
+    ASSERT_TRUE(google::protobuf::TextFormat::ParseFromString(text, &c));
+
+    auto env2 = MakeEnv(id);
+    ASSERT_TRUE(env2.ok());
+    OnlineRunState back;
+    ASSERT_TRUE(RestoreRunState(c, &back, &rng, gen, env2->get()).ok());
+    EXPECT_EQ(std::vector<double>((*env2)->observation().begin(),
+                                  (*env2)->observation().end()),
+              std::vector<double>((*env)->observation().begin(),
+                                  (*env)->observation().end()))
+        << id;
+  }
 }
 
 TEST_F(OnlineRunStateTest, WrittenCheckpointVerifiesAndReadsBack) {

@@ -25,11 +25,15 @@ namespace {
 
 using vte::v1::PolicyManifest;
 
+// A level's actor, acting in the task's action box.
 absl::StatusOr<SquashedGaussianActor> LoadLevelActor(const LevelPolicy& level,
-                                                     int obs_dim, int act_dim) {
-  return LoadActor(level.dir + "/actor.pt", obs_dim, act_dim,
-                   level.manifest.hidden_layers(),
-                   level.manifest.hidden_width());
+                                                     const EnvSpec& spec) {
+  VTE_ASSIGN_OR_RETURN(
+      SquashedGaussianActor actor,
+      LoadActor(level.dir + "/actor.pt", spec.obs_dim, spec.act_dim,
+                level.manifest.hidden_layers(), level.manifest.hidden_width()));
+  actor->SetActionBox(spec.action_low, spec.action_high);
+  return actor;
 }
 
 // Per-slot buffers of the episode in progress.
@@ -115,7 +119,7 @@ absl::StatusOr<TrajectoryDataset> CollectLevels(
   for (size_t li = 0; li < levels.size(); ++li) {
     const LevelPolicy& level = levels[li];
     VTE_ASSIGN_OR_RETURN(SquashedGaussianActor actor,
-                         LoadLevelActor(level, obs_dim, act_dim));
+                         LoadLevelActor(level, venv->spec()));
     at::Generator gen =
         at::make_generator<at::CPUGeneratorImpl>(options.seed * 7919 + li);
     // disjoint episode-seed ranges per level
@@ -291,6 +295,7 @@ absl::StatusOr<std::vector<PolicyManifest>> PickLevels(
       VTE_ASSIGN_OR_RETURN(
           auto actor, LoadActor(rows[k]->actor, obs_dim, act_dim,
                                 config.hidden_layers(), config.hidden_width()));
+      actor->SetActionBox(probe->spec().action_low, probe->spec().action_high);
       at::Generator gen =
           at::make_generator<at::CPUGeneratorImpl>(options.seed + step);
       const uint64_t seed_base = (options.seed << 20) + 77 * (k + 1);

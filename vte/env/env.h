@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
@@ -22,6 +23,12 @@ struct EnvSpec {
   int act_dim = 0;
   double dt = 0.0;            // seconds of simulated time per Step
   int max_episode_steps = 0;  // truncation limit
+  // Gymnasium's action_space: the box [action_low, action_high] (each of
+  // size act_dim; the actuators' ctrlrange for the MuJoCo tasks). Empty means
+  // [-1, 1] in every entry (action_box.h reads it). Policies act in this
+  // box: their squashed output is mapped onto it
+  // (nn/squashed_gaussian_actor.h).
+  std::vector<double> action_low, action_high;
 };
 
 // The reward split into its terms, as Gymnasium's `info` reports them. A

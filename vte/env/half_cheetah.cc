@@ -1,4 +1,6 @@
 // HalfCheetah-v4: run forward as fast as possible; never terminates.
+#include <vector>
+
 #include "vte/env/tasks.h"
 
 namespace vte {
@@ -9,7 +11,10 @@ MujocoTask HalfCheetahTask() {
             .obs_dim = 17,
             .act_dim = 6,
             .dt = 0.05,
-            .max_episode_steps = 1000};
+            .max_episode_steps = 1000,
+            // the ctrlrange of every actuator
+            .action_low = std::vector<double>(6, -1.0),
+            .action_high = std::vector<double>(6, 1.0)};
   t.model_file = "half_cheetah.xml";
   t.frame_skip = 5;
   LocomotionParams p;

@@ -1,5 +1,6 @@
 // Hopper-v4: hop forward on one leg without falling.
 #include <cmath>
+#include <vector>
 
 #include "vte/env/tasks.h"
 
@@ -27,7 +28,10 @@ MujocoTask HopperTask() {
             .obs_dim = 11,
             .act_dim = 3,
             .dt = 0.008,
-            .max_episode_steps = 1000};
+            .max_episode_steps = 1000,
+            // the ctrlrange of every actuator
+            .action_low = std::vector<double>(3, -1.0),
+            .action_high = std::vector<double>(3, 1.0)};
   t.model_file = "hopper.xml";
   t.frame_skip = 4;
   LocomotionParams p;

@@ -1,6 +1,7 @@
 // HumanoidStandup-v4: a 3-D humanoid lying on the floor is paid for the height
 // of its torso; never terminates.
 #include <algorithm>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "vte/env/reset_noise.h"
@@ -81,7 +82,10 @@ MujocoTask HumanoidStandupTask() {
             .obs_dim = 376,
             .act_dim = 17,
             .dt = 0.015,
-            .max_episode_steps = 1000};
+            .max_episode_steps = 1000,
+            // the ctrlrange of every actuator
+            .action_low = std::vector<double>(17, -0.4),
+            .action_high = std::vector<double>(17, 0.4)};
   t.model_file = "humanoidstandup.xml";
   t.frame_skip = 5;
   t.rules = std::make_shared<HumanoidStandup>();

@@ -6,6 +6,35 @@
 #include "absl/strings/str_cat.h"
 
 namespace vte {
+namespace {
+
+// The spec's action box must be the actuators' ctrlrange, which is where
+// MuJoCo clamps ctrl.
+absl::Status CheckActionBox(const mjModel& m, const EnvSpec& spec) {
+  if (spec.action_low.empty() && spec.action_high.empty())
+    return absl::OkStatus();
+  if (static_cast<int>(spec.action_low.size()) != m.nu ||
+      static_cast<int>(spec.action_high.size()) != m.nu) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        spec.id, ": the action box has ", spec.action_low.size(), " and ",
+        spec.action_high.size(), " bounds, the model ", m.nu, " actuators"));
+  }
+  for (int i = 0; i < m.nu; ++i) {
+    const double lo =
+        m.actuator_ctrllimited[i] ? m.actuator_ctrlrange[2 * i] : -1.0;
+    const double hi =
+        m.actuator_ctrllimited[i] ? m.actuator_ctrlrange[2 * i + 1] : 1.0;
+    if (spec.action_low[i] != lo || spec.action_high[i] != hi) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          spec.id, ": action box entry ", i, " is [", spec.action_low[i], ", ",
+          spec.action_high[i], "] but actuator ", i, "'s ctrlrange is [", lo,
+          ", ", hi, "]"));
+    }
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
 
 absl::StatusOr<std::unique_ptr<MujocoEnv>> MujocoEnv::Create(
     const MujocoTask& task, SharedMjModel model) {
@@ -23,6 +52,7 @@ absl::StatusOr<std::unique_ptr<MujocoEnv>> MujocoEnv::Create(
         absl::StrCat(task.spec.id, ": model has nu=", model->nu,
                      ", task expects act_dim=", task.spec.act_dim));
   }
+  if (absl::Status s = CheckActionBox(*model, task.spec); !s.ok()) return s;
   if (absl::Status s = task.rules->CheckModel(*model, task.spec); !s.ok()) {
     return absl::InvalidArgumentError(
         absl::StrCat(task.spec.id, ": ", s.message()));

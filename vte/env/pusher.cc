@@ -2,6 +2,7 @@
 // terminates, 100 steps per episode.
 #include <cmath>
 #include <utility>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "vte/env/tasks.h"
@@ -115,7 +116,10 @@ MujocoTask PusherTask() {
             .obs_dim = 23,
             .act_dim = 7,
             .dt = 0.05,
-            .max_episode_steps = 100};
+            .max_episode_steps = 100,
+            // the ctrlrange of every actuator
+            .action_low = std::vector<double>(7, -2.0),
+            .action_high = std::vector<double>(7, 2.0)};
   t.model_file = "pusher.xml";
   t.frame_skip = 5;
   t.rules = std::make_shared<Pusher>();

@@ -1,4 +1,6 @@
 // Walker2d-v4: walk forward on two legs without falling.
+#include <vector>
+
 #include "vte/env/tasks.h"
 
 namespace vte {
@@ -18,7 +20,10 @@ MujocoTask Walker2dTask() {
             .obs_dim = 17,
             .act_dim = 6,
             .dt = 0.008,
-            .max_episode_steps = 1000};
+            .max_episode_steps = 1000,
+            // the ctrlrange of every actuator
+            .action_low = std::vector<double>(6, -1.0),
+            .action_high = std::vector<double>(6, 1.0)};
   t.model_file = "walker2d.xml";
   t.frame_skip = 4;
   LocomotionParams p;

@@ -16,6 +16,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
 #include "google/protobuf/util/message_differencer.h"
+#include "vte/env/action_box.h"
 #include "vte/env/tasks.h"
 #include "vte/nn/compute_threads.h"
 #include "vte/plot/plot.h"
@@ -385,7 +386,9 @@ class IqLearnLoop {
                 cond_dim_),
         rng_(config.seed() ^ 0x1C0'1EA2'0000'0000ULL),
         gen_(at::make_generator<at::CPUGeneratorImpl>(config.seed() + 1)),
-        origin_step_(config.learning_starts()) {}
+        origin_step_(config.learning_starts()) {
+    iq_->actor()->SetActionBox(spec_.action_low, spec_.action_high);
+  }
 
   // Where the loop starts: a resume restores the checkpoint (agent, replay
   // buffer, counters, streams, simulator), a warm start the milestone's
@@ -509,11 +512,11 @@ absl::Status IqLearnLoop::Run() {
   set_episode_cond();
 
   while (run_.step < stop_at) {
-    // ALGO: act (uniform random before learning starts, then sampled from
-    // pi(.|x, c) with c the episode's demonstration)
+    // ALGO: act (uniform in the action box before learning starts, then
+    // sampled from pi(.|x, c) with c the episode's demonstration)
     standardize_.Apply(env_->observation(), obs_f.data());
     if (run_.step < config.learning_starts()) {
-      for (double& a : action) a = rng_.Uniform(-1.0, 1.0);
+      UniformAction(spec_, rng_, &action);
     } else {
       std::memcpy(obs_t.data_ptr<float>(), obs_f.data(),
                   obs_dim * sizeof(float));

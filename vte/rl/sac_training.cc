@@ -7,6 +7,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
+#include "vte/env/action_box.h"
 #include "vte/env/tasks.h"
 #include "vte/nn/compute_threads.h"
 #include "vte/plot/plot.h"
@@ -108,6 +109,7 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
 
   torch::manual_seed(config.seed());  // network initialisation
   Sac sac(obs_dim, act_dim, SacHyper::FromConfig(config));
+  sac.actor()->SetActionBox(spec.action_low, spec.action_high);
   ReplayBuffer buffer(config.buffer_capacity(), obs_dim, act_dim);
   Rng rng(config.seed() ^ 0x5AC0'5AC0'5AC0'5AC0ULL);
   at::Generator gen =
@@ -176,11 +178,12 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
   torch::Tensor obs_t = torch::empty({1, obs_dim});
 
   while (run.step < stop_at) {
-    // ALGO: act (uniform random before learning starts, then sampled from pi)
+    // ALGO: act (uniform in the action box before learning starts, then
+    // sampled from pi)
     auto obs = env->observation();
     for (int i = 0; i < obs_dim; ++i) obs_f[i] = static_cast<float>(obs[i]);
     if (run.step < config.learning_starts()) {
-      for (double& a : action) a = rng.Uniform(-1.0, 1.0);
+      UniformAction(spec, rng, &action);
     } else {
       std::memcpy(obs_t.data_ptr<float>(), obs_f.data(),
                   obs_dim * sizeof(float));

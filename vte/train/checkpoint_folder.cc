@@ -124,6 +124,7 @@ void ToProto(const LocomotionEnv::SimState& s, vte::v1::EnvState* p) {
   *p->mutable_qacc_warmstart() = {s.qacc_warmstart.begin(),
                                   s.qacc_warmstart.end()};
   *p->mutable_ctrl() = {s.ctrl.begin(), s.ctrl.end()};
+  *p->mutable_observation() = {s.observation.begin(), s.observation.end()};
   p->set_time(s.time);
   p->set_elapsed_steps(s.elapsed_steps);
   p->set_episode_open(s.episode_open);
@@ -137,6 +138,7 @@ LocomotionEnv::SimState FromProto(const vte::v1::EnvState& p) {
   s.act.assign(p.act().begin(), p.act().end());
   s.qacc_warmstart.assign(p.qacc_warmstart().begin(), p.qacc_warmstart().end());
   s.ctrl.assign(p.ctrl().begin(), p.ctrl().end());
+  s.observation.assign(p.observation().begin(), p.observation().end());
   s.time = p.time();
   s.elapsed_steps = p.elapsed_steps();
   s.episode_open = p.episode_open();
