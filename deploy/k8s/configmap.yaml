@@ -28,7 +28,8 @@ data:
     # Secret is updated; a bad update is logged and the current certificate kept.
     # With require_client_cert, clients need a certificate issued by ca.crt
     # (mutual TLS), and the kubelet's gRPC probes (plaintext) must become exec
-    # probes: vte-client health --server 127.0.0.1:8502.
+    # probes: vte-client health --server 127.0.0.1:8502 (deploy/k8s/mtls is the
+    # Kubernetes stack with both changes).
     # tls {
     #   cert_file: "/etc/vte/tls/tls.crt"
     #   key_file: "/etc/vte/tls/tls.key"

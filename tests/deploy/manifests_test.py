@@ -503,6 +503,59 @@ class KubernetesTlsSecretTest(KubernetesManifestTest):
             self.assertTrue(path in readme, "deploy/README.md must name " + path)
 
 
+class KubernetesMutualTlsOverlayTest(DeployTest):
+    """deploy/k8s/mtls: the base stack, its config with the tls block
+    enabled and nothing else changed, and exec probes on the admin listener."""
+    DIR = "deploy/k8s/mtls"
+    TLS_DIR = KubernetesTlsSecretTest.TLS_DIR
+
+    def test_overlay_builds_on_the_base_stack(self):
+        k = REPO.yaml(self.DIR + "/kustomization.yaml")
+        self.assertEqual([r.rstrip("/") for r in k["resources"]], [".."])
+        (gen,) = k["configMapGenerator"]
+        self.assertEqual(gen["name"], "vte-server-config")
+        self.assertEqual(gen["behavior"], "replace")
+        self.assertEqual(gen["files"], ["server.pbtxt"])
+        self.assertTrue(k["generatorOptions"]["disableNameSuffixHash"],
+                        "the Deployment names the ConfigMap without a hash suffix")
+        for patch in k["patches"]:
+            self.assertTrue(os.path.isfile(REPO.path(posixpath.join(self.DIR, patch["path"]))))
+
+    def test_config_differs_from_the_base_only_by_mutual_tls(self):
+        text = REPO.read(self.DIR + "/server.pbtxt")
+        self.assertEqual(text_proto_fields(text), self.config)
+        block = re.search(r"^tls\s*\{([^}]*)\}", re.sub(r"#.*", "", text), re.M)
+        self.assertIsNotNone(block, "server.pbtxt must set the tls block")
+        tls = dict(re.findall(r'(\w+)\s*:\s*"?([^"\s]+)"?', block.group(1)))
+        self.assertEqual(tls, {"cert_file": self.TLS_DIR + "/tls.crt",
+                               "key_file": self.TLS_DIR + "/tls.key",
+                               "client_ca_file": self.TLS_DIR + "/ca.crt",
+                               "require_client_cert": "true"})
+        # and the base config leaves it commented out (plaintext by default)
+        self.assertIsNone(re.search(r"^tls\s*\{", re.sub(r"#.*", "", REPO.read(
+            "deploy/server.pbtxt")), re.M))
+
+    def test_probes_ask_the_admin_listener_with_vte_client(self):
+        admin = self.config["admin_address"]
+        self.assertTrue(admin.startswith("127.0.0.1:"), "the admin listener stays pod-local")
+        (patch,) = [d for d in REPO.yaml_all(self.DIR + "/exec-probes.yaml")
+                    if d["kind"] == "Deployment"]
+        self.assertEqual(patch["metadata"]["name"], "vte-server")
+        (c,) = patch["spec"]["template"]["spec"]["containers"]
+        self.assertEqual(c["name"], "vte-server")
+        service = REPO.health_service_name()
+        for probe in ("startupProbe", "readinessProbe", "livenessProbe"):
+            self.assertIn("grpc", c[probe], probe + ": grpc: null removes the gRPC probe")
+            self.assertIsNone(c[probe]["grpc"])
+            argv = c[probe]["exec"]["command"]
+            self.assertEqual(argv[:2], ["vte-client", "health"])
+            self.assertEqual(flag_value(argv, "--server"), admin)
+            self.assertLess(float(flag_value(argv, "--timeout")), c[probe]["timeoutSeconds"]
+                            if "timeoutSeconds" in c[probe] else
+                            self.server_container()[probe].get("timeoutSeconds", 1))
+        self.assertEqual(flag_value(c["readinessProbe"]["exec"]["command"], "--service"), service)
+
+
 class KubernetesNetworkPolicyTest(KubernetesManifestTest):
     CLIENT_LABEL = {"vte-client": "true"}
 
