@@ -160,7 +160,7 @@ fi
 stop_s=$(awk -v a="$t0" -v b="$(date +%s.%N)" 'BEGIN { printf "%.1f", b - a }')
 [ "$rc" -eq 0 ] || die "vte-server exited with $rc after SIGTERM"
 log "SIGTERM: exit 0 after ${stop_s} s"
-served=$(models_served | tr '\n' ' ')
+served=$(models_served | paste -sd' ')
 repo_bytes=$(cd "$here/models" && du -scb models.pbtxt $served | tail -1 | cut -f1)
 echo "image $tag: $((bytes / 1000000)) MB; models/ in the image: $((model_bytes / 1000)) kB" \
   "(the served names $served in the repository: $((repo_bytes / 1000)) kB)"
