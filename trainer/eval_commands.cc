@@ -16,6 +16,7 @@
 #include "vte/env/tasks.h"
 #include "vte/eval/bundle_evaluation.h"
 #include "vte/report/evaluation_report.h"
+#include "vte/report/paper_numbers.h"
 #include "vte/report/report_section.h"
 #include "vte/serving/servable.h"
 #include "vte/util/cli.h"
@@ -41,7 +42,8 @@ std::string LatestVersionDir(const std::string& models_root,
 
 int Eval(const Args& args) {
   std::string env, dataset_path, models_root = "models", names, report,
-                                 figures = "docs/figures";
+                                 figures = "docs/figures",
+                                 paper_path = kPaperNumbersPath;
   int64_t seed = 1, batch = 32;
   FlagSet flags;
   flags.String("env", &env,
@@ -57,6 +59,8 @@ int Eval(const Args& args) {
                "markdown file whose section for the env is replaced; empty: "
                "docs/results/<env>.md");
   flags.String("figures", &figures, "folder for the SVG figures");
+  flags.String("paper_numbers", &paper_path,
+               "the paper's figures shown beside ours");
   flags.Int("seed", &seed, "t-SNE initialisation and set sampling");
   flags.Int("batch", &batch, "trajectories per Embed call");
   if (int rc = ParseCommandFlags("vte-trainer eval",
@@ -70,9 +74,9 @@ int Eval(const Args& args) {
   if (!env_id.ok()) {
     return Fail(kCommand, Prefixed("--env ", env_id.status()), kExitBadInput);
   }
-  std::string short_name = *env_id == "Hopper-v4"     ? "hopper"
-                           : *env_id == "Walker2d-v4" ? "walker2d"
-                                                      : "halfcheetah";
+  auto paper = ReadPaperNumbers(paper_path);
+  if (!paper.ok()) return Fail(kCommand, paper.status(), kExitBadInput);
+  const std::string short_name = ShortEnvName(*env_id);
   if (dataset_path.empty()) dataset_path = "data/" + short_name + ".h5";
   if (report.empty()) report = "docs/results/" + short_name + ".md";
   if (names.empty()) {
@@ -144,7 +148,8 @@ int Eval(const Args& args) {
   if (auto s = ReplaceReportSection(
           report, absl::StrCat("eval ", short_name),
           EvaluationSection(*env_id, command, dataset_path, digest, all,
-                            figures_rel.empty() ? figures : figures_rel, *ds));
+                            figures_rel.empty() ? figures : figures_rel, *ds,
+                            *paper));
       !s.ok()) {
     return Fail(kCommand, s, kExitFailed);
   }

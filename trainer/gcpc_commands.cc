@@ -21,13 +21,6 @@ namespace {
 
 constexpr char kCommand[] = "gcpc";
 
-// "hopper", "walker2d", "halfcheetah": the default file names.
-std::string ShortEnvName(const std::string& env_id) {
-  if (env_id == "Hopper-v4") return "hopper";
-  if (env_id == "Walker2d-v4") return "walker2d";
-  return "halfcheetah";
-}
-
 }  // namespace
 
 int Gcpc(const Args& args) {

@@ -28,12 +28,17 @@ std::vector<std::string> EnvIds() {
   return ids;
 }
 
+std::string ShortEnvName(absl::string_view id) {
+  const std::string lower = absl::AsciiStrToLower(id);
+  const size_t version = lower.rfind("-v");
+  return version == std::string::npos ? lower : lower.substr(0, version);
+}
+
 absl::StatusOr<std::string> CanonicalEnvId(absl::string_view name) {
   const std::string lower = absl::AsciiStrToLower(name);
   for (const std::string& id : EnvIds()) {
-    const std::string id_lower = absl::AsciiStrToLower(id);
-    const std::string alias = id_lower.substr(0, id_lower.find('-'));
-    if (lower == id_lower || lower == alias) return id;
+    if (lower == absl::AsciiStrToLower(id) || lower == ShortEnvName(id))
+      return id;
   }
   if (lower == "half_cheetah" || lower == "cheetah")
     return std::string("HalfCheetah-v4");

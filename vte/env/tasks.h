@@ -32,6 +32,13 @@ std::vector<std::string> EnvIds();
 // InvalidArgument listing the ids.
 absl::StatusOr<std::string> CanonicalEnvId(absl::string_view name);
 
+// The short alias of a canonical id: "Hopper-v4" -> "hopper",
+// "HumanoidStandup-v4" -> "humanoidstandup" (the id lower-cased up to its
+// version). Names default files (data/<alias>.h5, models/<alias>) and configs
+// (configs/sac_<alias>.pbtxt). Also defined for unregistered ids
+// ("custom/arm-v1" -> "custom/arm").
+std::string ShortEnvName(absl::string_view id);
+
 // The task for an id or alias.
 absl::StatusOr<MujocoTask> TaskFor(absl::string_view name);
 

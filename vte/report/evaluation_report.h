@@ -15,6 +15,7 @@
 #include "vte/data/trajectory_dataset.h"
 #include "vte/eval/bundle_evaluation.h"
 #include "vte/serving/servable.h"
+#include "vte/v1/paper_numbers.pb.h"
 
 namespace vte {
 
@@ -38,14 +39,13 @@ absl::Status WriteEvaluationFigures(const EvaluatedBundle& bundle,
 // accuracy and regression table against the paper, the collapse check, the
 // W2 tables, links to the figures under `figures_rel` (relative to the
 // report) and the wall times. `command`, `dataset_path` and its digest are
-// stated as the section's source.
-std::string EvaluationSection(const std::string& env_id,
-                              const std::string& command,
-                              const std::string& dataset_path,
-                              uint64_t dataset_digest,
-                              const std::vector<EvaluatedBundle>& all,
-                              const std::string& figures_rel,
-                              const TrajectoryDataset& ds);
+// stated as the section's source; the paper's figures come from
+// `paper_numbers` (configs/paper_numbers.pbtxt).
+std::string EvaluationSection(
+    const std::string& env_id, const std::string& command,
+    const std::string& dataset_path, uint64_t dataset_digest,
+    const std::vector<EvaluatedBundle>& all, const std::string& figures_rel,
+    const TrajectoryDataset& ds, const vte::v1::PaperNumbers& paper_numbers);
 
 }  // namespace vte
 
