@@ -10,11 +10,15 @@
 #include "trainer/common.h"
 #include "vte/data/trajectory_dataset.h"
 #include "vte/datagen/collection.h"
+#include "vte/datagen/level_targets.h"
 #include "vte/env/tasks.h"
 #include "vte/nn/compute_threads.h"
+#include "vte/report/paper_numbers.h"
 #include "vte/util/cli.h"
 #include "vte/util/file_util.h"
+#include "vte/util/proto_text.h"
 #include "vte/util/status_macros.h"
+#include "vte/v1/sac_config.pb.h"
 
 namespace vte::trainer {
 namespace {
@@ -47,8 +51,58 @@ std::string Joined(const Args& args, const char* cmd) {
 
 }  // namespace
 
+namespace {
+
+// "low=409,medium=885,expert=3207" -> level targets.
+absl::StatusOr<std::vector<std::pair<std::string, double>>> ParseTargets(
+    const std::string& flag) {
+  VTE_ASSIGN_OR_RETURN(auto pairs, ParsePairs("targets", flag));
+  std::vector<std::pair<std::string, double>> out;
+  for (const auto& [name, value] : pairs) {
+    double v;
+    if (!absl::SimpleAtod(value, &v)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("--targets: '", value, "' is not a number"));
+    }
+    out.emplace_back(name, v);
+  }
+  return out;
+}
+
+// Without --targets: the paper's dataset returns of the run's task
+// (paper_path), or, for a task the paper gives none for, 1/4 and 1/2 of the
+// way from a random policy to the run's steadiest best evaluation.
+absl::StatusOr<std::vector<std::pair<std::string, double>>> DefaultTargets(
+    const std::string& run, const std::string& paper_path, uint64_t seed) {
+  VTE_ASSIGN_OR_RETURN(
+      auto config, ReadTextProto<vte::v1::SacConfig>(run + "/config.pbtxt"));
+  VTE_ASSIGN_OR_RETURN(const std::string env_id, CanonicalEnvId(config.env()));
+  VTE_ASSIGN_OR_RETURN(auto paper, ReadPaperNumbers(paper_path));
+  const auto* figures = PaperFiguresFor(paper, env_id);
+  std::vector<std::pair<std::string, double>> out;
+  if (figures != nullptr && figures->level_returns_size() == 3) {
+    const char* kLevels[] = {"low", "medium", "expert"};
+    for (int i = 0; i < 3; ++i)
+      out.emplace_back(kLevels[i], figures->level_returns(i).mean());
+    absl::PrintF("targets: the paper's dataset returns of %s (%s)\n", env_id,
+                 paper_path);
+    return out;
+  }
+  VTE_ASSIGN_OR_RETURN(auto derived,
+                       DeriveRandomToExpertTargets(run, 100, seed));
+  absl::PrintF(
+      "targets of %s (no paper returns): random policy %.1f +- %.1f (100 "
+      "episodes), expert = step %d at %.1f +- %.1f; low / medium at 1/4 and "
+      "1/2 of the way\n",
+      env_id, derived.random_return, derived.random_std, derived.expert_step,
+      derived.expert_return, derived.expert_std);
+  return derived.targets;
+}
+
+}  // namespace
+
 int PickLevels(const Args& args) {
-  std::string run, targets = "low=409,medium=885,expert=3207", out;
+  std::string run, targets, out, paper_path = kPaperNumbersPath;
   int64_t seed = 0;
   int episodes = 20, candidates = 3;
   double max_band = 0.15, std_weight = 0.0, det_weight = 0.0;
@@ -57,7 +111,13 @@ int PickLevels(const Args& args) {
                "SAC run folder (eval.csv, actors/); several, comma-separated, "
                "for one run and a re-run of its first steps evaluated more "
                "often");
-  flags.String("targets", &targets, "level=target_return list, in level order");
+  flags.String("targets", &targets,
+               "level=target_return list, in level order; empty: the "
+               "paper's dataset returns of the task, or for a task without "
+               "them 1/4 and 1/2 of the way from a random policy to the "
+               "run's steadiest best evaluation");
+  flags.String("paper_numbers", &paper_path,
+               "the paper's figures (the default targets)");
   flags.String("out", &out,
                "folder to write <level>/{actor.pt,manifest.pbtxt} into");
   flags.Int("seed", &seed, "seed of the measuring episodes");
@@ -77,30 +137,29 @@ int PickLevels(const Args& args) {
   flags.Require("run", "out");
   if (int rc = ParseCommandFlags(
           "vte-trainer pick-levels",
-          "--run DIR --targets low=R,medium=R,expert=R --out DIR", args, flags);
+          "--run DIR [--targets low=R,medium=R,expert=R] --out DIR", args,
+          flags);
       rc >= 0) {
     return rc;
   }
-  auto pairs = ParsePairs("targets", targets);
-  if (!pairs.ok()) return Fail(kPickLevels, pairs.status(), kExitBadInput);
   PickOptions o;
   o.run_dirs = absl::StrSplit(run, ',', absl::SkipEmpty());
+  if (o.run_dirs.empty()) {
+    return Fail(kPickLevels, absl::InvalidArgumentError("--run: empty"),
+                kExitBadInput);
+  }
   o.seed = static_cast<uint64_t>(seed);
   o.sample_episodes = episodes;
   o.max_band_fraction = max_band;
   o.std_weight = std_weight;
   o.det_weight = det_weight;
   o.candidates = candidates;
-  for (const auto& [name, value] : *pairs) {
-    double v;
-    if (!absl::SimpleAtod(value, &v)) {
-      return Fail(kPickLevels,
-                  absl::InvalidArgumentError(absl::StrCat(
-                      "--targets: '", value, "' is not a number")));
-    }
-    o.targets.emplace_back(name, v);
-  }
   SetComputeThreads(1);
+  auto parsed = targets.empty()
+                    ? DefaultTargets(o.run_dirs.front(), paper_path, o.seed)
+                    : ParseTargets(targets);
+  if (!parsed.ok()) return Fail(kPickLevels, parsed.status(), kExitBadInput);
+  o.targets = *std::move(parsed);
   auto picked = vte::PickLevels(o, out);
   if (!picked.ok()) return Fail(kPickLevels, picked.status(), kExitFailed);
   absl::PrintF("%-8s %8s %10s %12s %18s %20s\n", "level", "target", "step",
