@@ -14,7 +14,7 @@ vte_add_test(serving_test
   SOURCES log_test.cc server_config_test.cc request_validation_test.cc
           inference_pool_test.cc metrics_test.cc metrics_http_server_test.cc
           admin_authorization_test.cc tls_certificate_reloader_test.cc
-          test_certificates.cc
+          metrics_tls_test.cc test_certificates.cc
   LIBS vte_serving vte_test_util LABELS unit)
 # (vte_add_test's ENVIRONMENT list loses VTE_SOURCE_DIR, so pass it in)
 target_compile_definitions(serving_test PRIVATE VTE_SOURCE_ROOT="${PROJECT_SOURCE_DIR}")

@@ -11,8 +11,10 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "vte/serving/log.h"
 
 namespace vte::serving {
 
@@ -122,32 +124,89 @@ int BoundPort(int fd) {
 
 absl::StatusOr<std::unique_ptr<MetricsHttpServer>> MetricsHttpServer::Start(
     const std::string& address, std::shared_ptr<prometheus::Registry> registry,
-    Limits limits) {
+    Limits limits, std::shared_ptr<TlsCertificateReloader> tls) {
+  if (tls != nullptr && !MHD_is_feature_supported(MHD_FEATURE_TLS)) {
+    return absl::UnavailableError(
+        "metrics_tls: this libmicrohttpd was built without TLS");
+  }
   auto fd = Listen(address);
   if (!fd.ok()) return fd.status();
   auto server = std::make_unique<MetricsHttpServer>(
-      Key(), BoundPort(*fd), std::move(registry), limits.request_deadline);
-  server->deadline_thread_ =
-      std::thread([s = server.get()] { s->EnforceDeadlines(); });
-  const auto idle_seconds = static_cast<unsigned int>(
-      std::max(1.0, std::ceil(absl::ToDoubleSeconds(limits.idle_timeout))));
-  // (MHD owns the listening socket from here on and closes it when stopped)
-  server->daemon_ = MHD_start_daemon(
-      MHD_USE_AUTO_INTERNAL_THREAD, 0, nullptr, nullptr,
-      &MetricsHttpCallbacks::Answer, server.get(), MHD_OPTION_LISTEN_SOCKET,
-      static_cast<MHD_socket>(*fd), MHD_OPTION_THREAD_POOL_SIZE,
-      static_cast<unsigned int>(std::max(1, limits.threads)),
-      MHD_OPTION_CONNECTION_LIMIT,
-      static_cast<unsigned int>(std::max(1, limits.max_connections)),
-      MHD_OPTION_CONNECTION_TIMEOUT, idle_seconds, MHD_OPTION_NOTIFY_CONNECTION,
-      &MetricsHttpCallbacks::Notify, server.get(), MHD_OPTION_END);
+      Key(), BoundPort(*fd), std::move(registry), limits, std::move(tls));
+  {
+    std::lock_guard<std::mutex> lock(server->daemon_mu_);
+    if (server->tls_ != nullptr) server->material_ = server->tls_->current();
+    server->daemon_ = server->StartDaemon(*fd, server->material_);
+  }
   if (server->daemon_ == nullptr) {
     close(*fd);
     return absl::UnavailableError(
         absl::StrCat("metrics_address: cannot serve HTTP on ", address,
                      " (libmicrohttpd did not start)"));
   }
+  server->deadline_thread_ =
+      std::thread([s = server.get()] { s->EnforceDeadlines(); });
   return server;
+}
+
+MHD_Daemon* MetricsHttpServer::StartDaemon(
+    int fd, std::shared_ptr<const TlsCertificateReloader::Material> material) {
+  const auto idle_seconds = static_cast<unsigned int>(
+      std::max(1.0, std::ceil(absl::ToDoubleSeconds(limits_.idle_timeout))));
+  std::vector<MHD_OptionItem> options = {
+      {MHD_OPTION_LISTEN_SOCKET, fd, nullptr},
+      {MHD_OPTION_THREAD_POOL_SIZE, std::max(1, limits_.threads), nullptr},
+      {MHD_OPTION_CONNECTION_LIMIT, std::max(1, limits_.max_connections),
+       nullptr},
+      {MHD_OPTION_CONNECTION_TIMEOUT, static_cast<intptr_t>(idle_seconds),
+       nullptr},
+      {MHD_OPTION_NOTIFY_CONNECTION,
+       reinterpret_cast<intptr_t>(&MetricsHttpCallbacks::Notify), this}};
+  unsigned int flags = MHD_USE_AUTO_INTERNAL_THREAD | MHD_USE_ITC;
+  if (material != nullptr) {
+    flags |= MHD_USE_TLS;
+    options.push_back(
+        {MHD_OPTION_HTTPS_MEM_KEY, 0,
+         const_cast<char*>(material->identity.private_key.c_str())});
+    options.push_back(
+        {MHD_OPTION_HTTPS_MEM_CERT, 0,
+         const_cast<char*>(material->identity.cert_chain.c_str())});
+  }
+  options.push_back({MHD_OPTION_END, 0, nullptr});
+  // (MHD owns the listening socket from here on and closes it when stopped)
+  return MHD_start_daemon(flags, 0, nullptr, nullptr,
+                          &MetricsHttpCallbacks::Answer, this, MHD_OPTION_ARRAY,
+                          options.data(), MHD_OPTION_END);
+}
+
+void MetricsHttpServer::RotateIfChanged() {
+  auto material = tls_->Refresh();
+  std::unique_lock<std::mutex> lock(daemon_mu_);
+  if (material->generation == material_->generation) return;
+  // the socket outlives the old daemon: the new one serves from it at once
+  const MHD_socket fd = MHD_quiesce_daemon(daemon_);
+  if (fd == MHD_INVALID_SOCKET) return;
+  MHD_Daemon* fresh = StartDaemon(fd, material);
+  if (fresh == nullptr) {
+    Log(LogLevel::kError, "metrics_tls_rotation_failed",
+        {{"generation", material->generation}});
+    close(fd);
+    return;
+  }
+  MHD_Daemon* old = daemon_;
+  daemon_ = fresh;
+  material_ = material;
+  lock.unlock();
+  // (closing the old daemon's connections reports them through Track)
+  MHD_stop_daemon(old);
+  Log(LogLevel::kInfo, "metrics_tls_rotated",
+      {{"subject", material->identity.subject},
+       {"generation", material->generation}});
+}
+
+int64_t MetricsHttpServer::tls_generation() const {
+  std::lock_guard<std::mutex> lock(daemon_mu_);
+  return material_ == nullptr ? 0 : material_->generation;
 }
 
 absl::StatusOr<std::unique_ptr<MetricsHttpServer>> MetricsHttpServer::Start(
@@ -158,20 +217,22 @@ absl::StatusOr<std::unique_ptr<MetricsHttpServer>> MetricsHttpServer::Start(
 
 MetricsHttpServer::MetricsHttpServer(
     Key, int port, std::shared_ptr<prometheus::Registry> registry,
-    absl::Duration request_deadline)
+    Limits limits, std::shared_ptr<TlsCertificateReloader> tls)
     : port_(port),
       registry_(std::move(registry)),
-      request_deadline_(request_deadline) {}
+      limits_(limits),
+      tls_(std::move(tls)) {}
 
 MetricsHttpServer::~MetricsHttpServer() {
-  // (stopping the daemon reports every connection closed through Track)
-  if (daemon_ != nullptr) MHD_stop_daemon(daemon_);
   {
     std::lock_guard<std::mutex> lock(mu_);
     stopping_ = true;
   }
   wake_.notify_all();
   if (deadline_thread_.joinable()) deadline_thread_.join();
+  // (stopping the daemon reports every connection closed through Track)
+  std::lock_guard<std::mutex> lock(daemon_mu_);
+  if (daemon_ != nullptr) MHD_stop_daemon(daemon_);
 }
 
 void MetricsHttpServer::Track(MHD_Connection* connection, int fd, bool opened) {
@@ -182,16 +243,27 @@ void MetricsHttpServer::Track(MHD_Connection* connection, int fd, bool opened) {
       return;
     }
     if (fd < 0) return;
-    open_[connection] = {fd, absl::Now() + request_deadline_};
+    open_[connection] = {fd, absl::Now() + limits_.request_deadline};
   }
   wake_.notify_all();
 }
 
 void MetricsHttpServer::EnforceDeadlines() {
   std::unique_lock<std::mutex> lock(mu_);
+  absl::Time next_refresh = tls_ == nullptr ? absl::InfiniteFuture()
+                                            : absl::Now() + limits_.tls_refresh;
   while (!stopping_) {
-    const absl::Time now = absl::Now();
-    absl::Time next = absl::InfiniteFuture();
+    absl::Time now = absl::Now();
+    if (now >= next_refresh) {
+      // (without mu_: stopping a replaced daemon reports through Track)
+      lock.unlock();
+      RotateIfChanged();
+      lock.lock();
+      now = absl::Now();
+      next_refresh = now + limits_.tls_refresh;
+      if (stopping_) break;
+    }
+    absl::Time next = next_refresh;
     for (auto& [connection, open] : open_) {
       if (open.deadline <= now) {
         // the connection's thread sees the socket end and closes it; the

@@ -16,6 +16,12 @@
 // inside a torch process. libmicrohttpd's threads get the system default
 // stack.
 //
+// With a TlsCertificateReloader it serves HTTPS (libmicrohttpd on GnuTLS)
+// with the reloader's current certificate; the files are looked at every
+// `tls_refresh`, and a new certificate that checks out replaces the daemon
+// on the same listening socket (connections of the old one are closed; a
+// scrape in flight is retried by Prometheus).
+//
 // Thread-safe: the registry is collected on the pool threads while the
 // application updates it.
 #ifndef VTE_SERVING_METRICS_HTTP_SERVER_H_
@@ -32,6 +38,7 @@
 #include "absl/container/flat_hash_map.h"
 #include "absl/status/statusor.h"
 #include "absl/time/time.h"
+#include "vte/serving/tls_certificate_reloader.h"
 
 struct MHD_Connection;
 struct MHD_Daemon;
@@ -50,15 +57,19 @@ class MetricsHttpServer {
     // Whole seconds (libmicrohttpd's resolution), at least 1.
     absl::Duration idle_timeout = absl::Seconds(2);
     absl::Duration request_deadline = absl::Seconds(5);
+    // How often the TLS files are looked at (with a reloader).
+    absl::Duration tls_refresh = absl::Seconds(1);
   };
 
   // Listens on "host:port" (port 0 picks a free one; host "0.0.0.0" or
   // "[::]" for every interface). InvalidArgument for an address that does
   // not parse or resolve, Unavailable naming the address when it cannot be
   // listened on or the server cannot start.
+  // With `tls` (may be null: plain HTTP) it serves HTTPS.
   static absl::StatusOr<std::unique_ptr<MetricsHttpServer>> Start(
       const std::string& address,
-      std::shared_ptr<prometheus::Registry> registry, Limits limits);
+      std::shared_ptr<prometheus::Registry> registry, Limits limits,
+      std::shared_ptr<TlsCertificateReloader> tls = nullptr);
   // The same with the default Limits.
   static absl::StatusOr<std::unique_ptr<MetricsHttpServer>> Start(
       const std::string& address,
@@ -69,11 +80,13 @@ class MetricsHttpServer {
   MetricsHttpServer& operator=(const MetricsHttpServer&) = delete;
 
   int port() const { return port_; }
+  // The generation of the certificate served (0 without TLS).
+  int64_t tls_generation() const;
 
   // Use Start.
   MetricsHttpServer(Key, int port,
                     std::shared_ptr<prometheus::Registry> registry,
-                    absl::Duration request_deadline);
+                    Limits limits, std::shared_ptr<TlsCertificateReloader> tls);
 
  private:
   struct OpenConnection {
@@ -86,14 +99,24 @@ class MetricsHttpServer {
   // Registers an accepted connection (`fd` its socket) or forgets a
   // closed one.
   void Track(MHD_Connection* connection, int fd, bool opened);
-  // Shuts down the sockets of connections past their deadline; runs on
-  // deadline_thread_ until the destructor.
+  // Shuts down the sockets of connections past their deadline and, with
+  // TLS, looks at the certificate files; runs on deadline_thread_ until the
+  // destructor.
   void EnforceDeadlines();
+  // A daemon on the listening socket `fd`, serving `material` when set.
+  MHD_Daemon* StartDaemon(
+      int fd, std::shared_ptr<const TlsCertificateReloader::Material> material);
+  // With TLS: a changed certificate gets a new daemon on the same socket.
+  void RotateIfChanged();
 
   const int port_;
   const std::shared_ptr<prometheus::Registry> registry_;
-  const absl::Duration request_deadline_;
-  MHD_Daemon* daemon_ = nullptr;
+  const Limits limits_;
+  const std::shared_ptr<TlsCertificateReloader> tls_;
+  mutable std::mutex daemon_mu_;
+  MHD_Daemon* daemon_ = nullptr;  // guarded by daemon_mu_
+  // what the daemon serves (kept alive while it does); guarded by daemon_mu_
+  std::shared_ptr<const TlsCertificateReloader::Material> material_;
 
   std::mutex mu_;
   std::condition_variable wake_;

@@ -21,6 +21,7 @@
 #include "vte/serving/metrics_http_server.h"
 #include "vte/serving/server_config.h"
 #include "vte/serving/server_credentials.h"
+#include "vte/serving/tls_certificate_reloader.h"
 #include "vte/util/cli.h"
 #include "vte/util/file_util.h"
 
@@ -49,8 +50,16 @@ absl::StatusOr<std::unique_ptr<VteServer>> VteServer::Start(Options options) {
 
   s.metrics_ = std::make_unique<ServingMetrics>();
   if (config.metrics_address() != "none") {
-    auto http = MetricsHttpServer::Start(config.metrics_address(),
-                                         s.metrics_->registry());
+    std::shared_ptr<TlsCertificateReloader> metrics_tls;
+    if (config.has_metrics_tls()) {
+      auto reloader = TlsCertificateReloader::Create(
+          config.metrics_tls(), Clock::Real(), "metrics_tls");
+      if (!reloader.ok()) return reloader.status();
+      metrics_tls = *std::move(reloader);
+    }
+    auto http = MetricsHttpServer::Start(
+        config.metrics_address(), s.metrics_->registry(),
+        MetricsHttpServer::Limits(), std::move(metrics_tls));
     if (!http.ok()) return http.status();
     s.metrics_http_ = *std::move(http);
     s.metrics_port_ = s.metrics_http_->port();
@@ -127,6 +136,7 @@ absl::StatusOr<std::unique_ptr<VteServer>> VteServer::Start(Options options) {
        {"admin", config.admin_address()},
        {"admin_port", s.admin_port_},
        {"metrics_port", s.metrics_port_},
+       {"metrics_tls", config.has_metrics_tls() ? "on" : "off"},
        {"models", config.model_repository()},
        {"workers", config.worker_threads()},
        {"batching", config.batching().enabled() ? "on" : "off"}});

@@ -52,6 +52,28 @@ absl::Status AdminAddress(const v1::ServerConfig& c) {
   return absl::OkStatus();
 }
 
+// metrics_tls: a certificate and its key, nothing else.
+absl::Status MetricsTlsFields(const v1::ServerConfig& c) {
+  if (!c.has_metrics_tls()) return absl::OkStatus();
+  const v1::TlsConfig& t = c.metrics_tls();
+  if (t.cert_file().empty() || t.key_file().empty()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        t.cert_file().empty() ? "metrics_tls.cert_file"
+                              : "metrics_tls.key_file",
+        ": unset; HTTPS for /metrics needs cert_file and key_file"));
+  }
+  if (!t.client_ca_file().empty() || t.require_client_cert()) {
+    return absl::InvalidArgumentError(
+        "metrics_tls.client_ca_file: not supported (scrapers are not asked "
+        "for certificates; restrict them with a NetworkPolicy)");
+  }
+  if (c.metrics_address() == "none") {
+    return absl::InvalidArgumentError(
+        "metrics_tls: set, but metrics_address is \"none\"");
+  }
+  return absl::OkStatus();
+}
+
 // Which TLS fields go together (the files themselves are checked when the
 // server starts, tls_files.h).
 absl::Status TlsFields(const v1::ServerConfig& c) {
@@ -129,6 +151,7 @@ absl::Status ValidateServerConfig(const v1::ServerConfig& c) {
   }
   if (auto s = AdminAddress(c); !s.ok()) return s;
   if (auto s = TlsFields(c); !s.ok()) return s;
+  if (auto s = MetricsTlsFields(c); !s.ok()) return s;
   if (!(c.poll_interval_seconds() >= 0.0) ||
       !std::isfinite(c.poll_interval_seconds())) {
     return absl::InvalidArgumentError(

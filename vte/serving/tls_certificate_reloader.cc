@@ -10,14 +10,14 @@
 namespace vte::serving {
 namespace {
 
-PemSource CertSource(const v1::TlsConfig& tls) {
-  return {"tls.cert_file", tls.cert_file()};
+PemSource CertSource(const v1::TlsConfig& tls, const std::string& field) {
+  return {field + ".cert_file", tls.cert_file()};
 }
-PemSource KeySource(const v1::TlsConfig& tls) {
-  return {"tls.key_file", tls.key_file()};
+PemSource KeySource(const v1::TlsConfig& tls, const std::string& field) {
+  return {field + ".key_file", tls.key_file()};
 }
-PemSource CaSource(const v1::TlsConfig& tls) {
-  return {"tls.client_ca_file", tls.client_ca_file()};
+PemSource CaSource(const v1::TlsConfig& tls, const std::string& field) {
+  return {field + ".client_ca_file", tls.client_ca_file()};
 }
 
 bool SameTime(const timespec& a, const timespec& b) {
@@ -43,12 +43,15 @@ bool TlsCertificateReloader::FileStamp::operator==(const FileStamp& o) const {
 }
 
 absl::StatusOr<std::unique_ptr<TlsCertificateReloader>>
-TlsCertificateReloader::Create(const v1::TlsConfig& tls, const Clock* clock) {
-  auto reloader = std::make_unique<TlsCertificateReloader>(Key(), tls, clock);
+TlsCertificateReloader::Create(const v1::TlsConfig& tls, const Clock* clock,
+                               const std::string& field) {
+  auto reloader =
+      std::make_unique<TlsCertificateReloader>(Key(), tls, clock, field);
   reloader->looked_at_ = reloader->StampFiles();
   auto material = reloader->Load();
   if (!material.ok()) return material.status();
-  if (auto s = CheckValidAt(material->identity, CertSource(tls), clock->Now());
+  if (auto s = CheckValidAt(material->identity, CertSource(tls, field),
+                            clock->Now());
       !s.ok()) {
     return s;
   }
@@ -58,8 +61,9 @@ TlsCertificateReloader::Create(const v1::TlsConfig& tls, const Clock* clock) {
 }
 
 TlsCertificateReloader::TlsCertificateReloader(Key, const v1::TlsConfig& tls,
-                                               const Clock* clock)
-    : tls_(tls), clock_(clock) {}
+                                               const Clock* clock,
+                                               const std::string& field)
+    : tls_(tls), clock_(clock), field_(field) {}
 
 std::vector<TlsCertificateReloader::FileStamp>
 TlsCertificateReloader::StampFiles() const {
@@ -83,11 +87,12 @@ TlsCertificateReloader::StampFiles() const {
 absl::StatusOr<TlsCertificateReloader::Material> TlsCertificateReloader::Load()
     const {
   Material m;
-  auto identity = ReadCertifiedKey(CertSource(tls_), KeySource(tls_));
+  auto identity =
+      ReadCertifiedKey(CertSource(tls_, field_), KeySource(tls_, field_));
   if (!identity.ok()) return identity.status();
   m.identity = *std::move(identity);
   if (!tls_.client_ca_file().empty()) {
-    auto ca = ReadCertificateBundle(CaSource(tls_));
+    auto ca = ReadCertificateBundle(CaSource(tls_, field_));
     if (!ca.ok()) return ca.status();
     m.client_ca = *std::move(ca);
   }
@@ -125,7 +130,8 @@ TlsCertificateReloader::Refresh() {
          {"kept_generation", kept}});
     return current_;
   }
-  if (auto s = CheckValidAt(loaded->identity, CertSource(tls_), now); !s.ok()) {
+  if (auto s = CheckValidAt(loaded->identity, CertSource(tls_, field_), now);
+      !s.ok()) {
     Log(LogLevel::kWarning, "tls_reload_rejected",
         {{"error", s.message()}, {"kept_generation", kept}});
     return current_;

@@ -50,9 +50,11 @@ class TlsCertificateReloader {
 
   // Reads and checks the files of `tls` (cert_file and key_file set). Any
   // problem, including a certificate not valid at clock->Now(), is an error
-  // naming the field and the file. `clock` must outlive the reloader.
+  // naming the field (`field`.cert_file, ...) and the file. `clock` must
+  // outlive the reloader.
   static absl::StatusOr<std::unique_ptr<TlsCertificateReloader>> Create(
-      const v1::TlsConfig& tls, const Clock* clock = Clock::Real());
+      const v1::TlsConfig& tls, const Clock* clock = Clock::Real(),
+      const std::string& field = "tls");
 
   // See the file comment; returns the material in use afterwards (never
   // null).
@@ -60,7 +62,8 @@ class TlsCertificateReloader {
   std::shared_ptr<const Material> current() const;
 
   // Use Create.
-  TlsCertificateReloader(Key, const v1::TlsConfig& tls, const Clock* clock);
+  TlsCertificateReloader(Key, const v1::TlsConfig& tls, const Clock* clock,
+                         const std::string& field);
 
  private:
   // What stat said about one file; all zero when it failed.
@@ -79,6 +82,7 @@ class TlsCertificateReloader {
 
   const v1::TlsConfig tls_;
   const Clock* const clock_;
+  const std::string field_;  // "tls" or "metrics_tls", for the messages
   mutable std::mutex mu_;
   std::shared_ptr<const Material> current_;       // guarded by mu_
   std::vector<FileStamp> looked_at_;              // guarded by mu_
