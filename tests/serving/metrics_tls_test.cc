@@ -133,6 +133,18 @@ TEST_F(MetricsTlsTest, ARotatedCertificateIsServedWithoutARestart) {
   EXPECT_EQ(Curl(Https(port), ca_.cert_file), "");
 }
 
+TEST_F(MetricsTlsTest, AFileThatDoesNotCheckOutIsNamedWithItsBlock) {
+  v1::TlsConfig tls;
+  tls.set_cert_file(dir_ + "/missing.crt");
+  tls.set_key_file(leaf_.key_file);
+  auto reloader =
+      TlsCertificateReloader::Create(tls, Clock::Real(), "metrics_tls");
+  ASSERT_FALSE(reloader.ok());
+  const std::string message(reloader.status().message());
+  EXPECT_THAT(message, HasSubstr("metrics_tls.cert_file: "));
+  EXPECT_THAT(message, HasSubstr(dir_ + "/missing.crt"));
+}
+
 TEST(MetricsTlsConfigTest, FieldsThatDoNotGoTogetherAreNamed) {
   v1::ServerConfig c = WithDefaults({});
   c.set_admin_address("none");
