@@ -31,6 +31,7 @@ int PerturbationStudy(const Args& args);
 int Index(const Args& args);
 int OodEval(const Args& args);
 int UntrainedBundle(const Args& args);
+int Milestone(const Args& args);
 
 }  // namespace vte::trainer
 

@@ -79,5 +79,9 @@ int main(int argc, char** argv) {
                  "export a freshly initialised bundle (tiny, or a pipeline "
                  "config's sizes) that vte-server loads like a trained one",
                  vte::trainer::UntrainedBundle);
+  app.AddCommand("milestone",
+                 "save, restore or list the training milestones committed to "
+                 "the tree (sac, iq, pipeline)",
+                 vte::trainer::Milestone);
   return app.Run(argc, argv);
 }

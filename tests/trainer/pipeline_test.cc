@@ -2,7 +2,6 @@
 // small synthetic three-level dataset with a tiny config (seconds), then
 // the exported bundles loaded through the served interface.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -12,6 +11,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
 #include "tests/trainer/tiny_pipeline.h"
+#include "tests/trainer/trainer_process.h"
 #include "vte/bundle/torch_bundle.h"
 #include "vte/data/trajectory_dataset.h"
 #include "vte/serving/servable.h"
@@ -25,24 +25,8 @@ namespace {
 namespace fs = std::filesystem;
 using vte::v1::ModelManifest;
 
-struct Outcome {
-  int rc = -1;
-  std::string output;  // stdout + stderr
-};
-
-Outcome RunTrainer(const std::string& args) {
-  Outcome r;
-  const std::string cmd = absl::StrCat("OPENBLAS_NUM_THREADS=1 ",
-                                       VTE_TRAINER_BINARY, " ", args, " 2>&1");
-  FILE* p = popen(cmd.c_str(), "r");
-  if (p == nullptr) return r;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
-  const int status = pclose(p);
-  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using Outcome = testing::TrainerOutcome;
+using testing::RunTrainer;
 
 int Count(const std::string& text, const std::string& needle) {
   int n = 0;
