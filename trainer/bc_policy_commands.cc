@@ -14,6 +14,7 @@
 #include "vte/nn/compute_threads.h"
 #include "vte/rl/conditioning_table.h"
 #include "vte/util/cli.h"
+#include "vte/util/version_folders.h"
 
 namespace vte::trainer {
 namespace {
@@ -24,7 +25,6 @@ constexpr char kCommand[] = "bc-policy";
 
 int BcPolicy(const Args& args) {
   BcPolicyExportOptions o;
-  o.models_root = "models";
   std::string dataset_path;
   std::string conditioning = kEmbeddingConditioning;
   int64_t steps = o.policy.steps, seed = 1, select_every = 0,
@@ -34,7 +34,8 @@ int BcPolicy(const Args& args) {
                "the model version folder to start from");
   flags.String("dataset", &dataset_path, "the bundle's training dataset");
   flags.String("out_root", &o.models_root,
-               "model repository for the new version");
+               "root for the new version; empty: the one holding --bundle "
+               "(models/ or artifacts/baselines/)");
   flags.String("name", &o.name, "model name (default: the bundle's)");
   flags.String("work_dir", &o.work_dir,
                "folder for policy.pt, policy.csv and its curve");
@@ -54,7 +55,7 @@ int BcPolicy(const Args& args) {
   flags.Require("bundle", "dataset", "work_dir");
   if (int rc = ParseCommandFlags(
           "vte-trainer bc-policy",
-          "--bundle DIR --dataset FILE --work_dir DIR [--out_root models] "
+          "--bundle DIR --dataset FILE --work_dir DIR [--out_root DIR] "
           "[--conditioning embedding|one_hot_level]",
           args, flags);
       rc >= 0) {
@@ -78,6 +79,7 @@ int BcPolicy(const Args& args) {
                               "one_hot_level, got ",
                               conditioning)));
   }
+  if (o.models_root.empty()) o.models_root = RepositoryOfVersion(o.bundle_dir);
   SetComputeThreads(1);
   auto ds = ReadDataset(dataset_path);
   if (!ds.ok()) return Fail(kCommand, ds.status(), kExitBadInput);

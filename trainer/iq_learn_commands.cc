@@ -27,6 +27,7 @@
 #include "vte/util/cli.h"
 #include "vte/util/file_util.h"
 #include "vte/util/proto_text.h"
+#include "vte/util/version_folders.h"
 
 namespace vte::trainer {
 namespace {
@@ -56,9 +57,10 @@ int IqLearn(const Args& args) {
   flags.Bool("resume", &resume,
              "continue from the newest complete checkpoint in --out");
   flags.String("warm_start", &warm_start,
-               "milestone folder of an IQ-Learn run (its milestone/, or a "
-               "committed copy) to continue from when --out has no "
-               "checkpoint; the replay buffer starts empty");
+               "milestone folder of an IQ-Learn run (its milestone/, or the "
+               "committed copy `vte-trainer milestone restore --kind iq` "
+               "prints) to continue from when --out has no checkpoint; the "
+               "replay buffer starts empty");
   flags.Int("stop_after", &stop_after,
             "stop after this many steps in this process (-1: run to the end)");
   flags.Int("total_steps", &total_steps,
@@ -136,7 +138,6 @@ int IqLearn(const Args& args) {
 
 int IqLearnExport(const Args& args) {
   IqPolicyExportOptions o;
-  o.models_root = "models";
   FlagSet flags;
   flags.String("bundle", &o.bundle_dir,
                "the bundle version the run was trained with");
@@ -145,17 +146,19 @@ int IqLearnExport(const Args& args) {
                "another actor of the run (actors/actor-<step>.pt) instead of "
                "policy.pt");
   flags.String("out_root", &o.models_root,
-               "models folder; the new version goes to <out_root>/<name>/");
+               "the new version goes to <out_root>/<name>/; empty: the root "
+               "holding --bundle (models/ or artifacts/baselines/)");
   flags.String("name", &o.name, "model name (default: the bundle's)");
   flags.Require("bundle", "run");
   if (int rc = ParseCommandFlags("vte-trainer iq-learn-export",
-                                 "--bundle DIR --run DIR [--out_root models]",
+                                 "--bundle DIR --run DIR [--out_root DIR]",
                                  args, flags);
       rc >= 0) {
     return rc;
   }
   o.command_line =
       absl::StrCat("vte-trainer iq-learn-export ", absl::StrJoin(args, " "));
+  if (o.models_root.empty()) o.models_root = RepositoryOfVersion(o.bundle_dir);
   SetComputeThreads(1);
   if (o.name.empty()) {
     auto m =

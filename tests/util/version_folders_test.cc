@@ -55,5 +55,15 @@ TEST_F(VersionFoldersTest, MissingBaseIsNotFoundAndNamesIt) {
             std::string::npos);
 }
 
+TEST(RepositoryOfVersionTest, TheBaseOneAndTheRootTwoLevelsUp) {
+  EXPECT_EQ(RepositoryOfVersion("models/hopper/3"), "models");
+  EXPECT_EQ(RepositoryOfVersion("artifacts/baselines/hopper-gcpc/1/"),
+            "artifacts/baselines");
+  EXPECT_EQ(RepositoryOfVersion("/abs/./models/walker2d/2"), "/abs/models");
+  EXPECT_EQ(RepositoryOfVersion("hopper/3"), ".");
+  EXPECT_EQ(ModelBaseOfVersion("models/hopper/3/"), "models/hopper");
+  EXPECT_EQ(ModelBaseOfVersion("3"), ".");
+}
+
 }  // namespace
 }  // namespace vte

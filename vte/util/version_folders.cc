@@ -40,4 +40,25 @@ absl::StatusOr<std::vector<VersionFolder>> ListVersionFolders(
   return out;
 }
 
+namespace {
+
+// The parent of `p`, "." instead of the empty path.
+std::string ParentOrDot(const std::filesystem::path& p) {
+  const std::filesystem::path parent = p.parent_path();
+  return parent.empty() ? "." : parent.string();
+}
+
+}  // namespace
+
+std::string ModelBaseOfVersion(const std::string& version_dir) {
+  std::filesystem::path p =
+      std::filesystem::path(version_dir).lexically_normal();
+  if (!p.has_filename()) p = p.parent_path();
+  return ParentOrDot(p);
+}
+
+std::string RepositoryOfVersion(const std::string& version_dir) {
+  return ParentOrDot(ModelBaseOfVersion(version_dir));
+}
+
 }  // namespace vte

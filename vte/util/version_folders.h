@@ -23,6 +23,15 @@ struct VersionFolder {
 absl::StatusOr<std::vector<VersionFolder>> ListVersionFolders(
     const std::string& base);
 
+// The base path <root>/<name> of the version folder `version_dir`
+// (<root>/<name>/<N>, a trailing separator allowed); "." for a bare "<N>".
+std::string ModelBaseOfVersion(const std::string& version_dir);
+
+// The repository root <root> holding the version folder `version_dir`:
+// where the next version of the same model is published. "." for a path
+// without two parents.
+std::string RepositoryOfVersion(const std::string& version_dir);
+
 }  // namespace vte
 
 #endif  // VTE_UTIL_VERSION_FOLDERS_H_

@@ -17,17 +17,12 @@
 #include "vte/util/file_util.h"
 #include "vte/util/proto_text.h"
 #include "vte/util/status_macros.h"
+#include "vte/util/version_folders.h"
 
 namespace vte {
 namespace {
 
 namespace fs = std::filesystem;
-
-// models_root/name/N as a path without a trailing separator.
-fs::path VersionFolder(const std::string& dir) {
-  fs::path p = fs::path(dir).lexically_normal();
-  return p.has_filename() ? p : p.parent_path();
-}
 
 // Publishes the next version of the model at `dir` with its files, plus
 // `extra_files` (role -> source path), after `edit` of the manifest.
@@ -38,8 +33,7 @@ absl::StatusOr<PublishedVersion> PublishNextVersion(
   VTE_ASSIGN_OR_RETURN(
       vte::v1::ModelManifest m,
       ReadTextProto<vte::v1::ModelManifest>(dir + "/manifest.pbtxt"));
-  const std::string models_root =
-      VersionFolder(dir).parent_path().parent_path().string();
+  const std::string models_root = RepositoryOfVersion(dir);
   BundleParts parts;
   for (const auto& [role, ref] : m.files()) {
     parts.weight_files[role] = dir + "/" + ref.path();
@@ -84,7 +78,7 @@ absl::StatusOr<SearchIndexPublished> AddSearchIndex(
   }
   // the index is written beside the model's versions, then copied into the
   // new version by the exporter
-  const std::string staged = (VersionFolder(dir).parent_path() /
+  const std::string staged = (fs::path(ModelBaseOfVersion(dir)) /
                               absl::StrCat(".search_index.", getpid(), ".bin"))
                                  .string();
   VTE_RETURN_IF_ERROR(WriteSearchIndexFile(staged, data));
