@@ -1,7 +1,8 @@
 # syntax=docker/dockerfile:1
 # The vte image: vte-server (the default command), vte-client and vte-trainer
-# on Debian bookworm, with the shipped model bundles and SAC level policies
-# (models/), the configs (configs/) and the server config.
+# on Debian bookworm, with the served model bundles (models/), the SAC level
+# policies (artifacts/level-policies/), the configs (configs/) and the server
+# config; not the baselines or the training milestones (.dockerignore).
 #   docker build -t vte:0.1.0 .
 #   docker run --rm -p 8500:8500 -p 8501:8501 vte:0.1.0
 # deploy/README.md has docker-compose and Kubernetes.

@@ -10,7 +10,8 @@
 #   sac       SAC data policy                 scripts/train-sac.sh (hours)
 #   levels    low / medium / expert policies  vte-trainer pick-levels -> artifacts/level-policies/<env>
 #   data      300 + 10 episodes per level     scripts/make-datasets.sh -> data/<env>.h5
-#   models    LOVE -> VTE -> heads, baselines scripts/train-models.sh --baselines -> models/<env>[-<baseline>]/<v>
+#   models    LOVE -> VTE -> heads, baselines scripts/train-models.sh --baselines -> models/<env>/<v>,
+#                                             artifacts/baselines/<env>-<baseline>/<v>
 #   index     search index                    vte-trainer index (publishes version N+1)
 #   ood       OOD score calibration           vte-trainer ood-eval --calibrate (version N+1)
 #   policy    Act: cloned on the embeddings   vte-trainer bc-policy, chosen on validation demos
@@ -98,7 +99,7 @@ if wants ood; then
   stage ood
   "$trainer" ood-eval --bundle "$(latest "$env_name")" --dataset "data/$env_name.h5" \
     --out "$runs/ood_$env_name" --episodes 30 --seed 0 \
-    --sac_actor "models/sac_milestones/$env_name/actors/$ood_actor" \
+    --sac_actor "artifacts/milestones/sac/$env_name/actors/$ood_actor" \
     --policies "artifacts/level-policies/$env_name" --mass_scale 1.5 --calibrate
 fi
 if wants policy; then

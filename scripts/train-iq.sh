@@ -12,11 +12,12 @@
 #   scripts/train-iq.sh walker2d:known-abl hopper:vte-mlp halfcheetah:vte@5 ...
 # method: vte (the bundle's embedding), known-abl (the one-hot true level)
 # or vte-mlp (the VTE-MLP baseline's embedding); @N picks bundle version N
-# (models/<env>/N, or models/<env>-vte-mlp/N; default 1), @DIR a bundle
-# folder (halfcheetah:vte@models/halfcheetah/6). VTE_IQ_STEPS=N overrides
-# the config's total_steps (a finished run given a larger N continues).
-# A run with no checkpoints in $VTE_RUNS but a committed milestone in
-# artifacts/milestones/iq/<env>.<method>/ warm-starts from it.
+# (models/<env>/N, or artifacts/baselines/<env>-vte-mlp/N; default 1), @DIR
+# a bundle folder (halfcheetah:vte@models/halfcheetah/6). VTE_IQ_STEPS=N
+# overrides the config's total_steps (a finished run given a larger N
+# continues). A run with no checkpoints in $VTE_RUNS but a committed
+# milestone (artifacts/milestones/iq/<env>.<method>/, see `vte-trainer
+# milestone`) warm-starts from it.
 # Started with setsid, each queue gets its own scheduler autogroup, across
 # which nice does not apply: a niced build beside two queues still takes a
 # third of the CPU unless /proc/sys/kernel/sched_autogroup_enabled is 0.
@@ -45,7 +46,7 @@ for job in "$@"; do
     known-abl) bundle=models/$env_name/$version cond=one_hot_level
          out=$runs/iq_known_$env_name what="Known-Abl: one-hot true level"
          figure=iq_${env_name}_known_abl;;
-    vte-mlp) bundle=models/$env_name-vte-mlp/$version cond=embedding
+    vte-mlp) bundle=artifacts/baselines/$env_name-vte-mlp/$version cond=embedding
          out=$runs/iq_mlp_$env_name what="VTE-MLP embedding"
          figure=iq_${env_name}_vte_mlp;;
     *) echo "train-iq.sh: unknown method '$method' in '$job'" >&2; exit 2;;
@@ -61,12 +62,11 @@ for job in "$@"; do
   [ -d "$out/checkpoints" ] && resume=(--resume)
   [ -n "${VTE_IQ_STEPS:-}" ] && resume+=(--total_steps "$VTE_IQ_STEPS")
   # without checkpoints (a new machine), a committed milestone of the run
-  # (scripts/save-iq-milestones.sh) continues it with an empty replay buffer
-  milestone=artifacts/milestones/iq/$env_name.$method
-  if [ -f "$milestone/state.pbtxt" ] &&
-     [ -z "$(ls "$out/checkpoints" 2>/dev/null)" ]; then
-    resume+=(--warm_start "$milestone")
-  fi
+  # (vte-trainer milestone save --kind iq) continues it with an empty replay
+  # buffer; iq-learn uses it only while the run has no checkpoint of its own
+  milestone=$("$bin" milestone restore --kind iq --name "$env_name.$method" \
+    --runs "$runs")
+  [ -n "$milestone" ] && resume+=(--warm_start "$milestone")
   echo "== iq-learn $env_name ($what) -> $out"
   "$bin" iq-learn --config "configs/iq_learn_$env_name.pbtxt" \
     --bundle "$bundle" --dataset "data/$env_name.h5" --out "$out" \

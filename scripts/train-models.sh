@@ -2,12 +2,16 @@
 # Trains and exports an environment's representation bundles from its
 # dataset (data/<env>.h5, see scripts/make-datasets.sh) and regenerates its
 # section of docs/results.md:
-#   VTE            -> models/<env>/<version>/
-#   VTE-MLP        -> models/<env>-vte-mlp/<version>/
-#   skill pooling  -> models/<env>-skill-pooling/<version>/
-#   GCPC, GCPC-NR  -> models/<env>-gcpc/<version>/, models/<env>-gcpc-nr/<version>/
+#   VTE            -> models/<env>/<version>/ (the model repository)
+#   VTE-MLP        -> artifacts/baselines/<env>-vte-mlp/<version>/
+#   skill pooling  -> artifacts/baselines/<env>-skill-pooling/<version>/
+#   GCPC, GCPC-NR  -> artifacts/baselines/<env>-gcpc/<version>/,
+#                     artifacts/baselines/<env>-gcpc-nr/<version>/
 # Stage runs live in $VTE_RUNS/pipeline_<env> (default ~/vte-runs) and resume
-# after an interruption: re-run the same command to continue. VTE_NAME
+# after an interruption: re-run the same command to continue. A fresh
+# machine continues from the committed milestone of the runs (`vte-trainer
+# milestone restore --kind pipeline`; save one with `vte-trainer milestone
+# save --kind pipeline --run <env>` and commit it). VTE_NAME
 # exports the VTE bundle under another name than <env> (an unserved one while
 # it is evaluated: HalfCheetah's dataset v2 uses halfcheetah-v2).
 #   scripts/train-models.sh hopper [--baselines]
@@ -17,18 +21,15 @@ env_name=${1:?usage: train-models.sh <hopper|walker2d|halfcheetah> [--baselines]
 baselines=${2:-}
 here=$(cd "$(dirname "$0")/.." && pwd)
 build=${BUILD_DIR:-$here/build}
-runs=${VTE_RUNS:-$HOME/vte-runs}/pipeline_$env_name
+runs_root=${VTE_RUNS:-$HOME/vte-runs}
+runs=$runs_root/pipeline_$env_name
 [ -x "$build/trainer/vte-trainer" ] || "$here/scripts/build.sh"
-# a fresh machine continues from the committed milestone of the runs
-milestone="$here/models/pipeline_milestones/$env_name"
-if [ ! -d "$runs" ] && [ -d "$milestone" ]; then
-  mkdir -p "$(dirname "$runs")"
-  cp -r "$milestone" "$runs"
-  echo "train-models: continuing from $milestone"
-fi
 export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1
 cd "$here"
 trainer=("$build/trainer/vte-trainer")
+# a fresh machine continues from the committed milestone of the runs (copied
+# into $runs when that folder is missing)
+"${trainer[@]}" milestone restore --kind pipeline --name "$env_name" --runs "$runs_root"
 vte_name=${VTE_NAME:-$env_name}
 "${trainer[@]}" pipeline --env "$env_name" --runs "$runs" --name "$vte_name"
 if [ "$baselines" = "--baselines" ]; then

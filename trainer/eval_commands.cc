@@ -1,7 +1,8 @@
-// vte-trainer eval: evaluates an environment's exported bundles (VTE and the
-// baselines, whichever exist) on its dataset through the served Bundle
-// interface, writes the figures and replaces the environment's section of
-// the results report (between its begin/end markers; appended if absent).
+// vte-trainer eval: evaluates an environment's exported bundles (VTE from
+// the model repository, the baselines from artifacts/baselines, whichever
+// exist) on its dataset through the served Bundle interface, writes the figures
+// and replaces the environment's section of the results report (between its
+// begin/end markers; appended if absent).
 #include <filesystem>
 #include <iostream>
 
@@ -19,6 +20,7 @@
 #include "vte/report/paper_numbers.h"
 #include "vte/report/report_section.h"
 #include "vte/serving/servable.h"
+#include "vte/util/artifact_paths.h"
 #include "vte/util/cli.h"
 #include "vte/util/file_util.h"
 #include "vte/util/progress.h"
@@ -31,17 +33,22 @@ namespace fs = std::filesystem;
 
 constexpr char kCommand[] = "eval";
 
-// The newest version folder of models_root/name ("" if none).
-std::string LatestVersionDir(const std::string& models_root,
+// The newest version folder of <root>/name for the first of `roots` that
+// has one ("" if none does).
+std::string LatestVersionDir(const std::vector<std::string>& roots,
                              const std::string& name) {
-  auto folders = ListVersionFolders((fs::path(models_root) / name).string());
-  return folders.ok() && !folders->empty() ? folders->back().path : "";
+  for (const std::string& root : roots) {
+    auto folders = ListVersionFolders((fs::path(root) / name).string());
+    if (folders.ok() && !folders->empty()) return folders->back().path;
+  }
+  return "";
 }
 
 }  // namespace
 
 int Eval(const Args& args) {
-  std::string env, dataset_path, models_root = "models", names, report,
+  std::string env, dataset_path, models_root = kModelRepositoryDir,
+                                 baselines_root = kBaselinesDir, names, report,
                                  figures = "docs/figures",
                                  paper_path = kPaperNumbersPath;
   int64_t seed = 1, batch = 32;
@@ -50,7 +57,11 @@ int Eval(const Args& args) {
                "Hopper-v4, Walker2d-v4, HalfCheetah-v4 (or alias)");
   flags.String("dataset", &dataset_path,
                "trajectory dataset; empty: data/<env>.h5");
-  flags.String("models", &models_root, "model repository root");
+  flags.String("models", &models_root,
+               "model repository root, where each name is looked up first");
+  flags.String("baselines", &baselines_root,
+               "baselines root, where a name the model repository lacks is "
+               "looked up");
   flags.String("names", &names,
                "comma-separated model names to evaluate, newest version of "
                "each; empty: <env>,<env>-vte-mlp,<env>-skill-pooling,"
@@ -65,7 +76,8 @@ int Eval(const Args& args) {
   flags.Int("batch", &batch, "trajectories per Embed call");
   if (int rc = ParseCommandFlags("vte-trainer eval",
                                  "--env ENV [--dataset FILE] [--models DIR] "
-                                 "[--report FILE] [--figures DIR]",
+                                 "[--baselines DIR] [--report FILE] "
+                                 "[--figures DIR]",
                                  args, flags);
       rc >= 0) {
     return rc;
@@ -97,9 +109,10 @@ int Eval(const Args& args) {
   for (absl::string_view n : absl::StrSplit(names, ',', absl::SkipEmpty())) {
     EvaluatedBundle e;
     e.name = std::string(n);
-    e.dir = LatestVersionDir(models_root, e.name);
+    e.dir = LatestVersionDir({models_root, baselines_root}, e.name);
     if (e.dir.empty()) {
       std::cerr << "eval: no bundle " << models_root << "/" << e.name
+                << "/<version> or " << baselines_root << "/" << e.name
                 << "/<version>, skipped\n";
       continue;
     }

@@ -5,6 +5,7 @@
 #include <iostream>
 #include <utility>
 
+#include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "trainer/commands.h"
 #include "trainer/common.h"
@@ -17,6 +18,7 @@
 #include "vte/nn/compute_threads.h"
 #include "vte/report/ood_report.h"
 #include "vte/serving/servable.h"
+#include "vte/util/artifact_paths.h"
 #include "vte/util/cli.h"
 
 namespace vte::trainer {
@@ -78,15 +80,17 @@ int OodEval(const Args& args) {
   flags.Int("episodes", &o.episodes,
             "episodes of each out-of-distribution set");
   flags.Int("seed", &seed, "reset seed of the first episode of each set");
-  flags.String("sac_actor", &o.sac_actor,
-               "a SAC actor between or beyond the training levels (e.g. "
-               "models/sac_milestones/hopper/actors/actor-0000185000.pt)");
+  flags.String(
+      "sac_actor", &o.sac_actor,
+      absl::StrCat("a SAC actor between or beyond the training "
+                   "levels (e.g. ",
+                   kSacMilestonesDir, "/hopper/actors/actor-0000185000.pt)"));
   flags.Int("sac_hidden_layers", &o.sac_hidden_layers, "its hidden layers");
   flags.Int("sac_hidden_width", &o.sac_hidden_width, "its hidden width");
-  flags.String(
-      "policies", &o.level_policies,
-      "the level policies (artifacts/level-policies/<env>), rolled out in the "
-      "perturbed environment");
+  flags.String("policies", &o.level_policies,
+               absl::StrCat("the level policies (", kLevelPoliciesDir,
+                            "/<env>), rolled out in the perturbed "
+                            "environment"));
   flags.Double("mass_scale", &o.mass_scale,
                "body mass (and inertia) factor of the perturbed environment");
   flags.Int("batch", &in.batch, "trajectories per Embed call");

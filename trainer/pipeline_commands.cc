@@ -1,7 +1,9 @@
 // vte-trainer pipeline: love -> vte -> heads on one environment's dataset,
 // then the bundle export (models/<name>/<version>/). With --baseline gcpc or
 // gcpc-nr: gcpc -> heads -> export (the heads config is still the
-// PipelineConfig's, so every encoder gets the same heads).
+// PipelineConfig's, so every encoder gets the same heads); a baseline's
+// bundle goes to artifacts/baselines/<name>/<version>/, since the model
+// repository holds only what it serves.
 //
 // Each stage is that stage's own subcommand, run in this process on the same
 // config and dataset, so the pipeline and the single-stage commands cannot
@@ -9,7 +11,6 @@
 // <runs>/pipeline.pbtxt with its wall time) is skipped; an unfinished one
 // resumes from its checkpoints. Re-running after a kill continues the work.
 #include <algorithm>
-#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -25,6 +26,7 @@
 #include "vte/bundle/export/bundle_export.h"
 #include "vte/bundle/export/pipeline_bundle.h"
 #include "vte/env/tasks.h"
+#include "vte/util/artifact_paths.h"
 #include "vte/util/cli.h"
 #include "vte/util/csv_writer.h"
 #include "vte/util/file_util.h"
@@ -130,11 +132,47 @@ int RunStages(const std::vector<Stage>& stages, const std::string& state_path,
   return 0;
 }
 
+// Exports the finished stages' bundle as root/name/<version> (0: the next
+// one, unless these weights were exported earlier), with each stage's
+// training time from state_path.
+int ExportStages(const std::vector<Stage>& stages,
+                 const std::string& state_path, BundleParts parts,
+                 const std::string& root, const std::string& name,
+                 int64_t version) {
+  auto state = ReadTextProto<ProvenanceInfo>(state_path);
+  if (state.ok()) {
+    for (const Stage& s : stages)
+      parts.stage_seconds[s.name] = state->stage_seconds().at(s.name);
+  }
+  if (version == 0) {
+    if (const std::string dir = FindExportedVersion(parts, root, name);
+        !dir.empty()) {
+      std::cout << "these weights were exported earlier as " << dir
+                << "; nothing to do\n";
+      return 0;
+    }
+  }
+  auto v = ExportBundle(parts, root, name, version);
+  if (!v.ok())
+    return Fail(kCommand, Prefixed("export: ", v.status()), kExitFailed);
+  const auto& metrics = parts.manifest.metrics();
+  std::cout << absl::StrFormat(
+      "exported %s/%s/%d: test accuracy %.2f%%, return relative error "
+      "%.2f%%\n",
+      root, name, *v,
+      100 * (metrics.contains("accuracy") ? metrics.at("accuracy") : 0.0),
+      100 * (metrics.contains("regression_rel_error")
+                 ? metrics.at("regression_rel_error")
+                 : 0.0));
+  return 0;
+}
+
 }  // namespace
 
 int Pipeline(const Args& args) {
   std::string env, config_path, gcpc_config_path, dataset_path, runs,
-      models_root = "models", name, baseline;
+      models_root = kModelRepositoryDir, baselines_root = kBaselinesDir, name,
+      baseline;
   int64_t version = 0;
   FlagSet flags;
   flags.String("env", &env,
@@ -147,8 +185,12 @@ int Pipeline(const Args& args) {
   flags.String("dataset", &dataset_path,
                "trajectory dataset; empty: data/<env>.h5");
   flags.String("runs", &runs,
-               "folder of the stage runs; empty: ~/vte-runs/pipeline_<env>");
-  flags.String("models", &models_root, "model repository root to export into");
+               "folder of the stage runs; empty: "
+               "$VTE_RUNS/pipeline_<env> (default ~/vte-runs/...)");
+  flags.String("models", &models_root,
+               "model repository root the VTE bundle is exported into");
+  flags.String("baselines", &baselines_root,
+               "root a --baseline bundle is exported into");
   flags.String("name", &name,
                "model name; empty: <env>, <env>-vte-mlp, <env>-skill-pooling, "
                "<env>-gcpc or <env>-gcpc-nr");
@@ -160,7 +202,8 @@ int Pipeline(const Args& args) {
   if (int rc = ParseCommandFlags(
           "vte-trainer pipeline",
           "--env ENV [--config FILE] [--dataset FILE] [--runs DIR] "
-          "[--models DIR] [--baseline vte-mlp|skill-pooling|gcpc|gcpc-nr]",
+          "[--models DIR] [--baselines DIR] "
+          "[--baseline vte-mlp|skill-pooling|gcpc|gcpc-nr]",
           args, flags);
       rc >= 0) {
     return rc;
@@ -184,10 +227,8 @@ int Pipeline(const Args& args) {
     gcpc_config_path = absl::StrCat("configs/gcpc_", env_name, ".pbtxt");
   if (dataset_path.empty())
     dataset_path = absl::StrCat("data/", env_name, ".h5");
-  if (runs.empty()) {
-    const char* home = std::getenv("HOME");
-    runs = absl::StrCat(home ? home : ".", "/vte-runs/pipeline_", env_name);
-  }
+  if (runs.empty())
+    runs = absl::StrCat(DefaultRunsDir(), "/pipeline_", env_name);
   if (name.empty())
     name = baseline.empty() ? env_name : absl::StrCat(env_name, "-", baseline);
   const std::string love_dir = runs + "/love";
@@ -237,34 +278,11 @@ int Pipeline(const Args& args) {
   auto parts = PipelineBundleParts(vte_dir, heads_dir, love_dir,
                                    baseline == "skill-pooling");
   if (!parts.ok()) return Fail(kCommand, parts.status(), kExitFailed);
-  auto state = ReadTextProto<ProvenanceInfo>(state_path);
-  if (state.ok()) {
-    for (const Stage& s : stages)
-      parts->stage_seconds[s.name] = state->stage_seconds().at(s.name);
-  }
   parts->command_line =
       absl::StrCat("vte-trainer pipeline ", absl::StrJoin(args, " "));
-  if (version == 0) {
-    if (const std::string dir = FindExportedVersion(*parts, models_root, name);
-        !dir.empty()) {
-      std::cout << "these weights were exported earlier as " << dir
-                << "; nothing to do\n";
-      return 0;
-    }
-  }
-  auto v = ExportBundle(*parts, models_root, name, version);
-  if (!v.ok())
-    return Fail(kCommand, Prefixed("export: ", v.status()), kExitFailed);
-  const auto& metrics = parts->manifest.metrics();
-  std::cout << absl::StrFormat(
-      "exported %s/%s/%d: test accuracy %.2f%%, return relative error "
-      "%.2f%%\n",
-      models_root, name, *v,
-      100 * (metrics.contains("accuracy") ? metrics.at("accuracy") : 0.0),
-      100 * (metrics.contains("regression_rel_error")
-                 ? metrics.at("regression_rel_error")
-                 : 0.0));
-  return 0;
+  return ExportStages(stages, state_path, *std::move(parts),
+                      baseline.empty() ? models_root : baselines_root, name,
+                      version);
 }
 
 }  // namespace vte::trainer

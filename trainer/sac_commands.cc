@@ -21,9 +21,10 @@ int Sac(const Args& args) {
              "continue from the newest complete checkpoint in --out");
   flags.Int("stop_after", &stop_after,
             "stop after this many steps in this process (-1: run to the end)");
-  flags.String(
-      "warm_start", &warm_start,
-      "milestone folder to continue from when --out has no checkpoint");
+  flags.String("warm_start", &warm_start,
+               "milestone folder to continue from when --out has no "
+               "checkpoint (the one `vte-trainer milestone restore --kind "
+               "sac` prints)");
   flags.Int("total_steps", &total_steps,
             "override the config's total_steps (0: keep)");
   flags.Require("config", "out");

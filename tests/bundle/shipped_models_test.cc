@@ -3,13 +3,19 @@
 // folder, acts with a trained policy, and carries what the serving API
 // promises beyond Embed: a search index and OOD calibration (a version
 // without them would serve Search and OOD scores as FAILED_PRECONDITION).
+// And models/ is the model repository only: baselines and milestones live
+// under artifacts/.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <set>
 #include <string>
 
 #include "vte/bundle/torch_bundle.h"
 #include "vte/serving/model_repository.h"
 #include "vte/serving/servable.h"
+#include "vte/util/artifact_paths.h"
+#include "vte/util/proto_text.h"
 #include "vte/v1/model_manifest.pb.h"
 
 namespace vte {
@@ -40,6 +46,27 @@ TEST(ShippedModelsTest, ServedVersionsLoadWithSearchIndexAndOodCalibration) {
     EXPECT_TRUE(m.act_policy() == vte::v1::ModelManifest::CONDITIONAL_IQ ||
                 m.act_policy() == vte::v1::ModelManifest::BEHAVIOUR_CLONING)
         << dir << " serves no trained conditional policy";
+  }
+}
+
+TEST(ShippedModelsTest, TheModelRepositoryHoldsOnlyTheServedNames) {
+  namespace fs = std::filesystem;
+  const fs::path root = fs::path(VTE_SOURCE_DIR) / kModelRepositoryDir;
+  auto config = ReadTextProto<vte::v1::ModelRepositoryConfig>(
+      (root / "models.pbtxt").string());
+  ASSERT_TRUE(config.ok()) << config.status();
+  std::set<std::string> allowed = {"models.pbtxt"};
+  for (const auto& model : config->models()) allowed.insert(model.name());
+  // the pipeline milestones have not moved out yet
+  const fs::path pipeline_milestones(kPipelineMilestonesDir);
+  if (pipeline_milestones.parent_path() == kModelRepositoryDir)
+    allowed.insert(pipeline_milestones.filename().string());
+  for (const auto& entry : fs::directory_iterator(root)) {
+    const std::string name = entry.path().filename().string();
+    EXPECT_TRUE(allowed.count(name) == 1)
+        << root.string() << "/" << name
+        << " is not served (models/models.pbtxt); baselines go to "
+        << kBaselinesDir << ", milestones to artifacts/milestones";
   }
 }
 

@@ -8,13 +8,15 @@
 # Exit 77 (skipped) without the SAC milestone.
 set -euo pipefail
 source_dir=$1 build_dir=$2 trainer=$3
-milestone=$source_dir/models/sac_milestones/hopper
-if [ ! -f "$milestone/eval.csv" ]; then
-  echo "SKIP: no SAC milestone at $milestone to pick level policies from"
-  exit 77
-fi
 work=$(mktemp -d "${TMPDIR:-/tmp}/vte-demo-test.XXXXXX")
 trap 'rm -rf "$work"' EXIT
+# the committed Hopper milestone, where the training scripts find it
+milestone=$(cd "$source_dir" && "$trainer" milestone restore --kind sac \
+  --name hopper --runs "$work/runs" 2>/dev/null)
+if [ -z "$milestone" ] || [ ! -f "$milestone/eval.csv" ]; then
+  echo "SKIP: no committed SAC milestone of hopper to pick level policies from"
+  exit 77
+fi
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
 "$trainer" untrained-bundle --env hopper --out "$work/models" --version 3 >/dev/null

@@ -8,6 +8,7 @@ privileges, RuntimeDefault seccomp), the server mounts its TLS Secret, a
 NetworkPolicy and a PodDisruptionBudget cover the server pods.
   manifests_test.py --source <repository root>"""
 import argparse
+import fnmatch
 import json
 import os
 import posixpath
@@ -166,6 +167,24 @@ class DockerfileTest(DeployTest):
             self.assertNotIn(s, ignored)
         self.assertIn("build", ignored)
         self.assertIn(".git", ignored)
+
+    def test_dockerignore_keeps_baselines_and_milestones_out(self):
+        rules = [l.strip().rstrip("/") for l in REPO.read(".dockerignore").splitlines()
+                 if l.strip() and not l.startswith("#")]
+
+        def excluded(path):  # the last matching rule decides, as for docker
+            out = False
+            for rule in rules:
+                pattern = rule.lstrip("!")
+                if fnmatch.fnmatchcase(path, pattern) or path.startswith(pattern + "/"):
+                    out = not rule.startswith("!")
+            return out
+
+        for path in ["artifacts/baselines/hopper-vte-mlp", "artifacts/milestones/sac",
+                     "artifacts/milestones/iq", "models/pipeline_milestones"]:
+            self.assertTrue(excluded(path), path + " would be sent into the image")
+        for path in ["models/hopper", "models/models.pbtxt", "artifacts/level-policies/hopper"]:
+            self.assertFalse(excluded(path), path + " is missing from the image")
 
 
 class ComposeTest(DeployTest):

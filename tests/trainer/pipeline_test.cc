@@ -56,7 +56,7 @@ class PipelineTest : public ::testing::Test {
     return absl::StrCat("pipeline --env hopper --config ", dir_,
                         "/pipeline.pbtxt --dataset ", dir_,
                         "/levels.h5 --runs ", dir_, "/runs --models ", dir_,
-                        "/models ", extra);
+                        "/models --baselines ", dir_, "/baselines ", extra);
   }
   static inline std::string dir_;
   static inline Outcome first_;
@@ -155,7 +155,9 @@ TEST_F(PipelineTest, BaselinesExportTheirOwnBundles) {
   ASSERT_EQ(first_.rc, 0) << first_.output;
   const Outcome mlp = RunTrainer(Flags("--baseline vte-mlp"));
   ASSERT_EQ(mlp.rc, 0) << mlp.output;
-  auto b = LoadBundle(dir_ + "/models/hopper-vte-mlp/1");
+  // a baseline is exported beside the model repository, not into it
+  auto b = LoadBundle(dir_ + "/baselines/hopper-vte-mlp/1");
+  EXPECT_FALSE(fs::exists(dir_ + "/models/hopper-vte-mlp"));
   ASSERT_TRUE(b.ok()) << b.status();
   EXPECT_EQ((*b)->manifest().encoder(), ModelManifest::VTE_MLP);
   EXPECT_FALSE((*b)->manifest().files().contains("love"));
@@ -164,17 +166,19 @@ TEST_F(PipelineTest, BaselinesExportTheirOwnBundles) {
   const Outcome pool = RunTrainer(Flags("--baseline skill-pooling"));
   ASSERT_EQ(pool.rc, 0) << pool.output;
   EXPECT_EQ(Count(pool.output, "finished earlier"), 2) << pool.output;
-  auto p = LoadBundle(dir_ + "/models/hopper-skill-pooling/1");
+  auto p = LoadBundle(dir_ + "/baselines/hopper-skill-pooling/1");
   ASSERT_TRUE(p.ok()) << p.status();
   EXPECT_EQ((*p)->manifest().encoder(), ModelManifest::SKILL_POOLING);
   EXPECT_EQ((*p)->manifest().embedding_dim(), 4);  // the number of skills
 
-  // then eval reports all three through the served interface
+  // then eval reports all three through the served interface, VTE from
+  // the model repository and the baselines from the baselines root
   const std::string report = dir_ + "/results.md";
   ASSERT_TRUE(WriteFileAtomically(report, "# Results\n\nkept text\n").ok());
-  const std::string eval_flags = absl::StrCat(
-      "eval --env hopper --dataset ", dir_, "/levels.h5 --models ", dir_,
-      "/models --report ", report, " --figures ", dir_, "/figures");
+  const std::string eval_flags =
+      absl::StrCat("eval --env hopper --dataset ", dir_, "/levels.h5 --models ",
+                   dir_, "/models --baselines ", dir_, "/baselines --report ",
+                   report, " --figures ", dir_, "/figures");
   for (int pass = 0; pass < 2; ++pass) {
     const Outcome ev = RunTrainer(eval_flags);
     ASSERT_EQ(ev.rc, 0) << ev.output;
@@ -233,7 +237,7 @@ TEST_F(PipelineTest, GcpcBaselinesExportBundlesTheServedPathAndEvalRead) {
     const Outcome run = RunTrainer(Flags(absl::StrCat(
         "--baseline ", baseline, " --gcpc_config ", dir_, "/gcpc.pbtxt")));
     ASSERT_EQ(run.rc, 0) << run.output;
-    auto b = LoadBundle(dir_ + "/models/hopper-" + baseline + "/1");
+    auto b = LoadBundle(dir_ + "/baselines/hopper-" + baseline + "/1");
     ASSERT_TRUE(b.ok()) << b.status();
     const ModelManifest& m = (*b)->manifest();
     EXPECT_EQ(m.encoder(), baseline == "gcpc" ? ModelManifest::GCPC
@@ -262,7 +266,8 @@ TEST_F(PipelineTest, GcpcBaselinesExportBundlesTheServedPathAndEvalRead) {
   ASSERT_TRUE(WriteFileAtomically(report, "# Results\n").ok());
   const Outcome ev = RunTrainer(
       absl::StrCat("eval --env hopper --dataset ", dir_, "/levels.h5 --models ",
-                   dir_, "/models --names hopper-gcpc,hopper-gcpc-nr --report ",
+                   dir_, "/models --baselines ", dir_,
+                   "/baselines --names hopper-gcpc,hopper-gcpc-nr --report ",
                    report, " --figures ", dir_, "/figures"));
   ASSERT_EQ(ev.rc, 0) << ev.output;
   auto text = ReadFile(report);

@@ -5,6 +5,7 @@
 
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
+#include "vte/util/artifact_paths.h"
 #include "vte/util/proto_text.h"
 
 namespace vte::serving {
@@ -113,7 +114,7 @@ absl::Status TlsFields(const v1::ServerConfig& c) {
 v1::ServerConfig WithDefaults(v1::ServerConfig c) {
   if (c.listen_address().empty()) c.set_listen_address("0.0.0.0:8500");
   if (c.metrics_address().empty()) c.set_metrics_address("0.0.0.0:8501");
-  if (c.model_repository().empty()) c.set_model_repository("models");
+  if (c.model_repository().empty()) c.set_model_repository(kModelRepositoryDir);
   if (!c.has_poll_interval_seconds()) c.set_poll_interval_seconds(1.0);
   if (c.worker_threads() == 0) c.set_worker_threads(2);
   if (c.torch_threads_per_worker() == 0) c.set_torch_threads_per_worker(1);
