@@ -17,7 +17,7 @@ mkdir -p "$runs/bin"
 # run a private copy so rebuilding the work tree never touches a running job
 cp "$build/trainer/vte-trainer" "$runs/bin/vte-trainer-sac-$env_name"
 # a committed milestone (networks without the replay buffer) lets a fresh
-# machine continue where the last session stopped; vte-trainer sac uses it
+# machine continue where training stopped elsewhere; vte-trainer sac uses it
 # only while the run has no checkpoint of its own
 warm=()
 milestone=$(cd "$here" && "$build/trainer/vte-trainer" milestone restore \
