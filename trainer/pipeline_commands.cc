@@ -43,13 +43,6 @@ using vte::v1::ProvenanceInfo;
 
 constexpr char kCommand[] = "pipeline";
 
-// Short env name ("hopper") for default paths.
-std::string ShortName(const std::string& env_id) {
-  if (env_id == "Hopper-v4") return "hopper";
-  if (env_id == "Walker2d-v4") return "walker2d";
-  return "halfcheetah";
-}
-
 struct Stage {
   std::string name;  // key in pipeline.pbtxt, also the run sub-folder
   int (*command)(const Args&);
@@ -220,7 +213,7 @@ int Pipeline(const Args& args) {
                               "gcpc or gcpc-nr, got ",
                               baseline)));
   }
-  const std::string env_name = ShortName(*env_id);
+  const std::string env_name = ShortEnvName(*env_id);
   if (config_path.empty())
     config_path = absl::StrCat("configs/pipeline_", env_name, ".pbtxt");
   if (gcpc_config_path.empty())
