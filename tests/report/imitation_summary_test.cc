@@ -153,12 +153,31 @@ TEST(ImitationSummaryTest, RefusesATrainingLogWithoutItsColumns) {
   fs::remove_all(root);
 }
 
+TEST(ImitationSummaryTest, ATaskWithARecordButNoPaperFigureGetsAColumn) {
+  const std::string root = TempRoot("imitation_summary_pusher");
+  WriteRecord(root + "/hopper.vte-bc", {0.1, 0.3, 0.1, 0.3, 0.1, 0.3});
+  WriteRecord(root + "/pusher.vte-bc", {0.2, 0.2, 0.2, 0.2, 0.2, 0.2});
+  auto records = ReadImitationRecords(root);
+  ASSERT_TRUE(records.ok()) << records.status();
+  const std::string md = ImitationSummaryMarkdown(*records, Paper());
+  // the paper's three imitation tasks, then Pusher (no paper figure: -);
+  // HumanoidStandup has neither and no column
+  EXPECT_THAT(md, HasSubstr("| conditioning | learner | Hopper | paper | "
+                            "Walker2d | paper | HalfCheetah | paper | Pusher "
+                            "| paper |\n|---|---|---|---|---|---|---|---|---|"
+                            "---|\n"));
+  EXPECT_THAT(md, HasSubstr("| 1.5 +- 1.2 | 20.0 +- 0.0 | - |\n"));
+  EXPECT_THAT(md, HasSubstr("| Pusher | demonstrations | - |"));
+  fs::remove_all(root);
+}
+
 TEST(ImitationSummaryTest, RefusesAFolderNotNamedEnvDotMethod) {
   const std::string root = TempRoot("imitation_summary_bad");
   WriteRecord(root + "/pong.vte-bc", {0.1, 0.1});
   auto records = ReadImitationRecords(root);
   EXPECT_EQ(records.status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_THAT(records.status().message(), HasSubstr("pong.vte-bc"));
+  EXPECT_THAT(records.status().message(), HasSubstr("humanoidstandup"));
   fs::remove_all(root);
 }
 
