@@ -47,10 +47,9 @@ std::string LatestVersionDir(const std::vector<std::string>& roots,
 }  // namespace
 
 int Eval(const Args& args) {
-  std::string env, dataset_path, models_root = kModelRepositoryDir,
-                                 baselines_root = kBaselinesDir, names, report,
-                                 figures = "docs/figures",
-                                 paper_path = kPaperNumbersPath;
+  std::string env, dataset_path,
+      models_root = kModelRepositoryDir, baselines_root = kBaselinesDir, names,
+      report, figures = "docs/figures", paper_path = kPaperNumbersPath;
   int64_t seed = 1, batch = 32;
   FlagSet flags;
   flags.String("env", &env,
@@ -86,8 +85,6 @@ int Eval(const Args& args) {
   if (!env_id.ok()) {
     return Fail(kCommand, Prefixed("--env ", env_id.status()), kExitBadInput);
   }
-  auto paper = ReadPaperNumbers(paper_path);
-  if (!paper.ok()) return Fail(kCommand, paper.status(), kExitBadInput);
   const std::string short_name = ShortEnvName(*env_id);
   if (dataset_path.empty()) dataset_path = "data/" + short_name + ".h5";
   if (report.empty()) report = "docs/results/" + short_name + ".md";
@@ -98,6 +95,8 @@ int Eval(const Args& args) {
   }
   auto ds = ReadDataset(dataset_path);
   if (!ds.ok()) return Fail(kCommand, ds.status(), kExitBadInput);
+  auto paper = ReadPaperNumbers(paper_path);
+  if (!paper.ok()) return Fail(kCommand, paper.status(), kExitBadInput);
   if (ds->attrs.env_id != *env_id) {
     return Fail(kCommand, absl::InvalidArgumentError(absl::StrCat(
                               dataset_path, " is for ", ds->attrs.env_id)));

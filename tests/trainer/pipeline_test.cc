@@ -22,6 +22,10 @@
 namespace vte {
 namespace {
 
+// The paper's figures beside the eval tables (the tests run in a temp dir).
+const std::string kPaperNumbers =
+    std::string(VTE_SOURCE_DIR) + "/configs/paper_numbers.pbtxt";
+
 namespace fs = std::filesystem;
 using vte::v1::ModelManifest;
 
@@ -175,10 +179,10 @@ TEST_F(PipelineTest, BaselinesExportTheirOwnBundles) {
   // the model repository and the baselines from the baselines root
   const std::string report = dir_ + "/results.md";
   ASSERT_TRUE(WriteFileAtomically(report, "# Results\n\nkept text\n").ok());
-  const std::string eval_flags =
-      absl::StrCat("eval --env hopper --dataset ", dir_, "/levels.h5 --models ",
-                   dir_, "/models --baselines ", dir_, "/baselines --report ",
-                   report, " --figures ", dir_, "/figures");
+  const std::string eval_flags = absl::StrCat(
+      "eval --paper_numbers ", kPaperNumbers, " --env hopper --dataset ", dir_,
+      "/levels.h5 --models ", dir_, "/models --baselines ", dir_,
+      "/baselines --report ", report, " --figures ", dir_, "/figures");
   for (int pass = 0; pass < 2; ++pass) {
     const Outcome ev = RunTrainer(eval_flags);
     ASSERT_EQ(ev.rc, 0) << ev.output;
@@ -264,11 +268,11 @@ TEST_F(PipelineTest, GcpcBaselinesExportBundlesTheServedPathAndEvalRead) {
   }
   const std::string report = dir_ + "/results_gcpc.md";
   ASSERT_TRUE(WriteFileAtomically(report, "# Results\n").ok());
-  const Outcome ev = RunTrainer(
-      absl::StrCat("eval --env hopper --dataset ", dir_, "/levels.h5 --models ",
-                   dir_, "/models --baselines ", dir_,
-                   "/baselines --names hopper-gcpc,hopper-gcpc-nr --report ",
-                   report, " --figures ", dir_, "/figures"));
+  const Outcome ev = RunTrainer(absl::StrCat(
+      "eval --paper_numbers ", kPaperNumbers, " --env hopper --dataset ", dir_,
+      "/levels.h5 --models ", dir_, "/models --baselines ", dir_,
+      "/baselines --names hopper-gcpc,hopper-gcpc-nr --report ", report,
+      " --figures ", dir_, "/figures"));
   ASSERT_EQ(ev.rc, 0) << ev.output;
   auto text = ReadFile(report);
   ASSERT_TRUE(text.ok());
