@@ -228,6 +228,35 @@ TEST(BcPolicyExportTest, ModelSelectionReturnsTheBestScoredWeights) {
   EXPECT_FALSE(torch::allclose(seen[1], seen[2]));  // the weights moved on
 }
 
+// Actions beyond [-1, 1] (Pusher's box is [-2, 2]) are learned inside the
+// box; without it a tanh policy could not reach them.
+TEST(BcPolicyExportTest, ClonesActionsInTheTasksActionBox) {
+  TrajectoryDataset ds =
+      testing::ScriptedHopperDataset({0.5}, {"plus"}, 3, 0, 20);
+  for (float& a : ds.actions) a = 1.5f;
+  const torch::Tensor cond = torch::ones({ds.num_episodes(), 1});
+  BcPolicyOptions po;
+  po.hidden = 16;
+  po.steps = 300;
+  po.batch = 32;
+  po.lr = 1e-2;
+  po.action_low.assign(3, -2.0);
+  po.action_high.assign(3, 2.0);
+  auto policy = TrainBcPolicy(ds, {0, 1, 2}, cond, nullptr, po);
+  ASSERT_TRUE(policy.ok()) << policy.status();
+  torch::NoGradGuard no_grad;
+  const torch::Tensor x = torch::cat(
+      {torch::from_blob(const_cast<float*>(ds.EpisodeObservations(0).data()),
+                        {1, 11})
+           .clone(),
+       torch::ones({1, 1})},
+      -1);
+  const torch::Tensor a = (*policy)->Deterministic(x);
+  // (a unit-box policy could not exceed 1)
+  EXPECT_GT(a.min().item<float>(), 1.2f);
+  EXPECT_LT(a.max().item<float>(), 1.8f);
+}
+
 TEST(BcPolicyExportTest, ValidationDemosSelectByClosedLoopImitation) {
   ClonedPolicyCase setup = MakeCase("bc_policy_select", ModelManifest::VTE);
   BcPolicyExportOptions& o = setup.options;

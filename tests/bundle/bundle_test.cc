@@ -490,6 +490,55 @@ TEST(TestdataBundleTest, CheckedInVersionsLoadAndAnswerAsDistinctModels) {
   EXPECT_NE(embeddings[0], embeddings[1]);
 }
 
+// tiny/1 copied with an action box in its manifest (the weights unchanged).
+std::string BoxedTinyCopy(const std::string& name, double low, double high,
+                          int entries) {
+  const std::string parent = ::testing::TempDir() + "/bundle_test_box_" + name;
+  const std::string dst = parent + "/1";  // a version folder
+  fs::remove_all(parent);
+  fs::create_directories(parent);
+  fs::copy(TestdataVersion("tiny", 1), dst, fs::copy_options::recursive);
+  auto m = ReadTextProto<ModelManifest>(dst + "/manifest.pbtxt");
+  EXPECT_TRUE(m.ok()) << m.status();
+  for (int i = 0; i < entries; ++i) {
+    m->add_action_low(low);
+    m->add_action_high(high);
+  }
+  EXPECT_TRUE(WriteTextProto(dst + "/manifest.pbtxt", *m).ok());
+  return dst;
+}
+
+TEST(TestdataBundleTest, ActAnswersInTheManifestsActionBox) {
+  auto unit = LoadBundle(TestdataVersion("tiny", 1));
+  auto boxed = LoadBundle(BoxedTinyCopy("pm2", -2.0, 2.0, 3));
+  ASSERT_TRUE(unit.ok()) << unit.status();
+  ASSERT_TRUE(boxed.ok()) << boxed.status();
+  std::vector<float> states(11 * 4), emb(4 * 4);
+  for (size_t i = 0; i < states.size(); ++i) states[i] = std::sin(0.9f * i);
+  for (size_t i = 0; i < emb.size(); ++i) emb[i] = 2.0f * std::cos(1.3f * i);
+  std::vector<float> a, b;
+  ASSERT_TRUE((*unit)->Act(states, emb, true, 0, &a).ok());
+  ASSERT_TRUE((*boxed)->Act(states, emb, true, 0, &b).ok());
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) EXPECT_FLOAT_EQ(b[i], 2.0f * a[i]);
+  // sampled actions too stay in the box
+  ASSERT_TRUE((*boxed)->Act(states, emb, false, 5, &b).ok());
+  for (float x : b) EXPECT_LE(std::abs(x), 2.0f);
+}
+
+TEST(TestdataBundleTest, AnActionBoxThatDoesNotFitIsRefused) {
+  auto short_box = LoadBundle(BoxedTinyCopy("short", -1.0, 1.0, 2));
+  ASSERT_FALSE(short_box.ok());
+  EXPECT_EQ(short_box.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(short_box.status().message().find("action_low"), std::string::npos)
+      << short_box.status();
+  auto empty = LoadBundle(BoxedTinyCopy("empty", 1.0, 1.0, 3));
+  ASSERT_FALSE(empty.ok());
+  EXPECT_NE(empty.status().message().find("not a finite interval"),
+            std::string::npos)
+      << empty.status();
+}
+
 TEST(TestdataBundleTest, BrokenManifestIsRefusedNamingTheFileAndTheField) {
   auto b = LoadBundle(TestdataVersion("broken", 1));
   ASSERT_FALSE(b.ok());

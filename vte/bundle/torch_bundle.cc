@@ -23,6 +23,7 @@
 #include "vte/math/ood_statistics.h"
 #include "vte/models/gcpc.h"
 #include "vte/models/heads.h"
+#include "vte/models/task_action_box.h"
 #include "vte/nn/module_archive.h"
 #include "vte/nn/squashed_gaussian_actor.h"
 #include "vte/rl/conditioning_table.h"
@@ -173,6 +174,10 @@ absl::Status CheckManifest(const ModelManifest& m, const std::string& folder) {
       (m.encoder() == ModelManifest::SKILL_POOLING || IsGcpc(m))) {
     return absl::InvalidArgumentError(absl::StrCat(
         kManifestFile, ": act_policy VTE_DECODER needs a VTE encoder"));
+  }
+  if (absl::Status s = CheckManifestActionBox(m); !s.ok()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(kManifestFile, ": ", s.message()));
   }
   if (m.has_search_index() && m.files().count("search_index") == 0) {
     return absl::InvalidArgumentError(absl::StrCat(
@@ -367,6 +372,8 @@ absl::Status TorchBundle::LoadPolicy(const std::string& dir) {
   VTE_RETURN_IF_ERROR(LoadModuleChecked(
       *policy, "the policy", path,
       " (act_hidden / act_layers / act_dim of the manifest)"));
+  const ActionBox box = ManifestActionBox(m);
+  policy->SetActionBox(box.low, box.high);
   policy_ = policy;
   return absl::OkStatus();
 }

@@ -6,6 +6,7 @@
 #include "vte/bundle/saved_weight_dims.h"
 #include "vte/models/gcpc.h"
 #include "vte/models/love.h"
+#include "vte/models/task_action_box.h"
 #include "vte/models/vte.h"
 #include "vte/util/status_macros.h"
 
@@ -61,6 +62,9 @@ absl::StatusOr<Vte> LoadManifestVte(const ModelManifest& m,
     return absl::InvalidArgumentError(
         absl::StrCat(kManifestFile, ": act_dim disagrees with ", path));
   }
+  // (the manifest's box was checked when the manifest was read)
+  const ActionBox box = ManifestActionBox(m);
+  (*vte)->decoder()->SetActionBox(box.low, box.high);
   return *vte;
 }
 

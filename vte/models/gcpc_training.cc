@@ -8,6 +8,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
 #include "vte/models/love_training.h"
+#include "vte/models/task_action_box.h"
 #include "vte/models/training_statistics.h"
 #include "vte/models/vte_training.h"
 #include "vte/nn/compute_threads.h"
@@ -110,6 +111,9 @@ absl::Status FinishGcpcRun(const GcpcTrainingInputs& in,
   const double gcpc_seconds = loop.wall_seconds();
   const absl::Time policy_start = absl::Now();
   BcPolicyOptions bc;
+  const ActionBox box = TaskActionBox(ds.attrs.env_id);
+  bc.action_low = box.low;
+  bc.action_high = box.high;
   bc.layers = config.policy_layers();
   bc.hidden = config.policy_hidden();
   bc.lr = config.policy_lr();
@@ -135,6 +139,7 @@ absl::Status FinishGcpcRun(const GcpcTrainingInputs& in,
   m.set_env_id(ds.attrs.env_id);
   m.set_obs_dim(ds.attrs.obs_dim);
   m.set_act_dim(ds.attrs.act_dim);
+  SetManifestActionBox(box, &m);
   for (const auto& n : ds.attrs.level_names) m.add_level_names(n);
   m.set_encoder(config.use_return() ? ModelManifest::GCPC
                                     : ModelManifest::GCPC_NR);

@@ -9,6 +9,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
 #include "vte/models/love_training.h"
+#include "vte/models/task_action_box.h"
 #include "vte/models/training_statistics.h"
 #include "vte/nn/compute_threads.h"
 #include "vte/train/checkpoint_folder.h"
@@ -152,6 +153,7 @@ absl::Status FinishVteRun(const VteTrainingInputs& in,
   manifest.set_env_id(ds.attrs.env_id);
   manifest.set_obs_dim(ds.attrs.obs_dim);
   manifest.set_act_dim(ds.attrs.act_dim);
+  SetManifestActionBox(TaskActionBox(ds.attrs.env_id), &manifest);
   for (const auto& n : ds.attrs.level_names) manifest.add_level_names(n);
   manifest.set_encoder(config.input() == VteConfig::SKILL_LOGITS
                            ? ModelManifest::VTE
@@ -438,6 +440,9 @@ absl::Status TrainVte(const VteTrainingInputs& in,
   // model and optimiser
   torch::manual_seed(config.seed());
   Vte model(config, in.dims);
+  // the decoder's actions live in the task's box
+  const ActionBox box = TaskActionBox(in.dataset->attrs.env_id);
+  model->decoder()->SetActionBox(box.low, box.high);
   torch::optim::Adam opt(model->parameters(),
                          torch::optim::AdamOptions(config.lr()));
   Rng rng(config.seed() ^ 0x7E7E'7E7E'7E7E'7E7EULL);

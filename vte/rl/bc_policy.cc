@@ -85,6 +85,7 @@ absl::StatusOr<SquashedGaussianActor> TrainBcPolicy(
   if (steps.empty()) return absl::InvalidArgumentError("no training steps");
   torch::manual_seed(o.seed + 1);
   SquashedGaussianActor policy(od + c_dim, ad, Hidden(o.layers, o.hidden));
+  policy->SetActionBox(o.action_low, o.action_high);
   torch::optim::Adam opt(policy->parameters(), torch::optim::AdamOptions(o.lr));
   Rng rng(o.seed ^ 0xB0B0'B0B0'B0B0'B0B0ULL);
   std::unique_ptr<CsvWriter> csv;

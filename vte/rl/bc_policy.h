@@ -22,6 +22,9 @@
 namespace vte {
 
 struct BcPolicyOptions {
+  // The task's action box the dataset's actions live in (empty: [-1, 1]);
+  // the policy is trained in it (squashed_gaussian_actor.h).
+  std::vector<double> action_low, action_high;
   int layers = 2;
   int64_t hidden = 256;
   double lr = 3e-4;

@@ -14,6 +14,7 @@
 #include "vte/bundle/export/bundle_export.h"
 #include "vte/bundle/policy_conditioning.h"
 #include "vte/bundle/torch_bundle.h"
+#include "vte/models/task_action_box.h"
 #include "vte/models/training_statistics.h"
 #include "vte/rl/conditioning_table.h"
 #include "vte/rl/sac.h"
@@ -92,6 +93,9 @@ absl::StatusOr<SquashedGaussianActor> TrainSelectedBcPolicy(
     std::map<std::string, double>* metrics) {
   BcPolicyOptions po = o.policy;
   po.out_dir = o.work_dir;
+  const ActionBox box = TaskActionBox(ds.attrs.env_id);
+  po.action_low = box.low;
+  po.action_high = box.high;
   std::vector<int> train = TrainingEpisodes(ds);
   if (o.validation_demos_per_level > 0) {
     if (po.select_every <= 0) po.select_every = po.steps;
