@@ -111,7 +111,7 @@ absl::Status FinishGcpcRun(const GcpcTrainingInputs& in,
   const double gcpc_seconds = loop.wall_seconds();
   const absl::Time policy_start = absl::Now();
   BcPolicyOptions bc;
-  const ActionBox box = TaskActionBox(ds.attrs.env_id);
+  const ActionBox box = TaskActionBox(ds.attrs.env_id, ds.attrs.act_dim);
   bc.action_low = box.low;
   bc.action_high = box.high;
   bc.layers = config.policy_layers();

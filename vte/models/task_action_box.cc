@@ -7,9 +7,9 @@
 
 namespace vte {
 
-ActionBox TaskActionBox(absl::string_view env_id) {
+ActionBox TaskActionBox(absl::string_view env_id, int act_dim) {
   auto task = TaskFor(env_id);
-  if (!task.ok()) return {};
+  if (!task.ok() || task->spec.act_dim != act_dim) return {};
   return {task->spec.action_low, task->spec.action_high};
 }
 

@@ -19,8 +19,10 @@ struct ActionBox {
   std::vector<double> low, high;  // both empty: [-1, 1]
 };
 
-// The box of a registered task (an id or alias); empty for any other id.
-ActionBox TaskActionBox(absl::string_view env_id);
+// The box of a registered task (an id or alias) with `act_dim` actions;
+// empty for any other id, or when the task's act_dim differs (a synthetic
+// dataset labelled with a task's id).
+ActionBox TaskActionBox(absl::string_view env_id, int act_dim);
 
 // The manifest's action_low / action_high.
 ActionBox ManifestActionBox(const vte::v1::ModelManifest& m);

@@ -153,7 +153,8 @@ absl::Status FinishVteRun(const VteTrainingInputs& in,
   manifest.set_env_id(ds.attrs.env_id);
   manifest.set_obs_dim(ds.attrs.obs_dim);
   manifest.set_act_dim(ds.attrs.act_dim);
-  SetManifestActionBox(TaskActionBox(ds.attrs.env_id), &manifest);
+  SetManifestActionBox(TaskActionBox(ds.attrs.env_id, ds.attrs.act_dim),
+                       &manifest);
   for (const auto& n : ds.attrs.level_names) manifest.add_level_names(n);
   manifest.set_encoder(config.input() == VteConfig::SKILL_LOGITS
                            ? ModelManifest::VTE
@@ -441,7 +442,8 @@ absl::Status TrainVte(const VteTrainingInputs& in,
   torch::manual_seed(config.seed());
   Vte model(config, in.dims);
   // the decoder's actions live in the task's box
-  const ActionBox box = TaskActionBox(in.dataset->attrs.env_id);
+  const ActionBox box =
+      TaskActionBox(in.dataset->attrs.env_id, in.dataset->attrs.act_dim);
   model->decoder()->SetActionBox(box.low, box.high);
   torch::optim::Adam opt(model->parameters(),
                          torch::optim::AdamOptions(config.lr()));

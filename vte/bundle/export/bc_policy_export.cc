@@ -93,7 +93,7 @@ absl::StatusOr<SquashedGaussianActor> TrainSelectedBcPolicy(
     std::map<std::string, double>* metrics) {
   BcPolicyOptions po = o.policy;
   po.out_dir = o.work_dir;
-  const ActionBox box = TaskActionBox(ds.attrs.env_id);
+  const ActionBox box = TaskActionBox(ds.attrs.env_id, ds.attrs.act_dim);
   po.action_low = box.low;
   po.action_high = box.high;
   std::vector<int> train = TrainingEpisodes(ds);
