@@ -36,9 +36,8 @@ TEST(SquashedGaussianActorTest, ActionsLandInTheBox) {
   EXPECT_TRUE(torch::allclose(b.action, u.action * scale + bias, 1e-6, 1e-6));
   EXPECT_TRUE(torch::allclose(b.mean, u.mean * scale + bias, 1e-6, 1e-6));
   EXPECT_TRUE(torch::allclose(boxed->Deterministic(x), b.mean, 1e-6, 1e-6));
-  EXPECT_TRUE(
-      torch::allclose(boxed->DeterministicInference(x.narrow(0, 0, 2)),
-                      b.mean.narrow(0, 0, 2), 1e-5, 1e-5));
+  EXPECT_TRUE(torch::allclose(boxed->DeterministicInference(x.narrow(0, 0, 2)),
+                              b.mean.narrow(0, 0, 2), 1e-5, 1e-5));
   // entries beyond [-1, 1] do occur (the box is used, not clipped into)
   EXPECT_GT(b.action.select(1, 0).abs().max().item<float>(), 1.0f);
   EXPECT_LE(b.action.select(1, 0).abs().max().item<float>(), 2.0f);

@@ -7,6 +7,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "vte/env/action_box.h"
 #include "vte/env/tasks.h"
 #include "vte/rollout/policy_evaluation.h"
 #include "vte/util/csv_writer.h"
@@ -59,8 +60,8 @@ absl::StatusOr<RandomToExpertTargets> DeriveRandomToExpertTargets(
   torch::Tensor low = torch::empty({spec.act_dim}),
                 high = torch::empty({spec.act_dim});
   for (int i = 0; i < spec.act_dim; ++i) {
-    low[i] = spec.action_low.empty() ? -1.0 : spec.action_low[i];
-    high[i] = spec.action_high.empty() ? 1.0 : spec.action_high[i];
+    low[i] = ActionLow(spec, i);
+    high[i] = ActionHigh(spec, i);
   }
   at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(seed);
   VTE_ASSIGN_OR_RETURN(

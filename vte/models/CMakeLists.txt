@@ -4,4 +4,5 @@ vte_add_library(vte_models TORCH
   SOURCES trajectory_batch.cc training_statistics.cc love.cc love_training.cc
           vte.cc vte_training.cc gcpc.cc gcpc_training.cc heads.cc
           heads_split.cc heads_training.cc task_action_box.cc
+          training_provenance.cc
   DEPS vte_rl vte_train vte_nn vte_math vte_plot vte_data vte_env vte_util)

@@ -9,6 +9,7 @@
 #include "absl/time/clock.h"
 #include "vte/models/love_training.h"
 #include "vte/models/task_action_box.h"
+#include "vte/models/training_provenance.h"
 #include "vte/models/training_statistics.h"
 #include "vte/models/vte_training.h"
 #include "vte/nn/compute_threads.h"
@@ -19,7 +20,6 @@
 #include "vte/train/epoch_loop.h"
 #include "vte/train/file_ref.h"
 #include "vte/train/monitor_set.h"
-#include "vte/util/build_info.h"
 #include "vte/util/file_util.h"
 #include "vte/util/proto_text.h"
 #include "vte/util/random.h"
@@ -157,14 +157,7 @@ absl::Status FinishGcpcRun(const GcpcTrainingInputs& in,
   VTE_ASSIGN_OR_RETURN((*m.mutable_files())["policy"],
                        ReadFileRef(out, "policy.pt"));
   auto* prov = m.mutable_provenance();
-  prov->set_dataset_path(in.dataset_path);
-  if (!in.dataset_path.empty()) {
-    if (auto digest = FileFnv1a64(in.dataset_path); digest.ok())
-      prov->set_dataset_fnv1a64(*digest);
-  }
-  prov->set_git_commit(GitCommit());
-  prov->set_created(UtcNowIso8601());
-  prov->set_command_line(options.command_line);
+  StampTrainingProvenance(in.dataset_path, options.command_line, prov);
   (*prov->mutable_seeds())["gcpc"] = config.seed();
   (*prov->mutable_stage_seconds())["gcpc"] = gcpc_seconds;
   (*prov->mutable_stage_seconds())["policy"] = policy_seconds;

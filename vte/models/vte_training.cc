@@ -10,13 +10,13 @@
 #include "absl/time/clock.h"
 #include "vte/models/love_training.h"
 #include "vte/models/task_action_box.h"
+#include "vte/models/training_provenance.h"
 #include "vte/models/training_statistics.h"
 #include "vte/nn/compute_threads.h"
 #include "vte/train/checkpoint_folder.h"
 #include "vte/train/epoch_loop.h"
 #include "vte/train/file_ref.h"
 #include "vte/train/monitor_set.h"
-#include "vte/util/build_info.h"
 #include "vte/util/csv_writer.h"
 #include "vte/util/file_util.h"
 #include "vte/util/proto_text.h"
@@ -201,14 +201,7 @@ absl::Status FinishVteRun(const VteTrainingInputs& in,
                                           {{"e_", torch::stack(pooled)}}));
   }
   auto* prov = manifest.mutable_provenance();
-  prov->set_dataset_path(in.dataset_path);
-  if (!in.dataset_path.empty()) {
-    if (auto digest = FileFnv1a64(in.dataset_path); digest.ok())
-      prov->set_dataset_fnv1a64(*digest);
-  }
-  prov->set_git_commit(GitCommit());
-  prov->set_created(UtcNowIso8601());
-  prov->set_command_line(options.command_line);
+  StampTrainingProvenance(in.dataset_path, options.command_line, prov);
   (*prov->mutable_seeds())["vte"] = config.seed();
   (*prov->mutable_stage_seconds())["vte"] = loop.wall_seconds();
   VTE_RETURN_IF_ERROR(WriteTextProto(out + "/model.pbtxt", manifest));
