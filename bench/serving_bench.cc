@@ -61,6 +61,7 @@
 #include "vte/util/random.h"
 #include "vte/util/status_macros.h"
 #include "vte/v1/model_manifest.pb.h"
+#include "vte/v1/model_repository_config.pb.h"
 
 namespace vte::bench {
 namespace {

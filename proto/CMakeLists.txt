@@ -1,11 +1,13 @@
 # All .proto files build once into vte_proto, which every program links.
 set(VTE_PROTOS
-  vte/v1/sac_config.proto
   vte/v1/checkpoint.proto
   vte/v1/policy_manifest.proto
-  vte/v1/model_config.proto
+  vte/v1/off_policy_config.proto
+  vte/v1/sac_config.proto
+  vte/v1/pipeline_config.proto
   vte/v1/gcpc_config.proto
   vte/v1/model_manifest.proto
+  vte/v1/model_repository_config.proto
   vte/v1/iq_learn_config.proto
   vte/v1/paper_numbers.proto
   vte/v1/server_config.proto

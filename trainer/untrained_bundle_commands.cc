@@ -16,7 +16,7 @@
 #include "vte/env/tasks.h"
 #include "vte/util/cli.h"
 #include "vte/util/proto_text.h"
-#include "vte/v1/model_config.pb.h"
+#include "vte/v1/pipeline_config.pb.h"
 
 namespace vte::trainer {
 

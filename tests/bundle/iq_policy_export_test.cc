@@ -30,29 +30,29 @@ using vte::v1::ModelManifest;
 
 IqLearnConfig TinyConfig() {
   IqLearnConfig c;
-  c.set_env("hopper");
-  c.set_seed(2);
-  c.set_total_steps(400);
-  c.set_learning_starts(100);
-  c.set_hidden_width(16);
-  c.set_hidden_layers(2);
-  c.set_batch_size(16);
-  c.set_actor_lr(1e-3);
-  c.set_critic_lr(1e-3);
+  c.mutable_off_policy()->set_env("hopper");
+  c.mutable_off_policy()->set_seed(2);
+  c.mutable_off_policy()->set_total_steps(400);
+  c.mutable_off_policy()->set_learning_starts(100);
+  c.mutable_off_policy()->set_hidden_width(16);
+  c.mutable_off_policy()->set_hidden_layers(2);
+  c.mutable_off_policy()->set_batch_size(16);
+  c.mutable_off_policy()->set_actor_lr(1e-3);
+  c.mutable_off_policy()->set_critic_lr(1e-3);
   c.set_temperature(0.01);
-  c.set_gamma(0.99);
-  c.set_tau(0.005);
+  c.mutable_off_policy()->set_gamma(0.99);
+  c.mutable_off_policy()->set_tau(0.005);
   c.set_critic_loss(IqLearnConfig::VALUE);
   c.set_regularizer_alpha(0.5);
-  c.set_buffer_capacity(1000);
-  c.set_updates_per_step(1);
+  c.mutable_off_policy()->set_buffer_capacity(1000);
+  c.mutable_off_policy()->set_updates_per_step(1);
   c.set_actor_update_frequency(1);
   c.set_expert_episodes(IqLearnConfig::DEMONSTRATIONS);
-  c.set_eval_every(400);
+  c.mutable_off_policy()->set_eval_every(400);
   c.set_eval_episodes_per_demo(1);
-  c.set_checkpoint_every(400);
-  c.set_keep_checkpoints(1);
-  c.set_torch_threads(1);
+  c.mutable_off_policy()->set_checkpoint_every(400);
+  c.mutable_off_policy()->set_keep_checkpoints(1);
+  c.mutable_off_policy()->set_torch_threads(1);
   return c;
 }
 

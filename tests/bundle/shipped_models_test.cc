@@ -17,6 +17,7 @@
 #include "vte/util/artifact_paths.h"
 #include "vte/util/proto_text.h"
 #include "vte/v1/model_manifest.pb.h"
+#include "vte/v1/model_repository_config.pb.h"
 
 namespace vte {
 namespace {

@@ -45,10 +45,10 @@ void WriteFakeSacRun(const std::string& run, const std::vector<int>& steps,
                      const std::string& eval_csv, uint64_t seed = 0) {
   fs::create_directories(run + "/actors");
   vte::v1::SacConfig cfg;
-  cfg.set_env("hopper");
-  cfg.set_seed(seed);
-  cfg.set_hidden_layers(2);
-  cfg.set_hidden_width(16);
+  cfg.mutable_off_policy()->set_env("hopper");
+  cfg.mutable_off_policy()->set_seed(seed);
+  cfg.mutable_off_policy()->set_hidden_layers(2);
+  cfg.mutable_off_policy()->set_hidden_width(16);
   ASSERT_TRUE(WriteTextProto(run + "/config.pbtxt", cfg).ok());
   for (int step : steps) {
     torch::manual_seed(step / 1000);

@@ -25,7 +25,7 @@ class LevelTargetsTest : public ::testing::Test {
     fs::remove_all(run_);
     fs::create_directories(run_);
     vte::v1::SacConfig cfg;
-    cfg.set_env("pusher");
+    cfg.mutable_off_policy()->set_env("pusher");
     ASSERT_TRUE(WriteTextProto(run_ + "/config.pbtxt", cfg).ok());
   }
   void TearDown() override { fs::remove_all(run_); }

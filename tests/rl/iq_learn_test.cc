@@ -164,30 +164,30 @@ TEST(IqLearnTest, UpdatesStayFiniteAndRankTheExpertAboveThePolicy) {
 
 IqLearnConfig SmallConfig(int64_t total) {
   IqLearnConfig c;
-  c.set_env("hopper");
-  c.set_seed(3);
-  c.set_total_steps(total);
-  c.set_learning_starts(200);
-  c.set_hidden_width(32);
-  c.set_hidden_layers(2);
-  c.set_batch_size(32);
-  c.set_actor_lr(1e-3);
-  c.set_critic_lr(1e-3);
+  c.mutable_off_policy()->set_env("hopper");
+  c.mutable_off_policy()->set_seed(3);
+  c.mutable_off_policy()->set_total_steps(total);
+  c.mutable_off_policy()->set_learning_starts(200);
+  c.mutable_off_policy()->set_hidden_width(32);
+  c.mutable_off_policy()->set_hidden_layers(2);
+  c.mutable_off_policy()->set_batch_size(32);
+  c.mutable_off_policy()->set_actor_lr(1e-3);
+  c.mutable_off_policy()->set_critic_lr(1e-3);
   c.set_temperature(0.01);
-  c.set_gamma(0.99);
-  c.set_tau(0.005);
+  c.mutable_off_policy()->set_gamma(0.99);
+  c.mutable_off_policy()->set_tau(0.005);
   c.set_critic_loss(IqLearnConfig::V0);
   c.set_regularizer_alpha(0.5);
-  c.set_buffer_capacity(20000);
-  c.set_updates_per_step(1);
+  c.mutable_off_policy()->set_buffer_capacity(20000);
+  c.mutable_off_policy()->set_updates_per_step(1);
   c.set_actor_update_frequency(1);
   c.set_expert_episodes(IqLearnConfig::ALL_EPISODES);
-  c.set_eval_every(total / 2);
+  c.mutable_off_policy()->set_eval_every(total / 2);
   c.set_eval_episodes_per_demo(1);
-  c.set_checkpoint_every(300);
-  c.set_keep_checkpoints(2);
-  c.set_save_eval_actors(true);
-  c.set_torch_threads(1);
+  c.mutable_off_policy()->set_checkpoint_every(300);
+  c.mutable_off_policy()->set_keep_checkpoints(2);
+  c.mutable_off_policy()->set_save_eval_actors(true);
+  c.mutable_off_policy()->set_torch_threads(1);
   return c;
 }
 
@@ -239,15 +239,15 @@ TEST(IqLearnTest, ShippedConfigsAreValidAndCarryThePapersValues) {
     auto c = ReadIqLearnConfig(std::string(VTE_SOURCE_DIR) +
                                "/configs/iq_learn_" + p.env + ".pbtxt");
     ASSERT_TRUE(c.ok()) << c.status();
-    EXPECT_EQ(c->actor_lr(), p.actor_lr);
-    EXPECT_EQ(c->critic_lr(), p.critic_lr);
+    EXPECT_EQ(c->off_policy().actor_lr(), p.actor_lr);
+    EXPECT_EQ(c->off_policy().critic_lr(), p.critic_lr);
     EXPECT_EQ(c->temperature(), p.temperature);
     EXPECT_EQ(c->critic_loss(), p.loss);
-    EXPECT_EQ(c->batch_size(), 32);
+    EXPECT_EQ(c->off_policy().batch_size(), 32);
     EXPECT_EQ(c->regularizer_alpha(), 0.5);
-    EXPECT_EQ(c->tau(), 0.005);
-    EXPECT_EQ(c->hidden_width(), 256);
-    EXPECT_EQ(c->hidden_layers(), 2);
+    EXPECT_EQ(c->off_policy().tau(), 0.005);
+    EXPECT_EQ(c->off_policy().hidden_width(), 256);
+    EXPECT_EQ(c->off_policy().hidden_layers(), 2);
   }
 }
 
@@ -284,11 +284,11 @@ TEST(IqLearnTest, ShortConditionalRunActsDifferentlyPerConditioning) {
       {0.5, -0.5}, {"plus", "minus"}, /*per_level=*/8, /*held_out=*/3,
       /*max_steps=*/100);
   auto config = SmallConfig(3000);
-  config.set_hidden_width(64);
-  config.set_batch_size(64);
-  config.set_learning_starts(500);
-  config.set_eval_every(1500);
-  config.set_checkpoint_every(3000);
+  config.mutable_off_policy()->set_hidden_width(64);
+  config.mutable_off_policy()->set_batch_size(64);
+  config.mutable_off_policy()->set_learning_starts(500);
+  config.mutable_off_policy()->set_eval_every(1500);
+  config.mutable_off_policy()->set_checkpoint_every(3000);
   IqLearnInputs in;
   ASSERT_NO_FATAL_FAILURE(OneHotInputs(ds, &in));
   const std::string dir = FreshDir("conditional");
@@ -430,8 +430,8 @@ TEST(IqLearnTest, FinishedRunResumesLongerButRefusesOtherSettings) {
   ASSERT_TRUE(TrainIqLearn(config, in, Options(dir, false, -1)).ok());
   // another learning rate is another run, not a continuation
   IqLearnConfig other_lr = config;
-  other_lr.set_total_steps(900);
-  other_lr.set_actor_lr(2e-3);
+  other_lr.mutable_off_policy()->set_total_steps(900);
+  other_lr.mutable_off_policy()->set_actor_lr(2e-3);
   const absl::Status refused =
       TrainIqLearn(other_lr, in, Options(dir, true, -1));
   EXPECT_EQ(refused.code(), absl::StatusCode::kFailedPrecondition);
@@ -439,18 +439,18 @@ TEST(IqLearnTest, FinishedRunResumesLongerButRefusesOtherSettings) {
               ::testing::HasSubstr("config.pbtxt"));
   // fewer steps than reached cannot be a resume
   IqLearnConfig shorter = config;
-  shorter.set_total_steps(300);
+  shorter.mutable_off_policy()->set_total_steps(300);
   EXPECT_EQ(TrainIqLearn(shorter, in, Options(dir, true, -1)).code(),
             absl::StatusCode::kInvalidArgument);
   // more steps continue from the final checkpoint and are recorded
   IqLearnConfig longer = config;
-  longer.set_total_steps(900);
+  longer.mutable_off_policy()->set_total_steps(900);
   ASSERT_TRUE(TrainIqLearn(longer, in, Options(dir, true, -1)).ok());
   EXPECT_TRUE(FileExists(dir + "/checkpoints/ckpt-0000000900/state.pbtxt"));
   auto stored = ReadTextProto<IqLearnConfig>(dir + "/config.pbtxt");
   ASSERT_TRUE(stored.ok());
-  EXPECT_EQ(stored->total_steps(), 900);
-  EXPECT_EQ(stored->actor_lr(), config.actor_lr());
+  EXPECT_EQ(stored->off_policy().total_steps(), 900);
+  EXPECT_EQ(stored->off_policy().actor_lr(), config.off_policy().actor_lr());
   fs::remove_all(dir);
 }
 
@@ -458,7 +458,7 @@ TEST(IqLearnTest, WarmStartFromAMilestoneContinuesTheRunInAFreshFolder) {
   const TrajectoryDataset ds =
       testing::ScriptedHopperDataset({0.5, -0.5}, {"plus", "minus"}, 3, 1, 30);
   auto config = SmallConfig(1200);
-  config.set_eval_every(300);
+  config.mutable_off_policy()->set_eval_every(300);
   IqLearnInputs in;
   ASSERT_NO_FATAL_FAILURE(OneHotInputs(ds, &in));
   const std::string a = FreshDir("milestone_src");
@@ -489,7 +489,7 @@ TEST(IqLearnTest, WarmStartFromAMilestoneContinuesTheRunInAFreshFolder) {
 
   // another setting is another run, not this one's continuation
   IqLearnConfig other = config;
-  other.set_critic_lr(5e-4);
+  other.mutable_off_policy()->set_critic_lr(5e-4);
   IqLearnRunOptions o = Options(FreshDir("milestone_other"), false, -1);
   o.warm_start_dir = m;
   EXPECT_EQ(TrainIqLearn(other, in, o).code(),
@@ -518,8 +518,8 @@ TEST(IqActorSelectionTest, KeepsTheActorWithTheLowestValidationError) {
       {0.5, -0.5}, {"plus", "minus"}, /*per_level=*/5, /*held_out=*/2,
       /*max_steps=*/40);
   auto config = SmallConfig(1200);
-  config.set_eval_every(400);
-  config.set_checkpoint_every(1200);
+  config.mutable_off_policy()->set_eval_every(400);
+  config.mutable_off_policy()->set_checkpoint_every(1200);
   IqLearnInputs in;
   ASSERT_NO_FATAL_FAILURE(OneHotInputs(ds, &in));
   const std::string dir = FreshDir("select");

@@ -20,30 +20,30 @@ namespace fs = std::filesystem;
 
 vte::v1::SacConfig SmallConfig(const std::string& env, int64_t total) {
   vte::v1::SacConfig c;
-  c.set_env(env);
-  c.set_seed(3);
-  c.set_total_steps(total);
-  c.set_learning_starts(200);
-  c.set_hidden_width(32);
-  c.set_hidden_layers(2);
-  c.set_batch_size(32);
-  c.set_actor_lr(1e-3);
-  c.set_critic_lr(1e-3);
+  c.mutable_off_policy()->set_env(env);
+  c.mutable_off_policy()->set_seed(3);
+  c.mutable_off_policy()->set_total_steps(total);
+  c.mutable_off_policy()->set_learning_starts(200);
+  c.mutable_off_policy()->set_hidden_width(32);
+  c.mutable_off_policy()->set_hidden_layers(2);
+  c.mutable_off_policy()->set_batch_size(32);
+  c.mutable_off_policy()->set_actor_lr(1e-3);
+  c.mutable_off_policy()->set_critic_lr(1e-3);
   c.set_alpha_lr(1e-3);
-  c.set_gamma(0.99);
-  c.set_tau(0.005);
-  c.set_buffer_capacity(20000);
-  c.set_updates_per_step(1);
+  c.mutable_off_policy()->set_gamma(0.99);
+  c.mutable_off_policy()->set_tau(0.005);
+  c.mutable_off_policy()->set_buffer_capacity(20000);
+  c.mutable_off_policy()->set_updates_per_step(1);
   c.set_policy_frequency(1);
   c.set_autotune_alpha(true);
   c.set_init_alpha(1.0);
   c.set_target_entropy_scale(1.0);
-  c.set_eval_every(total / 2);
+  c.mutable_off_policy()->set_eval_every(total / 2);
   c.set_eval_episodes(2);
-  c.set_checkpoint_every(300);
-  c.set_keep_checkpoints(3);
-  c.set_save_eval_actors(true);
-  c.set_torch_threads(1);
+  c.mutable_off_policy()->set_checkpoint_every(300);
+  c.mutable_off_policy()->set_keep_checkpoints(3);
+  c.mutable_off_policy()->set_save_eval_actors(true);
+  c.mutable_off_policy()->set_torch_threads(1);
   return c;
 }
 
@@ -139,7 +139,7 @@ TEST(SacTest, EntropyCoefficientMovesTowardItsTarget) {
 
 TEST(SacTest, ConfigValidationNamesTheField) {
   auto c = SmallConfig("hopper", 1000);
-  c.set_batch_size(0);
+  c.mutable_off_policy()->set_batch_size(0);
   auto s = ValidateSacConfig(c);
   EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
   EXPECT_THAT(s.message(), ::testing::HasSubstr("batch_size"));

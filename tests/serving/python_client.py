@@ -27,7 +27,7 @@ def generate_stubs(proto_root, out):
     shutil.copy(os.path.join(proto_root, "grpc/health/v1/health.proto"),
                 os.path.join(src, "vte_probe/health.proto"))
     protos = ["vte/v1/vte_service.proto", "vte/v1/model_manifest.proto",
-              "vte/v1/model_config.proto", "vte/v1/gcpc_config.proto",
+              "vte/v1/pipeline_config.proto", "vte/v1/gcpc_config.proto",
               "vte/v1/checkpoint.proto", "vte_probe/health.proto"]
     cmd = [sys.executable, "-m", "grpc_tools.protoc", "-I" + src, "-I" + proto_root,
            "--python_out=" + out, "--grpc_python_out=" + out] + protos

@@ -21,7 +21,7 @@
 #include "vte/util/proto_text.h"
 #include "vte/util/random.h"
 #include "vte/v1/checkpoint.pb.h"
-#include "vte/v1/model_config.pb.h"
+#include "vte/v1/pipeline_config.pb.h"
 
 namespace vte {
 namespace {

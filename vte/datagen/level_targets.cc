@@ -25,7 +25,7 @@ absl::StatusOr<RandomToExpertTargets> DeriveRandomToExpertTargets(
   VTE_ASSIGN_OR_RETURN(auto config, ReadTextProto<vte::v1::SacConfig>(
                                         run_dir + "/config.pbtxt"));
   RandomToExpertTargets out;
-  VTE_ASSIGN_OR_RETURN(out.env_id, CanonicalEnvId(config.env()));
+  VTE_ASSIGN_OR_RETURN(out.env_id, CanonicalEnvId(config.off_policy().env()));
   VTE_ASSIGN_OR_RETURN(const MujocoTask task, TaskFor(out.env_id));
 
   // the expert: the steadiest of the best logged evaluations

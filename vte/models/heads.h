@@ -18,7 +18,7 @@
 #include "absl/status/statusor.h"
 #include "absl/types/span.h"
 #include "vte/models/heads_split.h"
-#include "vte/v1/model_config.pb.h"
+#include "vte/v1/pipeline_config.pb.h"
 
 namespace vte {
 

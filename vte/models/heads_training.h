@@ -16,7 +16,7 @@
 #include "absl/types/span.h"
 #include "vte/models/heads.h"
 #include "vte/models/vte_training.h"
-#include "vte/v1/model_config.pb.h"
+#include "vte/v1/pipeline_config.pb.h"
 
 namespace vte {
 

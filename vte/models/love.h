@@ -72,7 +72,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "vte/models/trajectory_batch.h"
-#include "vte/v1/model_config.pb.h"
+#include "vte/v1/pipeline_config.pb.h"
 
 namespace vte {
 

@@ -28,7 +28,7 @@
 #include "absl/status/statusor.h"
 #include "vte/data/trajectory_dataset.h"
 #include "vte/models/love.h"
-#include "vte/v1/model_config.pb.h"
+#include "vte/v1/pipeline_config.pb.h"
 #include "vte/v1/model_manifest.pb.h"
 
 namespace vte {

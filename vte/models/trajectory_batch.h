@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "absl/types/span.h"
-#include "vte/v1/model_config.pb.h"
+#include "vte/v1/pipeline_config.pb.h"
 #include "vte/v1/model_manifest.pb.h"
 
 namespace vte {

@@ -40,7 +40,7 @@
 #include "vte/models/trajectory_batch.h"
 #include "vte/nn/squashed_gaussian_actor.h"
 #include "vte/nn/transformer.h"
-#include "vte/v1/model_config.pb.h"
+#include "vte/v1/pipeline_config.pb.h"
 
 namespace vte {
 

@@ -21,7 +21,7 @@
 #include "vte/nn/compute_threads.h"
 #include "vte/plot/plot.h"
 #include "vte/rl/iq_learn.h"
-#include "vte/rl/off_policy_config_checks.h"
+#include "vte/rl/off_policy_config.h"
 #include "vte/rl/sac.h"
 #include "vte/rollout/imitation_evaluation.h"
 #include "vte/train/checkpoint_folder.h"
@@ -131,13 +131,13 @@ absl::Status CheckResumeConfig(const IqLearnConfig& now, int64_t step,
                                const std::string& out) {
   VTE_ASSIGN_OR_RETURN(IqLearnConfig stored,
                        ReadTextProto<IqLearnConfig>(out + "/config.pbtxt"));
-  if (now.total_steps() < step) {
+  if (now.off_policy().total_steps() < step) {
     return absl::InvalidArgumentError(absl::StrFormat(
         "total_steps %d is below the step %d the run in %s has reached",
-        now.total_steps(), step, out));
+        now.off_policy().total_steps(), step, out));
   }
-  const bool lengthened = stored.total_steps() != now.total_steps();
-  stored.set_total_steps(now.total_steps());
+  const bool lengthened = stored.off_policy().total_steps() != now.off_policy().total_steps();
+  stored.mutable_off_policy()->set_total_steps(now.off_policy().total_steps());
   if (!google::protobuf::util::MessageDifferencer::Equals(stored, now)) {
     return absl::FailedPreconditionError(absl::StrCat(
         out,
@@ -352,7 +352,7 @@ ConditionedDemonstrations MakeConditionedDemonstrations(
 // The learner seeded for its network initialisation.
 std::unique_ptr<IqLearn> SeededIqLearn(const IqLearnConfig& config, int obs_dim,
                                        int cond_dim, int act_dim) {
-  torch::manual_seed(config.seed());
+  torch::manual_seed(config.off_policy().seed());
   return std::make_unique<IqLearn>(obs_dim, cond_dim, act_dim,
                                    IqLearnHyper::FromConfig(config));
 }
@@ -364,7 +364,7 @@ std::unique_ptr<IqLearn> SeededIqLearn(const IqLearnConfig& config, int obs_dim,
 class IqLearnLoop {
  public:
   // The references must outlive the loop. Builds the learner (seeded by
-  // config.seed()), an empty online buffer and the random streams.
+  // config.off_policy().seed()), an empty online buffer and the random streams.
   IqLearnLoop(const IqLearnConfig& config, const IqLearnRunOptions& options,
               const ObsStandardizer& standardize, const TrajectoryDataset& ds,
               const OpenedRun& opened, std::unique_ptr<LocomotionEnv> env,
@@ -382,11 +382,11 @@ class IqLearnLoop {
         cond_dim_(opened.cond.dim),
         expert_(std::move(expert)),
         iq_(SeededIqLearn(config, spec_.obs_dim, cond_dim_, spec_.act_dim)),
-        buffer_(config.buffer_capacity(), spec_.obs_dim, spec_.act_dim,
+        buffer_(config.off_policy().buffer_capacity(), spec_.obs_dim, spec_.act_dim,
                 cond_dim_),
-        rng_(config.seed() ^ 0x1C0'1EA2'0000'0000ULL),
-        gen_(at::make_generator<at::CPUGeneratorImpl>(config.seed() + 1)),
-        origin_step_(config.learning_starts()) {
+        rng_(config.off_policy().seed() ^ 0x1C0'1EA2'0000'0000ULL),
+        gen_(at::make_generator<at::CPUGeneratorImpl>(config.off_policy().seed() + 1)),
+        origin_step_(config.off_policy().learning_starts()) {
     iq_->actor()->SetActionBox(spec_.action_low, spec_.action_high);
   }
 
@@ -462,12 +462,12 @@ absl::Status IqLearnLoop::Start(const OpenedRun& opened) {
       RestoreFromMilestone(opened.ckpt, &run_, &rng_, gen_);
       VTE_RETURN_IF_ERROR(iq_->Load(opened.from + "/agent.pt"));
       // updates wait while the empty buffer refills for learning_starts steps
-      origin_step_ = run_.step + config_.learning_starts();
+      origin_step_ = run_.step + config_.off_policy().learning_starts();
       origin_count_ = iq_->updates();
-      env_->Reset(config_.seed() + static_cast<uint64_t>(run_.step));
+      env_->Reset(config_.off_policy().seed() + static_cast<uint64_t>(run_.step));
       break;
     case RunStart::kFresh:
-      env_->Reset(config_.seed());
+      env_->Reset(config_.off_policy().seed());
       demo_ = static_cast<int>(rng_.UniformInt(demos_.size()));
       return absl::OkStatus();
   }
@@ -493,11 +493,11 @@ absl::Status IqLearnLoop::Run() {
       auto csv, CsvWriter::Open(out_ + "/eval.csv", EvalColumns(levels_)));
   const int64_t stop_at =
       options_.stop_after_steps >= 0
-          ? std::min<int64_t>(config.total_steps(),
+          ? std::min<int64_t>(config.off_policy().total_steps(),
                               run_.step + options_.stop_after_steps)
-          : config.total_steps();
+          : config.off_policy().total_steps();
   ProgressLine progress(absl::StrCat("iq-learn ", spec_.id),
-                        config.total_steps(), run_.step);
+                        config.off_policy().total_steps(), run_.step);
   started_ = absl::Now();
   updates_at_start_ = iq_->updates();
 
@@ -515,7 +515,7 @@ absl::Status IqLearnLoop::Run() {
     // ALGO: act (uniform in the action box before learning starts, then
     // sampled from pi(.|x, c) with c the episode's demonstration)
     standardize_.Apply(env_->observation(), obs_f.data());
-    if (run_.step < config.learning_starts()) {
+    if (run_.step < config.off_policy().learning_starts()) {
       UniformAction(spec_, rng_, &action);
     } else {
       std::memcpy(obs_t.data_ptr<float>(), obs_f.data(),
@@ -550,10 +550,10 @@ absl::Status IqLearnLoop::Run() {
       const int64_t due =
           origin_count_ +
           static_cast<int64_t>(std::floor((run_.step - origin_step_) *
-                                          config.updates_per_step()));
+                                          config.off_policy().updates_per_step()));
       while (iq_->updates() < due) {
-        const ReplayBatch& pb = buffer_.Sample(config.batch_size(), rng_);
-        const ReplayBatch& eb = expert_.Sample(config.batch_size(), rng_);
+        const ReplayBatch& pb = buffer_.Sample(config.off_policy().batch_size(), rng_);
+        const ReplayBatch& eb = expert_.Sample(config.off_policy().batch_size(), rng_);
         const double c0 = ThreadCpuSeconds();
         last_metrics_ = iq_->Update(pb, eb, gen_);
         update_cpu_ += ThreadCpuSeconds() - c0;
@@ -564,12 +564,12 @@ absl::Status IqLearnLoop::Run() {
     // bookkeeping: imitation evaluation, checkpoint, progress line
     const double wall =
         run_.wall_before + absl::ToDoubleSeconds(absl::Now() - started_);
-    if (run_.step % config.eval_every() == 0 ||
-        run_.step == config.total_steps()) {
+    if (run_.step % config.off_policy().eval_every() == 0 ||
+        run_.step == config.off_policy().total_steps()) {
       VTE_RETURN_IF_ERROR(Evaluate(wall, *csv));
     }
-    if (run_.step % config.checkpoint_every() == 0 ||
-        run_.step == config.total_steps()) {
+    if (run_.step % config.off_policy().checkpoint_every() == 0 ||
+        run_.step == config.off_policy().total_steps()) {
       VTE_RETURN_IF_ERROR(Checkpoint(wall));
     }
     if (options_.progress) {
@@ -582,7 +582,7 @@ absl::Status IqLearnLoop::Run() {
                           static_cast<long long>(run_.episodes)));
     }
   }
-  if (run_.step >= config.total_steps()) {
+  if (run_.step >= config.off_policy().total_steps()) {
     VTE_RETURN_IF_ERROR(SaveActor(iq_->actor(), out_ + "/policy.pt"));
   }
   if (options_.progress)
@@ -616,7 +616,7 @@ absl::Status IqLearnLoop::Evaluate(double wall, CsvWriter& csv) {
   update_cpu_ = 0;
   updates_timed_ = 0;
   VTE_RETURN_IF_ERROR(csv.Append(row));
-  if (config_.save_eval_actors()) {
+  if (config_.off_policy().save_eval_actors()) {
     VTE_RETURN_IF_ERROR(SaveActor(
         iq_->actor(), out_ + "/actors/" + StepName("actor", run_.step, ".pt")));
   }
@@ -634,14 +634,15 @@ absl::Status IqLearnLoop::Checkpoint(double wall) {
       const std::string final_dir,
       WriteOnlineCheckpoint(
           out_, &c, [&](const std::string& p) { return iq_->Save(p); }, buffer_,
-          config_, config_.keep_checkpoints()));
+          config_, config_.off_policy().keep_checkpoints()));
   return WriteMilestone(final_dir, out_ + "/milestone", c, run_files_);
 }
 
 }  // namespace
 
 absl::Status ValidateIqLearnConfig(const IqLearnConfig& c) {
-  VTE_RETURN_IF_ERROR(ValidateOffPolicyFields(c, "IqLearnConfig"));
+  VTE_RETURN_IF_ERROR(
+      ValidateOffPolicyConfig(c.off_policy(), "IqLearnConfig.off_policy"));
   auto bad = [](const char* field, const std::string& why) {
     return BadConfigField("IqLearnConfig", field, why);
   };
@@ -703,14 +704,14 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
   VTE_RETURN_IF_ERROR(ValidateIqLearnConfig(config));
   if (in.dataset == nullptr) return absl::InvalidArgumentError("no dataset");
   const TrajectoryDataset& ds = *in.dataset;
-  SetComputeThreads(config.torch_threads() > 0 ? config.torch_threads() : 1);
+  SetComputeThreads(config.off_policy().torch_threads() > 0 ? config.off_policy().torch_threads() : 1);
   KeepFreedMemoryForReuse();
   const std::string& out = options.out_dir;
   VTE_RETURN_IF_ERROR(MakeDirectories(out + "/actors"));
   VTE_RETURN_IF_ERROR(MakeDirectories(out + "/checkpoints"));
 
   VTE_ASSIGN_OR_RETURN(std::unique_ptr<LocomotionEnv> env,
-                       MakeEnv(config.env()));
+                       MakeEnv(config.off_policy().env()));
   const EnvSpec spec = env->spec();
   const int obs_dim = spec.obs_dim, act_dim = spec.act_dim;
   if (ds.attrs.env_id != spec.id || ds.attrs.obs_dim != obs_dim ||
@@ -736,8 +737,8 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
   info.set_obs_dim(obs_dim);
   info.set_act_dim(act_dim);
   *info.mutable_level_names() = {levels.begin(), levels.end()};
-  info.set_hidden_width(config.hidden_width());
-  info.set_hidden_layers(config.hidden_layers());
+  info.set_hidden_width(config.off_policy().hidden_width());
+  info.set_hidden_layers(config.off_policy().hidden_layers());
 
   VTE_ASSIGN_OR_RETURN(const OpenedRun opened,
                        OpenRun(config, in, options, std::move(info)));

@@ -11,7 +11,7 @@
 #include "vte/env/tasks.h"
 #include "vte/nn/compute_threads.h"
 #include "vte/plot/plot.h"
-#include "vte/rl/off_policy_config_checks.h"
+#include "vte/rl/off_policy_config.h"
 #include "vte/rl/sac.h"
 #include "vte/rollout/policy_evaluation.h"
 #include "vte/train/checkpoint_folder.h"
@@ -70,7 +70,8 @@ void WriteLearningCurve(const std::string& out_dir, const std::string& env_id) {
 }  // namespace
 
 absl::Status ValidateSacConfig(const SacConfig& c) {
-  VTE_RETURN_IF_ERROR(ValidateOffPolicyFields(c, "SacConfig"));
+  VTE_RETURN_IF_ERROR(
+      ValidateOffPolicyConfig(c.off_policy(), "SacConfig.off_policy"));
   auto bad = [](const char* field, const std::string& why) {
     return BadConfigField("SacConfig", field, why);
   };
@@ -97,26 +98,26 @@ absl::StatusOr<std::string> LatestValidCheckpoint(const std::string& out_dir) {
 
 absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
   VTE_RETURN_IF_ERROR(ValidateSacConfig(config));
-  SetComputeThreads(config.torch_threads() > 0 ? config.torch_threads() : 1);
+  SetComputeThreads(config.off_policy().torch_threads() > 0 ? config.off_policy().torch_threads() : 1);
   const std::string& out = options.out_dir;
   VTE_RETURN_IF_ERROR(MakeDirectories(out + "/actors"));
   VTE_RETURN_IF_ERROR(MakeDirectories(out + "/checkpoints"));
 
   VTE_ASSIGN_OR_RETURN(std::unique_ptr<LocomotionEnv> env,
-                       MakeEnv(config.env()));
+                       MakeEnv(config.off_policy().env()));
   const EnvSpec spec = env->spec();
   const int obs_dim = spec.obs_dim, act_dim = spec.act_dim;
 
-  torch::manual_seed(config.seed());  // network initialisation
+  torch::manual_seed(config.off_policy().seed());  // network initialisation
   Sac sac(obs_dim, act_dim, SacHyper::FromConfig(config));
   sac.actor()->SetActionBox(spec.action_low, spec.action_high);
-  ReplayBuffer buffer(config.buffer_capacity(), obs_dim, act_dim);
-  Rng rng(config.seed() ^ 0x5AC0'5AC0'5AC0'5AC0ULL);
+  ReplayBuffer buffer(config.off_policy().buffer_capacity(), obs_dim, act_dim);
+  Rng rng(config.off_policy().seed() ^ 0x5AC0'5AC0'5AC0'5AC0ULL);
   at::Generator gen =
-      at::make_generator<at::CPUGeneratorImpl>(config.seed() + 1);
+      at::make_generator<at::CPUGeneratorImpl>(config.off_policy().seed() + 1);
 
   OnlineRunState run;
-  int64_t origin_step = config.learning_starts(), origin_count = 0;
+  int64_t origin_step = config.off_policy().learning_starts(), origin_count = 0;
 
   // bookkeeping: resume or start
   auto latest = LatestValidCheckpoint(out);
@@ -140,9 +141,9 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
     VTE_RETURN_IF_ERROR(ReadVerifiedCheckpoint(options.warm_start_dir, &ckpt));
     RestoreFromMilestone(ckpt, &run, &rng, gen);
     VTE_RETURN_IF_ERROR(sac.Load(options.warm_start_dir + "/agent.pt"));
-    origin_step = run.step + config.learning_starts();
+    origin_step = run.step + config.off_policy().learning_starts();
     origin_count = sac.updates();
-    env->Reset(config.seed() + static_cast<uint64_t>(run.step));
+    env->Reset(config.off_policy().seed() + static_cast<uint64_t>(run.step));
     std::string text;
     google::protobuf::TextFormat::PrintToString(config, &text);
     VTE_RETURN_IF_ERROR(WriteFileAtomically(out + "/config.pbtxt", text));
@@ -154,7 +155,7 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
                  spec.id.c_str(), options.warm_start_dir.c_str(),
                  static_cast<long long>(run.step));
   } else {
-    env->Reset(config.seed());
+    env->Reset(config.off_policy().seed());
     std::string text;
     google::protobuf::TextFormat::PrintToString(config, &text);
     VTE_RETURN_IF_ERROR(WriteFileAtomically(out + "/config.pbtxt", text));
@@ -164,10 +165,10 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
 
   const int64_t stop_at =
       options.stop_after_steps >= 0
-          ? std::min<int64_t>(config.total_steps(),
+          ? std::min<int64_t>(config.off_policy().total_steps(),
                               run.step + options.stop_after_steps)
-          : config.total_steps();
-  ProgressLine progress(absl::StrCat("sac ", spec.id), config.total_steps(),
+          : config.off_policy().total_steps();
+  ProgressLine progress(absl::StrCat("sac ", spec.id), config.off_policy().total_steps(),
                         run.step);
   const absl::Time started = absl::Now();
   int64_t updates_at_start = sac.updates();
@@ -182,7 +183,7 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
     // sampled from pi)
     auto obs = env->observation();
     for (int i = 0; i < obs_dim; ++i) obs_f[i] = static_cast<float>(obs[i]);
-    if (run.step < config.learning_starts()) {
+    if (run.step < config.off_policy().learning_starts()) {
       UniformAction(spec, rng, &action);
     } else {
       std::memcpy(obs_t.data_ptr<float>(), obs_f.data(),
@@ -214,23 +215,23 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
       const auto due =
           origin_count +
           static_cast<int64_t>(
-              std::floor((run.step - origin_step) * config.updates_per_step()));
+              std::floor((run.step - origin_step) * config.off_policy().updates_per_step()));
       while (sac.updates() < due) {
-        last_metrics = sac.Update(buffer.Sample(config.batch_size(), rng), gen);
+        last_metrics = sac.Update(buffer.Sample(config.off_policy().batch_size(), rng), gen);
       }
     }
 
     // bookkeeping: evaluation, actor snapshot, log, plot
     const double wall =
         run.wall_before + absl::ToDoubleSeconds(absl::Now() - started);
-    if (run.step % config.eval_every() == 0) {
+    if (run.step % config.off_policy().eval_every() == 0) {
       auto det = RunEpisodes(
           spec.id, config.eval_episodes(), kEvalSeedBase,
           [&](const torch::Tensor& o) { return sac.Act(o, true, gen); });
       if (!det.ok()) return det.status();
       // sampled-action returns (what collection sees), with their own generator
       at::Generator eval_gen =
-          at::make_generator<at::CPUGeneratorImpl>(config.seed() + run.step);
+          at::make_generator<at::CPUGeneratorImpl>(config.off_policy().seed() + run.step);
       auto sam = RunEpisodes(
           spec.id, 5, kEvalSeedBase + 100,
           [&](const torch::Tensor& o) { return sac.Act(o, false, eval_gen); });
@@ -243,7 +244,7 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
            sam->std_return(), sac.alpha(), last_metrics.critic_loss,
            last_metrics.actor_loss, last_metrics.entropy, run.last_train,
            secs > 0 ? (sac.updates() - updates_at_start) / secs : 0.0}));
-      if (config.save_eval_actors()) {
+      if (config.off_policy().save_eval_actors()) {
         VTE_RETURN_IF_ERROR(
             SaveActor(sac.actor(),
                       out + "/actors/" + StepName("actor", run.step, ".pt")));
@@ -252,8 +253,8 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
     }
 
     // bookkeeping: atomic checkpoint (a .tmp folder renamed when complete)
-    if (run.step % config.checkpoint_every() == 0 ||
-        run.step == config.total_steps()) {
+    if (run.step % config.off_policy().checkpoint_every() == 0 ||
+        run.step == config.off_policy().total_steps()) {
       TrainingCheckpoint ckpt = CaptureRunState(run, rng, gen, *env, wall);
       ckpt.set_update_origin_step(origin_step);
       ckpt.set_update_origin_count(origin_count);
@@ -261,7 +262,7 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
           const std::string final_dir,
           WriteOnlineCheckpoint(
               out, &ckpt, [&](const std::string& p) { return sac.Save(p); },
-              buffer, config, config.keep_checkpoints()));
+              buffer, config, config.off_policy().keep_checkpoints()));
       VTE_RETURN_IF_ERROR(WriteMilestone(final_dir, out + "/milestone", ckpt));
     }
 

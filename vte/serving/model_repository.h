@@ -61,6 +61,7 @@
 #include "vte/serving/metrics.h"
 #include "vte/serving/servable.h"
 #include "vte/v1/model_manifest.pb.h"
+#include "vte/v1/model_repository_config.pb.h"
 
 namespace vte::serving {
 

@@ -107,7 +107,7 @@ absl::StatusOr<int64_t> ExportIqPolicy(const IqPolicyExportOptions& o) {
   }
   parts.weight_files["policy"] = actor;
   parts.command_line = o.command_line;
-  parts.seeds["iq_learn"] = config.seed();
+  parts.seeds["iq_learn"] = config.off_policy().seed();
   if (auto log = CsvWriter::Read(o.run_dir + "/eval.csv");
       log.ok() && !log->rows.empty() && log->Column("wall_seconds") >= 0) {
     parts.stage_seconds["iq_learn"] =

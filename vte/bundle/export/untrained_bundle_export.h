@@ -12,7 +12,7 @@
 #include <string>
 
 #include "absl/status/statusor.h"
-#include "vte/v1/model_config.pb.h"
+#include "vte/v1/pipeline_config.pb.h"
 
 namespace vte {
 

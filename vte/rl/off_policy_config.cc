@@ -1,27 +1,19 @@
-// The checks every off-policy training config shares (SacConfig,
-// IqLearnConfig): both messages spell these fields the same way, so one
-// template reads them. Each config's own validator adds its own fields.
-#ifndef VTE_RL_OFF_POLICY_CONFIG_CHECKS_H_
-#define VTE_RL_OFF_POLICY_CONFIG_CHECKS_H_
+#include "vte/rl/off_policy_config.h"
 
-#include <string>
-
-#include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "vte/env/tasks.h"
 
 namespace vte {
 
-// InvalidArgument "<message>.<field> <why>", the form every validator uses.
-inline absl::Status BadConfigField(const char* message, const char* field,
-                                   const std::string& why) {
+absl::Status BadConfigField(const std::string& message, const char* field,
+                            const std::string& why) {
   return absl::InvalidArgumentError(
       absl::StrCat(message, ".", field, " ", why));
 }
 
-template <typename Config>
-absl::Status ValidateOffPolicyFields(const Config& c, const char* message) {
-  auto bad = [message](const char* field, const std::string& why) {
+absl::Status ValidateOffPolicyConfig(const vte::v1::OffPolicyConfig& c,
+                                     const std::string& message) {
+  auto bad = [&message](const char* field, const std::string& why) {
     return BadConfigField(message, field, why);
   };
   if (auto id = CanonicalEnvId(c.env()); !id.ok())
@@ -50,5 +42,3 @@ absl::Status ValidateOffPolicyFields(const Config& c, const char* message) {
 }
 
 }  // namespace vte
-
-#endif  // VTE_RL_OFF_POLICY_CONFIG_CHECKS_H_

@@ -1,0 +1,27 @@
+// Validation of what every off-policy training config shares
+// (vte.v1.OffPolicyConfig, the `off_policy` block of SacConfig and
+// IqLearnConfig). Each algorithm's validator adds its own fields.
+#ifndef VTE_RL_OFF_POLICY_CONFIG_H_
+#define VTE_RL_OFF_POLICY_CONFIG_H_
+
+#include <string>
+
+#include "absl/status/status.h"
+#include "vte/v1/off_policy_config.pb.h"
+
+namespace vte {
+
+// InvalidArgument "<message>.<field> <why>", the form every validator uses.
+absl::Status BadConfigField(const std::string& message, const char* field,
+                            const std::string& why);
+
+// OK, or InvalidArgument naming the first bad field as
+// "<message>.<field> ..." (message e.g. "SacConfig.off_policy"): an unknown
+// task, a non-positive budget, size, rate or period, gamma outside (0, 1),
+// tau outside (0, 1].
+absl::Status ValidateOffPolicyConfig(const vte::v1::OffPolicyConfig& c,
+                                     const std::string& message);
+
+}  // namespace vte
+
+#endif  // VTE_RL_OFF_POLICY_CONFIG_H_
