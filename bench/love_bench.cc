@@ -1,7 +1,7 @@
 // love_bench: seconds per epoch of the LOVE skill extractor for a pipeline
-// config, on a synthetic dataset of the paper's size (900 trajectories of up
-// to 1000 steps with the environment's dimensions), timed through the real
-// training loop (TrainLove) for a few steps.
+// config, on a synthetic dataset of the paper's size (900 trajectories as long
+// as the task's episodes, with its dimensions; bench/synthetic_dataset.h),
+// timed through the real training loop (TrainLove) for a few steps.
 //
 //   love_bench --config configs/pipeline_hopper.pbtxt [--steps 20] [--short
 //   0.3]
@@ -15,12 +15,10 @@
 #include <limits>
 
 #include "absl/strings/str_format.h"
+#include "bench/synthetic_dataset.h"
 #include "vte/data/trajectory_dataset.h"
-#include "vte/env/tasks.h"
 #include "vte/models/love_training.h"
 #include "vte/util/cli.h"
-#include "vte/util/proto_text.h"
-#include "vte/util/random.h"
 
 int main(int argc, char** argv) {
   std::string config_path;
@@ -38,48 +36,15 @@ int main(int argc, char** argv) {
     std::cerr << "love_bench --config FILE [--steps N]\n" << flags.Usage();
     return 2;
   }
-  auto config = vte::ReadTextProto<vte::v1::PipelineConfig>(config_path);
-  if (!config.ok()) {
-    std::cerr << config.status().message() << "\n";
+  auto input = vte::bench::LoadTrainingBenchInput(config_path, trajectories,
+                                                  short_fraction);
+  if (!input.ok()) {
+    std::cerr << input.status().message() << "\n";
     return 2;
   }
-  auto task_env = vte::MakeEnv(config->env());
-  if (!task_env.ok()) {
-    std::cerr << task_env.status().message() << "\n";
-    return 2;
-  }
-  const vte::EnvSpec spec = (*task_env)->spec();
-
-  // synthetic trajectories: smooth random observations and actions
-  vte::TrajectoryDataset ds;
-  ds.attrs.env_id = spec.id;
-  ds.attrs.obs_dim = spec.obs_dim;
-  ds.attrs.act_dim = spec.act_dim;
-  ds.attrs.level_names = {"low", "medium", "expert"};
-  vte::Rng rng(1);
-  for (int64_t e = 0; e < trajectories; ++e) {
-    const int len = rng.Uniform() < short_fraction
-                        ? 100 + static_cast<int>(rng.UniformInt(300))
-                        : 1000;
-    std::vector<float> obs(static_cast<size_t>(len) * spec.obs_dim),
-        act(static_cast<size_t>(len) * spec.act_dim), rew(len, 0.0f);
-    std::vector<uint8_t> term(len, 0), timeout(len, 0);
-    for (size_t i = 0; i < obs.size(); ++i)
-      obs[i] = static_cast<float>(rng.Normal());
-    for (size_t i = 0; i < act.size(); ++i)
-      act[i] = static_cast<float>(std::tanh(rng.Normal()));
-    timeout[len - 1] = 1;
-    vte::EpisodeInfo meta;
-    meta.length = len;
-    meta.ret = std::numeric_limits<double>::quiet_NaN();
-    meta.level = static_cast<int>(e % 3);
-    meta.split = e < 30 ? 1 : 0;
-    if (auto s = ds.AppendEpisode(obs, obs, act, rew, term, timeout, meta);
-        !s.ok()) {
-      std::cerr << s.message() << "\n";
-      return 1;
-    }
-  }
+  auto* config = &input->config;
+  const vte::EnvSpec& spec = input->spec;
+  const vte::TrajectoryDataset& ds = input->dataset;
 
   const std::string out = (std::filesystem::temp_directory_path() /
                            absl::StrFormat("love_bench_%d", getpid()))
@@ -113,8 +78,8 @@ int main(int argc, char** argv) {
       "epoch of %d trajectories: %.1f s wall / %.1f s CPU per epoch, %.0f min "
       "CPU for %d epochs\n",
       spec.id.c_str(),
-      static_cast<long long>(
-          vte::PreprocessedLength(1000, config->preprocessing())),
+      static_cast<long long>(vte::PreprocessedLength(spec.max_episode_steps,
+                                                     config->preprocessing())),
       config->preprocessing().time_stride(), config->love().hidden(),
       config->love().batch_size(), static_cast<long long>(r->steps_per_epoch),
       r->train_trajectories, r->seconds_per_epoch, cpu_per_epoch,

@@ -34,6 +34,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <memory>
 #include <string>
@@ -47,7 +48,6 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_split.h"
 #include "absl/time/clock.h"
-#include "bench/child_process.h"
 #include "bench/metrics_scrape.h"
 #include "vte/bundle/torch_bundle.h"
 #include "vte/client/load_generator.h"
@@ -55,6 +55,7 @@
 #include "vte/data/trajectory_dataset.h"
 #include "vte/nn/compute_threads.h"
 #include "vte/serving/servable.h"
+#include "vte/util/child_process.h"
 #include "vte/util/cli.h"
 #include "vte/util/file_util.h"
 #include "vte/util/proto_text.h"
@@ -67,6 +68,19 @@ namespace vte::bench {
 namespace {
 
 namespace fs = std::filesystem;
+
+// A server's stdout and stderr, appended to one log.
+ChildProcess::Output LogTo(const std::string& path) {
+  return {.stdout_path = path, .stderr_path = path, .append = true};
+}
+
+// The 1-minute load average (/proc/loadavg), or -1.
+double LoadAverage1() {
+  std::ifstream f("/proc/loadavg");
+  double load = -1;
+  if (!(f >> load)) return -1;
+  return load;
+}
 
 struct Config {
   // measured seconds per (rpc, concurrency, server), split over `rounds`
@@ -184,8 +198,8 @@ absl::StatusOr<Model> FindModel(const Config& c) {
       argv.insert(argv.end(), {"--config", config});
     }
     VTE_ASSIGN_OR_RETURN(
-        int rc,
-        RunToCompletion(argv, c.work_dir + "/untrained.log", absl::Minutes(5)));
+        int rc, RunToCompletion(argv, LogTo(c.work_dir + "/untrained.log"),
+                                absl::Minutes(5)));
     if (rc != 0) {
       return absl::InternalError(
           absl::StrCat("vte-trainer untrained-bundle failed (", rc, "), see ",
@@ -350,7 +364,7 @@ absl::StatusOr<Server> StartVteServer(const Config& c, const Model& m,
           {binary, "--config", config_path, "--listen_address", "127.0.0.1:0",
            "--metrics_address", "127.0.0.1:0", "--admin_address", "127.0.0.1:0",
            "--port_file", port_file},
-          c.work_dir + "/" + tag + ".log", port_file, absl::Minutes(3)));
+          LogTo(c.work_dir + "/" + tag + ".log"), port_file, absl::Minutes(3)));
   s.metrics_port = s.process->ports().count("metrics_port")
                        ? s.process->ports().at("metrics_port")
                        : 0;
@@ -379,8 +393,9 @@ absl::StatusOr<Server> StartEchoServer(const Config& c, const Model& m,
   s.name = handoff ? "echo hand-off" : "echo";
   s.echo = true;
   VTE_ASSIGN_OR_RETURN(
-      s.process, ChildProcess::Start(argv, c.work_dir + "/" + tag + ".log",
-                                     port_file, absl::Minutes(1)));
+      s.process,
+      ChildProcess::Start(argv, LogTo(c.work_dir + "/" + tag + ".log"),
+                          port_file, absl::Minutes(1)));
   return s;
 }
 

@@ -1,6 +1,6 @@
 // vte_bench: the cost of the VTE stage for a pipeline config, on a synthetic
-// dataset of the paper's size (900 trajectories of up to 1000 steps with the
-// environment's dimensions), timed through the real training loop (TrainVte)
+// dataset of the paper's size (900 trajectories as long as the task's episodes,
+// bench/synthetic_dataset.h), timed through the real training loop (TrainVte)
 // for a few epochs: the one-off feature caching (an untrained LOVE extractor
 // of the config's size, or the (x, a) features of VTE-MLP) and the seconds
 // per optimiser step and per epoch.
@@ -18,14 +18,12 @@
 #include <limits>
 
 #include "absl/strings/str_format.h"
+#include "bench/synthetic_dataset.h"
 #include "vte/data/trajectory_dataset.h"
-#include "vte/env/tasks.h"
 #include "vte/models/love.h"
 #include "vte/models/vte_training.h"
 #include "vte/util/cli.h"
 #include "vte/util/csv_writer.h"
-#include "vte/util/proto_text.h"
-#include "vte/util/random.h"
 
 namespace {
 double Cpu() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
@@ -49,46 +47,15 @@ int main(int argc, char** argv) {
               << flags.Usage();
     return 2;
   }
-  auto config = vte::ReadTextProto<vte::v1::PipelineConfig>(config_path);
-  if (!config.ok()) {
-    std::cerr << config.status().message() << "\n";
+  auto input = vte::bench::LoadTrainingBenchInput(config_path, trajectories,
+                                                  short_fraction);
+  if (!input.ok()) {
+    std::cerr << input.status().message() << "\n";
     return 2;
   }
-  auto task_env = vte::MakeEnv(config->env());
-  if (!task_env.ok()) {
-    std::cerr << task_env.status().message() << "\n";
-    return 2;
-  }
-  const vte::EnvSpec spec = (*task_env)->spec();
-
-  // synthetic trajectories: random observations and actions
-  vte::TrajectoryDataset ds;
-  ds.attrs.env_id = spec.id;
-  ds.attrs.obs_dim = spec.obs_dim;
-  ds.attrs.act_dim = spec.act_dim;
-  ds.attrs.level_names = {"low", "medium", "expert"};
-  vte::Rng rng(1);
-  for (int64_t e = 0; e < trajectories; ++e) {
-    const int len = rng.Uniform() < short_fraction
-                        ? 100 + static_cast<int>(rng.UniformInt(300))
-                        : 1000;
-    std::vector<float> obs(static_cast<size_t>(len) * spec.obs_dim),
-        act(static_cast<size_t>(len) * spec.act_dim), rew(len, 0.0f);
-    std::vector<uint8_t> term(len, 0), timeout(len, 0);
-    for (float& v : obs) v = static_cast<float>(rng.Normal());
-    for (float& v : act) v = static_cast<float>(std::tanh(rng.Normal()));
-    timeout[len - 1] = 1;
-    vte::EpisodeInfo meta;
-    meta.length = len;
-    meta.ret = std::numeric_limits<double>::quiet_NaN();
-    meta.level = static_cast<int>(e % 3);
-    meta.split = e < 30 ? 1 : 0;
-    if (auto s = ds.AppendEpisode(obs, obs, act, rew, term, timeout, meta);
-        !s.ok()) {
-      std::cerr << s.message() << "\n";
-      return 1;
-    }
-  }
+  auto* config = &input->config;
+  const vte::EnvSpec& spec = input->spec;
+  const vte::TrajectoryDataset& ds = input->dataset;
 
   vte::VteTrainingInputs in;
   in.dataset = &ds;
@@ -171,8 +138,8 @@ int main(int argc, char** argv) {
       "pass and checkpoint); wall %.3f s per step, %.1f s per epoch; "
       "%.0f min CPU per 100 epochs (%.0f s wall in all)\n",
       spec.id.c_str(), baseline.empty() ? "VTE" : "VTE-MLP",
-      static_cast<long long>(
-          vte::PreprocessedLength(1000, config->preprocessing())),
+      static_cast<long long>(vte::PreprocessedLength(spec.max_episode_steps,
+                                                     config->preprocessing())),
       vc.model_width(), vc.layers(), vc.heads(), vc.batch_trajectories(),
       vc.transitions_per_trajectory(), steps / log->rows.size(), cache_cpu,
       cache_wall, cpu_epoch / (steps / log->rows.size()), cpu_epoch, 1.0 / rate,

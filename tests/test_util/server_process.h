@@ -1,6 +1,7 @@
 // Runs real processes for the end-to-end tests: vte-server-test on an
-// ephemeral loopback port (found through --port_file), vte-client commands,
-// and a minimal HTTP GET for the metrics endpoint.
+// ephemeral loopback port (found through --port_file) and vte-client
+// commands, on vte::ChildProcess; HttpGet (vte/util/http_get.h) reads the
+// metrics endpoint.
 #ifndef VTE_TESTS_TEST_UTIL_SERVER_PROCESS_H_
 #define VTE_TESTS_TEST_UTIL_SERVER_PROCESS_H_
 
@@ -12,6 +13,8 @@
 
 #include "absl/status/statusor.h"
 #include "absl/time/time.h"
+#include "vte/util/child_process.h"
+#include "vte/util/http_get.h"
 
 namespace vte::testing {
 
@@ -44,10 +47,10 @@ class ServerProcess {
   // "127.0.0.1:<admin port>", the admin listener (ReloadModels) when it
   // listens on a loopback port.
   std::string admin_address() const;
-  int grpc_port() const { return grpc_port_; }
-  int metrics_port() const { return metrics_port_; }
-  int admin_port() const { return admin_port_; }
-  pid_t pid() const { return pid_; }
+  int grpc_port() const { return process_->port("grpc_port"); }
+  int metrics_port() const { return process_->port("metrics_port"); }
+  int admin_port() const { return process_->port("admin_port"); }
+  pid_t pid() const;
 
   void Signal(int signal) const;
   // The exit code, or -1 if it did not exit in time (then it is killed).
@@ -58,10 +61,7 @@ class ServerProcess {
   explicit ServerProcess(Key) {}
 
  private:
-  pid_t pid_ = -1;
-  int grpc_port_ = 0;
-  int metrics_port_ = 0;
-  int admin_port_ = 0;
+  std::unique_ptr<ChildProcess> process_;
   std::string log_path_;
 };
 
@@ -73,8 +73,7 @@ struct CommandResult {
 CommandResult RunCommand(const std::vector<std::string>& argv,
                          absl::Duration timeout = absl::Seconds(120));
 
-// GET http://127.0.0.1:<port><path>; the body, or an error.
-absl::StatusOr<std::string> HttpGet(int port, const std::string& path);
+using ::vte::HttpGet;
 
 // A fresh folder under the test temp dir, named after the running test.
 std::string FreshTestDir();

@@ -406,62 +406,60 @@ void CopyOut(const torch::Tensor& t, std::vector<float>* out) {
   out->assign(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
 }
 
+// Runs a servable call's torch work in inference mode; an exception from
+// libtorch (a shape it refuses, say) becomes Internal("<call>: <message>")
+// instead of reaching the server's worker thread.
+template <typename Body>
+absl::Status InferenceCall(absl::string_view call, Body&& body) {
+  try {
+    torch::InferenceMode guard;
+    return body();
+  } catch (const c10::Error& e) {
+    return absl::InternalError(
+        absl::StrCat(call, ": ", e.what_without_backtrace()));
+  }
+}
+
 absl::Status TorchBundle::Embed(absl::Span<const TrajectoryInput> trajs,
                                 std::vector<float>* mu,
                                 std::vector<float>* logvar) const {
-  try {
-    torch::InferenceMode guard;
+  return InferenceCall("Embed", [&]() -> absl::Status {
     VTE_ASSIGN_OR_RETURN(const EncoderPosterior q, encoder_->Embed(trajs));
     CopyOut(q.mu, mu);
     CopyOut(q.logvar, logvar);
-  } catch (const c10::Error& e) {
-    return absl::InternalError(
-        absl::StrCat("Embed: ", e.what_without_backtrace()));
-  }
-  return absl::OkStatus();
+    return absl::OkStatus();
+  });
 }
 
 absl::Status TorchBundle::ActionLogLikelihood(
     absl::Span<const TrajectoryInput> trajs, absl::Span<const float> embeddings,
     std::vector<float>* log_likelihoods) const {
-  try {
-    torch::InferenceMode guard;
+  return InferenceCall("ActionLogLikelihood", [&]() -> absl::Status {
     VTE_ASSIGN_OR_RETURN(const torch::Tensor per_trajectory,
                          encoder_->ActionLogLikelihood(trajs, embeddings));
     CopyOut(per_trajectory, log_likelihoods);
-  } catch (const c10::Error& e) {
-    return absl::InternalError(
-        absl::StrCat("ActionLogLikelihood: ", e.what_without_backtrace()));
-  }
-  return absl::OkStatus();
+    return absl::OkStatus();
+  });
 }
 
 absl::Status TorchBundle::Classify(absl::Span<const float> embeddings,
                                    std::vector<float>* probabilities) const {
-  try {
-    torch::InferenceMode guard;
+  return InferenceCall("Classify", [&]() -> absl::Status {
     VTE_ASSIGN_OR_RETURN(torch::Tensor e, EmbeddingTensor(embeddings));
     // the head standardises its input itself (heads.h)
     CopyOut(torch::softmax(classifier_->forward(e), -1), probabilities);
-  } catch (const c10::Error& e) {
-    return absl::InternalError(
-        absl::StrCat("Classify: ", e.what_without_backtrace()));
-  }
-  return absl::OkStatus();
+    return absl::OkStatus();
+  });
 }
 
 absl::Status TorchBundle::PredictReturn(absl::Span<const float> embeddings,
                                         std::vector<float>* returns) const {
-  try {
-    torch::InferenceMode guard;
+  return InferenceCall("PredictReturn", [&]() -> absl::Status {
     VTE_ASSIGN_OR_RETURN(torch::Tensor e, EmbeddingTensor(embeddings));
     // the head maps back through its own target statistics (heads.h)
     CopyOut(regressor_->forward(e).reshape({-1}), returns);
-  } catch (const c10::Error& e) {
-    return absl::InternalError(
-        absl::StrCat("PredictReturn: ", e.what_without_backtrace()));
-  }
-  return absl::OkStatus();
+    return absl::OkStatus();
+  });
 }
 
 absl::Status TorchBundle::Act(absl::Span<const float> states,
@@ -474,8 +472,7 @@ absl::Status TorchBundle::Act(absl::Span<const float> states,
                      " has no policy (act_policy unset)"));
   }
   const int64_t obs_dim = manifest_.obs_dim();
-  try {
-    torch::InferenceMode guard;
+  return InferenceCall("Act", [&]() -> absl::Status {
     VTE_ASSIGN_OR_RETURN(torch::Tensor e, EmbeddingTensor(embeddings));
     const int64_t n = e.size(0);
     if (static_cast<int64_t>(states.size()) != n * obs_dim) {
@@ -506,23 +503,17 @@ absl::Status TorchBundle::Act(absl::Span<const float> states,
                         : policy_->forward(in, gen).action;
     }
     CopyOut(a, actions);
-  } catch (const c10::Error& e) {
-    return absl::InternalError(
-        absl::StrCat("Act: ", e.what_without_backtrace()));
-  }
-  return absl::OkStatus();
+    return absl::OkStatus();
+  });
 }
 
 absl::Status TorchBundle::WarmUp() const {
   VTE_ASSIGN_OR_RETURN(const torch::Tensor e, encoder_->WarmUp());
   std::vector<float> mu, out;
-  try {
-    torch::InferenceMode guard;
+  VTE_RETURN_IF_ERROR(InferenceCall("WarmUp", [&]() -> absl::Status {
     CopyOut(e, &mu);
-  } catch (const c10::Error& err) {
-    return absl::InternalError(
-        absl::StrCat("WarmUp: ", err.what_without_backtrace()));
-  }
+    return absl::OkStatus();
+  }));
   VTE_RETURN_IF_ERROR(Classify(mu, &out));
   VTE_RETURN_IF_ERROR(PredictReturn(mu, &out));
   if (manifest_.act_policy() != ModelManifest::ACT_POLICY_UNSPECIFIED) {

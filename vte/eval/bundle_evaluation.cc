@@ -7,10 +7,10 @@
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
 #include "absl/time/time.h"
+#include "vte/eval/heads_rows.h"
 #include "vte/math/pca.h"
 #include "vte/math/tsne.h"
 #include "vte/math/wasserstein.h"
-#include "vte/models/heads_split.h"
 #include "vte/util/random.h"
 #include "vte/util/status_macros.h"
 
@@ -66,29 +66,18 @@ absl::StatusOr<BundleEvaluation> EvaluateBundle(
   const int num_levels = m.level_names_size();
   BundleEvaluation ev;
 
-  // the heads' rows: split-0 episodes with a level, in dataset order
-  std::vector<int> rows, row_levels, demos;
-  for (size_t r = 0; r < emb.episodes.size(); ++r) {
-    const EpisodeInfo& e = ds.episodes[emb.episodes[r]];
-    if (e.level < 0 || e.level >= num_levels) continue;
-    if (e.split == 0) {
-      rows.push_back(static_cast<int>(r));
-      row_levels.push_back(e.level);
-    } else {
-      demos.push_back(static_cast<int>(r));
-    }
-  }
-  VTE_ASSIGN_OR_RETURN(HeadsSplit split, SplitForHeads(row_levels, m.heads()));
-  std::vector<int> test;
-  for (int i : split.test) test.push_back(rows[i]);
+  VTE_ASSIGN_OR_RETURN(HeadsRows split, SplitEmbeddingRowsForHeads(ds, emb, m));
+  const std::vector<int>& rows = split.rows;
+  const std::vector<int>& test = split.test;
+  const std::vector<int>& demos = split.demos;
   VTE_ASSIGN_OR_RETURN(Scores test_scores, Score(bundle, ds, emb, test));
   ev.test_trajectories = static_cast<int>(test.size());
   ev.accuracy = test_scores.accuracy;
   ev.regression_rel_error = test_scores.rel_error;
   std::vector<double> level_sum(num_levels, 0.0);
   std::vector<int> level_count(num_levels, 0);
-  for (int i : split.train) {
-    const EpisodeInfo& e = ds.episodes[emb.episodes[rows[i]]];
+  for (int r : split.train) {
+    const EpisodeInfo& e = ds.episodes[emb.episodes[r]];
     level_sum[e.level] += e.ret;
     ++level_count[e.level];
   }

@@ -6,7 +6,7 @@
 #include <memory>
 
 #include "absl/strings/str_cat.h"
-#include "vte/models/heads_split.h"
+#include "vte/eval/heads_rows.h"
 #include "vte/rl/sac.h"
 #include "vte/util/random.h"
 #include "vte/util/status_macros.h"
@@ -142,23 +142,13 @@ absl::StatusOr<OodEvaluation> EvaluateOod(const Bundle& bundle,
                                           int batch_size) {
   const auto& m = bundle.manifest();
   const int dim = emb.dim;
-  // the heads' split of the split-0 episodes with a level; demos apart
-  std::vector<int> rows, row_levels, demos;
-  for (size_t r = 0; r < emb.episodes.size(); ++r) {
-    const EpisodeInfo& e = ds.episodes[emb.episodes[r]];
-    if (e.level < 0 || e.level >= m.level_names_size()) continue;
-    if (e.split == 0) {
-      rows.push_back(static_cast<int>(r));
-      row_levels.push_back(e.level);
-    } else {
-      demos.push_back(static_cast<int>(r));
-    }
-  }
-  VTE_ASSIGN_OR_RETURN(HeadsSplit split, SplitForHeads(row_levels, m.heads()));
-  std::vector<int> train, calibration, in_dist = demos;
-  for (int i : split.train) train.push_back(rows[i]);
-  for (int i : split.validation) calibration.push_back(rows[i]);
-  for (int i : split.test) in_dist.push_back(rows[i]);
+  // the heads' training rows fit, their validation rows calibrate; their
+  // test rows and the demonstrations are the in-distribution set
+  VTE_ASSIGN_OR_RETURN(HeadsRows split, SplitEmbeddingRowsForHeads(ds, emb, m));
+  const std::vector<int>& train = split.train;
+  const std::vector<int>& calibration = split.validation;
+  std::vector<int> in_dist = split.demos;
+  in_dist.insert(in_dist.end(), split.test.begin(), split.test.end());
   if (train.size() < 2 || calibration.empty() || in_dist.empty()) {
     return absl::FailedPreconditionError(absl::StrCat(
         "ood: too few episodes (", train.size(), " train, ", calibration.size(),
