@@ -58,10 +58,6 @@ TEST(ShippedModelsTest, TheModelRepositoryHoldsOnlyTheServedNames) {
   ASSERT_TRUE(config.ok()) << config.status();
   std::set<std::string> allowed = {"models.pbtxt"};
   for (const auto& model : config->models()) allowed.insert(model.name());
-  // the pipeline milestones have not moved out yet
-  const fs::path pipeline_milestones(kPipelineMilestonesDir);
-  if (pipeline_milestones.parent_path() == kModelRepositoryDir)
-    allowed.insert(pipeline_milestones.filename().string());
   for (const auto& entry : fs::directory_iterator(root)) {
     const std::string name = entry.path().filename().string();
     EXPECT_TRUE(allowed.count(name) == 1)

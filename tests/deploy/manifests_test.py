@@ -181,7 +181,7 @@ class DockerfileTest(DeployTest):
             return out
 
         for path in ["artifacts/baselines/hopper-vte-mlp", "artifacts/milestones/sac",
-                     "artifacts/milestones/iq", "models/pipeline_milestones"]:
+                     "artifacts/milestones/iq", "artifacts/milestones/pipeline"]:
             self.assertTrue(excluded(path), path + " would be sent into the image")
         for path in ["models/hopper", "models/models.pbtxt", "artifacts/level-policies/hopper"]:
             self.assertFalse(excluded(path), path + " is missing from the image")

@@ -8,10 +8,8 @@
 //   artifacts/baselines/           the baselines' bundles, evaluated beside
 //                                  the served models but never served
 //   artifacts/level-policies/      the SAC level policies of the datasets
-//   artifacts/milestones/{sac,iq}/ committed training milestones
-//   models/pipeline_milestones/    the representation pipeline's milestones
-//                                  (still under models/; they move later, by
-//                                  changing kPipelineMilestonesDir alone)
+//   artifacts/milestones/{sac,iq,pipeline}/
+//                                  committed training milestones
 //
 // Thread safety: constants; DefaultRunsDir reads the environment.
 #ifndef VTE_UTIL_ARTIFACT_PATHS_H_
@@ -39,7 +37,8 @@ inline constexpr char kLevelPoliciesDir[] = "artifacts/level-policies";
 // <name>/ folder per milestone.
 inline constexpr char kSacMilestonesDir[] = "artifacts/milestones/sac";
 inline constexpr char kIqMilestonesDir[] = "artifacts/milestones/iq";
-inline constexpr char kPipelineMilestonesDir[] = "models/pipeline_milestones";
+inline constexpr char kPipelineMilestonesDir[] =
+    "artifacts/milestones/pipeline";
 
 // The folder of the training runs, outside the tree: $VTE_RUNS when set,
 // else $HOME/vte-runs, else ./vte-runs.
