@@ -76,7 +76,8 @@ absl::StatusOr<std::vector<std::pair<std::string, double>>> DefaultTargets(
     const std::string& run, const std::string& paper_path, uint64_t seed) {
   VTE_ASSIGN_OR_RETURN(
       auto config, ReadTextProto<vte::v1::SacConfig>(run + "/config.pbtxt"));
-  VTE_ASSIGN_OR_RETURN(const std::string env_id, CanonicalEnvId(config.off_policy().env()));
+  VTE_ASSIGN_OR_RETURN(const std::string env_id,
+                       CanonicalEnvId(config.off_policy().env()));
   VTE_ASSIGN_OR_RETURN(auto paper, ReadPaperNumbers(paper_path));
   const auto* figures = PaperFiguresFor(paper, env_id);
   std::vector<std::pair<std::string, double>> out;

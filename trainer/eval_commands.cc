@@ -12,7 +12,6 @@
 #include "absl/strings/str_split.h"
 #include "trainer/commands.h"
 #include "trainer/common.h"
-#include "vte/bundle/torch_bundle.h"
 #include "vte/data/trajectory_dataset.h"
 #include "vte/env/tasks.h"
 #include "vte/eval/bundle_evaluation.h"
@@ -23,8 +22,6 @@
 #include "vte/util/artifact_paths.h"
 #include "vte/util/cli.h"
 #include "vte/util/file_util.h"
-#include "vte/util/progress.h"
-#include "vte/util/version_folders.h"
 
 namespace vte::trainer {
 namespace {
@@ -32,17 +29,6 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr char kCommand[] = "eval";
-
-// The newest version folder of <root>/name for the first of `roots` that
-// has one ("" if none does).
-std::string LatestVersionDir(const std::vector<std::string>& roots,
-                             const std::string& name) {
-  for (const std::string& root : roots) {
-    auto folders = ListVersionFolders((fs::path(root) / name).string());
-    if (folders.ok() && !folders->empty()) return folders->back().path;
-  }
-  return "";
-}
 
 }  // namespace
 
@@ -105,48 +91,25 @@ int Eval(const Args& args) {
   fs::create_directories(figures, ec);
 
   std::vector<EvaluatedBundle> all;
+  EvaluationOptions options;
+  options.seed = static_cast<uint64_t>(seed);
   for (absl::string_view n : absl::StrSplit(names, ',', absl::SkipEmpty())) {
-    EvaluatedBundle e;
-    e.name = std::string(n);
-    e.dir = LatestVersionDir({models_root, baselines_root}, e.name);
-    if (e.dir.empty()) {
-      std::cerr << "eval: no bundle " << models_root << "/" << e.name
-                << "/<version> or " << baselines_root << "/" << e.name
-                << "/<version>, skipped\n";
+    auto e = EvaluateLatestBundle({models_root, baselines_root}, std::string(n),
+                                  *ds, static_cast<int>(batch), options);
+    if (absl::IsNotFound(e.status())) {
+      std::cerr << "eval: " << e.status().message() << ", skipped\n";
       continue;
     }
-    auto b = LoadBundle(e.dir);
-    if (!b.ok()) return Fail(kCommand, b.status(), kExitFailed);
-    e.bundle = std::move(*b);
-    if (e.bundle->manifest().env_id() != *env_id) {
-      return Fail(kCommand,
-                  absl::InvalidArgumentError(absl::StrCat(
-                      e.dir, " is for ", e.bundle->manifest().env_id())));
-    }
-    ProgressLine progress(absl::StrCat("embed ", e.name), ds->num_episodes());
-    auto emb = EmbedDataset(*e.bundle, *ds, static_cast<int>(batch),
-                            [&](int done, int) { progress.Update(done); });
-    progress.Finish();
-    if (!emb.ok()) {
-      return Fail(kCommand, Prefixed(e.dir + ": ", emb.status()), kExitFailed);
-    }
-    e.embeddings = std::move(*emb);
-    EvaluationOptions options;
-    options.seed = static_cast<uint64_t>(seed);
-    auto ev = EvaluateBundle(*e.bundle, *ds, e.embeddings, options);
-    if (!ev.ok()) {
-      return Fail(kCommand, Prefixed(e.dir + ": ", ev.status()), kExitFailed);
-    }
-    e.eval = std::move(*ev);
-    if (auto s = WriteEvaluationFigures(e, *ds, figures); !s.ok())
+    if (!e.ok()) return Fail(kCommand, e.status());
+    if (auto s = WriteEvaluationFigures(*e, *ds, figures); !s.ok())
       return Fail(kCommand, s, kExitFailed);
     std::cout << absl::StrFormat(
         "%-22s test accuracy %6.2f%%  return rel. error %5.2f%%  demos "
         "%6.2f%% / %5.2f%%\n",
-        absl::StrCat(e.name, "/", e.bundle->manifest().version()),
-        100 * e.eval.accuracy, 100 * e.eval.regression_rel_error,
-        100 * e.eval.demo_accuracy, 100 * e.eval.demo_regression_rel_error);
-    all.push_back(std::move(e));
+        absl::StrCat(e->name, "/", e->bundle->manifest().version()),
+        100 * e->eval.accuracy, 100 * e->eval.regression_rel_error,
+        100 * e->eval.demo_accuracy, 100 * e->eval.demo_regression_rel_error);
+    all.push_back(*std::move(e));
   }
   if (all.empty()) {
     return Fail(kCommand, absl::InvalidArgumentError("no bundle to evaluate"));

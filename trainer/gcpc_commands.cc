@@ -3,18 +3,13 @@
 // feeds `vte-trainer heads --vte <out>` like a VTE run, and
 // `vte-trainer pipeline --baseline gcpc|gcpc-nr` runs both and exports the
 // bundle.
-#include <iostream>
-
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "trainer/commands.h"
 #include "trainer/common.h"
-#include "vte/data/trajectory_dataset.h"
 #include "vte/env/tasks.h"
-#include "vte/models/gcpc_training.h"
+#include "vte/models/pipeline_stages.h"
 #include "vte/util/cli.h"
-#include "vte/util/proto_text.h"
-#include "vte/v1/gcpc_config.pb.h"
 
 namespace vte::trainer {
 namespace {
@@ -63,41 +58,19 @@ int Gcpc(const Args& args) {
     config_path = absl::StrCat("configs/gcpc_", name, ".pbtxt");
   if (dataset_path.empty()) dataset_path = absl::StrCat("data/", name, ".h5");
 
-  GcpcTrainingInputs in;
-  auto config = ReadTextProto<vte::v1::GcpcRunConfig>(config_path);
-  if (!config.ok()) return Fail(kCommand, config.status(), kExitBadInput);
-  in.config = *config;
-  auto config_env = CanonicalEnvId(in.config.env());
-  if (!config_env.ok() || *config_env != *env_id) {
-    return Fail(kCommand, absl::InvalidArgumentError(absl::StrCat(
-                              config_path, ": GcpcRunConfig.env \"",
-                              in.config.env(), "\" is not --env ", *env_id)));
-  }
-  auto* gc = in.config.mutable_gcpc();
-  gc->set_use_return(!no_return);
-  if (epochs > 0) gc->set_epochs(static_cast<int>(epochs));
-  if (auto s = ValidateGcpcConfig(*gc); !s.ok()) {
-    return Fail(kCommand, Prefixed(config_path + ": ", s), kExitBadInput);
-  }
-  auto data = ReadDataset(dataset_path);
-  if (!data.ok()) return Fail(kCommand, data.status(), kExitBadInput);
-  if (data->attrs.env_id != *env_id) {
-    return Fail(kCommand, absl::InvalidArgumentError(absl::StrCat(
-                              dataset_path, " is for ", data->attrs.env_id,
-                              ", not ", *env_id)));
-  }
-  in.dataset = &*data;
-  in.dataset_path = dataset_path;
-
-  GcpcRunOptions options;
+  StageOptions options;
   options.out_dir = out_dir;
   options.resume = resume;
-  options.stop_after_epochs = static_cast<int>(stop_after);
+  options.stop_after = stop_after;
+  options.epochs = static_cast<int>(epochs);
   options.progress = !quiet;
   options.command_line =
       absl::StrCat("vte-trainer gcpc ", absl::StrJoin(args, " "));
-  if (auto s = TrainGcpc(in, options); !s.ok())
-    return Fail(kCommand, s, kExitFailed);
+  if (auto s =
+          RunGcpcStage(*env_id, config_path, dataset_path, !no_return, options);
+      !s.ok()) {
+    return Fail(kCommand, s);
+  }
   return 0;
 }
 

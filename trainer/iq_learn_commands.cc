@@ -85,8 +85,11 @@ int IqLearn(const Args& args) {
   }
   auto config = ReadIqLearnConfig(config_path);
   if (!config.ok()) return Fail(cmd, config.status(), kExitBadInput);
-  if (total_steps > 0) config->mutable_off_policy()->set_total_steps(total_steps);
-  SetComputeThreads(config->off_policy().torch_threads() > 0 ? config->off_policy().torch_threads() : 1);
+  if (total_steps > 0)
+    config->mutable_off_policy()->set_total_steps(total_steps);
+  SetComputeThreads(config->off_policy().torch_threads() > 0
+                        ? config->off_policy().torch_threads()
+                        : 1);
   auto data = ReadDataset(dataset_path);
   if (!data.ok()) return Fail(cmd, data.status(), kExitBadInput);
   auto env_id = CanonicalEnvId(config->off_policy().env());

@@ -1,13 +1,9 @@
 // vte-trainer love: train the LOVE skill extractor (stage 1) on a dataset.
-#include <iostream>
-
-#include "absl/strings/str_format.h"
 #include "trainer/commands.h"
 #include "trainer/common.h"
-#include "vte/data/trajectory_dataset.h"
-#include "vte/models/love_training.h"
+#include "trainer/stage_summaries.h"
+#include "vte/models/pipeline_stages.h"
 #include "vte/util/cli.h"
-#include "vte/util/proto_text.h"
 
 namespace vte::trainer {
 
@@ -35,38 +31,15 @@ int Love(const Args& args) {
       rc >= 0) {
     return rc;
   }
-  auto config = ReadTextProto<vte::v1::PipelineConfig>(config_path);
-  if (!config.ok()) return Fail("love", config.status(), kExitBadInput);
-  if (epochs > 0) config->mutable_love()->set_epochs(epochs);
-  if (auto s = ValidateLoveStage(*config); !s.ok())
-    return Fail("love", Prefixed(config_path + ": ", s), kExitBadInput);
-  auto data = ReadDataset(dataset_path);
-  if (!data.ok()) return Fail("love", data.status(), kExitBadInput);
-
-  LoveRunOptions options;
+  StageOptions options;
   options.out_dir = out_dir;
   options.resume = resume;
-  options.stop_after_steps = stop_after;
+  options.stop_after = stop_after;
+  options.epochs = epochs;
   options.progress = !quiet;
-  options.dataset_path = dataset_path;
-  auto result = TrainLove(*data, *config, options);
-  if (!result.ok()) return Fail("love", result.status(), kExitFailed);
-  std::cout << absl::StrFormat(
-      "%d training / %d held-out trajectories, %lld of %lld steps (%lld per "
-      "epoch), %.1f s per "
-      "epoch\n",
-      result->train_trajectories, result->heldout_trajectories,
-      static_cast<long long>(result->steps),
-      static_cast<long long>(result->total_steps),
-      static_cast<long long>(result->steps_per_epoch),
-      result->seconds_per_epoch);
-  if (result->best_step >= 0) {
-    std::cout << absl::StrFormat(
-        "%s: step %lld, held-out %s %.4f%s\n", result->model_path,
-        static_cast<long long>(result->best_step),
-        result->selection_is_clustering ? "clustering error" : "negative ELBO",
-        result->best_selection, result->stopped_early ? " (early stop)" : "");
-  }
+  auto result = RunLoveStage(config_path, dataset_path, options);
+  if (!result.ok()) return Fail("love", result.status());
+  PrintLoveSummary(*result);
   return 0;
 }
 

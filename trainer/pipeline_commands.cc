@@ -5,13 +5,15 @@
 // bundle goes to artifacts/baselines/<name>/<version>/, since the model
 // repository holds only what it serves.
 //
-// Each stage is that stage's own subcommand, run in this process on the same
-// config and dataset, so the pipeline and the single-stage commands cannot
-// drift apart. A stage that finished in an earlier invocation (recorded in
-// <runs>/pipeline.pbtxt with its wall time) is skipped; an unfinished one
-// resumes from its checkpoints. Re-running after a kill continues the work.
+// Each stage is a call of vte/models/pipeline_stages.h, the one the stage's
+// own subcommand makes, chosen by the encoder (PipelineEncoder), so the
+// pipeline and the single-stage commands cannot drift apart. A stage that
+// finished in an earlier invocation (recorded in <runs>/pipeline.pbtxt with its
+// wall time) is skipped; an unfinished one resumes from its checkpoints.
+// Re-running after a kill continues the work.
 #include <algorithm>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <map>
 #include <vector>
@@ -23,9 +25,11 @@
 #include "absl/time/time.h"
 #include "trainer/commands.h"
 #include "trainer/common.h"
+#include "trainer/stage_summaries.h"
 #include "vte/bundle/export/bundle_export.h"
 #include "vte/bundle/export/pipeline_bundle.h"
 #include "vte/env/tasks.h"
+#include "vte/models/pipeline_stages.h"
 #include "vte/util/artifact_paths.h"
 #include "vte/util/cli.h"
 #include "vte/util/csv_writer.h"
@@ -45,9 +49,73 @@ constexpr char kCommand[] = "pipeline";
 
 struct Stage {
   std::string name;  // key in pipeline.pbtxt, also the run sub-folder
-  int (*command)(const Args&);
-  Args args;
+  std::string what;  // one line for the log: the stage's inputs and output
+  std::function<absl::Status()> run;
 };
+
+// Where a pipeline run reads and writes.
+struct PipelinePaths {
+  std::string env_id, config, gcpc_config, dataset;
+  std::string love_dir, encoder_dir, heads_dir;
+};
+
+// The stages `encoder` needs, in order: LOVE (VTE, skill pooling), the
+// encoder (VTE, VTE-MLP, GCPC or GCPC-NR; skill pooling reuses VTE's), the
+// heads. Each resumes from its checkpoints and records `command_line`.
+std::vector<Stage> StagesFor(const PipelineEncoder& encoder,
+                             const PipelinePaths& p,
+                             const std::string& command_line) {
+  auto in = [command_line](const std::string& dir) {
+    StageOptions o;
+    o.out_dir = dir;
+    o.resume = true;
+    o.command_line = command_line;
+    return o;
+  };
+  const std::string on = absl::StrCat(p.config, " on ", p.dataset);
+  std::vector<Stage> stages;
+  if (encoder.trains_love) {
+    stages.push_back({"love", absl::StrCat(on, " -> ", p.love_dir), [=] {
+                        auto r =
+                            RunLoveStage(p.config, p.dataset, in(p.love_dir));
+                        if (r.ok()) PrintLoveSummary(*r);
+                        return r.status();
+                      }});
+  }
+  if (encoder.gcpc) {
+    const bool use_return = encoder.kind == vte::v1::ModelManifest::GCPC;
+    stages.push_back(
+        {encoder.encoder_stage,
+         absl::StrCat(p.gcpc_config, " on ", p.dataset, " -> ", p.encoder_dir),
+         [=] {
+           return RunGcpcStage(p.env_id, p.gcpc_config, p.dataset, use_return,
+                               in(p.encoder_dir));
+         }});
+  } else {
+    // VTE on the LOVE run's skill logits, or VTE-MLP on (x, a)
+    const std::string love =
+        encoder.trains_love ? p.love_dir + "/love.pt" : std::string();
+    stages.push_back({encoder.encoder_stage,
+                      absl::StrCat(on, love.empty() ? "" : " + " + love, " -> ",
+                                   p.encoder_dir),
+                      [=] {
+                        return RunVteStage(p.config, p.dataset, love,
+                                           in(p.encoder_dir));
+                      }});
+  }
+  const bool pooled = encoder.kind == vte::v1::ModelManifest::SKILL_POOLING;
+  stages.push_back(
+      {encoder.heads_stage,
+       absl::StrCat(p.encoder_dir, pooled ? " (skill pooling)" : "", " -> ",
+                    p.heads_dir),
+       [=] {
+         auto r = RunHeadsStage(p.config, p.dataset, p.encoder_dir, pooled,
+                                p.heads_dir);
+         if (r.ok()) PrintHeadsSummary(*r);
+         return r.status();
+       }});
+  return stages;
+}
 
 // A stage's training time over all the invocations that ran it: the last
 // wall_seconds of its train.csv (the training loops carry it across resumes),
@@ -100,14 +168,11 @@ int RunStages(const std::vector<Stage>& stages, const std::string& state_path,
           state.stage_seconds().at(stage.name));
       continue;
     }
-    std::cerr << "pipeline: " << stage.name << ": "
-              << absl::StrJoin(stage.args, " ") << "\n";
+    std::cerr << "pipeline: " << stage.name << ": " << stage.what << "\n";
     const absl::Time start = absl::Now();
-    if (int rc = stage.command(stage.args); rc != 0) {
+    if (absl::Status s = stage.run(); !s.ok()) {
       return Fail(kCommand,
-                  absl::AbortedError(absl::StrCat("stage ", stage.name,
-                                                  " failed (exit ", rc, ")")),
-                  rc);
+                  Prefixed(absl::StrCat("stage ", stage.name, ": "), s));
     }
     const double seconds =
         StageSeconds((fs::path(state_path).parent_path() / stage.name).string(),
@@ -205,14 +270,8 @@ int Pipeline(const Args& args) {
   if (!env_id.ok()) {
     return Fail(kCommand, Prefixed("--env ", env_id.status()), kExitBadInput);
   }
-  const bool gcpc = baseline == "gcpc" || baseline == "gcpc-nr";
-  if (!baseline.empty() && baseline != "vte-mlp" &&
-      baseline != "skill-pooling" && !gcpc) {
-    return Fail(kCommand, absl::InvalidArgumentError(absl::StrCat(
-                              "--baseline must be vte-mlp, skill-pooling, "
-                              "gcpc or gcpc-nr, got ",
-                              baseline)));
-  }
+  auto encoder = PipelineEncoderFromFlag(baseline);
+  if (!encoder.ok()) return Fail(kCommand, encoder.status());
   const std::string env_name = ShortEnvName(*env_id);
   if (config_path.empty())
     config_path = absl::StrCat("configs/pipeline_", env_name, ".pbtxt");
@@ -225,51 +284,22 @@ int Pipeline(const Args& args) {
   if (name.empty())
     name = baseline.empty() ? env_name : absl::StrCat(env_name, "-", baseline);
   const std::string love_dir = runs + "/love";
-  // the encoder run's folder and stage name: vte, vte_mlp, gcpc, gcpc_nr
-  const std::string encoder_stage = baseline == "vte-mlp"   ? "vte_mlp"
-                                    : baseline == "gcpc"    ? "gcpc"
-                                    : baseline == "gcpc-nr" ? "gcpc_nr"
-                                                            : "vte";
-  const std::string vte_dir = runs + "/" + encoder_stage;
-  const std::string heads_dir = absl::StrCat(
-      runs, "/heads_",
-      baseline == "skill-pooling" ? "skill_pooling" : encoder_stage);
+  const std::string vte_dir = runs + "/" + encoder->encoder_stage;
+  const std::string heads_dir = runs + "/" + encoder->heads_stage;
   std::error_code ec;
   fs::create_directories(runs, ec);
 
-  const Args common = {"--config", config_path, "--dataset", dataset_path};
-  auto with = [&](Args extra) {
-    Args a = common;
-    a.insert(a.end(), extra.begin(), extra.end());
-    return a;
-  };
-  std::vector<Stage> stages;
-  if (baseline != "vte-mlp" && !gcpc)
-    stages.push_back({"love", Love, with({"--out", love_dir, "--resume"})});
-  if (gcpc) {
-    Args a = {"--env",      *env_id, "--config", gcpc_config_path, "--dataset",
-              dataset_path, "--out", vte_dir,    "--resume"};
-    if (baseline == "gcpc-nr") a.push_back("--no-return");
-    stages.push_back({encoder_stage, Gcpc, a});
-  } else if (baseline == "vte-mlp") {
-    stages.push_back(
-        {"vte_mlp", Vte,
-         with({"--baseline", "vte-mlp", "--out", vte_dir, "--resume"})});
-  } else {
-    stages.push_back({"vte", Vte,
-                      with({"--love", love_dir + "/love.pt", "--out", vte_dir,
-                            "--resume"})});
-  }
-  const std::string heads_stage = fs::path(heads_dir).filename().string();
-  stages.push_back(
-      {heads_stage, Heads,
-       with({"--vte", vte_dir, "--out", heads_dir, "--encoder",
-             baseline == "skill-pooling" ? "skill-pooling" : "vte"})});
+  PipelinePaths paths{*env_id,  config_path, gcpc_config_path, dataset_path,
+                      love_dir, vte_dir,     heads_dir};
+  const std::vector<Stage> stages = StagesFor(
+      *encoder, paths,
+      absl::StrCat("vte-trainer pipeline ", absl::StrJoin(args, " ")));
+  const bool skill_pooling =
+      encoder->kind == vte::v1::ModelManifest::SKILL_POOLING;
   const std::string state_path = runs + "/pipeline.pbtxt";
   if (int rc = RunStages(stages, state_path, dataset_path); rc != 0) return rc;
 
-  auto parts = PipelineBundleParts(vte_dir, heads_dir, love_dir,
-                                   baseline == "skill-pooling");
+  auto parts = PipelineBundleParts(vte_dir, heads_dir, love_dir, skill_pooling);
   if (!parts.ok()) return Fail(kCommand, parts.status(), kExitFailed);
   parts->command_line =
       absl::StrCat("vte-trainer pipeline ", absl::StrJoin(args, " "));

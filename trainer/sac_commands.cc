@@ -35,7 +35,8 @@ int Sac(const Args& args) {
   }
   auto config = ReadSacConfig(config_path);
   if (!config.ok()) return Fail("sac", config.status(), kExitBadInput);
-  if (total_steps > 0) config->mutable_off_policy()->set_total_steps(total_steps);
+  if (total_steps > 0)
+    config->mutable_off_policy()->set_total_steps(total_steps);
   SacRunOptions options;
   options.out_dir = out_dir;
   options.resume = resume;

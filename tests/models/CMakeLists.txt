@@ -4,3 +4,4 @@ vte_add_test(love_test TORCH SOURCES love_test.cc LIBS vte_models vte_bundle_fix
 vte_add_test(vte_test TORCH SOURCES vte_test.cc LIBS vte_models vte_bundle LABELS unit TIMEOUT 300)
 vte_add_test(heads_test TORCH SOURCES heads_test.cc LIBS vte_models LABELS unit TIMEOUT 300)
 vte_add_test(gcpc_test TORCH SOURCES gcpc_test.cc LIBS vte_models vte_bundle LABELS unit TIMEOUT 300)
+vte_add_test(pipeline_stages_test TORCH SOURCES pipeline_stages_test.cc LIBS vte_models vte_test_util LABELS unit)

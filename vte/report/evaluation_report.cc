@@ -3,12 +3,17 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <filesystem>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
+#include "vte/bundle/torch_bundle.h"
 #include "vte/plot/plot.h"
 #include "vte/report/paper_numbers.h"
+#include "vte/util/progress.h"
+#include "vte/util/status_macros.h"
+#include "vte/util/version_folders.h"
 
 namespace vte {
 namespace {
@@ -242,6 +247,49 @@ std::string EvaluationSection(
                             std::max<size_t>(1, e.embeddings.episodes.size())));
   }
   return md;
+}
+
+absl::StatusOr<EvaluatedBundle> EvaluateLatestBundle(
+    const std::vector<std::string>& roots, const std::string& name,
+    const TrajectoryDataset& ds, int batch_size,
+    const EvaluationOptions& options) {
+  EvaluatedBundle e;
+  e.name = name;
+  for (const std::string& root : roots) {
+    auto folders =
+        ListVersionFolders((std::filesystem::path(root) / name).string());
+    if (folders.ok() && !folders->empty()) {
+      e.dir = folders->back().path;
+      break;
+    }
+  }
+  if (e.dir.empty()) {
+    return absl::NotFoundError(absl::StrCat("no bundle <root>/", name,
+                                            "/<version> under ",
+                                            absl::StrJoin(roots, " or ")));
+  }
+  VTE_ASSIGN_OR_RETURN(e.bundle, LoadBundle(e.dir));
+  if (e.bundle->manifest().env_id() != ds.attrs.env_id) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(e.dir, " is for ", e.bundle->manifest().env_id(),
+                     ", the dataset for ", ds.attrs.env_id));
+  }
+  ProgressLine progress(absl::StrCat("embed ", e.name), ds.num_episodes());
+  auto emb = EmbedDataset(*e.bundle, ds, batch_size,
+                          [&](int done, int) { progress.Update(done); });
+  progress.Finish();
+  if (!emb.ok()) {
+    return absl::Status(emb.status().code(),
+                        absl::StrCat(e.dir, ": ", emb.status().message()));
+  }
+  e.embeddings = *std::move(emb);
+  auto ev = EvaluateBundle(*e.bundle, ds, e.embeddings, options);
+  if (!ev.ok()) {
+    return absl::Status(ev.status().code(),
+                        absl::StrCat(e.dir, ": ", ev.status().message()));
+  }
+  e.eval = *std::move(ev);
+  return e;
 }
 
 }  // namespace vte

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "absl/status/status.h"
+#include "absl/status/statusor.h"
 #include "vte/bundle/dataset_embedding.h"
 #include "vte/data/trajectory_dataset.h"
 #include "vte/eval/bundle_evaluation.h"
@@ -27,6 +28,17 @@ struct EvaluatedBundle {
   DatasetEmbeddings embeddings;  // of the whole dataset
   BundleEvaluation eval;
 };
+
+// The newest version of model `name` in the first of `roots` that has one,
+// loaded, with the whole dataset embedded through it (Embed calls of
+// `batch_size` trajectories, a progress line on stderr) and evaluated with
+// `options`. NotFound when no root has a version of `name`; InvalidArgument
+// when the bundle is for another task than the dataset; errors of loading
+// and embedding are prefixed with the version folder.
+absl::StatusOr<EvaluatedBundle> EvaluateLatestBundle(
+    const std::vector<std::string>& roots, const std::string& name,
+    const TrajectoryDataset& ds, int batch_size,
+    const EvaluationOptions& options);
 
 // Writes <figures>/<name>_tsne.svg (when the evaluation has a t-SNE),
 // <name>_pca.svg and <name>_wasserstein.svg; the folder must exist. Errors:
