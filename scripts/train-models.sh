@@ -13,11 +13,11 @@
 # milestone restore --kind pipeline`; save one with `vte-trainer milestone
 # save --kind pipeline --run <env>` and commit it). VTE_NAME
 # exports the VTE bundle under another name than <env> (an unserved one while
-# it is evaluated: HalfCheetah's dataset v2 uses halfcheetah-v2).
+# it is evaluated against the served one).
 #   scripts/train-models.sh hopper [--baselines]
-#   VTE_NAME=halfcheetah-v2 scripts/train-models.sh halfcheetah --baselines
+#   VTE_NAME=hopper-candidate scripts/train-models.sh hopper --baselines
 set -euo pipefail
-env_name=${1:?usage: train-models.sh <hopper|walker2d|halfcheetah> [--baselines]}
+env_name=${1:?usage: train-models.sh <task> [--baselines]}
 baselines=${2:-}
 here=$(cd "$(dirname "$0")/.." && pwd)
 build=${BUILD_DIR:-$here/build}

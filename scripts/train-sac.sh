@@ -8,7 +8,7 @@
 #   scripts/train-sac.sh hopper [extra vte-trainer flags]
 #   scripts/train-sac.sh walker2d_seed2   (configs/sac_walker2d_seed2.pbtxt)
 set -euo pipefail
-env_name=${1:?usage: train-sac.sh <hopper|walker2d|halfcheetah> [flags]}
+env_name=${1:?usage: train-sac.sh <run: a configs/sac_<run>.pbtxt> [flags]}
 shift
 here=$(cd "$(dirname "$0")/.." && pwd)
 runs=${VTE_RUNS:-$HOME/vte-runs}
