@@ -13,7 +13,8 @@
 # episodes are held out).
 #
 # Exit: 0 done, 1 a step failed, 77 no environment has a shipped bundle.
-# Settings (environment): VTE_DEMO_ENVS (hopper walker2d halfcheetah),
+# Settings (environment): VTE_DEMO_ENVS (default: the names
+# models/models.pbtxt serves, else every <env>/ folder of VTE_DEMO_MODELS),
 # VTE_DEMO_EPISODES (rollout episodes per level, 3), BUILD_DIR; for tests:
 # VTE_DEMO_BUILD=0 (use the built programs as they are), VTE_DEMO_MODELS
 # (folder of the <env>/<version>/ bundles), VTE_DEMO_POLICIES (of the
@@ -25,7 +26,13 @@ models=${VTE_DEMO_MODELS:-$here/models}
 policies=${VTE_DEMO_POLICIES:-$here/artifacts/level-policies}
 data=${VTE_DEMO_DATA:-$here/data}
 episodes=${VTE_DEMO_EPISODES:-3}
-read -r -a envs <<<"${VTE_DEMO_ENVS:-hopper walker2d halfcheetah}"
+if [ -n "${VTE_DEMO_ENVS:-}" ]; then
+  read -r -a envs <<<"$VTE_DEMO_ENVS"
+elif [ -f "$models/models.pbtxt" ]; then
+  mapfile -t envs < <(sed -n 's/^models { name: "\([^"]*\)".*/\1/p' "$models/models.pbtxt")
+else
+  mapfile -t envs < <(cd "$models" && ls -d -- */ 2>/dev/null | tr -d /)
+fi
 levels=(low medium expert)
 
 say() { echo "demo: $*" >&2; }

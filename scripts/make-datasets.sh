@@ -4,13 +4,16 @@
 # (seed 0, 10 environments stepped together): 300 training episodes and 10
 # held-out demonstrations per level, each kept only if its return lies in
 # its level's band (see the policy manifests).
-#   scripts/make-datasets.sh [hopper walker2d halfcheetah]
+#   scripts/make-datasets.sh [task ...]   (default: every task with level
+#   policies under artifacts/level-policies/)
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 build=${BUILD_DIR:-$here/build}
 [ -x "$build/trainer/vte-trainer" ] || "$here/scripts/build.sh"
 envs=("$@")
-[ ${#envs[@]} -gt 0 ] || envs=(hopper walker2d halfcheetah)
+if [ ${#envs[@]} -eq 0 ]; then
+  mapfile -t envs < <(cd "$here/artifacts/level-policies" && ls -d -- */ | tr -d /)
+fi
 mkdir -p "$here/data"
 for env in "${envs[@]}"; do
   if [ ! -f "$here/artifacts/level-policies/$env/expert/manifest.pbtxt" ]; then

@@ -17,10 +17,11 @@
 #   policy    Act: cloned on the embeddings   vte-trainer bc-policy, chosen on validation demos
 #   eval      the results page's tables       vte-trainer eval -> docs/results/<env>.md
 #
-# The level targets are the paper's dataset returns (docs/method.md
-# section 2); seeds are the configs' (configs/*_<env>.pbtxt).
+# The level targets are the paper's dataset returns, or for a task the paper
+# gives none for, derived from the SAC run (docs/method.md section 2); seeds
+# are the configs' (configs/*_<env>.pbtxt).
 set -euo pipefail
-usage="usage: reproduce.sh <hopper|walker2d|halfcheetah> [--from STAGE] [--only STAGE]"
+usage="usage: reproduce.sh <hopper|walker2d|halfcheetah|pusher> [--from STAGE] [--only STAGE]"
 env_name=${1:?$usage}
 shift
 stages=(sac levels data models index ood policy eval)
@@ -40,7 +41,12 @@ trainer="$build/trainer/vte-trainer"
 export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1
 cd "$here"
 
-# Per-environment choices, each explained in docs/method.md section 2.
+# Per-environment choices, each explained in docs/method.md section 2: the
+# level targets (empty: 1/4 and 1/2 of the way from a random policy to the
+# run's steadiest best, for a task the paper gives no returns for), the
+# pick-levels weights, extra SAC runs evaluated more often early on, and the
+# SAC actor the OOD study uses.
+sac_runs=("$env_name")
 case "$env_name" in
   hopper) targets=low=409,medium=885,expert=3207; pick_flags=(--std_weight 1)
           ood_actor=actor-0000185000.pt ;;
@@ -49,7 +55,9 @@ case "$env_name" in
   halfcheetah) targets=low=2403,medium=4198,expert=6322
                pick_flags=(--std_weight 1 --det_weight 1)
                ood_actor=actor-0000070000.pt ;;
-  *) echo "reproduce: unknown environment $env_name; $usage" >&2; exit 2 ;;
+  pusher) targets= pick_flags=(--std_weight 1) sac_runs=(pusher pusher_start)
+          ood_actor=actor-0000240000.pt ;;
+  *) echo "reproduce: no settings for $env_name; $usage" >&2; exit 2 ;;
 esac
 
 latest() {  # the newest version folder of a model, or nothing
@@ -68,14 +76,15 @@ stage() { echo "== reproduce $env_name: $1"; }
 
 if wants sac; then
   stage sac
-  scripts/train-sac.sh "$env_name"
+  for run in "${sac_runs[@]}"; do scripts/train-sac.sh "$run"; done
 fi
 if wants levels; then
   stage levels
   if [ -f "artifacts/level-policies/$env_name/expert/manifest.pbtxt" ]; then
     echo "artifacts/level-policies/$env_name exists; skipped"
   else
-    "$trainer" pick-levels --run "$runs/sac_$env_name" --targets "$targets" \
+    run_dirs=$(printf "$runs/sac_%s," "${sac_runs[@]}")
+    "$trainer" pick-levels --run "${run_dirs%,}" ${targets:+--targets "$targets"} \
       "${pick_flags[@]}" --out "artifacts/level-policies/$env_name"
   fi
 fi

@@ -185,6 +185,13 @@ class DockerfileTest(DeployTest):
             self.assertTrue(excluded(path), path + " would be sent into the image")
         for path in ["models/hopper", "models/models.pbtxt", "artifacts/level-policies/hopper"]:
             self.assertFalse(excluded(path), path + " is missing from the image")
+        # every served name, and nothing else under models/
+        served = re.findall(r'^models \{ name: "([^"]+)"', REPO.read("models/models.pbtxt"),
+                            re.M)
+        self.assertGreater(len(served), 0)
+        for name in served:
+            self.assertFalse(excluded("models/" + name), name + " is served but not in the image")
+        self.assertTrue(excluded("models/not-served"), "unserved models would enter the image")
 
 
 class ComposeTest(DeployTest):
