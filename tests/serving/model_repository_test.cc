@@ -20,6 +20,8 @@
 #include "tests/test_util/wait_until.h"
 #include "vte/bundle/torch_bundle.h"
 #include "vte/util/file_util.h"
+#include "vte/util/proto_text.h"
+#include "vte/v1/model_manifest.pb.h"
 
 namespace vte::serving {
 namespace {
@@ -411,6 +413,32 @@ TEST(ValidateBundleTest, AcceptsTheTestBundleAndRefusesAWrongVersion) {
   EXPECT_THAT(ValidateBundle(**b, "hopper", 8),
               StatusIs(absl::StatusCode::kInvalidArgument,
                        "manifest.version 7 does not match the folder 8"));
+}
+
+// Act's answer must lie in the manifest's action box (Pusher's is [-2, 2]),
+// not in a fixed [-1, 1].
+TEST(ValidateBundleTest, ChecksActionsAgainstTheManifestsActionBox) {
+  const std::string dir = ::testing::TempDir() + "/validate_box/1";
+  fs::remove_all(dir);
+  ASSERT_THAT(vte::testing::WriteTestBundle(dir, SpecFor("hopper", 1)), IsOk());
+  auto with_box = [&](double bound) -> absl::Status {
+    auto m = ReadTextProto<v1::ModelManifest>(dir + "/manifest.pbtxt");
+    if (!m.ok()) return m.status();
+    m->clear_action_low();
+    m->clear_action_high();
+    for (int i = 0; i < m->act_dim(); ++i) {
+      m->add_action_low(-bound);
+      m->add_action_high(bound);
+    }
+    if (auto s = WriteTextProto(dir + "/manifest.pbtxt", *m); !s.ok()) return s;
+    auto b = LoadTestBundle(dir);
+    if (!b.ok()) return b.status();
+    return ValidateBundle(**b, "hopper", 1);
+  };
+  EXPECT_THAT(with_box(2.0), IsOk());
+  EXPECT_THAT(with_box(1e-6),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       "outside the manifest's action box [-1e-06, 1e-06]"));
 }
 
 // tests/testdata/models (its README says how it was made): "tiny" versions

@@ -167,10 +167,17 @@ absl::Status ValidateBundle(const Bundle& bundle, absl::string_view model,
     return absl::Status(acted.code(), absl::StrCat("Act: ", acted.message()));
   }
   if (auto s = CheckOutput("Act", actions, m.act_dim()); !s.ok()) return s;
-  for (float a : actions) {
-    if (a < -1.0f || a > 1.0f) {
-      return absl::InvalidArgumentError(
-          absl::StrCat("Act: action ", a, " outside [-1, 1]"));
+  // inside the manifest's action box (empty: [-1, 1]), up to float rounding
+  // of the squashed output's affine map
+  for (int i = 0; i < static_cast<int>(actions.size()); ++i) {
+    const int d = i % m.act_dim();
+    const double low = m.action_low_size() > d ? m.action_low(d) : -1.0;
+    const double high = m.action_high_size() > d ? m.action_high(d) : 1.0;
+    const double slack = 1e-5 * std::max(1.0, high - low);
+    if (!(actions[i] >= low - slack && actions[i] <= high + slack)) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "Act: action ", actions[i], " outside the manifest's action box [",
+          low, ", ", high, "] in entry ", d));
     }
   }
   return absl::OkStatus();
