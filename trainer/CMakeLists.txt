@@ -10,6 +10,6 @@ vte_add_binary(vte-trainer TORCH
           perturbation_commands.cc bc_policy_commands.cc
           search_index_commands.cc ood_commands.cc
           untrained_bundle_commands.cc milestone_commands.cc
-          stage_summaries.cc
+          stage_summaries.cc import_commands.cc
   DEPS vte_eval vte_datagen vte_report vte_bundle vte_models vte_rl
        vte_train vte_servable vte_plot vte_env vte_data vte_util)

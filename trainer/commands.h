@@ -12,6 +12,7 @@ using Args = std::vector<std::string>;
 
 int EnvInfo(const Args& args);
 int DatasetInfo(const Args& args);
+int Import(const Args& args);
 int Sac(const Args& args);
 int PickLevels(const Args& args);
 int Collect(const Args& args);

@@ -17,6 +17,9 @@ int main(int argc, char** argv) {
                  vte::trainer::EnvInfo);
   app.AddCommand("dataset-info", "summarise a trajectory dataset per level",
                  vte::trainer::DatasetInfo);
+  app.AddCommand("import",
+                 "convert D4RL or Minari files into a trajectory dataset",
+                 vte::trainer::Import);
   app.AddCommand("sac", "train a Soft Actor-Critic data policy (resumable)",
                  vte::trainer::Sac);
   app.AddCommand("pick-levels",

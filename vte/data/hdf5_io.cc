@@ -697,4 +697,115 @@ absl::StatusOr<std::vector<std::string>> ReadStringArray(hid_t loc,
                      });
 }
 
+absl::Status ReadConvertedArray(hid_t loc, const char* name, Dtype dtype,
+                                std::vector<hsize_t>* dims,
+                                std::vector<char>* out) {
+  if (!HasLink(loc, name)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(name, ": dataset is missing"));
+  }
+  if (Handle group(H5Gopen2(loc, name, H5P_DEFAULT), H5Gclose); group.valid()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        name, ": is a group (a Dict space?), expected a numeric array"));
+  }
+  VTE_ASSIGN_OR_RETURN(Handle dset, OpenDataset(loc, name));
+  Handle type(H5Dget_type(dset.get()), H5Tclose);
+  Handle space(H5Dget_space(dset.get()), H5Sclose);
+  if (!type.valid() || !space.valid()) {
+    return Error(absl::StatusCode::kDataLoss,
+                 absl::StrCat(name, ": cannot read type and shape"));
+  }
+  const H5T_class_t cls = H5Tget_class(type.get());
+  bool numeric = cls == H5T_FLOAT || cls == H5T_INTEGER;
+  if (cls == H5T_ENUM) {
+    Handle base(H5Tget_super(type.get()), H5Tclose);
+    numeric = base.valid() && H5Tget_class(base.get()) == H5T_INTEGER;
+  }
+  if (!numeric) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        name, ": stored as ", DescribeType(type.get()), ", expected numbers"));
+  }
+  const int rank = H5Sget_simple_extent_ndims(space.get());
+  if (rank < 0) {
+    return Error(absl::StatusCode::kDataLoss,
+                 absl::StrCat(name, ": cannot read shape"));
+  }
+  dims->assign(rank, 0);
+  if (rank > 0 &&
+      H5Sget_simple_extent_dims(space.get(), dims->data(), nullptr) < 0) {
+    return Error(absl::StatusCode::kDataLoss,
+                 absl::StrCat(name, ": cannot read shape"));
+  }
+  double n = 1;
+  for (hsize_t d : *dims) n *= static_cast<double>(d);
+  const double stored = static_cast<double>(H5Dget_storage_size(dset.get()));
+  if (n * H5Tget_size(type.get()) >
+      stored * kMaxCompressionRatio + kShapeSlackBytes) {
+    return absl::DataLossError(absl::StrCat(name, ": shape claims ", n,
+                                            " values but the file stores ",
+                                            stored, " bytes (corrupted?)"));
+  }
+  out->assign(static_cast<size_t>(n) * DtypeSize(dtype), 0);
+  if (n == 0) return absl::OkStatus();
+  // HDF5 converts integers and floats to the memory type on read; an enum
+  // (numpy bool) is read as its raw integer values and widened here
+  if (cls == H5T_ENUM) {
+    Handle native(H5Tget_native_type(type.get(), H5T_DIR_ASCEND), H5Tclose);
+    Handle base(H5Tget_super(type.get()), H5Tclose);
+    const size_t size = native.valid() ? H5Tget_size(native.get()) : 0;
+    if (!base.valid() || (size != 1 && size != 2 && size != 4 && size != 8)) {
+      return absl::InvalidArgumentError(absl::StrCat(name, ": stored as ",
+                                                     DescribeType(type.get()),
+                                                     ", expected numbers"));
+    }
+    std::vector<char> raw(static_cast<size_t>(n) * size);
+    if (H5Dread(dset.get(), native.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT,
+                raw.data()) < 0) {
+      return Error(absl::StatusCode::kDataLoss,
+                   absl::StrCat(name, ": cannot read (corrupted?)"));
+    }
+    const bool is_signed = H5Tget_sign(base.get()) == H5T_SGN_2;
+    for (size_t i = 0; i < static_cast<size_t>(n); ++i) {
+      const char* p = raw.data() + i * size;
+      int64_t v = 0;
+      if (size == 1)
+        v = is_signed ? *reinterpret_cast<const int8_t*>(p)
+                      : *reinterpret_cast<const uint8_t*>(p);
+      if (size == 2)
+        v = is_signed ? *reinterpret_cast<const int16_t*>(p)
+                      : *reinterpret_cast<const uint16_t*>(p);
+      if (size == 4)
+        v = is_signed ? *reinterpret_cast<const int32_t*>(p)
+                      : *reinterpret_cast<const uint32_t*>(p);
+      if (size == 8) v = *reinterpret_cast<const int64_t*>(p);
+      char* o = out->data() + i * DtypeSize(dtype);
+      switch (dtype) {
+        case Dtype::kFloat32:
+          *reinterpret_cast<float*>(o) = static_cast<float>(v);
+          break;
+        case Dtype::kFloat64:
+          *reinterpret_cast<double*>(o) = static_cast<double>(v);
+          break;
+        case Dtype::kInt32:
+          *reinterpret_cast<int32_t*>(o) = static_cast<int32_t>(v);
+          break;
+        case Dtype::kInt64:
+          *reinterpret_cast<int64_t*>(o) = v;
+          break;
+        case Dtype::kUint8:
+          *reinterpret_cast<uint8_t*>(o) = static_cast<uint8_t>(v);
+          break;
+      }
+    }
+    return absl::OkStatus();
+  }
+  const hid_t mem = MemoryType(dtype);
+  if (H5Dread(dset.get(), mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, out->data()) <
+      0) {
+    return Error(absl::StatusCode::kDataLoss,
+                 absl::StrCat(name, ": cannot read (corrupted?)"));
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace vte::hdf5

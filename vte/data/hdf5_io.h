@@ -10,6 +10,7 @@
 #include <hdf5.h>
 
 #include <cstdint>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -148,6 +149,30 @@ absl::Status ReadArray(hid_t loc, const char* name, int rank,
   if (n == 0) return absl::OkStatus();
   return ReadAll(dset->get(), name, DtypeOf<T>(), out->data());
 }
+// Foreign files (vte-trainer import): dataset `name` of any integer, float
+// or integer-enum type (numpy bool), any size and byte order, converted to
+// `dtype` as HDF5 reads it. InvalidArgument naming the stored type for
+// anything else (strings, compounds), "is a group" for a group (a Dict
+// observation space), "dataset is missing"; DataLoss as ArrayShape. Fills
+// `dims` (any rank) and `out`.
+absl::Status ReadConvertedArray(hid_t loc, const char* name, Dtype dtype,
+                                std::vector<hsize_t>* dims,
+                                std::vector<char>* out);
+template <typename T>
+absl::Status ReadConvertedArray(hid_t loc, const char* name,
+                                std::vector<hsize_t>* dims,
+                                std::vector<T>* out) {
+  std::vector<char> bytes;
+  if (absl::Status s =
+          ReadConvertedArray(loc, name, DtypeOf<T>(), dims, &bytes);
+      !s.ok()) {
+    return s;
+  }
+  out->resize(bytes.size() / sizeof(T));
+  if (!bytes.empty()) std::memcpy(out->data(), bytes.data(), bytes.size());
+  return absl::OkStatus();
+}
+
 // A 1-D fixed- or variable-length string dataset.
 absl::StatusOr<std::vector<std::string>> ReadStringArray(hid_t loc,
                                                          const char* name);
