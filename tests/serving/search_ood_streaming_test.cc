@@ -17,6 +17,7 @@
 #include "absl/time/clock.h"
 #include "tests/test_util/server_process.h"
 #include "tests/test_util/status_matchers.h"
+#include "tests/test_util/wait_until.h"
 #include "tests/trainer/tiny_pipeline.h"
 #include "vte/client/embed_stream.h"
 #include "vte/client/vte_client.h"
@@ -247,11 +248,7 @@ TEST_F(SearchOodStreamingTest,
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   EXPECT_THAT(r.out, HasSubstr(live + "/hopper/2"));
   // the server polls every second; a generous deadline for a loaded machine
-  const absl::Time deadline = absl::Now() + absl::Seconds(60);
-  while (latest() != 2 && absl::Now() < deadline) {
-    absl::SleepFor(absl::Milliseconds(100));
-  }
-  ASSERT_EQ(latest(), 2);
+  ASSERT_TRUE(WaitUntil([&] { return latest() == 2; }, absl::Seconds(60)));
   v1::SearchRequest search;
   search.mutable_model_spec()->set_name("hopper");
   search.set_k(1);
@@ -426,12 +423,9 @@ TEST_F(SearchOodStreamingTest,
   // the client drops one stream: the server frees it, a new one fits
   open.front()->Cancel();
   open.erase(open.begin());
-  const absl::Time deadline = absl::Now() + absl::Seconds(10);
-  while (Metric("vte_streams_open") != kMaxStreams - 1 &&
-         absl::Now() < deadline) {
-    absl::SleepFor(absl::Milliseconds(20));
-  }
-  EXPECT_EQ(Metric("vte_streams_open"), kMaxStreams - 1);
+  EXPECT_TRUE(
+      WaitUntil([&] { return Metric("vte_streams_open") == kMaxStreams - 1; },
+                absl::Seconds(10)));
   EXPECT_GE(Metric("vte_streams_closed_total{reason=\"cancelled\"}"), 1);
   EXPECT_GE(Metric("vte_streams_closed_total{reason=\"refused\"}"), 1);
   auto again = client::EmbedStream::Open(*client_, StreamOptions(1));
