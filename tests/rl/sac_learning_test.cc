@@ -54,7 +54,10 @@ TEST_P(SacLearningTest, ShortRunBeatsTheRandomPolicy) {
   torch::manual_seed(5);
   auto random = RunEpisodes(
       GetParam().env, 5, 1'000'000'000ULL, [&](const torch::Tensor& o) {
-        return torch::rand({o.size(0), c.off_policy().env() == "hopper" ? 3 : 6}) * 2 - 1;
+        return torch::rand(
+                   {o.size(0), c.off_policy().env() == "hopper" ? 3 : 6}) *
+                   2 -
+               1;
       });
   ASSERT_TRUE(random.ok());
   auto log = CsvWriter::Read(dir + "/eval.csv");

@@ -212,7 +212,8 @@ absl::StatusOr<std::vector<PolicyManifest>> PickLevels(
   const std::string& first_run = options.run_dirs.front();
   VTE_ASSIGN_OR_RETURN(auto config, ReadTextProto<vte::v1::SacConfig>(
                                         first_run + "/config.pbtxt"));
-  VTE_ASSIGN_OR_RETURN(std::string env_id, CanonicalEnvId(config.off_policy().env()));
+  VTE_ASSIGN_OR_RETURN(std::string env_id,
+                       CanonicalEnvId(config.off_policy().env()));
 
   // the evaluated actors of every run, a step logged twice taken from the
   // first run that has it
@@ -227,9 +228,12 @@ absl::StatusOr<std::vector<PolicyManifest>> PickLevels(
   for (const std::string& run : options.run_dirs) {
     VTE_ASSIGN_OR_RETURN(
         auto other, ReadTextProto<vte::v1::SacConfig>(run + "/config.pbtxt"));
-    if (other.off_policy().env() != config.off_policy().env() || other.off_policy().seed() != config.off_policy().seed() ||
-        other.off_policy().hidden_width() != config.off_policy().hidden_width() ||
-        other.off_policy().hidden_layers() != config.off_policy().hidden_layers()) {
+    if (other.off_policy().env() != config.off_policy().env() ||
+        other.off_policy().seed() != config.off_policy().seed() ||
+        other.off_policy().hidden_width() !=
+            config.off_policy().hidden_width() ||
+        other.off_policy().hidden_layers() !=
+            config.off_policy().hidden_layers()) {
       return absl::InvalidArgumentError(
           absl::StrCat("run_dirs: ", run, " is not the same SAC run as ",
                        first_run, " (env, seed and widths must agree)"));
@@ -292,9 +296,10 @@ absl::StatusOr<std::vector<PolicyManifest>> PickLevels(
     for (int k = 0; k < options.candidates && k < static_cast<int>(rows.size());
          ++k) {
       const int64_t step = rows[k]->step;
-      VTE_ASSIGN_OR_RETURN(
-          auto actor, LoadActor(rows[k]->actor, obs_dim, act_dim,
-                                config.off_policy().hidden_layers(), config.off_policy().hidden_width()));
+      VTE_ASSIGN_OR_RETURN(auto actor,
+                           LoadActor(rows[k]->actor, obs_dim, act_dim,
+                                     config.off_policy().hidden_layers(),
+                                     config.off_policy().hidden_width()));
       actor->SetActionBox(probe->spec().action_low, probe->spec().action_high);
       at::Generator gen =
           at::make_generator<at::CPUGeneratorImpl>(options.seed + step);

@@ -28,8 +28,8 @@
 #include "absl/status/statusor.h"
 #include "vte/data/trajectory_dataset.h"
 #include "vte/models/love.h"
-#include "vte/v1/pipeline_config.pb.h"
 #include "vte/v1/model_manifest.pb.h"
+#include "vte/v1/pipeline_config.pb.h"
 
 namespace vte {
 

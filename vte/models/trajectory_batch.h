@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "absl/types/span.h"
-#include "vte/v1/pipeline_config.pb.h"
 #include "vte/v1/model_manifest.pb.h"
+#include "vte/v1/pipeline_config.pb.h"
 
 namespace vte {
 

@@ -41,8 +41,8 @@
 #include "vte/models/love.h"
 #include "vte/models/trajectory_batch.h"
 #include "vte/models/vte.h"
-#include "vte/v1/pipeline_config.pb.h"
 #include "vte/v1/model_manifest.pb.h"
+#include "vte/v1/pipeline_config.pb.h"
 
 namespace vte {
 

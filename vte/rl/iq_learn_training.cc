@@ -136,7 +136,8 @@ absl::Status CheckResumeConfig(const IqLearnConfig& now, int64_t step,
         "total_steps %d is below the step %d the run in %s has reached",
         now.off_policy().total_steps(), step, out));
   }
-  const bool lengthened = stored.off_policy().total_steps() != now.off_policy().total_steps();
+  const bool lengthened =
+      stored.off_policy().total_steps() != now.off_policy().total_steps();
   stored.mutable_off_policy()->set_total_steps(now.off_policy().total_steps());
   if (!google::protobuf::util::MessageDifferencer::Equals(stored, now)) {
     return absl::FailedPreconditionError(absl::StrCat(
@@ -382,10 +383,11 @@ class IqLearnLoop {
         cond_dim_(opened.cond.dim),
         expert_(std::move(expert)),
         iq_(SeededIqLearn(config, spec_.obs_dim, cond_dim_, spec_.act_dim)),
-        buffer_(config.off_policy().buffer_capacity(), spec_.obs_dim, spec_.act_dim,
-                cond_dim_),
+        buffer_(config.off_policy().buffer_capacity(), spec_.obs_dim,
+                spec_.act_dim, cond_dim_),
         rng_(config.off_policy().seed() ^ 0x1C0'1EA2'0000'0000ULL),
-        gen_(at::make_generator<at::CPUGeneratorImpl>(config.off_policy().seed() + 1)),
+        gen_(at::make_generator<at::CPUGeneratorImpl>(
+            config.off_policy().seed() + 1)),
         origin_step_(config.off_policy().learning_starts()) {
     iq_->actor()->SetActionBox(spec_.action_low, spec_.action_high);
   }
@@ -464,7 +466,8 @@ absl::Status IqLearnLoop::Start(const OpenedRun& opened) {
       // updates wait while the empty buffer refills for learning_starts steps
       origin_step_ = run_.step + config_.off_policy().learning_starts();
       origin_count_ = iq_->updates();
-      env_->Reset(config_.off_policy().seed() + static_cast<uint64_t>(run_.step));
+      env_->Reset(config_.off_policy().seed() +
+                  static_cast<uint64_t>(run_.step));
       break;
     case RunStart::kFresh:
       env_->Reset(config_.off_policy().seed());
@@ -548,12 +551,14 @@ absl::Status IqLearnLoop::Run() {
     // expert batch
     if (run_.step > origin_step_) {
       const int64_t due =
-          origin_count_ +
-          static_cast<int64_t>(std::floor((run_.step - origin_step_) *
-                                          config.off_policy().updates_per_step()));
+          origin_count_ + static_cast<int64_t>(std::floor(
+                              (run_.step - origin_step_) *
+                              config.off_policy().updates_per_step()));
       while (iq_->updates() < due) {
-        const ReplayBatch& pb = buffer_.Sample(config.off_policy().batch_size(), rng_);
-        const ReplayBatch& eb = expert_.Sample(config.off_policy().batch_size(), rng_);
+        const ReplayBatch& pb =
+            buffer_.Sample(config.off_policy().batch_size(), rng_);
+        const ReplayBatch& eb =
+            expert_.Sample(config.off_policy().batch_size(), rng_);
         const double c0 = ThreadCpuSeconds();
         last_metrics_ = iq_->Update(pb, eb, gen_);
         update_cpu_ += ThreadCpuSeconds() - c0;
@@ -704,7 +709,9 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
   VTE_RETURN_IF_ERROR(ValidateIqLearnConfig(config));
   if (in.dataset == nullptr) return absl::InvalidArgumentError("no dataset");
   const TrajectoryDataset& ds = *in.dataset;
-  SetComputeThreads(config.off_policy().torch_threads() > 0 ? config.off_policy().torch_threads() : 1);
+  SetComputeThreads(config.off_policy().torch_threads() > 0
+                        ? config.off_policy().torch_threads()
+                        : 1);
   KeepFreedMemoryForReuse();
   const std::string& out = options.out_dir;
   VTE_RETURN_IF_ERROR(MakeDirectories(out + "/actors"));

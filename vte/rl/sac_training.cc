@@ -98,7 +98,9 @@ absl::StatusOr<std::string> LatestValidCheckpoint(const std::string& out_dir) {
 
 absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
   VTE_RETURN_IF_ERROR(ValidateSacConfig(config));
-  SetComputeThreads(config.off_policy().torch_threads() > 0 ? config.off_policy().torch_threads() : 1);
+  SetComputeThreads(config.off_policy().torch_threads() > 0
+                        ? config.off_policy().torch_threads()
+                        : 1);
   const std::string& out = options.out_dir;
   VTE_RETURN_IF_ERROR(MakeDirectories(out + "/actors"));
   VTE_RETURN_IF_ERROR(MakeDirectories(out + "/checkpoints"));
@@ -168,8 +170,8 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
           ? std::min<int64_t>(config.off_policy().total_steps(),
                               run.step + options.stop_after_steps)
           : config.off_policy().total_steps();
-  ProgressLine progress(absl::StrCat("sac ", spec.id), config.off_policy().total_steps(),
-                        run.step);
+  ProgressLine progress(absl::StrCat("sac ", spec.id),
+                        config.off_policy().total_steps(), run.step);
   const absl::Time started = absl::Now();
   int64_t updates_at_start = sac.updates();
   SacUpdateMetrics last_metrics;
@@ -212,12 +214,13 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
 
     // ALGO: updates_per_step gradient updates per environment step
     if (run.step > origin_step) {
-      const auto due =
-          origin_count +
-          static_cast<int64_t>(
-              std::floor((run.step - origin_step) * config.off_policy().updates_per_step()));
+      const auto due = origin_count +
+                       static_cast<int64_t>(
+                           std::floor((run.step - origin_step) *
+                                      config.off_policy().updates_per_step()));
       while (sac.updates() < due) {
-        last_metrics = sac.Update(buffer.Sample(config.off_policy().batch_size(), rng), gen);
+        last_metrics = sac.Update(
+            buffer.Sample(config.off_policy().batch_size(), rng), gen);
       }
     }
 
@@ -230,8 +233,8 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
           [&](const torch::Tensor& o) { return sac.Act(o, true, gen); });
       if (!det.ok()) return det.status();
       // sampled-action returns (what collection sees), with their own generator
-      at::Generator eval_gen =
-          at::make_generator<at::CPUGeneratorImpl>(config.off_policy().seed() + run.step);
+      at::Generator eval_gen = at::make_generator<at::CPUGeneratorImpl>(
+          config.off_policy().seed() + run.step);
       auto sam = RunEpisodes(
           spec.id, 5, kEvalSeedBase + 100,
           [&](const torch::Tensor& o) { return sac.Act(o, false, eval_gen); });
