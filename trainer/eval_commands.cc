@@ -67,7 +67,7 @@ int Eval(const Args& args) {
       rc >= 0) {
     return rc;
   }
-  auto env_id = CanonicalEnvId(env);
+  auto env_id = DatasetTaskId(env);
   if (!env_id.ok()) {
     return Fail(kCommand, Prefixed("--env ", env_id.status()), kExitBadInput);
   }

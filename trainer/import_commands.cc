@@ -53,16 +53,6 @@ absl::StatusOr<std::vector<ImportSource>> TakeSources(Args* args) {
   return sources;
 }
 
-// A registered task's canonical id (whose dimensions the data must have), or
-// custom/<name> for data without a simulator.
-absl::StatusOr<std::string> TaskOf(const std::string& env_id) {
-  if (auto id = CanonicalEnvId(env_id); id.ok()) return *id;
-  if (absl::StartsWith(env_id, "custom/") && env_id.size() > 7) return env_id;
-  return absl::InvalidArgumentError(
-      absl::StrCat("--env_id: '", env_id, "' is neither a registered task (",
-                   absl::StrJoin(EnvIds(), ", "), ") nor custom/<name>"));
-}
-
 }  // namespace
 
 int Import(const Args& args) {
@@ -88,8 +78,8 @@ int Import(const Args& args) {
       rc >= 0) {
     return rc;
   }
-  auto task = TaskOf(env_id);
-  if (!task.ok()) return Fail(kCommand, task.status());
+  auto task = DatasetTaskId(env_id);
+  if (!task.ok()) return Fail(kCommand, Prefixed("--env_id: ", task.status()));
   if (std::filesystem::exists(out)) {
     return Fail(kCommand,
                 absl::AlreadyExistsError(absl::StrCat(

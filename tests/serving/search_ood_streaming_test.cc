@@ -76,7 +76,7 @@ class SearchOodStreamingTest : public ::testing::Test {
     dataset_ = dir_ + "/levels.h5";
     ASSERT_TRUE(WriteDataset(dataset_, TinyLevelsDataset()).ok());
     ASSERT_TRUE(
-        WriteFileAtomically(dir_ + "/pipeline.pbtxt", kTinyPipelineConfig)
+        WriteFileAtomically(dir_ + "/pipeline.pbtxt", TinyPipelineConfig())
             .ok());
     const std::string models = dir_ + "/models";
     CommandResult r = Trainer({"pipeline", "--env", "hopper", "--config",

@@ -3,6 +3,7 @@
 // the exported bundles loaded through the served interface.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <random>
@@ -14,6 +15,7 @@
 #include "tests/trainer/trainer_process.h"
 #include "vte/bundle/torch_bundle.h"
 #include "vte/data/trajectory_dataset.h"
+#include "vte/serving/model_repository.h"
 #include "vte/serving/servable.h"
 #include "vte/train/file_ref.h"
 #include "vte/util/file_util.h"
@@ -51,7 +53,7 @@ class PipelineTest : public ::testing::Test {
     ASSERT_TRUE(
         WriteDataset(dir_ + "/levels.h5", testing::TinyLevelsDataset()).ok());
     ASSERT_TRUE(WriteFileAtomically(dir_ + "/pipeline.pbtxt",
-                                    testing::kTinyPipelineConfig)
+                                    testing::TinyPipelineConfig())
                     .ok());
     first_ = RunTrainer(Flags(""));
   }
@@ -279,6 +281,61 @@ TEST_F(PipelineTest, GcpcBaselinesExportBundlesTheServedPathAndEvalRead) {
   for (const char* row :
        {"| GCPC | hopper-gcpc/", "| GCPC-NR | hopper-gcpc-nr/"})
     EXPECT_NE(text->find(row), std::string::npos) << row << "\n" << *text;
+}
+
+// Data without a simulator: a dataset and config naming custom/<task> train
+// through LOVE, VTE and the heads to a bundle the server's loader accepts
+// and that embeds, classifies and predicts returns (and acts through the
+// decoder) on the data's own dimensions.
+TEST(CustomTaskPipelineTest, TrainsAndExportsWithoutASimulator) {
+  const std::string dir = (fs::temp_directory_path() /
+                           absl::StrCat("vte_custom_task_test_", getpid()))
+                              .string();
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  TrajectoryDataset ds = testing::TinyLevelsDataset();
+  ds.attrs.env_id = "custom/arm";
+  ASSERT_TRUE(WriteDataset(dir + "/arm.h5", ds).ok());
+  std::string config = testing::TinyPipelineConfig();
+  config.replace(config.find("env: \"hopper\""), 14, "env: \"custom/arm\"");
+  ASSERT_TRUE(WriteFileAtomically(dir + "/arm.pbtxt", config).ok());
+  const Outcome r = RunTrainer(absl::StrCat(
+      "pipeline --env custom/arm --config ", dir, "/arm.pbtxt --dataset ", dir,
+      "/arm.h5 --runs ", dir, "/runs --models ", dir, "/models --name arm"));
+  ASSERT_EQ(r.rc, 0) << r.output;
+  auto bundle = LoadBundle(dir + "/models/arm/1");
+  ASSERT_TRUE(bundle.ok()) << bundle.status();
+  const ModelManifest& m = (*bundle)->manifest();
+  EXPECT_EQ(m.env_id(), "custom/arm");
+  EXPECT_TRUE(m.action_low().empty());  // no task box: [-1, 1]
+  EXPECT_TRUE(serving::ValidateBundle(**bundle, "arm", 1).ok());
+  TrajectoryInput t{ds.EpisodeObservations(0), ds.EpisodeActions(0),
+                    ds.episodes[0].length, ds.EpisodeRewards(0)};
+  std::vector<float> mu, logvar, probs, returns, actions;
+  ASSERT_TRUE((*bundle)->Embed({t}, &mu, &logvar).ok());
+  ASSERT_TRUE((*bundle)->Classify(mu, &probs).ok());
+  ASSERT_TRUE((*bundle)->PredictReturn(mu, &returns).ok());
+  ASSERT_EQ(returns.size(), 1u);
+  EXPECT_TRUE(std::isfinite(returns[0]));
+  std::vector<float> state(testing::kObs, 0.0f);
+  ASSERT_TRUE((*bundle)->Act(state, mu, true, 0, &actions).ok());
+  EXPECT_EQ(actions.size(), static_cast<size_t>(testing::kAct));
+  // the eval report works from embeddings alone
+  const Outcome ev = RunTrainer(absl::StrCat(
+      "eval --env custom/arm --dataset ", dir, "/arm.h5 --models ", dir,
+      "/models --names arm --report ", dir, "/arm.md --figures ", dir,
+      "/figures --paper_numbers ", kPaperNumbers));
+  ASSERT_EQ(ev.rc, 0) << ev.output;
+  auto report = ReadFile(dir + "/arm.md");
+  ASSERT_TRUE(report.ok());
+  EXPECT_NE(report->find("| VTE | arm/1 |"), std::string::npos) << *report;
+  // a name that is neither registered nor custom/ is refused up front
+  const Outcome bad = RunTrainer(
+      absl::StrCat("pipeline --env arm --config ", dir, "/arm.pbtxt --dataset ",
+                   dir, "/arm.h5 --runs ", dir, "/runs2"));
+  EXPECT_EQ(bad.rc, 2) << bad.output;
+  EXPECT_NE(bad.output.find("custom/<name>"), std::string::npos) << bad.output;
+  fs::remove_all(dir);
 }
 
 TEST(TrainerFlagsTest, BadFlagsAreRefusedWithTheFlagNamed) {

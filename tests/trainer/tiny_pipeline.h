@@ -7,6 +7,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
+#include <sstream>
+#include <string>
 #include <random>
 #include <vector>
 
@@ -67,76 +70,16 @@ inline TrajectoryDataset TinyLevelsDataset() {
   return ds;
 }
 
-// A pipeline config that trains LOVE, VTE and the heads on it in seconds.
-inline constexpr char kTinyPipelineConfig[] = R"pb(
-  env: "hopper"
-  torch_threads: 1
-  preprocessing { time_stride: 2 max_steps: 32 standardize_observations: true }
-  love {
-    hidden: 16
-    num_skills: 4
-    state_size: 4
-    boundary_conv_layers: 2
-    boundary_kernel: 3
-    max_segments: 0
-    max_segment_length: 8
-    min_segment_length: 2
-    kl_z_weight: 0.01
-    kl_s_weight: 0.01
-    kl_m_weight: 0.01
-    vq_weight: 1.0
-    infocost_init: 0.0
-    infocost_lr: 1e-4
-    infocost_max: 0.05
-    elbo_budget: 0.5
-    temperature_start: 1.0
-    temperature_end: 0.1
-    temperature_anneal_steps: 20
-    skill_temperature: 0.1
-    lr: 3e-3
-    grad_clip: 10
-    batch_size: 12
-    epochs: 3
-    eval_every: 6
-    stop_clustering_error: 0.0
-    log_every: 2
-    checkpoint_every: 0
-    heldout_fraction: 0.1
-    seed: 1
-  }
-  vte {
-    input: SKILL_LOGITS
-    feature_width: 8
-    model_width: 16
-    layers: 1
-    heads: 2
-    ffn_width: 32
-    dropout: 0.0
-    activation: GELU
-    embedding_dim: 4
-    decoder_hidden: 16
-    decoder_layers: 2
-    bc_alpha: 0.5
-    kld_alpha: 0.1
-    lr: 3e-3
-    batch_trajectories: 12
-    transitions_per_trajectory: 8
-    epochs: 4
-    stop_mu_change: 0.0
-    patience: 3
-    keep_checkpoints: 2
-    seed: 1
-  }
-  heads {
-    hidden: [ 16 ]
-    lr: 1e-2
-    batch_size: 16
-    epochs: 20
-    test_trajectories: 9
-    validation_fraction: 0.15
-    seed: 1
-  }
-)pb";
+// A pipeline config that trains LOVE, VTE and the heads on it in seconds
+// (tests/testdata/tiny_pipeline.pbtxt, also used by the script tests).
+inline std::string TinyPipelineConfig() {
+  std::ifstream in(std::string(VTE_SOURCE_DIR) +
+                   "/tests/testdata/tiny_pipeline.pbtxt");
+  std::stringstream text;
+  text << in.rdbuf();
+  EXPECT_FALSE(text.str().empty()) << "tests/testdata/tiny_pipeline.pbtxt";
+  return text.str();
+}
 
 }  // namespace vte::testing
 

@@ -1,6 +1,7 @@
 #include "vte/env/tasks.h"
 
 #include "absl/strings/ascii.h"
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 
@@ -47,6 +48,19 @@ absl::StatusOr<std::string> CanonicalEnvId(absl::string_view name) {
                    "'; known: ", absl::StrJoin(EnvIds(), ", "),
                    " (or hopper, walker2d, halfcheetah, pusher, "
                    "humanoidstandup)"));
+}
+
+bool IsCustomTask(absl::string_view id) {
+  return absl::StartsWith(id, "custom/") && id.size() > 7;
+}
+
+absl::StatusOr<std::string> DatasetTaskId(absl::string_view name) {
+  if (IsCustomTask(name)) return std::string(name);
+  auto id = CanonicalEnvId(name);
+  if (id.ok()) return id;
+  return absl::InvalidArgumentError(
+      absl::StrCat(id.status().message(),
+                   ", or custom/<name> for data without a simulator"));
 }
 
 absl::StatusOr<MujocoTask> TaskFor(absl::string_view name) {

@@ -32,6 +32,15 @@ std::vector<std::string> EnvIds();
 // InvalidArgument listing the ids.
 absl::StatusOr<std::string> CanonicalEnvId(absl::string_view name);
 
+// The task id a dataset or a representation config names: a registered
+// task's canonical id (as CanonicalEnvId), or "custom/<name>" verbatim for
+// data without a simulator (the pipeline trains and serves it; rollouts
+// need a registered task). InvalidArgument naming both forms otherwise.
+absl::StatusOr<std::string> DatasetTaskId(absl::string_view name);
+
+// Whether `id` is a custom/<name> task (no simulator).
+bool IsCustomTask(absl::string_view id);
+
 // The short alias of a canonical id: "Hopper-v4" -> "hopper",
 // "HumanoidStandup-v4" -> "humanoidstandup" (the id lower-cased up to its
 // version). Names default files (data/<alias>.h5, models/<alias>) and configs

@@ -407,7 +407,7 @@ double HeldoutClusteringError(Love& love, const TrajectoryDataset& data,
 }
 
 absl::Status ValidateLoveStage(const PipelineConfig& c) {
-  if (auto id = CanonicalEnvId(c.env()); !id.ok()) {
+  if (auto id = DatasetTaskId(c.env()); !id.ok()) {
     return absl::InvalidArgumentError(
         absl::StrCat("PipelineConfig.env ", id.status().message()));
   }
@@ -436,7 +436,7 @@ absl::StatusOr<LoveTrainingResult> TrainLove(const TrajectoryDataset& data,
                                              const PipelineConfig& config,
                                              const LoveRunOptions& options) {
   VTE_RETURN_IF_ERROR(ValidateLoveStage(config));
-  VTE_ASSIGN_OR_RETURN(const std::string env_id, CanonicalEnvId(config.env()));
+  VTE_ASSIGN_OR_RETURN(const std::string env_id, DatasetTaskId(config.env()));
   if (data.attrs.env_id != env_id) {
     return absl::InvalidArgumentError(absl::StrCat(
         "the dataset is for ", data.attrs.env_id, ", the config for ", env_id));

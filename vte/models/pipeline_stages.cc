@@ -40,7 +40,7 @@ absl::StatusOr<StageInputs> LoadInputs(const std::string& config_path,
                                        const std::string& dataset_path) {
   StageInputs in;
   VTE_ASSIGN_OR_RETURN(in.config, ReadTextProto<PipelineConfig>(config_path));
-  auto env_id = CanonicalEnvId(in.config.env());
+  auto env_id = DatasetTaskId(in.config.env());
   if (!env_id.ok()) {
     return absl::InvalidArgumentError(absl::StrCat(
         config_path, ": PipelineConfig.env ", env_id.status().message()));
@@ -163,7 +163,7 @@ absl::Status RunGcpcStage(const std::string& env_id,
   GcpcTrainingInputs in;
   VTE_ASSIGN_OR_RETURN(in.config,
                        ReadTextProto<vte::v1::GcpcRunConfig>(config_path));
-  auto config_env = CanonicalEnvId(in.config.env());
+  auto config_env = DatasetTaskId(in.config.env());
   if (!config_env.ok() || *config_env != env_id) {
     return absl::InvalidArgumentError(
         absl::StrCat(config_path, ": GcpcRunConfig.env \"", in.config.env(),

@@ -185,7 +185,7 @@ def test_bad_arguments_are_refused(trainer, tmp_path):
     path = tmp_path / "a.hdf5"
     write_d4rl(path, [episode(rng, 5, "terminal")])
     rejects(trainer, tmp_path, ["--from", "d4rl", str(path), "--env_id", "Ant-v9"],
-            "--env_id: 'Ant-v9' is neither a registered task")
+            "--env_id: unknown environment 'Ant-v9'", "custom/<name>")
     rejects(trainer, tmp_path, ["--from", "d4rl", str(path), "--env_id", "walker2d"],
             "--env_id Walker2d-v4 has obs_dim 17")
     rejects(trainer, tmp_path, ["--from", "csv", str(path), "--env_id", "hopper"],
@@ -205,3 +205,37 @@ def test_an_existing_output_is_kept(trainer, tmp_path):
     r = run_import(trainer, ["--from", "d4rl", str(path), "--env_id", "hopper", "--out", str(out)])
     assert r.returncode == 2 and "exists; nothing was written" in r.stderr
     assert out.read_bytes() == b"precious"
+
+
+def test_train_your_own_from_a_d4rl_file_to_a_served_name(trainer, tmp_path):
+    """The README's own-data example: import three levels of a custom task,
+    then scripts/train-your-own.sh trains and registers it (tiny config)."""
+    rng = np.random.default_rng(7)
+    files = []
+    for level, mean in [("low", -0.5), ("medium", 0.0), ("high", 0.5)]:
+        eps = []
+        for _ in range(12):
+            obs, act, rew, term, tout = episode(rng, int(rng.integers(20, 30)), "timeout")
+            act = np.clip(mean + 0.1 * act, -1, 1).astype(np.float32)
+            rew = (rew * 0.1 + 1 + mean).astype(np.float32)
+            eps.append((obs, act, rew, term, tout))
+        path = tmp_path / ("%s.hdf5" % level)
+        write_d4rl(path, eps)
+        files += ["--from", "d4rl", str(path), "--level", level]
+    data = tmp_path / "arm.h5"
+    r = run_import(trainer, files + ["--env_id", "custom/arm", "--demos_per_level", "2",
+                                     "--out", str(data)])
+    assert r.returncode == 0, r.stderr
+    source = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
+    build = os.path.dirname(os.path.dirname(os.path.abspath(trainer)))
+    models = tmp_path / "models"
+    env = dict(os.environ, BUILD_DIR=build, VTE_RUNS=str(tmp_path / "runs"))
+    run = subprocess.run([os.path.join(source, "scripts", "train-your-own.sh"), str(data), "arm",
+                          "--config", os.path.join(source, "tests", "testdata",
+                                                   "tiny_pipeline.pbtxt"),
+                          "--models", str(models), "--serve"],
+                         capture_output=True, text=True, timeout=600, env=env)
+    assert run.returncode == 0, run.stdout + run.stderr
+    manifest = (models / "arm" / "1" / "manifest.pbtxt").read_text()
+    assert 'env_id: "custom/arm"' in manifest
+    assert 'models { name: "arm" }' in (models / "models.pbtxt").read_text()
