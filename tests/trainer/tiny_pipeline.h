@@ -8,9 +8,9 @@
 
 #include <cmath>
 #include <fstream>
+#include <random>
 #include <sstream>
 #include <string>
-#include <random>
 #include <vector>
 
 #include "vte/data/trajectory_dataset.h"
