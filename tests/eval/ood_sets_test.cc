@@ -6,11 +6,14 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <string>
 #include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "vte/eval/ood_evaluation.h"
 
 namespace vte {
 namespace {
@@ -38,6 +41,28 @@ DatasetAttributes HopperAttributes() {
   a.level_names = {"low", "medium", "expert"};
   a.creator = "the training dataset";
   return a;
+}
+
+// The random policy draws in the task's action box (Pusher's is [-2, 2]),
+// as the dataset's policies act, not in a fixed [-1, 1].
+TEST(OodSetsTest, TheRandomPolicyDrawsInTheActionBox) {
+  const ActionBox box{{-2, -2, -0.1}, {2, 2, 0.1}};
+  StepPolicy policy = UniformRandomPolicy(box, 3, 7);
+  std::vector<double> a;
+  double widest = 0;
+  for (int k = 0; k < 200; ++k) {
+    policy({}, &a);
+    ASSERT_EQ(a.size(), 3u);
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_GE(a[i], box.low[i]);
+      EXPECT_LE(a[i], box.high[i]);
+    }
+    widest = std::max(widest, std::abs(a[0]));
+  }
+  EXPECT_GT(widest, 1.5);  // reaches beyond the unit box
+  StepPolicy unit = UniformRandomPolicy({}, 2, 7);
+  unit({}, &a);
+  EXPECT_LE(std::abs(a[0]), 1.0);
 }
 
 TEST(OodSetsTest, TheRandomPolicySetAlone) {

@@ -66,21 +66,26 @@ absl::StatusOr<std::vector<float>> ScoreRows(const Bundle& bundle,
 
 }  // namespace
 
-StepPolicy UniformRandomPolicy(int act_dim, uint64_t seed) {
+StepPolicy UniformRandomPolicy(const ActionBox& box, int act_dim,
+                               uint64_t seed) {
   auto rng = std::make_shared<Rng>(seed);
-  return [rng, act_dim](absl::Span<const double>, std::vector<double>* a) {
+  return [rng, box, act_dim](absl::Span<const double>, std::vector<double>* a) {
     a->resize(act_dim);
-    for (double& x : *a) x = rng->Uniform(-1.0, 1.0);
+    for (int i = 0; i < act_dim; ++i) {
+      (*a)[i] = box.low.empty() ? rng->Uniform(-1.0, 1.0)
+                                : rng->Uniform(box.low[i], box.high[i]);
+    }
   };
 }
 
 absl::StatusOr<StepPolicy> SacActorPolicy(const std::string& actor_path,
                                           int obs_dim, int act_dim,
                                           int hidden_layers, int hidden_width,
-                                          uint64_t seed) {
+                                          const ActionBox& box, uint64_t seed) {
   VTE_ASSIGN_OR_RETURN(
       SquashedGaussianActor actor,
       LoadActor(actor_path, obs_dim, act_dim, hidden_layers, hidden_width));
+  actor->SetActionBox(box.low, box.high);
   actor->eval();
   auto gen =
       std::make_shared<at::Generator>(at::detail::createCPUGenerator(seed));

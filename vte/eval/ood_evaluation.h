@@ -22,23 +22,25 @@
 #include "vte/data/trajectory_dataset.h"
 #include "vte/env/env.h"
 #include "vte/eval/bundle_evaluation.h"
+#include "vte/models/task_action_box.h"
 #include "vte/serving/ood_score.h"
 #include "vte/serving/servable.h"
 
 namespace vte {
 
-// obs -> action (act_dim values in [-1, 1]).
+// obs -> action (act_dim values in the task's action box).
 using StepPolicy =
     std::function<void(absl::Span<const double> obs, std::vector<double>* act)>;
 
-// Uniform random actions in [-1, 1].
-StepPolicy UniformRandomPolicy(int act_dim, uint64_t seed);
-// A SAC actor file (actor.pt or a run's actors/actor-*.pt), sampled as the
-// data collection samples the level policies.
+// Uniform random actions in `box` (empty: [-1, 1] in every entry).
+StepPolicy UniformRandomPolicy(const ActionBox& box, int act_dim,
+                               uint64_t seed);
+// A SAC actor file (actor.pt or a run's actors/actor-*.pt), acting in `box`
+// and sampled as the data collection samples the level policies.
 absl::StatusOr<StepPolicy> SacActorPolicy(const std::string& actor_path,
                                           int obs_dim, int act_dim,
                                           int hidden_layers, int hidden_width,
-                                          uint64_t seed);
+                                          const ActionBox& box, uint64_t seed);
 
 // Appends `episodes` episodes of `policy` in `env` (reset seeds seed,
 // seed + 1, ...) to `ds` (each with level -1, split 0 and `name` as its

@@ -15,6 +15,8 @@ namespace vte {
 absl::StatusOr<std::vector<OodSetSource>> LoadOodSetSources(
     const vte::v1::ModelManifest& m, const OodSetOptions& o) {
   const int obs_dim = m.obs_dim(), act_dim = m.act_dim();
+  // every set acts in the task's action box, as the dataset's policies did
+  const ActionBox box = ManifestActionBox(m);
   std::vector<OodSetSource> sources;
   {
     OodSetSource s;
@@ -22,7 +24,7 @@ absl::StatusOr<std::vector<OodSetSource>> LoadOodSetSources(
     s.describe = [](const TrajectoryDataset&) {
       return std::string("uniform random actions");
     };
-    s.rollouts.push_back({UniformRandomPolicy(act_dim, o.seed), o.episodes,
+    s.rollouts.push_back({UniformRandomPolicy(box, act_dim, o.seed), o.episodes,
                           o.seed, "uniform random"});
     sources.push_back(std::move(s));
   }
@@ -30,7 +32,7 @@ absl::StatusOr<std::vector<OodSetSource>> LoadOodSetSources(
     VTE_ASSIGN_OR_RETURN(
         StepPolicy policy,
         SacActorPolicy(o.sac_actor, obs_dim, act_dim, o.sac_hidden_layers,
-                       o.sac_hidden_width, o.seed + 1));
+                       o.sac_hidden_width, box, o.seed + 1));
     OodSetSource s;
     s.name = "sac_checkpoint";
     const std::string file =
@@ -63,7 +65,7 @@ absl::StatusOr<std::vector<OodSetSource>> LoadOodSetSources(
           StepPolicy policy,
           SacActorPolicy(level.dir + "/actor.pt", obs_dim, act_dim,
                          level.manifest.hidden_layers(),
-                         level.manifest.hidden_width(), o.seed + 2 + l));
+                         level.manifest.hidden_width(), box, o.seed + 2 + l));
       s.rollouts.push_back({std::move(policy), per_level,
                             o.seed + 1000 * static_cast<uint64_t>(l),
                             level.dir});
