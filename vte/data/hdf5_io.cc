@@ -598,6 +598,30 @@ absl::StatusOr<Handle> OpenDataset(hid_t loc, const char* name) {
   return dset;
 }
 
+// The dimensions of dataset `dset`'s `space` (any rank); DataLoss when at
+// `element_bytes` a value they claim far more data than the file stores, so
+// a corrupted shape is reported instead of allocated.
+absl::StatusOr<std::vector<hsize_t>> StoredDims(hid_t dset, hid_t space,
+                                                const char* name,
+                                                size_t element_bytes) {
+  const int rank = H5Sget_simple_extent_ndims(space);
+  std::vector<hsize_t> dims(rank < 0 ? 0 : rank);
+  if (rank < 0 || (rank > 0 && H5Sget_simple_extent_dims(space, dims.data(),
+                                                         nullptr) < 0)) {
+    return Error(absl::StatusCode::kDataLoss,
+                 absl::StrCat(name, ": cannot read shape"));
+  }
+  double bytes = static_cast<double>(element_bytes);
+  for (hsize_t d : dims) bytes *= static_cast<double>(d);
+  const double stored = static_cast<double>(H5Dget_storage_size(dset));
+  if (bytes > stored * kMaxCompressionRatio + kShapeSlackBytes) {
+    return absl::DataLossError(absl::StrCat(name, ": shape claims ", bytes,
+                                            " bytes but the file stores only ",
+                                            stored, " (corrupted?)"));
+  }
+  return dims;
+}
+
 absl::StatusOr<std::vector<hsize_t>> ArrayShape(hid_t dset, const char* name,
                                                 Dtype dtype, int rank) {
   Handle type(H5Dget_type(dset), H5Tclose);
@@ -617,20 +641,7 @@ absl::StatusOr<std::vector<hsize_t>> ArrayShape(hid_t dset, const char* name,
         name, ": expected ", rank, " dimension", rank == 1 ? "" : "s",
         ", found ", found_rank < 0 ? 0 : found_rank));
   }
-  std::vector<hsize_t> dims(rank);
-  if (H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr) < 0) {
-    return Error(absl::StatusCode::kDataLoss,
-                 absl::StrCat(name, ": cannot read shape"));
-  }
-  double bytes = static_cast<double>(DtypeSize(dtype));
-  for (hsize_t d : dims) bytes *= static_cast<double>(d);
-  const double stored = static_cast<double>(H5Dget_storage_size(dset));
-  if (bytes > stored * kMaxCompressionRatio + kShapeSlackBytes) {
-    return absl::DataLossError(absl::StrCat(name, ": shape claims ", bytes,
-                                            " bytes but the file stores only ",
-                                            stored, " (corrupted?)"));
-  }
-  return dims;
+  return StoredDims(dset, space.get(), name, DtypeSize(dtype));
 }
 
 absl::Status ReadAll(hid_t dset, const char* name, Dtype dtype, void* buf) {
@@ -725,27 +736,11 @@ absl::Status ReadConvertedArray(hid_t loc, const char* name, Dtype dtype,
     return absl::InvalidArgumentError(absl::StrCat(
         name, ": stored as ", DescribeType(type.get()), ", expected numbers"));
   }
-  const int rank = H5Sget_simple_extent_ndims(space.get());
-  if (rank < 0) {
-    return Error(absl::StatusCode::kDataLoss,
-                 absl::StrCat(name, ": cannot read shape"));
-  }
-  dims->assign(rank, 0);
-  if (rank > 0 &&
-      H5Sget_simple_extent_dims(space.get(), dims->data(), nullptr) < 0) {
-    return Error(absl::StatusCode::kDataLoss,
-                 absl::StrCat(name, ": cannot read shape"));
-  }
-  double n = 1;
-  for (hsize_t d : *dims) n *= static_cast<double>(d);
-  const double stored = static_cast<double>(H5Dget_storage_size(dset.get()));
-  if (n * H5Tget_size(type.get()) >
-      stored * kMaxCompressionRatio + kShapeSlackBytes) {
-    return absl::DataLossError(absl::StrCat(name, ": shape claims ", n,
-                                            " values but the file stores ",
-                                            stored, " bytes (corrupted?)"));
-  }
-  out->assign(static_cast<size_t>(n) * DtypeSize(dtype), 0);
+  VTE_ASSIGN_OR_RETURN(*dims, StoredDims(dset.get(), space.get(), name,
+                                         H5Tget_size(type.get())));
+  size_t n = 1;
+  for (hsize_t d : *dims) n *= static_cast<size_t>(d);
+  out->assign(n * DtypeSize(dtype), 0);
   if (n == 0) return absl::OkStatus();
   // HDF5 converts integers and floats to the memory type on read; an enum
   // (numpy bool) is read as its raw integer values and widened here
@@ -758,14 +753,14 @@ absl::Status ReadConvertedArray(hid_t loc, const char* name, Dtype dtype,
                                                      DescribeType(type.get()),
                                                      ", expected numbers"));
     }
-    std::vector<char> raw(static_cast<size_t>(n) * size);
+    std::vector<char> raw(n * size);
     if (H5Dread(dset.get(), native.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT,
                 raw.data()) < 0) {
       return Error(absl::StatusCode::kDataLoss,
                    absl::StrCat(name, ": cannot read (corrupted?)"));
     }
     const bool is_signed = H5Tget_sign(base.get()) == H5T_SGN_2;
-    for (size_t i = 0; i < static_cast<size_t>(n); ++i) {
+    for (size_t i = 0; i < n; ++i) {
       const char* p = raw.data() + i * size;
       int64_t v = 0;
       if (size == 1)

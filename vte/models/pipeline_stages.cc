@@ -59,6 +59,18 @@ absl::Status InFile(const std::string& path, const absl::Status& s) {
                 : absl::Status(s.code(), absl::StrCat(path, ": ", s.message()));
 }
 
+// The run options of an epoch-based trainer (VTE, GCPC: the same fields).
+template <typename RunOptions>
+RunOptions EpochRunOptions(const StageOptions& options) {
+  RunOptions run;
+  run.out_dir = options.out_dir;
+  run.resume = options.resume;
+  run.stop_after_epochs = static_cast<int>(options.stop_after);
+  run.progress = options.progress;
+  run.command_line = options.command_line;
+  return run;
+}
+
 // `love_path` may name love.pt or the LOVE run folder holding it.
 std::string LoveRunDir(const std::string& path) {
   std::filesystem::path p(path);
@@ -147,13 +159,7 @@ absl::Status RunVteStage(const std::string& config_path,
     VTE_RETURN_IF_ERROR(
         UseFrozenLove(love_path, config_path, dataset_path, &in));
   }
-  VteRunOptions run;
-  run.out_dir = options.out_dir;
-  run.resume = options.resume;
-  run.stop_after_epochs = static_cast<int>(options.stop_after);
-  run.progress = options.progress;
-  run.command_line = options.command_line;
-  return TrainVte(in, run);
+  return TrainVte(in, EpochRunOptions<VteRunOptions>(options));
 }
 
 absl::Status RunGcpcStage(const std::string& env_id,
@@ -180,13 +186,7 @@ absl::Status RunGcpcStage(const std::string& env_id,
   }
   in.dataset = &data;
   in.dataset_path = dataset_path;
-  GcpcRunOptions run;
-  run.out_dir = options.out_dir;
-  run.resume = options.resume;
-  run.stop_after_epochs = static_cast<int>(options.stop_after);
-  run.progress = options.progress;
-  run.command_line = options.command_line;
-  return TrainGcpc(in, run);
+  return TrainGcpc(in, EpochRunOptions<GcpcRunOptions>(options));
 }
 
 absl::StatusOr<HeadsStageReport> RunHeadsStage(const std::string& config_path,
