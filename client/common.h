@@ -10,8 +10,8 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
+#include "vte/client/demonstration.h"
 #include "vte/client/vte_client.h"
-#include "vte/data/trajectory_dataset.h"
 #include "vte/util/cli.h"
 
 namespace vte::client_cli {
@@ -44,23 +44,12 @@ int UsageError(const std::string& command, absl::string_view message);
 absl::Status ParseDemo(const std::string& spec, std::string* path,
                        int* episode);
 
-// Episode i of `ds` as a request trajectory.
-void FillTrajectory(const TrajectoryDataset& ds, int episode,
-                    v1::Trajectory* t);
-
-// The episodes to process: split "all" | "train" | "heldout", then the
-// shard (index i of count: every count-th episode from i).
-absl::StatusOr<std::vector<int>> SelectEpisodes(const TrajectoryDataset& ds,
-                                                const std::string& split,
-                                                int shard_index,
-                                                int shard_count);
-
-// Splits `episodes` into calls of at most `batch` trajectories that keep
-// within the server's limits (trajectories, total steps, message bytes).
-std::vector<std::vector<int>> PlanCalls(const TrajectoryDataset& ds,
-                                        const std::vector<int>& episodes,
-                                        int batch,
-                                        const v1::ServingLimits& limits);
+// --demo's "<path>:<episode>", read (client::ReadDemonstration) into
+// `*demo`. Returns -1 to continue, else the exit code after printing the
+// error: 2 for a malformed spec (UsageError), 1 for a file that fails
+// (Fail).
+int LoadDemo(const std::string& command, const std::string& spec,
+             client::Demonstration* demo);
 
 }  // namespace vte::client_cli
 
