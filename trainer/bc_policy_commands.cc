@@ -26,7 +26,7 @@ constexpr char kCommand[] = "bc-policy";
 int BcPolicy(const Args& args) {
   BcPolicyExportOptions o;
   std::string dataset_path;
-  std::string conditioning = kEmbeddingConditioning;
+  std::string conditioning = "embedding";
   int64_t steps = o.policy.steps, seed = 1, select_every = 0,
           validation_demos = 0;
   FlagSet flags;
@@ -72,13 +72,8 @@ int BcPolicy(const Args& args) {
                     "--validation_demos and --select_every must be >= 0, and "
                     "--select_every needs --validation_demos"));
   }
-  if (conditioning != kEmbeddingConditioning &&
-      conditioning != kOneHotLevelConditioning) {
-    return Fail(kCommand, absl::InvalidArgumentError(absl::StrCat(
-                              "--conditioning must be embedding or "
-                              "one_hot_level, got ",
-                              conditioning)));
-  }
+  auto kind = ParseActConditioning(conditioning);
+  if (!kind.ok()) return Fail(kCommand, kind.status());
   if (o.models_root.empty()) o.models_root = RepositoryOfVersion(o.bundle_dir);
   SetComputeThreads(1);
   auto ds = ReadDataset(dataset_path);
@@ -88,13 +83,13 @@ int BcPolicy(const Args& args) {
   o.policy.seed = static_cast<uint64_t>(seed);
   o.policy.select_every = select_every;
   o.validation_demos_per_level = static_cast<int>(validation_demos);
-  o.policy.label = conditioning == kOneHotLevelConditioning
+  o.policy.label = *kind == v1::ModelManifest::ONE_HOT_LEVEL
                        ? absl::StrCat("Known-Abl (", dataset_path, ")")
                        : o.bundle_dir;
   o.policy.progress = true;
   o.command_line =
       absl::StrCat("vte-trainer bc-policy ", absl::StrJoin(args, " "));
-  if (conditioning == kOneHotLevelConditioning) {
+  if (*kind == v1::ModelManifest::ONE_HOT_LEVEL) {
     if (auto s = TrainKnownLevelBcPolicy(o, *ds); !s.ok())
       return Fail(kCommand, s, kExitFailed);
     std::cout << "wrote the Known-Abl policy run " << o.work_dir

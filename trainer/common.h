@@ -14,7 +14,8 @@ inline constexpr int kExitFailed = 1;
 // A flag or an input (config, dataset, bundle) was refused.
 inline constexpr int kExitBadInput = 2;
 
-// kExitBadInput for InvalidArgument and NotFound, kExitFailed otherwise.
+// kExitBadInput for InvalidArgument, NotFound and FailedPrecondition (an
+// input that lacks what the command needs), kExitFailed otherwise.
 int ExitCodeFor(const absl::Status& status);
 
 // Prints "vte-trainer <command>: <status.message()>" to stderr and returns

@@ -39,7 +39,7 @@ int Eval(const Args& args) {
   int64_t seed = 1, batch = 32;
   FlagSet flags;
   flags.String("env", &env,
-               "Hopper-v4, Walker2d-v4, HalfCheetah-v4 (or alias)");
+               "a task id or alias (Hopper-v4, hopper, ...), or custom/<name>");
   flags.String("dataset", &dataset_path,
                "trajectory dataset; empty: data/<env>.h5");
   flags.String("models", &models_root,
@@ -72,63 +72,33 @@ int Eval(const Args& args) {
     return Fail(kCommand, Prefixed("--env ", env_id.status()), kExitBadInput);
   }
   const std::string short_name = ShortEnvName(*env_id);
-  if (dataset_path.empty()) dataset_path = "data/" + short_name + ".h5";
-  if (report.empty()) report = "docs/results/" + short_name + ".md";
-  if (names.empty()) {
-    names = absl::StrCat(short_name, ",", short_name, "-vte-mlp,", short_name,
-                         "-skill-pooling,", short_name, "-gcpc,", short_name,
-                         "-gcpc-nr");
-  }
-  auto ds = ReadDataset(dataset_path);
+  EvaluationReportOptions o;
+  o.env_id = *env_id;
+  o.dataset_path =
+      dataset_path.empty() ? "data/" + short_name + ".h5" : dataset_path;
+  o.roots = {models_root, baselines_root};
+  o.names = names.empty() ? DefaultEvaluationNames(short_name)
+                          : absl::StrSplit(names, ',', absl::SkipEmpty());
+  o.report = report.empty() ? "docs/results/" + short_name + ".md" : report;
+  o.figures = figures;
+  o.command = absl::StrCat("vte-trainer eval ", absl::StrJoin(args, " "));
+  o.batch_size = static_cast<int>(batch);
+  o.evaluation.seed = static_cast<uint64_t>(seed);
+  auto ds = ReadDataset(o.dataset_path);
   if (!ds.ok()) return Fail(kCommand, ds.status(), kExitBadInput);
   auto paper = ReadPaperNumbers(paper_path);
   if (!paper.ok()) return Fail(kCommand, paper.status(), kExitBadInput);
-  if (ds->attrs.env_id != *env_id) {
-    return Fail(kCommand, absl::InvalidArgumentError(absl::StrCat(
-                              dataset_path, " is for ", ds->attrs.env_id)));
-  }
-  std::error_code ec;
-  fs::create_directories(figures, ec);
-
-  std::vector<EvaluatedBundle> all;
-  EvaluationOptions options;
-  options.seed = static_cast<uint64_t>(seed);
-  for (absl::string_view n : absl::StrSplit(names, ',', absl::SkipEmpty())) {
-    auto e = EvaluateLatestBundle({models_root, baselines_root}, std::string(n),
-                                  *ds, static_cast<int>(batch), options);
-    if (absl::IsNotFound(e.status())) {
-      std::cerr << "eval: " << e.status().message() << ", skipped\n";
-      continue;
-    }
-    if (!e.ok()) return Fail(kCommand, e.status());
-    if (auto s = WriteEvaluationFigures(*e, *ds, figures); !s.ok())
-      return Fail(kCommand, s, kExitFailed);
-    std::cout << absl::StrFormat(
-        "%-22s test accuracy %6.2f%%  return rel. error %5.2f%%  demos "
-        "%6.2f%% / %5.2f%%\n",
-        absl::StrCat(e->name, "/", e->bundle->manifest().version()),
-        100 * e->eval.accuracy, 100 * e->eval.regression_rel_error,
-        100 * e->eval.demo_accuracy, 100 * e->eval.demo_regression_rel_error);
-    all.push_back(*std::move(e));
-  }
-  if (all.empty()) {
-    return Fail(kCommand, absl::InvalidArgumentError("no bundle to evaluate"));
-  }
-  uint64_t digest = 0;
-  if (auto d = FileFnv1a64(dataset_path); d.ok()) digest = *d;
-  const std::string figures_rel =
-      fs::relative(figures, fs::path(report).parent_path(), ec).string();
-  const std::string command =
-      absl::StrCat("vte-trainer eval ", absl::StrJoin(args, " "));
-  if (auto s = ReplaceReportSection(
-          report, absl::StrCat("eval ", short_name),
-          EvaluationSection(*env_id, command, dataset_path, digest, all,
-                            figures_rel.empty() ? figures : figures_rel, *ds,
-                            *paper));
-      !s.ok()) {
-    return Fail(kCommand, s, kExitFailed);
-  }
-  std::cout << "wrote " << report << " (section \"eval " << short_name
+  auto all =
+      WriteEvaluationReport(o, *ds, *paper, [](const EvaluatedBundle& e) {
+        std::cout << absl::StrFormat(
+            "%-22s test accuracy %6.2f%%  return rel. error %5.2f%%  demos "
+            "%6.2f%% / %5.2f%%\n",
+            absl::StrCat(e.name, "/", e.bundle->manifest().version()),
+            100 * e.eval.accuracy, 100 * e.eval.regression_rel_error,
+            100 * e.eval.demo_accuracy, 100 * e.eval.demo_regression_rel_error);
+      });
+  if (!all.ok()) return Fail(kCommand, all.status());
+  std::cout << "wrote " << o.report << " (section \"eval " << short_name
             << "\") and " << figures << "/*.svg\n";
   return 0;
 }

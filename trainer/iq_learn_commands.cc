@@ -18,6 +18,7 @@
 #include "vte/data/trajectory_dataset.h"
 #include "vte/env/tasks.h"
 #include "vte/eval/bundle_evaluation.h"
+#include "vte/eval/imitation_subject.h"
 #include "vte/eval/iq_actor_selection.h"
 #include "vte/nn/compute_threads.h"
 #include "vte/rl/conditioning_table.h"
@@ -38,7 +39,7 @@ constexpr uint64_t kImitationSeedBase = 3'000'000'000ULL;
 
 int IqLearn(const Args& args) {
   std::string config_path, bundle_dir, dataset_path, out_dir, warm_start,
-      conditioning = kEmbeddingConditioning;
+      conditioning = "embedding";
   bool resume = false, quiet = false;
   int64_t stop_after = -1, total_steps = 0;
   FlagSet flags;
@@ -76,13 +77,8 @@ int IqLearn(const Args& args) {
       rc >= 0) {
     return rc;
   }
-  if (conditioning != kEmbeddingConditioning &&
-      conditioning != kOneHotLevelConditioning) {
-    return Fail(cmd, absl::InvalidArgumentError(absl::StrCat(
-                         "--conditioning must be embedding or one_hot_level, "
-                         "got ",
-                         conditioning)));
-  }
+  auto kind = ParseActConditioning(conditioning);
+  if (!kind.ok()) return Fail(cmd, kind.status());
   auto config = ReadIqLearnConfig(config_path);
   if (!config.ok()) return Fail(cmd, config.status(), kExitBadInput);
   if (total_steps > 0)
@@ -94,19 +90,13 @@ int IqLearn(const Args& args) {
   if (!data.ok()) return Fail(cmd, data.status(), kExitBadInput);
   auto env_id = CanonicalEnvId(config->off_policy().env());
   if (!env_id.ok()) return Fail(cmd, env_id.status(), kExitBadInput);
-  if (data->attrs.env_id != *env_id) {
-    return Fail(cmd, absl::InvalidArgumentError(absl::StrCat(
-                         dataset_path, " is for ", data->attrs.env_id, ", ",
-                         config_path, " for ", *env_id)));
-  }
   auto bundle = LoadBundle(bundle_dir);
   if (!bundle.ok()) return Fail(cmd, bundle.status(), kExitBadInput);
-  if ((*bundle)->manifest().env_id() != *env_id) {
-    return Fail(cmd, absl::InvalidArgumentError(absl::StrCat(
-                         bundle_dir, " is a model of ",
-                         (*bundle)->manifest().env_id(), ", not ", *env_id)));
+  if (auto s =
+          CheckSameTask(*env_id, *data, dataset_path, **bundle, bundle_dir);
+      !s.ok()) {
+    return Fail(cmd, s);
   }
-
   IqLearnInputs in;
   in.dataset = &*data;
   in.info = RunInfoFromBundle(**bundle, bundle_dir);
@@ -115,16 +105,7 @@ int IqLearn(const Args& args) {
       absl::StrCat("vte-trainer iq-learn ", absl::StrJoin(args, " ")));
   // on resume the run's own conditioning.csv is used
   if (!(resume && FileExists(out_dir + "/conditioning.csv"))) {
-    absl::StatusOr<ConditioningTable> table;
-    if (conditioning == kEmbeddingConditioning) {
-      if (!quiet) {
-        std::fprintf(stderr, "embedding %d episodes with %s...\n",
-                     data->num_episodes(), bundle_dir.c_str());
-      }
-      table = EmbeddingConditioning(**bundle, *data);
-    } else {
-      table = OneHotLevelConditioning(*data);
-    }
+    auto table = ConditioningFor(*kind, **bundle, *data);
     if (!table.ok()) return Fail(cmd, table.status(), kExitBadInput);
     in.conditioning = std::move(*table);
   }
@@ -247,81 +228,26 @@ int ImitationEval(const Args& args) {
   SetComputeThreads(1);
   auto data = ReadDataset(dataset_path);
   if (!data.ok()) return Fail(cmd, data.status(), kExitBadInput);
-  const std::vector<int> demo_eps = DemonstrationEpisodes(*data);
-  if (demo_eps.empty()) {
-    return Fail(cmd, absl::InvalidArgumentError(absl::StrCat(
-                         dataset_path, " has no held-out demonstrations")));
-  }
-  std::vector<Demonstration> demos;
-  for (int e : demo_eps)
-    demos.push_back({e, data->episodes[e].level, data->episodes[e].ret, {}});
-
-  ConditionalPolicy policy;
-  std::unique_ptr<Bundle> bundle;
-  std::string what;
-  absl::Status act_error;
-  if (!bundle_dir.empty()) {
-    auto loaded = LoadBundle(bundle_dir);
-    if (!loaded.ok()) return Fail(cmd, loaded.status(), kExitBadInput);
-    bundle = std::move(*loaded);
-    const auto& m = bundle->manifest();
-    if (m.env_id() != data->attrs.env_id) {
-      return Fail(cmd,
-                  absl::InvalidArgumentError(absl::StrCat(
-                      bundle_dir, " is a model of ", m.env_id(), ", ",
-                      dataset_path, " a dataset of ", data->attrs.env_id)));
-    }
-    // the served path: each demonstration's raw embedding into Act
-    auto raw = EmbedDataset(*bundle, *data, /*batch_size=*/16);
-    if (!raw.ok()) return Fail(cmd, raw.status(), kExitFailed);
-    const int dim = m.embedding_dim();
-    for (auto& d : demos) {
-      const auto row = raw->mu.begin() + static_cast<size_t>(d.episode) * dim;
-      d.cond.assign(row, row + dim);
-    }
-    policy = BundleActPolicy(*bundle, &act_error);
-    what = absl::StrCat(m.name(), " version ", m.version(), ", ",
-                        vte::v1::ModelManifest::ActPolicy_Name(m.act_policy()),
-                        m.act_policy() == vte::v1::ModelManifest::CONDITIONAL_IQ
-                            ? absl::StrCat(" (", m.act_conditioning(), ")")
-                            : "");
-  } else {
-    auto info = ReadIqLearnRunInfo(run_dir);
-    if (!info.ok()) return Fail(cmd, info.status(), kExitBadInput);
-    auto table = ReadConditioningCsv(run_dir + "/conditioning.csv",
-                                     info->conditioning());
-    if (!table.ok()) return Fail(cmd, table.status(), kExitBadInput);
-    if (auto s = ValidateConditioning(*table, *data); !s.ok())
-      return Fail(cmd, s, kExitBadInput);
-    for (auto& d : demos) {
-      const auto row = table->Row(d.episode);
-      d.cond.assign(row.begin(), row.end());
-    }
-    auto run_policy = IqRunActorPolicy(
-        *info, actor_path.empty() ? run_dir + "/policy.pt" : actor_path);
-    if (!run_policy.ok()) return Fail(cmd, run_policy.status(), kExitBadInput);
-    policy = *std::move(run_policy);
-    what = absl::StrCat("run ", run_dir, " (", info->conditioning(), ")");
-  }
-
+  auto subject =
+      bundle_dir.empty()
+          ? RunImitationSubject(run_dir, actor_path, *data, dataset_path)
+          : BundleImitationSubject(bundle_dir, *data, dataset_path);
+  if (!subject.ok()) return Fail(cmd, subject.status());
+  const ImitationSubject& who = **subject;
   std::fprintf(stderr, "%zu demonstrations x %d episodes of %s...\n",
-               demos.size(), episodes, what.c_str());
+               who.demos.size(), episodes, who.description.c_str());
   auto result = EvaluateImitation(
-      data->attrs.env_id, demos, episodes,
+      data->attrs.env_id, who.demos, episodes,
       kImitationSeedBase + static_cast<uint64_t>(seed),
-      static_cast<int>(data->attrs.level_names.size()), policy);
+      static_cast<int>(data->attrs.level_names.size()), who.policy);
   if (!result.ok()) return Fail(cmd, result.status(), kExitFailed);
-  if (!act_error.ok()) return Fail(cmd, act_error, kExitFailed);
-  if (auto s = MakeDirectories(out_dir); !s.ok())
-    return Fail(cmd, s, kExitFailed);
-  if (auto s = WriteImitationCsv(out_dir + "/imitation.csv", *result); !s.ok())
-    return Fail(cmd, s, kExitFailed);
-  const std::string md = ImitationMarkdown(
-      *result, data->attrs.level_names,
-      title.empty() ? absl::StrCat(data->attrs.env_id, ": ", what) : title);
-  if (auto s = WriteFileAtomically(out_dir + "/imitation.md", md); !s.ok())
-    return Fail(cmd, s, kExitFailed);
-  std::cout << md;
+  if (!who.act_error.ok()) return Fail(cmd, who.act_error, kExitFailed);
+  auto md = WriteImitationReport(
+      out_dir, *result, data->attrs.level_names,
+      title.empty() ? absl::StrCat(data->attrs.env_id, ": ", who.description)
+                    : title);
+  if (!md.ok()) return Fail(cmd, md.status(), kExitFailed);
+  std::cout << *md;
   return 0;
 }
 

@@ -76,7 +76,7 @@ TEST(BcPolicyExportTest, NewVersionActsWithTheClonedPolicy) {
   ASSERT_TRUE(b.ok()) << b.status();
   const ModelManifest& m = (*b)->manifest();
   EXPECT_EQ(m.act_policy(), ModelManifest::BEHAVIOUR_CLONING);
-  EXPECT_EQ(m.act_conditioning(), "embedding");
+  EXPECT_EQ(m.act_conditioned_on(), v1::ModelManifest::EMBEDDING);
   EXPECT_EQ(m.act_hidden(), 32);
   EXPECT_TRUE(m.files().contains("policy"));
   EXPECT_TRUE(m.files().contains("vte"));
@@ -128,7 +128,7 @@ TEST(BcPolicyExportTest, KnownAblRunFolderActsByTheTrueLevel) {
 
   auto info = ReadIqLearnRunInfo(o.work_dir);
   ASSERT_TRUE(info.ok()) << info.status();
-  EXPECT_EQ(info->conditioning(), kOneHotLevelConditioning);
+  EXPECT_EQ(info->conditioning(), v1::ModelManifest::ONE_HOT_LEVEL);
   EXPECT_EQ(info->cond_dim(), 2);
   EXPECT_EQ(info->obs_dim(), 11);
   EXPECT_EQ(info->hidden_width(), 32);

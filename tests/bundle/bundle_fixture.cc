@@ -169,7 +169,7 @@ BundleModules MakeAndExportBundle(ModelManifest::Encoder encoder,
     EXPECT_TRUE(SaveVte(mod.vte, staging + "/vte.pt").ok());
     parts.weight_files["vte"] = staging + "/vte.pt";
     m.set_act_policy(ModelManifest::VTE_DECODER);
-    m.set_act_conditioning("embedding");
+    m.set_act_conditioned_on(v1::ModelManifest::EMBEDDING);
   }
   mod.classifier = Head(e_dim, std::vector<int64_t>{8}, 3);
   mod.classifier->SetInputStats(torch::rand({e_dim}) - 0.5,
@@ -187,7 +187,7 @@ BundleModules MakeAndExportBundle(ModelManifest::Encoder encoder,
   if (iq_policy || gcpc) {
     m.set_act_policy(gcpc ? ModelManifest::BEHAVIOUR_CLONING
                           : ModelManifest::CONDITIONAL_IQ);
-    m.set_act_conditioning("embedding");
+    m.set_act_conditioned_on(v1::ModelManifest::EMBEDDING);
     m.set_act_hidden(16);
     m.set_act_layers(2);
     mod.policy =

@@ -23,6 +23,7 @@
 #include "vte/models/trajectory_batch.h"
 #include "vte/models/vte.h"
 #include "vte/nn/squashed_gaussian_actor.h"
+#include "vte/rl/conditioning_table.h"
 #include "vte/serving/servable.h"
 #include "vte/util/file_util.h"
 #include "vte/util/proto_text.h"
@@ -448,6 +449,57 @@ TEST_F(BundleRefusalTest, ExportNumbersVersionsAndNeverPublishesABrokenOne) {
       << v.status();
   EXPECT_FALSE(fs::exists(VersionDir(root_, "hopper", 3)));
   EXPECT_FALSE(fs::exists(VersionDir(root_, "hopper", 3) + ".tmp"));
+}
+
+TEST(ActConditioningTest, EnumFirstThenThePublishedNameThenEmbedding) {
+  ModelManifest m;
+  EXPECT_EQ(*ActConditioningOf(m), ModelManifest::EMBEDDING);
+  m.set_act_conditioning("one_hot_level");
+  EXPECT_EQ(*ActConditioningOf(m), ModelManifest::ONE_HOT_LEVEL);
+  m.set_act_conditioned_on(ModelManifest::EMBEDDING);
+  EXPECT_EQ(*ActConditioningOf(m), ModelManifest::EMBEDDING);
+  m.clear_act_conditioned_on();
+  m.set_act_conditioning("level_histogram");
+  auto bad = ActConditioningOf(m);
+  EXPECT_EQ(bad.status().code(), absl::StatusCode::kUnimplemented);
+  EXPECT_NE(bad.status().message().find("act_conditioning \"level_histogram\""),
+            std::string::npos)
+      << bad.status();
+  EXPECT_EQ(*ParseActConditioning("one_hot_level"),
+            ModelManifest::ONE_HOT_LEVEL);
+  EXPECT_EQ(ParseActConditioning("onehot").status().code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(ActConditioningName(ModelManifest::ONE_HOT_LEVEL), "one_hot_level");
+}
+
+// A version published before the enum names its conditioning; it loads,
+// and the loaded manifest (what exports copy) says it with the enum.
+TEST(ActConditioningTest, VersionsThatNameTheirConditioningStillLoad) {
+  const std::string root = FreshDir("legacy_conditioning");
+  int64_t version = 0;
+  MakeAndExport(ModelManifest::VTE, /*iq_policy=*/true, root, "hopper",
+                &version);
+  const std::string dir = VersionDir(root, "hopper", version);
+  auto m = ReadTextProto<ModelManifest>(dir + "/manifest.pbtxt");
+  ASSERT_TRUE(m.ok()) << m.status();
+  ASSERT_EQ(m->act_conditioned_on(), ModelManifest::EMBEDDING);
+  m->clear_act_conditioned_on();
+  m->set_act_conditioning("embedding");
+  ASSERT_TRUE(WriteTextProto(dir + "/manifest.pbtxt", *m).ok());
+  auto loaded = LoadBundle(dir);
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  EXPECT_EQ((*loaded)->manifest().act_conditioned_on(),
+            ModelManifest::EMBEDDING);
+  EXPECT_TRUE((*loaded)->manifest().act_conditioning().empty());
+
+  m->set_act_conditioning("level_histogram");
+  ASSERT_TRUE(WriteTextProto(dir + "/manifest.pbtxt", *m).ok());
+  auto refused = LoadBundle(dir);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kUnimplemented);
+  EXPECT_NE(refused.status().message().find("manifest.pbtxt: act_conditioning"),
+            std::string::npos)
+      << refused.status();
 }
 
 // A version folder of tests/testdata/models (its README says how each was

@@ -78,16 +78,16 @@ class IqPolicyExportTest : public ::testing::Test {
   void TearDown() override { fs::remove_all(root_); }
 
   // A short run conditioned as `kind` says; returns its folder.
-  std::string Train(const std::string& kind) {
+  std::string Train(ActConditioning kind) {
     IqLearnInputs in;
     in.dataset = &ds_;
     in.info = RunInfoFromBundle(*bundle_, bundle_dir_);
-    auto table = kind == kEmbeddingConditioning
+    auto table = kind == v1::ModelManifest::EMBEDDING
                      ? EmbeddingConditioning(*bundle_, ds_)
                      : OneHotLevelConditioning(ds_);
     EXPECT_TRUE(table.ok()) << table.status();
     in.conditioning = *table;
-    const std::string dir = root_ + "/run_" + kind;
+    const std::string dir = root_ + "/run_" + ActConditioningName(kind);
     IqLearnRunOptions o;
     o.out_dir = dir;
     o.progress = false;
@@ -119,7 +119,7 @@ class IqPolicyExportTest : public ::testing::Test {
 };
 
 TEST_F(IqPolicyExportTest, NewVersionActsWithTheRunsPolicyOnTheEmbedding) {
-  const std::string run = Train(kEmbeddingConditioning);
+  const std::string run = Train(v1::ModelManifest::EMBEDDING);
   IqPolicyExportOptions o;
   o.bundle_dir = bundle_dir_;
   o.run_dir = run;
@@ -133,7 +133,7 @@ TEST_F(IqPolicyExportTest, NewVersionActsWithTheRunsPolicyOnTheEmbedding) {
   ASSERT_TRUE(b.ok()) << b.status();
   const ModelManifest& m = (*b)->manifest();
   EXPECT_EQ(m.act_policy(), ModelManifest::CONDITIONAL_IQ);
-  EXPECT_EQ(m.act_conditioning(), kEmbeddingConditioning);
+  EXPECT_EQ(m.act_conditioned_on(), v1::ModelManifest::EMBEDDING);
   EXPECT_EQ(m.act_hidden(), 16);
   EXPECT_EQ(m.act_layers(), 2);
   EXPECT_EQ(m.files().count("policy"), 1u);
@@ -168,7 +168,7 @@ TEST_F(IqPolicyExportTest, NewVersionActsWithTheRunsPolicyOnTheEmbedding) {
 }
 
 TEST_F(IqPolicyExportTest, KnownAblServesTheClassifiersLevel) {
-  const std::string run = Train(kOneHotLevelConditioning);
+  const std::string run = Train(v1::ModelManifest::ONE_HOT_LEVEL);
   IqPolicyExportOptions o;
   o.bundle_dir = bundle_dir_;
   o.run_dir = run;
@@ -177,7 +177,8 @@ TEST_F(IqPolicyExportTest, KnownAblServesTheClassifiersLevel) {
   ASSERT_TRUE(v.ok()) << v.status();
   auto b = LoadBundle(absl::StrCat(root_, "/hopper/", *v));
   ASSERT_TRUE(b.ok()) << b.status();
-  EXPECT_EQ((*b)->manifest().act_conditioning(), kOneHotLevelConditioning);
+  EXPECT_EQ((*b)->manifest().act_conditioned_on(),
+            v1::ModelManifest::ONE_HOT_LEVEL);
   const auto e = torch::randn({5, 3});
   const auto x = torch::randn({5, 11});
   std::vector<float> served;
@@ -194,7 +195,7 @@ TEST_F(IqPolicyExportTest, KnownAblServesTheClassifiersLevel) {
 }
 
 TEST_F(IqPolicyExportTest, RefusesABundleWithAnotherEncoder) {
-  const std::string run = Train(kEmbeddingConditioning);
+  const std::string run = Train(v1::ModelManifest::EMBEDDING);
   int64_t v = 0;
   testing::MakeAndExportBundle(ModelManifest::VTE, false, root_, "other", &v,
                                dims_);

@@ -255,7 +255,7 @@ TEST(IqLearnTest, ConditioningTableRoundTripsExactly) {
   const TrajectoryDataset ds =
       testing::ScriptedHopperDataset({0.5, -0.5}, {"plus", "minus"}, 3, 1, 20);
   ConditioningTable t;
-  t.kind = kEmbeddingConditioning;
+  t.kind = v1::ModelManifest::EMBEDDING;
   t.dim = 3;
   Rng rng(4);
   for (int i = 0; i < ds.num_episodes() * 3; ++i)
@@ -263,7 +263,7 @@ TEST(IqLearnTest, ConditioningTableRoundTripsExactly) {
   const std::string dir = FreshDir("table");
   fs::create_directories(dir);
   ASSERT_TRUE(WriteConditioningCsv(dir + "/c.csv", ds, t).ok());
-  auto back = ReadConditioningCsv(dir + "/c.csv", kEmbeddingConditioning);
+  auto back = ReadConditioningCsv(dir + "/c.csv", v1::ModelManifest::EMBEDDING);
   ASSERT_TRUE(back.ok()) << back.status();
   EXPECT_EQ(back->dim, 3);
   EXPECT_EQ(back->values, t.values);
@@ -323,7 +323,7 @@ TEST(IqLearnTest, ShortConditionalRunActsDifferentlyPerConditioning) {
   EXPECT_TRUE(FileExists(dir + "/actors/actor-0000001500.pt"));
   auto info = ReadIqLearnRunInfo(dir);
   ASSERT_TRUE(info.ok());
-  EXPECT_EQ(info->conditioning(), kOneHotLevelConditioning);
+  EXPECT_EQ(info->conditioning(), v1::ModelManifest::ONE_HOT_LEVEL);
   EXPECT_EQ(info->cond_dim(), 2);
   fs::remove_all(dir);
 }
@@ -346,7 +346,7 @@ TEST(IqLearnTest, ResumedRunEndsWithTheSameWeightsAsAnUninterruptedOne) {
   IqLearnInputs in;
   in.dataset = &ds;
   // an "embedding" conditioning: arbitrary vectors, not round numbers
-  in.conditioning.kind = kEmbeddingConditioning;
+  in.conditioning.kind = v1::ModelManifest::EMBEDDING;
   in.conditioning.dim = 3;
   Rng rng(9);
   for (int i = 0; i < ds.num_episodes() * 3; ++i)
@@ -416,7 +416,7 @@ TEST(IqLearnTest, RunStoppedBeforeItsFirstCheckpointRestartsWithItsTable) {
   EXPECT_TRUE(FileExists(dir + "/policy.pt"));
   auto info = ReadIqLearnRunInfo(dir);
   ASSERT_TRUE(info.ok());
-  EXPECT_EQ(info->conditioning(), kOneHotLevelConditioning);
+  EXPECT_EQ(info->conditioning(), v1::ModelManifest::ONE_HOT_LEVEL);
   fs::remove_all(dir);
 }
 

@@ -36,7 +36,7 @@ absl::StatusOr<ConditioningTable> EmbeddingConditioning(
   VTE_ASSIGN_OR_RETURN(const DatasetEmbeddings raw,
                        EmbedDataset(bundle, ds, /*batch_size=*/16));
   ConditioningTable t;
-  t.kind = kEmbeddingConditioning;
+  t.kind = v1::ModelManifest::EMBEDDING;
   t.dim = m.embedding_dim();
   t.values = ZScoreEmbeddings(m.embedding_stats(), raw.mu);
   return t;
@@ -63,6 +63,31 @@ vte::v1::IqLearnRunInfo RunInfoFromBundle(const Bundle& bundle,
     *info.mutable_observation_stats() = m.observation_stats();
   }
   return info;
+}
+
+absl::StatusOr<ConditioningTable> ConditioningFor(ActConditioning kind,
+                                                  const Bundle& bundle,
+                                                  const TrajectoryDataset& ds) {
+  if (kind == v1::ModelManifest::ONE_HOT_LEVEL)
+    return OneHotLevelConditioning(ds);
+  return EmbeddingConditioning(bundle, ds);
+}
+
+absl::Status CheckSameTask(const std::string& env_id,
+                           const TrajectoryDataset& ds,
+                           const std::string& dataset_path,
+                           const Bundle& bundle,
+                           const std::string& bundle_dir) {
+  if (ds.attrs.env_id != env_id) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        dataset_path, " is for ", ds.attrs.env_id, ", not ", env_id));
+  }
+  if (bundle.manifest().env_id() != env_id) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(bundle_dir, " is a model of ", bundle.manifest().env_id(),
+                     ", not ", env_id));
+  }
+  return absl::OkStatus();
 }
 
 }  // namespace vte

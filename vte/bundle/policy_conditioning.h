@@ -34,6 +34,19 @@ absl::StatusOr<ConditioningTable> EmbeddingConditioning(
 vte::v1::IqLearnRunInfo RunInfoFromBundle(const Bundle& bundle,
                                           const std::string& bundle_dir);
 
+// A table of `kind` for every episode of `ds`: EmbeddingConditioning through
+// `bundle`, or the one-hot true level. Their errors.
+absl::StatusOr<ConditioningTable> ConditioningFor(ActConditioning kind,
+                                                  const Bundle& bundle,
+                                                  const TrajectoryDataset& ds);
+
+// Checks that the dataset and the bundle are of task `env_id`
+// (InvalidArgument naming the files otherwise).
+absl::Status CheckSameTask(const std::string& env_id,
+                           const TrajectoryDataset& ds,
+                           const std::string& dataset_path,
+                           const Bundle& bundle, const std::string& bundle_dir);
+
 }  // namespace vte
 
 #endif  // VTE_BUNDLE_POLICY_CONDITIONING_H_

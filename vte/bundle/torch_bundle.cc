@@ -197,17 +197,15 @@ absl::Status CheckManifest(const ModelManifest& m, const std::string& folder) {
     }
   }
   if (UsesPolicyFile(m)) {
-    if (m.act_conditioning() != kEmbeddingConditioning &&
-        m.act_conditioning() != kOneHotLevelConditioning &&
-        !m.act_conditioning().empty()) {
-      return absl::UnimplementedError(absl::StrCat(
-          kManifestFile, ": act_conditioning \"", m.act_conditioning(),
-          "\" is not served (", kEmbeddingConditioning, " or ",
-          kOneHotLevelConditioning, ")"));
+    auto conditioning = ActConditioningOf(m);
+    if (!conditioning.ok()) {
+      return absl::Status(
+          conditioning.status().code(),
+          absl::StrCat(kManifestFile, ": ", conditioning.status().message()));
     }
     if (m.act_hidden() <= 0 || m.act_layers() <= 0)
       return missing("act_hidden and act_layers");
-    if (m.act_conditioning() != kOneHotLevelConditioning &&
+    if (*conditioning != ModelManifest::ONE_HOT_LEVEL &&
         !m.has_embedding_stats())
       return missing("embedding_stats");
   }
@@ -216,8 +214,9 @@ absl::Status CheckManifest(const ModelManifest& m, const std::string& folder) {
 
 // Width of the conditional policy's conditioning input.
 int64_t PolicyConditioningDim(const ModelManifest& m) {
-  return m.act_conditioning() == kOneHotLevelConditioning ? m.level_names_size()
-                                                          : m.embedding_dim();
+  return m.act_conditioned_on() == ModelManifest::ONE_HOT_LEVEL
+             ? m.level_names_size()
+             : m.embedding_dim();
 }
 
 // Checks size and digest of every weight file; returns the absolute paths by
@@ -493,7 +492,7 @@ absl::Status TorchBundle::Act(absl::Span<const float> states,
       // the policy's conditioning: the z-scored embedding, or (Known-Abl)
       // the one-hot level the classifier reads from it
       const torch::Tensor cond =
-          manifest_.act_conditioning() == kOneHotLevelConditioning
+          manifest_.act_conditioned_on() == ModelManifest::ONE_HOT_LEVEL
               ? torch::one_hot(classifier_->forward(e).argmax(-1),
                                manifest_.level_names_size())
                     .to(torch::kFloat32)
@@ -542,6 +541,12 @@ absl::StatusOr<std::unique_ptr<Bundle>> LoadBundleAs(
     return absl::Status(s.code(), absl::StrCat(version_dir, "/", s.message()));
   }
   VTE_RETURN_IF_ERROR(CheckFiles(manifest, version_dir));
+  if (UsesPolicyFile(manifest)) {
+    // versions published before the enum name their conditioning; from here
+    // on (and in every version exported from this one) the enum says it
+    manifest.set_act_conditioned_on(*ActConditioningOf(manifest));
+    manifest.clear_act_conditioning();
+  }
   auto bundle = std::make_unique<TorchBundle>(TorchBundle::Passkey{},
                                               std::move(manifest));
   if (absl::Status s = bundle->LoadModules(version_dir); !s.ok()) {

@@ -6,9 +6,11 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "vte/bundle/bundle_policy.h"
 #include "vte/rl/conditioning_table.h"
 #include "vte/rollout/policy_evaluation.h"
 #include "vte/util/file_util.h"
+#include "vte/util/status_macros.h"
 
 namespace vte {
 namespace {
@@ -182,6 +184,42 @@ std::string PerturbationMarkdown(const PerturbationResult& result,
     md += "\n";
   }
   return md;
+}
+
+absl::StatusOr<PerturbationResult> RunBundlePerturbationStudy(
+    const Bundle& bundle, const TrajectoryDataset& data,
+    const std::string& dataset_path, const PerturbationOptions& options) {
+  const auto& m = bundle.manifest();
+  if (m.env_id() != data.attrs.env_id) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(m.name(), "/", m.version(), " is a model of ", m.env_id(),
+                     ", ", dataset_path, " a dataset of ", data.attrs.env_id));
+  }
+  if (m.embedding_stats().std_size() != m.embedding_dim()) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        m.name(), "/", m.version(),
+        ": the manifest has no embedding_stats to scale the shifts by"));
+  }
+  VTE_ASSIGN_OR_RETURN(const DatasetEmbeddings raw,
+                       EmbedDataset(bundle, data, /*batch_size=*/16));
+  const std::vector<std::vector<float>> base =
+      DemonstrationMeanEmbeddings(data, raw);
+  for (size_t l = 0; l < base.size(); ++l) {
+    if (base[l].empty()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(dataset_path, " has no held-out demonstration of level ",
+                       data.attrs.level_names[l]));
+    }
+  }
+  const std::vector<float> dim_std(m.embedding_stats().std().begin(),
+                                   m.embedding_stats().std().end());
+  absl::Status act_error;
+  VTE_ASSIGN_OR_RETURN(
+      PerturbationResult result,
+      RunPerturbationStudy(data.attrs.env_id, base, dim_std, options,
+                           BundleActPolicy(bundle, &act_error)));
+  VTE_RETURN_IF_ERROR(act_error);
+  return result;
 }
 
 }  // namespace vte

@@ -19,6 +19,7 @@
 #include "vte/bundle/dataset_embedding.h"
 #include "vte/data/trajectory_dataset.h"
 #include "vte/rollout/imitation_evaluation.h"
+#include "vte/serving/servable.h"
 
 namespace vte {
 
@@ -61,6 +62,15 @@ absl::StatusOr<PerturbationResult> RunPerturbationStudy(
     const std::string& env_id, const std::vector<std::vector<float>>& base,
     const std::vector<float>& dim_std, const PerturbationOptions& options,
     const ConditionalPolicy& policy);
+
+// The study of a bundle's served Act policy: the base conditioning is
+// DemonstrationMeanEmbeddings of `data` through the bundle, the scales are
+// the manifest's embedding_stats. InvalidArgument for a dataset of another
+// task or a level without held-out demonstrations, FailedPrecondition for a
+// manifest without embedding_stats; embedding and Act errors as they come.
+absl::StatusOr<PerturbationResult> RunBundlePerturbationStudy(
+    const Bundle& bundle, const TrajectoryDataset& data,
+    const std::string& dataset_path, const PerturbationOptions& options);
 
 // One row per cell: level, dim, shift, return_mean, return_std, speed_mean,
 // pitch_mean, length_mean.

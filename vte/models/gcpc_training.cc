@@ -149,7 +149,7 @@ absl::Status FinishGcpcRun(const GcpcTrainingInputs& in,
   *m.mutable_embedding_stats() = ToStandardization(e_stats);
   *m.mutable_gcpc() = config;
   m.set_act_policy(ModelManifest::BEHAVIOUR_CLONING);
-  m.set_act_conditioning("embedding");
+  m.set_act_conditioned_on(v1::ModelManifest::EMBEDDING);
   m.set_act_hidden(config.policy_hidden());
   m.set_act_layers(config.policy_layers());
   VTE_ASSIGN_OR_RETURN((*m.mutable_files())["gcpc"],

@@ -18,7 +18,7 @@
 // conditioned on the z-scored embedding of the step's episode, with
 // observations standardised like the encoder's. That is exactly what the
 // bundle feeds it at Act (manifest act_policy BEHAVIOUR_CLONING,
-// act_conditioning "embedding").
+// act_conditioned_on EMBEDDING).
 //
 // Output folder layout:
 //   config.pbtxt           the GcpcRunConfig of the run

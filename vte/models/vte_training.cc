@@ -168,7 +168,7 @@ absl::Status FinishVteRun(const VteTrainingInputs& in,
   if (config.input() == VteConfig::SKILL_LOGITS)
     manifest.mutable_love()->set_num_skills(in.dims.num_skills);
   manifest.set_act_policy(ModelManifest::VTE_DECODER);
-  manifest.set_act_conditioning("embedding");
+  manifest.set_act_conditioned_on(v1::ModelManifest::EMBEDDING);
   manifest.set_act_hidden(config.decoder_hidden());
   manifest.set_act_layers(config.decoder_layers());
 

@@ -4,18 +4,24 @@
 #include <array>
 #include <cmath>
 #include <filesystem>
+#include <iostream>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "vte/bundle/torch_bundle.h"
+#include "vte/env/tasks.h"
 #include "vte/plot/plot.h"
 #include "vte/report/paper_numbers.h"
+#include "vte/report/report_section.h"
+#include "vte/util/file_util.h"
 #include "vte/util/progress.h"
 #include "vte/util/status_macros.h"
 #include "vte/util/version_folders.h"
 
 namespace vte {
+
+namespace fs = std::filesystem;
 namespace {
 
 using vte::v1::ModelManifest;
@@ -290,6 +296,51 @@ absl::StatusOr<EvaluatedBundle> EvaluateLatestBundle(
   }
   e.eval = *std::move(ev);
   return e;
+}
+
+std::vector<std::string> DefaultEvaluationNames(const std::string& short_name) {
+  std::vector<std::string> names = {short_name};
+  for (const char* suffix :
+       {"-vte-mlp", "-skill-pooling", "-gcpc", "-gcpc-nr"}) {
+    names.push_back(short_name + suffix);
+  }
+  return names;
+}
+
+absl::StatusOr<std::vector<EvaluatedBundle>> WriteEvaluationReport(
+    const EvaluationReportOptions& o, const TrajectoryDataset& ds,
+    const vte::v1::PaperNumbers& paper_numbers,
+    const std::function<void(const EvaluatedBundle&)>& on_bundle) {
+  if (ds.attrs.env_id != o.env_id) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(o.dataset_path, " is for ", ds.attrs.env_id));
+  }
+  std::error_code ec;
+  fs::create_directories(o.figures, ec);
+  std::vector<EvaluatedBundle> all;
+  for (const std::string& name : o.names) {
+    auto e =
+        EvaluateLatestBundle(o.roots, name, ds, o.batch_size, o.evaluation);
+    if (absl::IsNotFound(e.status())) {
+      std::cerr << "eval: " << e.status().message() << ", skipped\n";
+      continue;
+    }
+    VTE_RETURN_IF_ERROR(e.status());
+    VTE_RETURN_IF_ERROR(WriteEvaluationFigures(*e, ds, o.figures));
+    if (on_bundle) on_bundle(*e);
+    all.push_back(*std::move(e));
+  }
+  if (all.empty()) return absl::InvalidArgumentError("no bundle to evaluate");
+  uint64_t digest = 0;
+  if (auto d = FileFnv1a64(o.dataset_path); d.ok()) digest = *d;
+  const std::string figures_rel =
+      fs::relative(o.figures, fs::path(o.report).parent_path(), ec).string();
+  VTE_RETURN_IF_ERROR(ReplaceReportSection(
+      o.report, absl::StrCat("eval ", ShortEnvName(o.env_id)),
+      EvaluationSection(o.env_id, o.command, o.dataset_path, digest, all,
+                        figures_rel.empty() ? o.figures : figures_rel, ds,
+                        paper_numbers)));
+  return all;
 }
 
 }  // namespace vte

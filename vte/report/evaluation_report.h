@@ -6,6 +6,7 @@
 #define VTE_REPORT_EVALUATION_REPORT_H_
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -58,6 +59,31 @@ std::string EvaluationSection(
     const std::string& dataset_path, uint64_t dataset_digest,
     const std::vector<EvaluatedBundle>& all, const std::string& figures_rel,
     const TrajectoryDataset& ds, const vte::v1::PaperNumbers& paper_numbers);
+
+// The names `vte-trainer eval` evaluates by default for a task's short
+// name: <env>, <env>-vte-mlp, <env>-skill-pooling, <env>-gcpc, <env>-gcpc-nr.
+std::vector<std::string> DefaultEvaluationNames(const std::string& short_name);
+
+struct EvaluationReportOptions {
+  std::string env_id;  // canonical; the dataset must be of it
+  std::string dataset_path;
+  std::vector<std::string> roots;  // model repository first, then baselines
+  std::vector<std::string> names;  // a name no root has is skipped (stderr)
+  std::string report;   // markdown file whose "eval <short>" section goes
+  std::string figures;  // SVG folder, created if missing
+  std::string command;  // the section's stated source
+  int batch_size = 32;  // trajectories per Embed call
+  EvaluationOptions evaluation;
+};
+
+// Evaluates every named bundle (EvaluateLatestBundle), writes its figures
+// and replaces the report's section. `on_bundle` sees each bundle when it is
+// evaluated. InvalidArgument if no name has a version or the dataset is of
+// another task; the first evaluation or write error otherwise.
+absl::StatusOr<std::vector<EvaluatedBundle>> WriteEvaluationReport(
+    const EvaluationReportOptions& o, const TrajectoryDataset& ds,
+    const vte::v1::PaperNumbers& paper_numbers,
+    const std::function<void(const EvaluatedBundle&)>& on_bundle);
 
 }  // namespace vte
 

@@ -5,6 +5,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "vte/plot/plot.h"
+#include "vte/util/file_util.h"
 #include "vte/util/status_macros.h"
 
 namespace vte {
@@ -61,6 +62,20 @@ absl::Status WritePerturbationPlots(const std::string& out_dir,
         WriteSvg(path, ChangePlot(result, levels, shifts, metric, opt)));
   }
   return absl::OkStatus();
+}
+
+absl::StatusOr<std::string> WritePerturbationReport(
+    const std::string& out_dir, const std::string& env_id,
+    const PerturbationResult& result, const std::vector<std::string>& levels,
+    const std::vector<double>& shifts, const std::string& heading) {
+  VTE_RETURN_IF_ERROR(MakeDirectories(out_dir));
+  VTE_RETURN_IF_ERROR(
+      WritePerturbationCsv(out_dir + "/perturbation.csv", result));
+  std::string md = PerturbationMarkdown(result, levels, heading);
+  VTE_RETURN_IF_ERROR(WriteFileAtomically(out_dir + "/perturbation.md", md));
+  VTE_RETURN_IF_ERROR(
+      WritePerturbationPlots(out_dir, env_id, result, levels, shifts));
+  return md;
 }
 
 }  // namespace vte

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "absl/status/status.h"
+#include "absl/status/statusor.h"
 #include "vte/eval/perturbation_study.h"
 
 namespace vte {
@@ -20,6 +21,14 @@ absl::Status WritePerturbationPlots(const std::string& out_dir,
                                     const PerturbationResult& result,
                                     const std::vector<std::string>& levels,
                                     const std::vector<double>& shifts);
+
+// Writes perturbation.csv, perturbation.md (the table under `heading`) and
+// the plots into `out_dir` (created) and returns the table. Errors: a file
+// cannot be written.
+absl::StatusOr<std::string> WritePerturbationReport(
+    const std::string& out_dir, const std::string& env_id,
+    const PerturbationResult& result, const std::vector<std::string>& levels,
+    const std::vector<double>& shifts, const std::string& heading);
 
 }  // namespace vte
 

@@ -10,10 +10,45 @@
 
 namespace vte {
 
+using v1::ModelManifest;
+
+absl::StatusOr<ActConditioning> ParseActConditioning(absl::string_view name) {
+  if (name == "embedding" || name == "EMBEDDING")
+    return ModelManifest::EMBEDDING;
+  if (name == "one_hot_level" || name == "ONE_HOT_LEVEL")
+    return ModelManifest::ONE_HOT_LEVEL;
+  return absl::InvalidArgumentError(absl::StrCat(
+      "conditioning \"", name, "\" is neither embedding nor one_hot_level"));
+}
+
+std::string ActConditioningName(ActConditioning c) {
+  switch (c) {
+    case ModelManifest::EMBEDDING:
+      return "embedding";
+    case ModelManifest::ONE_HOT_LEVEL:
+      return "one_hot_level";
+    default:
+      return "unspecified";
+  }
+}
+
+absl::StatusOr<ActConditioning> ActConditioningOf(const ModelManifest& m) {
+  if (m.act_conditioned_on() != ModelManifest::ACT_CONDITIONING_UNSPECIFIED)
+    return m.act_conditioned_on();
+  if (m.act_conditioning().empty()) return ModelManifest::EMBEDDING;
+  auto parsed = ParseActConditioning(m.act_conditioning());
+  if (!parsed.ok()) {
+    return absl::UnimplementedError(
+        absl::StrCat("act_conditioning \"", m.act_conditioning(),
+                     "\" is not served (embedding or one_hot_level)"));
+  }
+  return parsed;
+}
+
 absl::StatusOr<ConditioningTable> OneHotLevelConditioning(
     const TrajectoryDataset& ds) {
   ConditioningTable t;
-  t.kind = kOneHotLevelConditioning;
+  t.kind = ModelManifest::ONE_HOT_LEVEL;
   t.dim = static_cast<int>(ds.attrs.level_names.size());
   if (t.dim == 0) {
     return absl::InvalidArgumentError(
@@ -34,10 +69,11 @@ absl::StatusOr<ConditioningTable> OneHotLevelConditioning(
 
 absl::Status ValidateConditioning(const ConditioningTable& t,
                                   const TrajectoryDataset& ds) {
-  if (t.kind != kEmbeddingConditioning && t.kind != kOneHotLevelConditioning) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "conditioning kind \"", t.kind, "\" is neither ",
-        kEmbeddingConditioning, " nor ", kOneHotLevelConditioning));
+  if (t.kind != ModelManifest::EMBEDDING &&
+      t.kind != ModelManifest::ONE_HOT_LEVEL) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("conditioning kind ", static_cast<int>(t.kind),
+                     " is neither EMBEDDING nor ONE_HOT_LEVEL"));
   }
   if (t.dim <= 0 ||
       t.values.size() != static_cast<size_t>(ds.num_episodes()) * t.dim) {
@@ -74,7 +110,7 @@ absl::Status WriteConditioningCsv(const std::string& path,
 }
 
 absl::StatusOr<ConditioningTable> ReadConditioningCsv(const std::string& path,
-                                                      const std::string& kind) {
+                                                      ActConditioning kind) {
   VTE_ASSIGN_OR_RETURN(CsvWriter::Table csv, CsvWriter::Read(path));
   ConditioningTable t;
   t.kind = kind;

@@ -10,17 +10,28 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
 #include "absl/types/span.h"
 #include "vte/data/trajectory_dataset.h"
+#include "vte/v1/model_manifest.pb.h"
 
 namespace vte {
 
-// The names recorded in manifests (ModelManifest.act_conditioning).
-inline constexpr char kEmbeddingConditioning[] = "embedding";
-inline constexpr char kOneHotLevelConditioning[] = "one_hot_level";
+using ActConditioning = v1::ModelManifest::ActConditioning;
+
+// "embedding" or "one_hot_level" (the --conditioning flag's values; the enum
+// names EMBEDDING / ONE_HOT_LEVEL too); InvalidArgument naming the value
+// otherwise.
+absl::StatusOr<ActConditioning> ParseActConditioning(absl::string_view name);
+// "embedding" or "one_hot_level" (flag values, table titles); "unspecified".
+std::string ActConditioningName(ActConditioning c);
+// A manifest's conditioning: act_conditioned_on, or for versions published
+// before it the name in act_conditioning (empty: EMBEDDING). Unimplemented,
+// naming the field, for a name this build does not serve.
+absl::StatusOr<ActConditioning> ActConditioningOf(const v1::ModelManifest& m);
 
 struct ConditioningTable {
-  std::string kind;           // kEmbeddingConditioning or kOneHotLevel...
+  ActConditioning kind = v1::ModelManifest::ACT_CONDITIONING_UNSPECIFIED;
   int dim = 0;                // width of one vector
   std::vector<float> values;  // episodes x dim, row-major, dataset order
 
@@ -48,7 +59,7 @@ absl::Status WriteConditioningCsv(const std::string& path,
                                   const TrajectoryDataset& ds,
                                   const ConditioningTable& table);
 absl::StatusOr<ConditioningTable> ReadConditioningCsv(const std::string& path,
-                                                      const std::string& kind);
+                                                      ActConditioning kind);
 
 // The held-out demonstrations (split 1), in dataset order.
 std::vector<int> DemonstrationEpisodes(const TrajectoryDataset& ds);

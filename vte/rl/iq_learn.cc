@@ -42,13 +42,8 @@ IqLossTerms IqCriticLoss(const torch::Tensor& q, const torch::Tensor& v,
 
 IqLearnHyper IqLearnHyper::FromConfig(const vte::v1::IqLearnConfig& c) {
   IqLearnHyper h;
-  h.hidden_width = c.off_policy().hidden_width();
-  h.hidden_layers = c.off_policy().hidden_layers();
-  h.actor_lr = c.off_policy().actor_lr();
-  h.critic_lr = c.off_policy().critic_lr();
+  h.SetFrom(c.off_policy());
   h.temperature = c.temperature();
-  h.gamma = c.off_policy().gamma();
-  h.tau = c.off_policy().tau();
   h.value_term = c.critic_loss() == vte::v1::IqLearnConfig::VALUE
                      ? IqValueTerm::kValue
                      : IqValueTerm::kV0;

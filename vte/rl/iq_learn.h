@@ -19,6 +19,7 @@
 #include "absl/status/status.h"
 #include "vte/nn/squashed_gaussian_actor.h"
 #include "vte/nn/twin_critic.h"
+#include "vte/rl/off_policy_config.h"
 #include "vte/train/replay_buffer.h"
 #include "vte/v1/iq_learn_config.pb.h"
 
@@ -49,12 +50,9 @@ IqLossTerms IqCriticLoss(const torch::Tensor& q, const torch::Tensor& v,
                          const torch::Tensor& is_expert, IqValueTerm value_term,
                          double gamma, double regularizer_alpha);
 
-struct IqLearnHyper {
-  int64_t hidden_width = 256;
-  int hidden_layers = 2;
-  double actor_lr = 3e-5, critic_lr = 3e-5;
+struct IqLearnHyper : OffPolicyHyper {
+  IqLearnHyper() { actor_lr = critic_lr = 3e-5; }
   double temperature = 1e-12;
-  double gamma = 0.99, tau = 0.005;
   IqValueTerm value_term = IqValueTerm::kV0;
   double regularizer_alpha = 0.5;
   int actor_update_frequency = 1;

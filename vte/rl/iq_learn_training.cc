@@ -533,14 +533,8 @@ absl::Status IqLearnLoop::Run() {
     // ALGO: stored with the episode's conditioning; truncation bootstraps
     buffer_.Add(obs_f, act_f, static_cast<float>(r.reward), next_f,
                 r.terminated, demos_[demo_].cond);
-    run_.episode_return += r.reward;
-    ++run_.episode_length;
-    ++run_.step;
+    run_.RecordStep(r.reward, r.terminated || r.truncated);
     if (r.terminated || r.truncated) {
-      run_.last_train = run_.episode_return;
-      ++run_.episodes;
-      run_.episode_return = 0;
-      run_.episode_length = 0;
       env_->Reset();
       // ALGO: the next episode imitates a random held-out demonstration
       demo_ = static_cast<int>(rng_.UniformInt(demos_.size()));

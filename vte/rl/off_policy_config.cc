@@ -41,4 +41,13 @@ absl::Status ValidateOffPolicyConfig(const vte::v1::OffPolicyConfig& c,
   return absl::OkStatus();
 }
 
+void OffPolicyHyper::SetFrom(const vte::v1::OffPolicyConfig& c) {
+  hidden_width = c.hidden_width();
+  hidden_layers = c.hidden_layers();
+  actor_lr = c.actor_lr();
+  critic_lr = c.critic_lr();
+  gamma = c.gamma();
+  tau = c.tau();
+}
+
 }  // namespace vte

@@ -9,13 +9,8 @@ namespace vte {
 
 SacHyper SacHyper::FromConfig(const vte::v1::SacConfig& c) {
   SacHyper h;
-  h.hidden_width = c.off_policy().hidden_width();
-  h.hidden_layers = c.off_policy().hidden_layers();
-  h.actor_lr = c.off_policy().actor_lr();
-  h.critic_lr = c.off_policy().critic_lr();
+  h.SetFrom(c.off_policy());
   h.alpha_lr = c.alpha_lr();
-  h.gamma = c.off_policy().gamma();
-  h.tau = c.off_policy().tau();
   h.policy_frequency = std::max(1, c.policy_frequency());
   h.autotune_alpha = c.autotune_alpha();
   h.init_alpha = c.init_alpha();

@@ -12,6 +12,7 @@
 #include "absl/status/statusor.h"
 #include "vte/nn/squashed_gaussian_actor.h"
 #include "vte/nn/twin_critic.h"
+#include "vte/rl/off_policy_config.h"
 #include "vte/train/replay_buffer.h"
 #include "vte/v1/sac_config.pb.h"
 
@@ -26,11 +27,8 @@ struct SacUpdateMetrics {
 };
 
 // The hyper-parameters of the update, read from a SacConfig.
-struct SacHyper {
-  int64_t hidden_width = 256;
-  int hidden_layers = 2;
-  double actor_lr = 3e-4, critic_lr = 3e-4, alpha_lr = 3e-4;
-  double gamma = 0.99, tau = 0.005;
+struct SacHyper : OffPolicyHyper {
+  double alpha_lr = 3e-4;
   int policy_frequency = 1;
   bool autotune_alpha = true;
   double init_alpha = 1.0;

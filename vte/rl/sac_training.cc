@@ -201,14 +201,8 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
     // ALGO: truncation bootstraps, termination does not
     buffer.Add(obs_f, act_f, static_cast<float>(r.reward), next_f,
                r.terminated);
-    run.episode_return += r.reward;
-    ++run.episode_length;
-    ++run.step;
+    run.RecordStep(r.reward, r.terminated || r.truncated);
     if (r.terminated || r.truncated) {
-      run.last_train = run.episode_return;
-      ++run.episodes;
-      run.episode_return = 0;
-      run.episode_length = 0;
       env->Reset();
     }
 

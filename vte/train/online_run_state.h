@@ -33,6 +33,20 @@ struct OnlineRunState {
   double last_eval = std::nan("");
   double last_train = std::nan("");  // return of the last finished episode
   double wall_before = 0;  // training seconds spent by earlier processes
+
+  // Counts one environment step of reward `reward`; when `episode_over`
+  // (terminated or truncated) closes the episode (last_train, episodes) and
+  // starts the next at zero. The caller resets the environment.
+  void RecordStep(double reward, bool episode_over) {
+    episode_return += reward;
+    ++episode_length;
+    ++step;
+    if (!episode_over) return;
+    last_train = episode_return;
+    ++episodes;
+    episode_return = 0;
+    episode_length = 0;
+  }
 };
 
 // The common fields of a checkpoint; `wall` is the training time so far.

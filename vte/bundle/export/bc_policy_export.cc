@@ -141,7 +141,7 @@ absl::StatusOr<int64_t> ExportBcPolicy(const BcPolicyExportOptions& o,
         ToStandardization(TrainingColumnStatistics(all, TrainingEpisodes(ds)));
   }
   ConditioningTable table;
-  table.kind = kEmbeddingConditioning;
+  table.kind = v1::ModelManifest::EMBEDDING;
   table.dim = dim;
   table.values = ZScoreEmbeddings(stats, raw.mu);
   const torch::Tensor z = AsTensor(table);
@@ -160,7 +160,7 @@ absl::StatusOr<int64_t> ExportBcPolicy(const BcPolicyExportOptions& o,
   ModelManifest& m = parts.manifest;
   *m.mutable_embedding_stats() = stats;
   m.set_act_policy(ModelManifest::BEHAVIOUR_CLONING);
-  m.set_act_conditioning("embedding");
+  m.set_act_conditioned_on(v1::ModelManifest::EMBEDDING);
   m.set_act_hidden(static_cast<int32_t>(po.hidden));
   m.set_act_layers(po.layers);
   for (const auto& [role, ref] : old.files()) {

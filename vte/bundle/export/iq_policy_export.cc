@@ -42,7 +42,7 @@ absl::Status CheckRunFitsBundle(const IqLearnRunInfo& run,
                                                    m.observation_stats()))) {
     return refuse("the observation statistics differ");
   }
-  if (run.conditioning() == kEmbeddingConditioning) {
+  if (run.conditioning() == ModelManifest::EMBEDDING) {
     const char* role =
         m.encoder() == ModelManifest::SKILL_POOLING ? "love" : "vte";
     auto it = m.files().find(role);
@@ -58,15 +58,15 @@ absl::Status CheckRunFitsBundle(const IqLearnRunInfo& run,
                                     m.embedding_stats())) {
       return refuse("the embedding width or statistics differ");
     }
-  } else if (run.conditioning() == kOneHotLevelConditioning) {
+  } else if (run.conditioning() == ModelManifest::ONE_HOT_LEVEL) {
     if (run.cond_dim() != m.level_names_size() ||
         !std::equal(run.level_names().begin(), run.level_names().end(),
                     m.level_names().begin(), m.level_names().end())) {
       return refuse("the level names differ");
     }
   } else {
-    return refuse(
-        absl::StrCat("unknown conditioning \"", run.conditioning(), "\""));
+    return refuse(absl::StrCat("unknown conditioning ",
+                               static_cast<int>(run.conditioning())));
   }
   return absl::OkStatus();
 }
@@ -98,7 +98,7 @@ absl::StatusOr<int64_t> ExportIqPolicy(const IqPolicyExportOptions& o) {
   parts.manifest = old;
   ModelManifest& m = parts.manifest;
   m.set_act_policy(ModelManifest::CONDITIONAL_IQ);
-  m.set_act_conditioning(run.conditioning());
+  m.set_act_conditioned_on(run.conditioning());
   m.set_act_hidden(run.hidden_width());
   m.set_act_layers(run.hidden_layers());
   for (const auto& [role, ref] : old.files()) {

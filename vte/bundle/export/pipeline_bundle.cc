@@ -41,7 +41,7 @@ absl::StatusOr<BundleParts> PipelineBundleParts(const std::string& encoder_dir,
     m.clear_embedding_stats();
     m.clear_vte();
     m.set_act_policy(ModelManifest::ACT_POLICY_UNSPECIFIED);
-    m.clear_act_conditioning();
+    m.clear_act_conditioned_on();
     m.clear_act_hidden();
     m.clear_act_layers();
   } else if (m.encoder() == ModelManifest::GCPC ||

@@ -64,7 +64,7 @@ ModelManifest UntrainedManifest(const vte::v1::PipelineConfig& pipeline,
   *m.mutable_vte() = pipeline.vte();
   *m.mutable_heads() = pipeline.heads();
   m.set_act_policy(ModelManifest::VTE_DECODER);
-  m.set_act_conditioning("embedding");
+  m.set_act_conditioned_on(v1::ModelManifest::EMBEDDING);
   if (with_love) *m.mutable_love() = pipeline.love();
   return m;
 }
