@@ -6,6 +6,7 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build ccache pkg-config git clang-format
   libtorch-dev libopenblas0-pthread
+  libgloo-dev  # the Gloo headers that torch.distributed's ProcessGroupGloo.hpp includes (vte/dist)
   libmujoco-dev libqhull-dev
   libgl-dev libglx-dev libopengl-dev  # FindOpenGL, from mujocoConfig.cmake's find_dependency(OpenGL)
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler

@@ -1,0 +1,92 @@
+// The processes of one data-parallel training run, joined with
+// torch.distributed's C++ engine: a c10d TCPStore hosted by rank 0 at
+// master_addr:master_port for the rendezvous, and a c10d ProcessGroupGloo
+// over TCP for the collectives. World size 1 opens no socket and every
+// collective is the identity, so a single process trains exactly as it
+// would without this class.
+//
+// Faults: every wait and collective is bounded by the options' timeout. A
+// collective that fails (a peer died, or did not answer in time) comes back
+// as Unavailable naming the ranks that stopped: each rank bumps a heartbeat
+// counter in the store every `heartbeat` interval, and the ranks whose
+// counters stand still are the dead ones (rank 0 dead: the store is gone).
+//
+// Threading: one training thread calls the collectives; a private thread
+// beats the heart. Ownership: the group owns its store connections and the
+// Gloo group; destroying it stops the heartbeat.
+#ifndef VTE_DIST_PROCESS_GROUP_H_
+#define VTE_DIST_PROCESS_GROUP_H_
+
+#include <ATen/core/Tensor.h>
+#include <c10/util/intrusive_ptr.h>
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "vte/dist/distributed_options.h"
+
+namespace c10d {
+class ProcessGroup;
+}  // namespace c10d
+
+namespace vte {
+
+class ProcessGroup {
+ public:
+  // Joins the run. `run_digest` names what this rank trains (its config and
+  // dataset): every rank compares with rank 0's before any training, and
+  // all ranks refuse (FailedPrecondition naming the rank and both digests)
+  // when one differs. DeadlineExceeded when the ranks do not all arrive
+  // within the timeout; Unavailable for a store that cannot be reached or
+  // hosted (a port in use).
+  static absl::StatusOr<std::unique_ptr<ProcessGroup>> Join(
+      const DistributedOptions& options, uint64_t run_digest,
+      std::chrono::milliseconds heartbeat = std::chrono::milliseconds(500));
+
+  ~ProcessGroup();
+  ProcessGroup(const ProcessGroup&) = delete;
+  ProcessGroup& operator=(const ProcessGroup&) = delete;
+
+  int rank() const { return options_.rank; }
+  int world_size() const { return options_.world_size; }
+  bool is_root() const { return options_.rank == 0; }
+  const DistributedOptions& options() const { return options_; }
+
+  // Sums each tensor (dense, CPU, contiguous) over the ranks, in place.
+  absl::Status AllReduceSum(std::vector<at::Tensor>& tensors);
+  // Copies rank `root`'s tensors into every rank's, in place.
+  absl::Status Broadcast(std::vector<at::Tensor>& tensors, int root = 0);
+  // Returns when every rank has called it.
+  absl::Status Barrier();
+
+  // The Gloo group (for the DDP reducer); null at world size 1.
+  c10d::ProcessGroup* gloo() const;
+  // The same, shared: what c10d's Reducer takes.
+  const c10::intrusive_ptr<c10d::ProcessGroup>& shared_gloo() const;
+
+  // A failed collective as Unavailable naming the ranks whose heartbeats
+  // stopped (waits two heartbeat intervals to see), or rank 0's store.
+  absl::Status CollectiveError(const std::string& what,
+                               const std::string& cause);
+
+  struct Impl;
+  // Only Join makes one.
+  class Passkey {
+    explicit Passkey() = default;
+    friend class ProcessGroup;
+  };
+  ProcessGroup(Passkey, DistributedOptions options, std::unique_ptr<Impl> impl);
+
+ private:
+  DistributedOptions options_;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace vte
+
+#endif  // VTE_DIST_PROCESS_GROUP_H_
