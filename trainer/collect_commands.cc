@@ -102,11 +102,34 @@ absl::StatusOr<std::vector<std::pair<std::string, double>>> DefaultTargets(
 
 }  // namespace
 
+// --band_sd: per level, k x the paper's std of its dataset returns (the
+// run's task must have them).
+absl::StatusOr<std::vector<double>> PaperBandHalfWidths(
+    const std::string& run, const std::string& paper_path, double k,
+    size_t levels) {
+  VTE_ASSIGN_OR_RETURN(
+      auto config, ReadTextProto<vte::v1::SacConfig>(run + "/config.pbtxt"));
+  VTE_ASSIGN_OR_RETURN(const std::string env_id,
+                       CanonicalEnvId(config.off_policy().env()));
+  VTE_ASSIGN_OR_RETURN(auto paper, ReadPaperNumbers(paper_path));
+  const auto* figures = PaperFiguresFor(paper, env_id);
+  if (figures == nullptr ||
+      static_cast<size_t>(figures->level_returns_size()) != levels) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--band_sd: ", paper_path, " has no ", levels,
+                     " level returns of ", env_id));
+  }
+  std::vector<double> out;
+  for (const auto& level : figures->level_returns())
+    out.push_back(k * level.std());
+  return out;
+}
+
 int PickLevels(const Args& args) {
   std::string run, targets, out, paper_path = kPaperNumbersPath;
   int64_t seed = 0;
   int episodes = 20, candidates = 3;
-  double max_band = 0.15, std_weight = 0.0, det_weight = 0.0;
+  double max_band = 0.15, std_weight = 0.0, det_weight = 0.0, band_sd = 0.0;
   FlagSet flags;
   flags.String("run", &run,
                "SAC run folder (eval.csv, actors/); several, comma-separated, "
@@ -126,6 +149,10 @@ int PickLevels(const Args& args) {
             "sampled-action episodes measured per candidate");
   flags.Double("max_band", &max_band,
                "band half-width at most this fraction of the return");
+  flags.Double("band_sd", &band_sd,
+               "> 0: each band is its target +- this x the paper's std of the "
+               "level (2 x sqrt 3 = 3.46 keeps a level's std within 2x the "
+               "paper's); 0: around the measured return (--max_band)");
   flags.Double("std_weight", &std_weight,
                "score = |sampled mean - target| + this x sampled std (1 "
                "prefers consistent policies)");
@@ -161,6 +188,12 @@ int PickLevels(const Args& args) {
                     : ParseTargets(targets);
   if (!parsed.ok()) return Fail(kPickLevels, parsed.status(), kExitBadInput);
   o.targets = *std::move(parsed);
+  if (band_sd > 0) {
+    auto widths = PaperBandHalfWidths(o.run_dirs.front(), paper_path, band_sd,
+                                      o.targets.size());
+    if (!widths.ok()) return Fail(kPickLevels, widths.status());
+    o.band_half_widths = *std::move(widths);
+  }
   auto picked = vte::PickLevels(o, out);
   if (!picked.ok()) return Fail(kPickLevels, picked.status(), kExitFailed);
   absl::PrintF("%-8s %8s %10s %12s %18s %20s\n", "level", "target", "step",

@@ -225,7 +225,7 @@ TEST_F(CollectionTest,
             absl::StatusCode::kInvalidArgument);
 }
 
-TEST_F(CollectionTest, PickLevelsTakesCandidatesFromSeveralRunsOfOneSacRun) {
+TEST_F(CollectionTest, PickLevelsTakesCandidatesFromSeveralRunsOfOneTask) {
   // a run evaluated every 2000 steps and a re-run of its start evaluated
   // every 1000: both runs' actors are candidates, the shared step once
   const std::string fine = root_ + "/fine", full = root_ + "/full";
@@ -253,16 +253,56 @@ TEST_F(CollectionTest, PickLevelsTakesCandidatesFromSeveralRunsOfOneSacRun) {
   ASSERT_TRUE(copied.ok() && source.ok());
   EXPECT_EQ(*copied, *source);
 
-  // a run of another seed is another policy, not a candidate
+  // a run of another seed adds its actors (its step 2000 too), recorded
+  // with its seed; one of other widths is refused
   ASSERT_NO_FATAL_FAILURE(WriteFakeSacRun(
-      root_ + "/other", {3000},
-      "step,eval_return_mean,sample_return_mean\n3000,30,30\n", 4));
+      root_ + "/other", {2000, 3000},
+      "step,eval_return_mean,sample_return_mean\n2000,60,60\n3000,41,41\n", 4));
   o.run_dirs = {fine, root_ + "/other"};
   const auto other = PickLevels(o, root_ + "/picked_other");
-  EXPECT_EQ(other.status().code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_THAT(other.status().message(), ::testing::HasSubstr("run_dirs"));
+  ASSERT_TRUE(other.ok()) << other.status();
+  EXPECT_EQ((*other)[0].source_run(), fine);
+  EXPECT_EQ((*other)[0].seed(), 3);
+  EXPECT_EQ((*other)[1].training_steps(), 3000);
+  EXPECT_EQ((*other)[1].seed(), 4);
+  vte::v1::SacConfig wide;
+  wide.mutable_off_policy()->set_env("hopper");
+  wide.mutable_off_policy()->set_hidden_layers(2);
+  wide.mutable_off_policy()->set_hidden_width(32);
+  ASSERT_TRUE(WriteTextProto(root_ + "/other/config.pbtxt", wide).ok());
+  const auto refused = PickLevels(o, root_ + "/picked_wide");
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(refused.status().message(), ::testing::HasSubstr("run_dirs"));
   o.run_dirs = {};
   EXPECT_EQ(PickLevels(o, root_ + "/picked_none").status().code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
+// Fixed bands: each is its target +- the given half-width, whatever the
+// picked actor measured.
+TEST_F(CollectionTest, PickLevelsFixedBandsAreCentredOnTheTargets) {
+  const std::string run = root_ + "/run";
+  ASSERT_NO_FATAL_FAILURE(WriteFakeSacRun(
+      run, {1000, 2000, 3000},
+      "step,eval_return_mean,sample_return_mean\n1000,10,10\n2000,10,20\n"
+      "3000,10,30\n"));
+  PickOptions o;
+  o.run_dirs = {run};
+  o.targets = {{"low", 10}, {"high", 30}};
+  o.band_half_widths = {2.5, 4.0};
+  o.sample_episodes = 4;
+  o.candidates = 3;
+  auto picked = PickLevels(o, root_ + "/picked_banded");
+  ASSERT_TRUE(picked.ok()) << picked.status();
+  EXPECT_DOUBLE_EQ((*picked)[0].band_low(), 7.5);
+  EXPECT_DOUBLE_EQ((*picked)[0].band_high(), 12.5);
+  EXPECT_DOUBLE_EQ((*picked)[1].band_low(), 26.0);
+  EXPECT_DOUBLE_EQ((*picked)[1].band_high(), 34.0);
+  o.band_half_widths = {2.5};
+  EXPECT_EQ(PickLevels(o, root_ + "/picked_short").status().code(),
+            absl::StatusCode::kInvalidArgument);
+  o.band_half_widths = {2.5, 0.0};
+  EXPECT_EQ(PickLevels(o, root_ + "/picked_zero").status().code(),
             absl::StatusCode::kInvalidArgument);
 }
 

@@ -209,6 +209,19 @@ absl::StatusOr<std::vector<PolicyManifest>> PickLevels(
   }
   if (options.run_dirs.empty())
     return absl::InvalidArgumentError("run_dirs: no SAC run given");
+  if (!options.band_half_widths.empty()) {
+    if (options.band_half_widths.size() != options.targets.size()) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "band_half_widths: ", options.band_half_widths.size(),
+          " half-widths for ", options.targets.size(), " targets"));
+    }
+    for (double w : options.band_half_widths) {
+      if (!(w > 0)) {
+        return absl::InvalidArgumentError(
+            "band_half_widths: every half-width must be positive");
+      }
+    }
+  }
   const std::string& first_run = options.run_dirs.front();
   VTE_ASSIGN_OR_RETURN(auto config, ReadTextProto<vte::v1::SacConfig>(
                                         first_run + "/config.pbtxt"));
@@ -222,22 +235,23 @@ absl::StatusOr<std::vector<PolicyManifest>> PickLevels(
     double eval, eval_std, sample, sample_std;
     std::string actor;
     std::string run;
+    int64_t seed;
   };
   std::vector<Candidate> candidates;
-  std::set<int64_t> seen;
+  std::set<std::pair<int64_t, int64_t>> seen;  // (seed, step)
   for (const std::string& run : options.run_dirs) {
     VTE_ASSIGN_OR_RETURN(
         auto other, ReadTextProto<vte::v1::SacConfig>(run + "/config.pbtxt"));
     if (other.off_policy().env() != config.off_policy().env() ||
-        other.off_policy().seed() != config.off_policy().seed() ||
         other.off_policy().hidden_width() !=
             config.off_policy().hidden_width() ||
         other.off_policy().hidden_layers() !=
             config.off_policy().hidden_layers()) {
-      return absl::InvalidArgumentError(
-          absl::StrCat("run_dirs: ", run, " is not the same SAC run as ",
-                       first_run, " (env, seed and widths must agree)"));
+      return absl::InvalidArgumentError(absl::StrCat(
+          "run_dirs: ", run, " is not a SAC run of the same task as ",
+          first_run, " (env and widths must agree)"));
     }
+    const int64_t seed = other.off_policy().seed();
     VTE_ASSIGN_OR_RETURN(auto log, CsvWriter::Read(run + "/eval.csv"));
     const int c_step = log.Column("step"),
               c_eval = log.Column("eval_return_mean"),
@@ -252,12 +266,12 @@ absl::StatusOr<std::vector<PolicyManifest>> PickLevels(
       const auto step = static_cast<int64_t>(row[c_step]);
       const std::string actor =
           absl::StrFormat("%s/actors/actor-%010d.pt", run, step);
-      if (seen.count(step) || !FileExists(actor)) continue;
-      seen.insert(step);
+      if (seen.count({seed, step}) || !FileExists(actor)) continue;
+      seen.insert({seed, step});
       candidates.push_back(
           {step, row[c_eval], c_eval_std < 0 ? 0.0 : row[c_eval_std],
            row[c_sample], c_sample_std < 0 ? 0.0 : row[c_sample_std], actor,
-           run});
+           run, seed});
     }
   }
   if (candidates.empty()) {
@@ -280,8 +294,22 @@ absl::StatusOr<std::vector<PolicyManifest>> PickLevels(
     const auto& [name, target] = options.targets[li];
     std::vector<const Candidate*> rows;
     for (const Candidate& c : candidates) rows.push_back(&c);
+    const bool banded = !options.band_half_widths.empty();
+    const double half = banded ? options.band_half_widths[li] : 0.0;
+    // the chance that an episode of return ~ N(mean, std) lands in the band
+    auto in_band = [&](double mean, double std) {
+      const double s = std::max(std, 1e-6) * std::sqrt(2.0);
+      return 0.5 * (std::erf((target + half - mean) / s) -
+                    std::erf((target - half - mean) / s));
+    };
     auto score = [&](double sample_mean, double sample_std, double det_mean,
                      double det_std) {
+      // with a fixed band: the sampled episodes' acceptance, and (the
+      // imitation protocol) the deterministic episodes' chance to match
+      if (banded) {
+        return (1.0 - in_band(sample_mean, sample_std)) +
+               options.det_weight * (1.0 - in_band(det_mean, det_std));
+      }
       return std::abs(sample_mean - target) + options.std_weight * sample_std +
              options.det_weight * (std::abs(det_mean - sample_mean) + det_std);
     };
@@ -336,6 +364,11 @@ absl::StatusOr<std::vector<PolicyManifest>> PickLevels(
   });
   std::vector<double> lo(choices.size()), hi(choices.size());
   for (size_t i = 0; i < choices.size(); ++i) {
+    if (!options.band_half_widths.empty()) {
+      lo[i] = choices[i].target - options.band_half_widths[i];
+      hi[i] = choices[i].target + options.band_half_widths[i];
+      continue;
+    }
     const double m = choices[i].stats.mean_return();
     const double scale = std::max(1.0, std::abs(m));
     const double half = std::clamp(choices[i].stats.std_return(),
@@ -366,7 +399,7 @@ absl::StatusOr<std::vector<PolicyManifest>> PickLevels(
     m.set_level(c.level);
     m.set_level_index(static_cast<int>(i));
     m.set_training_steps(c.picked->step);
-    m.set_seed(config.off_policy().seed());
+    m.set_seed(c.picked->seed);
     m.set_hidden_width(config.off_policy().hidden_width());
     m.set_hidden_layers(config.off_policy().hidden_layers());
     m.set_eval_return(c.picked->eval);

@@ -42,9 +42,9 @@ absl::StatusOr<TrajectoryDataset> CollectLevels(
 
 struct PickOptions {
   // SAC runs (eval.csv + actors/) whose evaluated actors are the
-  // candidates: one run, or the same run (env, seed, widths) and a re-run
-  // of its first steps evaluated more often; a step logged by several runs
-  // is taken from the first that has it.
+  // candidates: runs of one task and network widths, e.g. a run, a re-run of
+  // its first steps evaluated more often, and a run of another seed; a step
+  // that several runs of one seed logged is taken from the first of them.
   std::vector<std::string> run_dirs;
   std::vector<std::pair<std::string, double>>
       targets;               // level -> target return
@@ -53,6 +53,15 @@ struct PickOptions {
   uint64_t seed = 0;
   double max_band_fraction = 0.15;  // band half-width at most this x return
   double min_band_fraction = 0.04;
+  // Empty: each band is centred on the picked actor's measured mean, its
+  // half-width the measured std (clamped by the fractions above). Else one
+  // half-width per target: the band is target +- that, whatever the actor
+  // measured (a narrow band makes a level's episodes as tight as the
+  // paper's, at the cost of acceptance).
+  // A candidate is then scored by the chance (Gaussian on its measured
+  // mean and std) that a sampled episode lands in the band, plus
+  // det_weight x the same for a deterministic one; std_weight is unused.
+  std::vector<double> band_half_widths;
   // Score of a candidate: |sampled mean - target| + std_weight x sampled
   // std. 0 picks the closest mean; 1 also prefers consistent policies (an
   // unstable checkpoint whose mean is near the target only on average makes
