@@ -34,6 +34,8 @@ int Vte(const Args& args) {
             "stop after this many epochs in this process (-1: run to the end)");
   flags.Int("epochs", &epochs, "override vte.epochs (0: keep)");
   flags.Bool("quiet", &quiet, "no progress line");
+  DistributedFlagSet dist;
+  dist.AddTo(flags);
   flags.Require("config", "dataset", "out");
   if (int rc = ParseCommandFlags("vte-trainer vte",
                                  "--config FILE --dataset FILE --love "
@@ -51,12 +53,15 @@ int Vte(const Args& args) {
     return Fail("vte", absl::InvalidArgumentError(
                            "--love is required (without --baseline vte-mlp)"));
   }
+  auto distributed = dist.Resolve();
+  if (!distributed.ok()) return Fail("vte", distributed.status());
   StageOptions options;
   options.out_dir = out_dir;
   options.resume = resume;
   options.stop_after = stop_after;
   options.epochs = epochs;
   options.progress = !quiet;
+  options.distributed = *distributed;
   options.command_line =
       absl::StrCat("vte-trainer vte ", absl::StrJoin(args, " "));
   if (auto s = RunVteStage(config_path, dataset_path,

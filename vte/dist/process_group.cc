@@ -131,6 +131,16 @@ absl::StatusOr<std::unique_ptr<ProcessGroup>> ProcessGroup::Join(
     impl->store->wait({"verdict"}, o.timeout);
     const std::string verdict = Text(impl->store->get("verdict"));
     if (verdict != "ok") {
+      // rank 0 hosts the store: it stays until every rank has read why
+      const int64_t read = impl->store->add("verdict_read", 1);
+      if (o.rank == 0) {
+        const auto until = std::chrono::steady_clock::now() + o.timeout;
+        for (int64_t n = read;
+             n < o.world_size && std::chrono::steady_clock::now() < until;
+             n = impl->store->add("verdict_read", 0)) {
+          std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        }
+      }
       return absl::FailedPreconditionError(
           absl::StrCat("rank ", o.rank, " refused at rendezvous: ", verdict));
     }

@@ -6,4 +6,5 @@ vte_add_library(vte_models TORCH
           vte.cc vte_training.cc gcpc.cc gcpc_training.cc heads.cc
           heads_split.cc heads_training.cc task_action_box.cc
           training_provenance.cc pipeline_stages.cc
-  DEPS vte_rl vte_train vte_nn vte_math vte_plot vte_data vte_env vte_util)
+  DEPS vte_rl vte_train vte_dist vte_nn vte_math vte_plot vte_data vte_env
+       vte_util)

@@ -3,11 +3,14 @@
 #include <filesystem>
 
 #include "absl/strings/str_cat.h"
+#include "google/protobuf/text_format.h"
 #include "google/protobuf/util/message_differencer.h"
 #include "vte/data/trajectory_dataset.h"
+#include "vte/dist/process_group.h"
 #include "vte/env/tasks.h"
 #include "vte/models/gcpc_training.h"
 #include "vte/models/vte_training.h"
+#include "vte/util/file_util.h"
 #include "vte/util/proto_text.h"
 #include "vte/util/status_macros.h"
 #include "vte/v1/gcpc_config.pb.h"
@@ -69,6 +72,20 @@ RunOptions EpochRunOptions(const StageOptions& options) {
   run.progress = options.progress;
   run.command_line = options.command_line;
   return run;
+}
+
+// The data-parallel group of a stage run, joined with the digest of what it
+// trains (the config as resolved, the dataset file); null for one process.
+absl::StatusOr<std::unique_ptr<ProcessGroup>> JoinStageGroup(
+    const StageOptions& options, const google::protobuf::Message& config,
+    const std::string& dataset_path) {
+  if (!options.distributed.distributed()) return nullptr;
+  std::string text;
+  google::protobuf::TextFormat::PrintToString(config, &text);
+  VTE_ASSIGN_OR_RETURN(const uint64_t data_digest, FileFnv1a64(dataset_path));
+  const uint64_t digest =
+      Fnv1a64(absl::StrCat(text, "\n", data_digest, "\n", options.epochs));
+  return ProcessGroup::Join(options.distributed, digest);
 }
 
 // `love_path` may name love.pt or the LOVE run folder holding it.
@@ -159,7 +176,11 @@ absl::Status RunVteStage(const std::string& config_path,
     VTE_RETURN_IF_ERROR(
         UseFrozenLove(love_path, config_path, dataset_path, &in));
   }
-  return TrainVte(in, EpochRunOptions<VteRunOptions>(options));
+  VTE_ASSIGN_OR_RETURN(std::unique_ptr<ProcessGroup> group,
+                       JoinStageGroup(options, in.config, dataset_path));
+  VteRunOptions run = EpochRunOptions<VteRunOptions>(options);
+  run.group = group.get();
+  return TrainVte(in, run);
 }
 
 absl::Status RunGcpcStage(const std::string& env_id,

@@ -17,6 +17,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
+#include "vte/dist/distributed_options.h"
 #include "vte/models/heads_training.h"
 #include "vte/models/love_training.h"
 #include "vte/v1/model_manifest.pb.h"
@@ -50,6 +51,10 @@ struct StageOptions {
   int64_t stop_after = -1;
   int epochs = 0;            // > 0 overrides the config's
   std::string command_line;  // recorded in the run's manifest
+  // Where this process sits in a data-parallel run (default: alone). The
+  // ranks must be started with the same config and dataset (checked at
+  // rendezvous); rank 0 writes the run folder.
+  DistributedOptions distributed;
 };
 
 // LOVE (stage 1) on the PipelineConfig at `config_path`.

@@ -175,15 +175,19 @@ torch::Tensor VteImpl::KlToStandardNormal(const torch::Tensor& mu,
 VteLossTerms VteImpl::Loss(const torch::Tensor& features,
                            const torch::Tensor& mask,
                            const torch::Tensor& obs_samples,
-                           const torch::Tensor& act_samples, bool sample) {
+                           const torch::Tensor& act_samples, bool sample,
+                           int64_t noise_begin, int64_t noise_rows) {
   const int64_t b = obs_samples.size(0), k = obs_samples.size(1);
   const VtePosterior q = Encode(features, mask);
   // ALGO: each transition draws e from its own trajectory's posterior
   auto mu = q.mu.unsqueeze(1).expand({b, k, embedding_dim()});
   torch::Tensor e = mu;
   if (sample) {
-    e = mu + torch::exp(0.5 * q.logvar).unsqueeze(1) *
-                 torch::randn({b, k, embedding_dim()}, mu.options());
+    const int64_t rows = noise_rows > 0 ? noise_rows : b;
+    const torch::Tensor noise =
+        torch::randn({rows, k, embedding_dim()}, mu.options())
+            .narrow(0, noise_begin, b);
+    e = mu + torch::exp(0.5 * q.logvar).unsqueeze(1) * noise;
   }
   // ALGO: reconstruction of log p(tau | e) is behaviour cloning
   VteLossTerms t;

@@ -121,9 +121,15 @@ class VteImpl : public torch::nn::Module {
   // `sample`, every transition draws its own e from its trajectory's
   // posterior (default generator); otherwise e = mu (deterministic, used by
   // validation and tests).
+  //
+  // A data-parallel rank holds rows [noise_begin, noise_begin + B) of a
+  // global batch of `noise_rows` (0: the call's own B): the noise is drawn
+  // for the whole batch, as one process would, and its rows are used, so
+  // the ranks together train exactly what one process does.
   VteLossTerms Loss(const torch::Tensor& features, const torch::Tensor& mask,
                     const torch::Tensor& obs_samples,
-                    const torch::Tensor& act_samples, bool sample = true);
+                    const torch::Tensor& act_samples, bool sample = true,
+                    int64_t noise_begin = 0, int64_t noise_rows = 0);
 
   // KL(N(mu, diag exp(logvar)) || N(0, I)) per row: [B, E] -> [B].
   static torch::Tensor KlToStandardNormal(const torch::Tensor& mu,

@@ -8,6 +8,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
+#include "vte/dist/data_parallel.h"
 #include "vte/models/love_training.h"
 #include "vte/models/task_action_box.h"
 #include "vte/models/training_provenance.h"
@@ -127,6 +128,7 @@ EpochLoopOptions VteLoopOptions(const PipelineConfig& pc,
       pc.vte().keep_checkpoints() > 0 ? pc.vte().keep_checkpoints() : 2;
   o.resume = options.resume;
   o.progress = options.progress;
+  o.writer = options.group == nullptr || options.group->is_root();
   o.config = &pc;
   o.logs = {{"train.csv", kColumns}};
   o.curves = VteCurves(label);
@@ -449,6 +451,8 @@ absl::Status TrainVte(const VteTrainingInputs& in,
       VteLoopOptions(pc, ds.attrs.env_id, options, steps_per_epoch, started),
       *model, opt);
   VTE_RETURN_IF_ERROR(loop.Start());
+  VTE_ASSIGN_OR_RETURN(std::unique_ptr<DataParallel> dp,
+                       DataParallel::Create(options.group, *model));
   std::vector<float> prev_mu;
   int calm_epochs = 0;
   if (loop.resumed()) {
@@ -467,14 +471,22 @@ absl::Status TrainVte(const VteTrainingInputs& in,
     Shuffle(order, rng);
     double sum_loss = 0, sum_bc = 0, sum_kl = 0;
     for (int64_t s = 0; s < steps_per_epoch; ++s) {
+      // ALGO: every rank draws the global batch, trains on its shard
       const std::vector<int> rows = BatchRows(order, batch, s);
-      auto [features, mask] = PadFeatures(cache, rows);
+      const auto global = static_cast<int64_t>(rows.size());
+      const Shard mine = ShardOf(global, dp->rank(), dp->world_size());
+      auto [features, mask] = PadFeatures(
+          cache,
+          std::vector<int>(rows.begin() + mine.begin, rows.begin() + mine.end));
       auto [obs, act] = SampleTransitions(
           ds, rows, config.transitions_per_trajectory(), transform, rng);
       const VteLossTerms t =
-          model->Loss(features, mask, obs, act, /*sample=*/true);
+          model->Loss(features, mask, obs.narrow(0, mine.begin, mine.size()),
+                      act.narrow(0, mine.begin, mine.size()), /*sample=*/true,
+                      mine.begin, global);
       opt.zero_grad();
-      t.loss.backward();
+      VTE_RETURN_IF_ERROR(dp->Backward(
+          t.loss * LossScale(mine.size(), global, dp->world_size())));
       opt.step();
       loop.StepDone();
       sum_loss += t.loss.item<double>();
@@ -509,6 +521,7 @@ absl::Status TrainVte(const VteTrainingInputs& in,
     prev_mu = mu;
     last_change = change;
     if (calm_epochs >= config.patience()) loop.Stop();
+    VTE_RETURN_IF_ERROR(AgreeOnStop(dp->group(), loop));
 
     // bookkeeping: log, plot, checkpoint
     const double posterior_std =
@@ -532,6 +545,7 @@ absl::Status TrainVte(const VteTrainingInputs& in,
   }
   loop.Finish(loop.Summary());
   if (!loop.finished()) return absl::OkStatus();  // paused: resumable
+  if (!dp->is_root()) return absl::OkStatus();    // rank 0 writes the results
 
   // final: weights, embedding tables, manifest
   return FinishVteRun(in, options, model, cache, train_eps, stats, loop);

@@ -38,6 +38,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "vte/data/trajectory_dataset.h"
+#include "vte/dist/process_group.h"
 #include "vte/models/love.h"
 #include "vte/models/trajectory_batch.h"
 #include "vte/models/vte.h"
@@ -116,6 +117,9 @@ struct VteRunOptions {
   int stop_after_epochs = -1;
   bool progress = true;
   std::string command_line;  // provenance
+  // A data-parallel run's group (null: one process). Each rank trains on
+  // its shard of every batch; rank 0 alone writes the run folder.
+  ProcessGroup* group = nullptr;
 };
 
 // Trains, checkpoints every epoch, and on completion (epochs reached or early

@@ -7,4 +7,4 @@ vte_add_library(vte_train TORCH
   SOURCES checkpoint_folder.cc online_run_state.cc epoch_loop.cc
           monitor_set.cc replay_buffer.cc obs_standardizer.cc file_ref.cc
           milestone_store.cc
-  DEPS vte_nn vte_plot vte_env vte_util vte_proto)
+  DEPS vte_dist vte_nn vte_plot vte_env vte_util vte_proto)

@@ -68,6 +68,7 @@ absl::Status EpochLoopBase::PrepareFolder() {
   if (options_.steps_per_epoch <= 0)
     return absl::InvalidArgumentError("EpochLoop: steps_per_epoch must be > 0");
   started_ = options_.started ? *options_.started : options_.clock();
+  if (!options_.writer) return absl::OkStatus();
   return MakeDirectories(options_.out_dir + "/checkpoints");
 }
 
@@ -88,21 +89,23 @@ absl::Status EpochLoopBase::Open(const ResumePoint& from) {
     wall_before_ = from.wall_seconds;
     stopped_ = from.stopped;
     // the logs as of the checkpoint (rows after it are redone)
-    for (const LossLog& log : options_.logs) {
+    for (const LossLog& log :
+         options_.writer ? options_.logs : std::vector<LossLog>{}) {
       VTE_RETURN_IF_ERROR(CsvWriter::TruncateAfter(
           out + "/" + log.file, static_cast<double>(checkpoint_id())));
     }
-    if (options_.progress) {
+    if (options_.progress && options_.writer) {
       std::fprintf(stderr, "resuming %s from %s %lld (%s)\n",
                    options_.label.c_str(), by_epoch ? "epoch" : "step",
                    static_cast<long long>(checkpoint_id()),
                    resumed_from_.c_str());
     }
-  } else {
+  } else if (options_.writer) {
     VTE_RETURN_IF_ERROR(
         WriteTextProto(out + "/config.pbtxt", *options_.config));
   }
-  for (const LossLog& log : options_.logs) {
+  for (const LossLog& log :
+       options_.writer ? options_.logs : std::vector<LossLog>{}) {
     VTE_ASSIGN_OR_RETURN(logs_[log.file],
                          CsvWriter::Open(out + "/" + log.file, log.columns));
   }
@@ -146,6 +149,7 @@ double EpochLoopBase::seconds_per_epoch() const {
 
 absl::Status EpochLoopBase::Log(const std::string& file,
                                 const std::vector<double>& row) {
+  if (!options_.writer) return absl::OkStatus();
   auto it = logs_.find(file);
   if (it == logs_.end())
     return absl::InternalError(absl::StrCat("EpochLoop: no log ", file));
@@ -153,16 +157,19 @@ absl::Status EpochLoopBase::Log(const std::string& file,
 }
 
 void EpochLoopBase::DrawCurves() const {
+  if (!options_.writer) return;
   for (const LossCurve& curve : options_.curves)
     DrawLossCurve(options_.out_dir, curve);
 }
 
 void EpochLoopBase::Progress(const std::string& tail) {
-  if (options_.progress && progress_ != nullptr) progress_->Update(step_, tail);
+  if (options_.progress && options_.writer && progress_ != nullptr)
+    progress_->Update(step_, tail);
 }
 
 void EpochLoopBase::Finish(const std::string& tail) {
-  if (options_.progress && progress_ != nullptr) progress_->Finish(tail);
+  if (options_.progress && options_.writer && progress_ != nullptr)
+    progress_->Finish(tail);
 }
 
 std::string EpochLoopBase::Summary() const {
@@ -184,6 +191,15 @@ EpochLoopBase::BeginDueCheckpoint() {
   f.generator_state = GeneratorState(generator_);
   google::protobuf::TextFormat::PrintToString(*options_.config, &f.config_text);
   return f;
+}
+
+absl::Status AgreeOnStop(ProcessGroup* group, EpochLoopBase& loop) {
+  if (group == nullptr || group->world_size() == 1) return absl::OkStatus();
+  std::vector<at::Tensor> flag = {
+      torch::full({1}, loop.stopped() ? 1.0f : 0.0f)};
+  VTE_RETURN_IF_ERROR(group->Broadcast(flag, 0));
+  if (flag[0].item<float>() > 0.5f) loop.Stop();
+  return absl::OkStatus();
 }
 
 }  // namespace vte

@@ -63,6 +63,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/time/time.h"
+#include "vte/dist/process_group.h"
 #include "vte/plot/plot.h"
 #include "vte/train/checkpoint_folder.h"
 #include "vte/util/csv_writer.h"
@@ -135,6 +136,10 @@ struct EpochLoopOptions {
   int keep_checkpoints = 2;
   bool resume = false;
   bool progress = true;
+  // Rank 0 of a data-parallel run writes; the other ranks (false) open and
+  // resume from the same folder but write nothing to it: no config, logs,
+  // curves, checkpoints or progress line.
+  bool writer = true;
   // The module and optimiser archive in each checkpoint folder, and the key
   // of the module in it (vte/nn/module_archive.h).
   std::string model_file = "state.pt";
@@ -279,6 +284,11 @@ class EpochLoop : public EpochLoopBase {
   State state_;
 };
 
+// A data-parallel run stops early where its rank 0 does (rank 0's Stop
+// is broadcast; the other ranks' own verdicts are overridden). Nothing
+// without a group. The group's collective errors.
+absl::Status AgreeOnStop(ProcessGroup* group, EpochLoopBase& loop);
+
 // ---------------------------------------------------------------------------
 // implementation
 
@@ -305,6 +315,7 @@ absl::Status EpochLoop<State>::Start() {
 
 template <typename State>
 absl::Status EpochLoop<State>::Checkpoint(Fill fill) {
+  if (!options().writer) return absl::OkStatus();
   VTE_ASSIGN_OR_RETURN(const CheckpointFields f, BeginDueCheckpoint());
   State s;
   s.set_step(step());

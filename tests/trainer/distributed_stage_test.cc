@@ -1,0 +1,214 @@
+// `vte-trainer vte` data-parallel: two ranks (processes on a local port)
+// train what one process does, rank 0 alone writes the run folder, and a
+// run paused by two ranks finishes on one.
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
+#include "absl/time/time.h"
+#include "tests/trainer/tiny_pipeline.h"
+#include "tests/trainer/trainer_process.h"
+#include "vte/data/trajectory_dataset.h"
+#include "vte/models/vte_training.h"
+#include "vte/util/child_process.h"
+#include "vte/util/csv_writer.h"
+#include "vte/util/file_util.h"
+
+namespace vte {
+namespace {
+
+namespace fs = std::filesystem;
+
+int FreePort() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a));
+  socklen_t len = sizeof(a);
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
+  ::close(fd);
+  return ntohs(a.sin_port);
+}
+
+class DistributedStageTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ =
+        (fs::temp_directory_path() /
+         absl::StrCat(
+             "vte_distributed_stage_test_", getpid(), "_",
+             ::testing::UnitTest::GetInstance()->current_test_info()->name()))
+            .string();
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    ASSERT_TRUE(
+        WriteDataset(dir_ + "/levels.h5", testing::TinyLevelsDataset()).ok());
+    ASSERT_TRUE(WriteFileAtomically(dir_ + "/pipeline.pbtxt",
+                                    testing::TinyPipelineConfig())
+                    .ok());
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  std::vector<std::string> VteArgs(const std::string& out) const {
+    return {VTE_TRAINER_BINARY,
+            "vte",
+            "--config",
+            dir_ + "/pipeline.pbtxt",
+            "--dataset",
+            dir_ + "/levels.h5",
+            "--out",
+            out,
+            "--baseline",
+            "vte-mlp",
+            "--quiet"};
+  }
+
+  // `world` ranks of `vte-trainer vte` (plus `extra` flags) into `out`;
+  // their exit codes.
+  std::vector<int> RunRanks(int world, const std::string& out,
+                            const std::vector<std::string>& extra = {}) {
+    const int port = FreePort();
+    std::vector<std::unique_ptr<ChildProcess>> ranks;
+    for (int r = 0; r < world; ++r) {
+      std::vector<std::string> argv = VteArgs(out);
+      for (const std::string& a :
+           {std::string("--rank"), absl::StrCat(r), std::string("--world_size"),
+            absl::StrCat(world), std::string("--master_port"),
+            absl::StrCat(port)}) {
+        argv.push_back(a);
+      }
+      argv.insert(argv.end(), extra.begin(), extra.end());
+      const std::string log = absl::StrCat(out, ".rank", r, ".log");
+      auto child = ChildProcess::Spawn(argv, {log, log});
+      EXPECT_TRUE(child.ok()) << child.status();
+      ranks.push_back(std::move(*child));
+    }
+    std::vector<int> codes;
+    for (auto& r : ranks) {
+      auto code = r->Wait(absl::Seconds(240));
+      EXPECT_TRUE(code.ok()) << code.status();
+      if (code.ok() && *code != 0) ADD_FAILURE() << r->LogTail();
+      codes.push_back(code.ok() ? *code : -1);
+    }
+    return codes;
+  }
+
+  // Largest |a - b| over the two runs' VTE weights.
+  static double WeightDistance(const std::string& a, const std::string& b) {
+    auto ra = LoadVteRun(a), rb = LoadVteRun(b);
+    EXPECT_TRUE(ra.ok()) << ra.status();
+    EXPECT_TRUE(rb.ok()) << rb.status();
+    if (!ra.ok() || !rb.ok()) return 1e9;
+    const auto pa = ra->model->parameters(), pb = rb->model->parameters();
+    double worst = 0;
+    for (size_t i = 0; i < pa.size(); ++i)
+      worst = std::max(worst, (pa[i] - pb[i]).abs().max().item<double>());
+    return worst;
+  }
+
+  std::string dir_;
+};
+
+TEST_F(DistributedStageTest, TwoRanksTrainTheVteOneRankDoes) {
+  const testing::TrainerOutcome one = testing::RunTrainer(absl::StrCat(
+      "vte --config ", dir_, "/pipeline.pbtxt --dataset ", dir_,
+      "/levels.h5 --out ", dir_, "/one --baseline vte-mlp --quiet"));
+  ASSERT_EQ(one.rc, 0) << one.output;
+  ASSERT_EQ(RunRanks(2, dir_ + "/two"), (std::vector<int>{0, 0}));
+  // float32 gradients summed in another order, through the tiny config's
+  // Adam steps
+  const double distance = WeightDistance(dir_ + "/one", dir_ + "/two");
+  std::printf("max |w(1 rank) - w(2 ranks)| = %.3g\n", distance);
+  EXPECT_LT(distance, 2e-4);
+  // one train.csv, written by rank 0 alone, as long as one process's
+  auto log1 = CsvWriter::Read(dir_ + "/one/train.csv");
+  auto log2 = CsvWriter::Read(dir_ + "/two/train.csv");
+  ASSERT_TRUE(log1.ok() && log2.ok());
+  EXPECT_EQ(log1->rows.size(), log2->rows.size());
+}
+
+TEST_F(DistributedStageTest, ARunPausedOnTwoRanksFinishesOnOne) {
+  const testing::TrainerOutcome one = testing::RunTrainer(absl::StrCat(
+      "vte --config ", dir_, "/pipeline.pbtxt --dataset ", dir_,
+      "/levels.h5 --out ", dir_, "/one --baseline vte-mlp --quiet"));
+  ASSERT_EQ(one.rc, 0) << one.output;
+  ASSERT_EQ(RunRanks(2, dir_ + "/split", {"--stop_after", "2"}),
+            (std::vector<int>{0, 0}));
+  EXPECT_FALSE(fs::exists(dir_ + "/split/vte.pt"));  // paused
+  const testing::TrainerOutcome rest = testing::RunTrainer(absl::StrCat(
+      "vte --config ", dir_, "/pipeline.pbtxt --dataset ", dir_,
+      "/levels.h5 --out ", dir_, "/split --baseline vte-mlp --quiet --resume"));
+  ASSERT_EQ(rest.rc, 0) << rest.output;
+  EXPECT_LT(WeightDistance(dir_ + "/one", dir_ + "/split"), 2e-4);
+}
+
+TEST_F(DistributedStageTest, RanksOnAnotherDatasetAreRefused) {
+  TrajectoryDataset other = testing::TinyLevelsDataset();
+  other.attrs.creator = "another collection";
+  ASSERT_TRUE(WriteDataset(dir_ + "/other.h5", other).ok());
+  const int port = FreePort();
+  std::vector<std::unique_ptr<ChildProcess>> ranks;
+  for (int r = 0; r < 2; ++r) {
+    std::vector<std::string> argv = VteArgs(dir_ + "/mixed");
+    argv[5] = r == 0 ? dir_ + "/levels.h5" : dir_ + "/other.h5";
+    for (const std::string& a :
+         {std::string("--rank"), absl::StrCat(r), std::string("--world_size"),
+          std::string("2"), std::string("--master_port"), absl::StrCat(port)}) {
+      argv.push_back(a);
+    }
+    const std::string log = absl::StrCat(dir_, "/mixed.rank", r, ".log");
+    auto child = ChildProcess::Spawn(argv, {log, log});
+    ASSERT_TRUE(child.ok()) << child.status();
+    ranks.push_back(std::move(*child));
+  }
+  for (auto& r : ranks) {
+    auto code = r->Wait(absl::Seconds(60));
+    ASSERT_TRUE(code.ok()) << code.status();
+    EXPECT_EQ(*code, 2) << r->LogTail();
+    EXPECT_NE(r->LogTail().find("refused at rendezvous: rank 1 has digest"),
+              std::string::npos)
+        << r->LogTail();
+  }
+  EXPECT_FALSE(fs::exists(dir_ + "/mixed/vte.pt"));
+}
+
+// scripts/train-distributed.sh starts the ranks and passes a rank's
+// failure on.
+TEST_F(DistributedStageTest, TheLaunchScriptRunsTheRanksAndPassesFailuresOn) {
+  const std::string build =
+      fs::path(VTE_TRAINER_BINARY).parent_path().parent_path().string();
+  const std::string script =
+      absl::StrCat(VTE_SOURCE_DIR, "/scripts/train-distributed.sh");
+  auto run = [&](const std::string& flags) {
+    const std::string cmd = absl::StrCat(
+        "BUILD_DIR=", build, " MASTER_PORT=", FreePort(),
+        " VTE_DIST_LOGS=", dir_, "/logs ", script, " 2 vte --dataset ", dir_,
+        "/levels.h5 --baseline vte-mlp --quiet ", flags, " > ", dir_,
+        "/script.log 2>&1");
+    const int status = std::system(cmd.c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  };
+  EXPECT_EQ(run(absl::StrCat("--config ", dir_, "/pipeline.pbtxt --out ", dir_,
+                             "/script")),
+            0)
+      << ReadFile(dir_ + "/script.log").value_or("");
+  EXPECT_TRUE(fs::exists(dir_ + "/script/vte.pt"));
+  EXPECT_TRUE(fs::exists(dir_ + "/logs/rank1.log"));
+  EXPECT_EQ(run(absl::StrCat("--config ", dir_, "/missing.pbtxt --out ", dir_,
+                             "/failed")),
+            2);
+}
+
+}  // namespace
+}  // namespace vte
