@@ -88,6 +88,8 @@ int Heads(const Args& args) {
   flags.String("encoder", &encoder,
                "\"vte\" (posterior means) or \"skill-pooling\" (mean skill "
                "logits, needs a LOVE-fed run)");
+  DistributedFlagSet dist;
+  dist.AddTo(flags);
   flags.Require("config", "dataset", "vte", "out");
   if (int rc = ParseCommandFlags("vte-trainer heads",
                                  "--config FILE --dataset FILE --vte DIR "
@@ -100,10 +102,12 @@ int Heads(const Args& args) {
     return Fail("heads", absl::InvalidArgumentError(
                              "--encoder must be vte or skill-pooling"));
   }
+  auto distributed = dist.Resolve();
+  if (!distributed.ok()) return Fail("heads", distributed.status());
   auto heads = RunHeadsStage(config_path, dataset_path, vte_dir,
-                             encoder == "skill-pooling", out_dir);
+                             encoder == "skill-pooling", out_dir, *distributed);
   if (!heads.ok()) return Fail("heads", heads.status());
-  PrintHeadsSummary(*heads);
+  if (distributed->rank == 0) PrintHeadsSummary(*heads);
   return 0;
 }
 

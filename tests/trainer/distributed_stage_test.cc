@@ -19,15 +19,18 @@
 #include "tests/trainer/tiny_pipeline.h"
 #include "tests/trainer/trainer_process.h"
 #include "vte/data/trajectory_dataset.h"
+#include "vte/models/heads.h"
 #include "vte/models/vte_training.h"
 #include "vte/util/child_process.h"
 #include "vte/util/csv_writer.h"
 #include "vte/util/file_util.h"
+#include "vte/util/proto_text.h"
 
 namespace vte {
 namespace {
 
 namespace fs = std::filesystem;
+using v1::ModelManifest;
 
 int FreePort() {
   const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
@@ -136,6 +139,67 @@ TEST_F(DistributedStageTest, TwoRanksTrainTheVteOneRankDoes) {
   auto log2 = CsvWriter::Read(dir_ + "/two/train.csv");
   ASSERT_TRUE(log1.ok() && log2.ok());
   EXPECT_EQ(log1->rows.size(), log2->rows.size());
+}
+
+// The heads on one VTE-MLP run's embeddings: 2 ranks give 1 rank's heads.
+TEST_F(DistributedStageTest, TwoRanksTrainTheHeadsOneRankDoes) {
+  const std::string common = absl::StrCat(
+      " --config ", dir_, "/pipeline.pbtxt --dataset ", dir_, "/levels.h5");
+  ASSERT_EQ(testing::RunTrainer(absl::StrCat("vte", common, " --out ", dir_,
+                                             "/mlp --baseline vte-mlp --quiet"))
+                .rc,
+            0);
+  const testing::TrainerOutcome one = testing::RunTrainer(absl::StrCat(
+      "heads", common, " --vte ", dir_, "/mlp --out ", dir_, "/heads1"));
+  ASSERT_EQ(one.rc, 0) << one.output;
+  const int port = FreePort();
+  std::vector<std::unique_ptr<ChildProcess>> ranks;
+  for (int r = 0; r < 2; ++r) {
+    const std::vector<std::string> argv = {VTE_TRAINER_BINARY,
+                                           "heads",
+                                           "--config",
+                                           dir_ + "/pipeline.pbtxt",
+                                           "--dataset",
+                                           dir_ + "/levels.h5",
+                                           "--vte",
+                                           dir_ + "/mlp",
+                                           "--out",
+                                           dir_ + "/heads2",
+                                           "--rank",
+                                           absl::StrCat(r),
+                                           "--world_size",
+                                           "2",
+                                           "--master_port",
+                                           absl::StrCat(port)};
+    const std::string log = absl::StrCat(dir_, "/heads.rank", r, ".log");
+    auto child = ChildProcess::Spawn(argv, {log, log});
+    ASSERT_TRUE(child.ok()) << child.status();
+    ranks.push_back(std::move(*child));
+  }
+  for (auto& r : ranks) {
+    auto code = r->Wait(absl::Seconds(120));
+    ASSERT_TRUE(code.ok()) << code.status();
+    ASSERT_EQ(*code, 0) << r->LogTail();
+  }
+  auto m = ReadTextProto<ModelManifest>(dir_ + "/heads1/heads.pbtxt");
+  ASSERT_TRUE(m.ok()) << m.status();
+  const std::vector<int64_t> hidden(m->heads().hidden().begin(),
+                                    m->heads().hidden().end());
+  double worst = 0;
+  for (const auto& [role, classes] :
+       {std::pair<std::string, int>{"classifier", m->level_names_size()},
+        {"regressor", 1}}) {
+    auto a = LoadHead(dir_ + "/heads1/" + role + ".pt", m->embedding_dim(),
+                      hidden, classes);
+    auto b = LoadHead(dir_ + "/heads2/" + role + ".pt", m->embedding_dim(),
+                      hidden, classes);
+    ASSERT_TRUE(a.ok() && b.ok()) << role;
+    const auto pa = (*a)->parameters(), pb = (*b)->parameters();
+    for (size_t i = 0; i < pa.size(); ++i)
+      worst = std::max(worst, (pa[i] - pb[i]).abs().max().item<double>());
+  }
+  std::printf("heads: max |w(1 rank) - w(2 ranks)| = %.3g\n", worst);
+  EXPECT_LT(worst, 2e-4);
 }
 
 TEST_F(DistributedStageTest, ARunPausedOnTwoRanksFinishesOnOne) {

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "absl/strings/str_cat.h"
+#include "vte/dist/data_parallel.h"
 #include "vte/models/training_statistics.h"
 #include "vte/plot/plot.h"
 #include "vte/train/file_ref.h"
@@ -49,11 +50,13 @@ void Restore(Head& head, const std::vector<torch::Tensor>& s) {
 
 // The common loop: Adam, shuffled mini-batches, best validation loss kept.
 // `loss` sees the head's standardised output, `metric` too.
-HeadTrainingResult Fit(Head head, const torch::Tensor& x,
-                       const torch::Tensor& y, const HeadsSplit& split,
-                       const HeadsConfig& config, const LossFn& loss,
-                       const MetricFn& metric) {
+absl::StatusOr<HeadTrainingResult> Fit(
+    Head head, const torch::Tensor& x, const torch::Tensor& y,
+    const HeadsSplit& split, const HeadsConfig& config, const LossFn& loss,
+    const MetricFn& metric, ProcessGroup* group) {
   HeadTrainingResult r;
+  VTE_ASSIGN_OR_RETURN(std::unique_ptr<DataParallel> dp,
+                       DataParallel::Create(group, *head));
   const auto x_val = x.index_select(0, Index(split.validation));
   const auto y_val = y.index_select(0, Index(split.validation));
   torch::optim::Adam opt(head->parameters(),
@@ -70,12 +73,17 @@ HeadTrainingResult Fit(Head head, const torch::Tensor& x,
     Shuffle(order, rng);
     double sum = 0;
     for (int64_t start = 0; start < n; start += bs) {
-      const auto idx = Index(std::vector<int>(
-          order.begin() + start, order.begin() + std::min(n, start + bs)));
+      // ALGO: each rank takes its shard of the mini-batch
+      const int64_t global = std::min(n, start + bs) - start;
+      const Shard mine = ShardOf(global, dp->rank(), dp->world_size());
+      const auto idx =
+          Index(std::vector<int>(order.begin() + start + mine.begin,
+                                 order.begin() + start + mine.end));
       auto l = loss(head->Standardized(x.index_select(0, idx)),
                     y.index_select(0, idx));
       opt.zero_grad();
-      l.backward();
+      VTE_RETURN_IF_ERROR(
+          dp->Backward(l * LossScale(mine.size(), global, dp->world_size())));
       opt.step();
       sum += l.item<double>() * idx.size(0);
     }
@@ -84,6 +92,11 @@ HeadTrainingResult Fit(Head head, const torch::Tensor& x,
     torch::NoGradGuard no_grad;
     const auto out = head->Standardized(x_val);
     const double vl = loss(out, y_val).item<double>();
+    if (group != nullptr && group->world_size() > 1) {
+      std::vector<at::Tensor> total = {torch::full({1}, sum, torch::kFloat64)};
+      VTE_RETURN_IF_ERROR(group->AllReduceSum(total));
+      sum = total[0].item<double>();
+    }
     r.train_loss.push_back(sum / n);
     r.val_loss.push_back(vl);
     r.val_metric.push_back(metric(out, y_val));
@@ -133,11 +146,9 @@ absl::Status CheckInputs(const torch::Tensor& x, size_t n,
 
 }  // namespace
 
-absl::StatusOr<HeadTrainingResult> TrainClassifier(const torch::Tensor& x,
-                                                   absl::Span<const int> labels,
-                                                   int num_classes,
-                                                   const HeadsSplit& split,
-                                                   const HeadsConfig& config) {
+absl::StatusOr<HeadTrainingResult> TrainClassifier(
+    const torch::Tensor& x, absl::Span<const int> labels, int num_classes,
+    const HeadsSplit& split, const HeadsConfig& config, ProcessGroup* group) {
   VTE_RETURN_IF_ERROR(ValidateHeadsConfig(config));
   VTE_RETURN_IF_ERROR(CheckInputs(x, labels.size(), split));
   for (int l : labels) {
@@ -159,12 +170,13 @@ absl::StatusOr<HeadTrainingResult> TrainClassifier(const torch::Tensor& x,
       },
       [](const torch::Tensor& out, const torch::Tensor& t) {
         return out.argmax(1).eq(t).to(torch::kFloat64).mean().item<double>();
-      });
+      },
+      group);
 }
 
 absl::StatusOr<HeadTrainingResult> TrainRegressor(
     const torch::Tensor& x, absl::Span<const double> targets,
-    const HeadsSplit& split, const HeadsConfig& config) {
+    const HeadsSplit& split, const HeadsConfig& config, ProcessGroup* group) {
   VTE_RETURN_IF_ERROR(ValidateHeadsConfig(config));
   VTE_RETURN_IF_ERROR(CheckInputs(x, targets.size(), split));
   torch::manual_seed(config.seed() + 1);
@@ -185,16 +197,18 @@ absl::StatusOr<HeadTrainingResult> TrainRegressor(
   auto rel = [mean, sd](const torch::Tensor& out, const torch::Tensor& t) {
     return RelativeError(out * sd + mean, t);
   };
-  return Fit(head, xf, y, split, config, rel,
-             [rel](const torch::Tensor& out, const torch::Tensor& t) {
-               return rel(out, t).item<double>();
-             });
+  return Fit(
+      head, xf, y, split, config, rel,
+      [rel](const torch::Tensor& out, const torch::Tensor& t) {
+        return rel(out, t).item<double>();
+      },
+      group);
 }
 
 absl::StatusOr<HeadsReport> RunHeads(
     const EmbeddingTable& table, const std::vector<std::string>& level_names,
     const HeadsConfig& config, const std::string& out_dir,
-    const std::string& title) {
+    const std::string& title, ProcessGroup* group) {
   VTE_RETURN_IF_ERROR(ValidateHeadsConfig(config));
   HeadsReport report;
   std::vector<int> levels;
@@ -213,13 +227,15 @@ absl::StatusOr<HeadsReport> RunHeads(
   const auto x = table.e.index_select(0, Index(report.rows));
   VTE_ASSIGN_OR_RETURN(
       report.classifier,
-      TrainClassifier(x, levels, num_classes, report.split, config));
+      TrainClassifier(x, levels, num_classes, report.split, config, group));
   VTE_ASSIGN_OR_RETURN(report.regressor,
-                       TrainRegressor(x, returns, report.split, config));
+                       TrainRegressor(x, returns, report.split, config, group));
   report.accuracy = report.classifier.test_metric;
   report.regression_rel_error = report.regressor.test_metric;
   report.spread = ComputeSpread(x);
-  if (out_dir.empty()) return report;
+  if (out_dir.empty() || (group != nullptr && !group->is_root())) {
+    return report;
+  }
 
   // bookkeeping: weights, per-epoch log, curves, summary
   VTE_RETURN_IF_ERROR(MakeDirectories(out_dir));

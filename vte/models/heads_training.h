@@ -14,6 +14,7 @@
 
 #include "absl/status/statusor.h"
 #include "absl/types/span.h"
+#include "vte/dist/process_group.h"
 #include "vte/models/heads.h"
 #include "vte/models/vte_training.h"
 #include "vte/v1/pipeline_config.pb.h"
@@ -32,14 +33,18 @@ struct HeadTrainingResult {
 };
 
 // x [N, dim] raw embeddings (the head z-scores them with split.train's
-// statistics); labels in [0, num_classes).
+// statistics); labels in [0, num_classes). With a data-parallel `group`
+// every rank passes the same inputs and trains on its shard of each
+// mini-batch (vte/dist/data_parallel.h); all ranks return the same head.
 absl::StatusOr<HeadTrainingResult> TrainClassifier(
     const torch::Tensor& x, absl::Span<const int> labels, int num_classes,
-    const HeadsSplit& split, const vte::v1::HeadsConfig& config);
+    const HeadsSplit& split, const vte::v1::HeadsConfig& config,
+    ProcessGroup* group = nullptr);
 // targets: the returns (standardised with split.train's mean/std inside).
 absl::StatusOr<HeadTrainingResult> TrainRegressor(
     const torch::Tensor& x, absl::Span<const double> targets,
-    const HeadsSplit& split, const vte::v1::HeadsConfig& config);
+    const HeadsSplit& split, const vte::v1::HeadsConfig& config,
+    ProcessGroup* group = nullptr);
 
 struct HeadsReport {
   HeadsSplit split;       // indices into the rows used (see RunHeads)
@@ -57,10 +62,11 @@ struct HeadsReport {
 // the heads config, return_mean/std, embedding_dim, level_names, files and
 // metrics: accuracy, regression_rel_error, their validation values, and
 // embedding_spread_{mean,min,max}_std).
+// With a `group`, rank 0 alone writes out_dir.
 absl::StatusOr<HeadsReport> RunHeads(
     const EmbeddingTable& table, const std::vector<std::string>& level_names,
     const vte::v1::HeadsConfig& config, const std::string& out_dir,
-    const std::string& title);
+    const std::string& title, ProcessGroup* group = nullptr);
 
 }  // namespace vte
 

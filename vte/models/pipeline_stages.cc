@@ -210,11 +210,10 @@ absl::Status RunGcpcStage(const std::string& env_id,
   return TrainGcpc(in, EpochRunOptions<GcpcRunOptions>(options));
 }
 
-absl::StatusOr<HeadsStageReport> RunHeadsStage(const std::string& config_path,
-                                               const std::string& dataset_path,
-                                               const std::string& encoder_dir,
-                                               bool skill_pooling,
-                                               const std::string& out_dir) {
+absl::StatusOr<HeadsStageReport> RunHeadsStage(
+    const std::string& config_path, const std::string& dataset_path,
+    const std::string& encoder_dir, bool skill_pooling,
+    const std::string& out_dir, const DistributedOptions& distributed) {
   VTE_ASSIGN_OR_RETURN(StageInputs in, LoadInputs(config_path, dataset_path));
   VTE_RETURN_IF_ERROR(
       InFile(config_path, ValidateHeadsConfig(in.config.heads())));
@@ -235,9 +234,15 @@ absl::StatusOr<HeadsStageReport> RunHeadsStage(const std::string& config_path,
     if (e.kind == kind) encoder_title = e.title;
   HeadsStageReport out;
   out.title = absl::StrCat(in.data.attrs.env_id, " ", encoder_title);
+  StageOptions group_options;
+  group_options.distributed = distributed;
+  VTE_ASSIGN_OR_RETURN(
+      std::unique_ptr<ProcessGroup> group,
+      JoinStageGroup(group_options, in.config.heads(), table_path));
   VTE_ASSIGN_OR_RETURN(
       out.report, RunHeads(table, in.data.attrs.level_names, in.config.heads(),
-                           out_dir, out.title));
+                           out_dir, out.title, group.get()));
+  if (group != nullptr && !group->is_root()) return out;
   // the summary names what was embedded
   const std::string summary_path = out_dir + "/heads.pbtxt";
   if (auto summary = ReadTextProto<ModelManifest>(summary_path); summary.ok()) {

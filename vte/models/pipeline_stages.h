@@ -85,11 +85,10 @@ struct HeadsStageReport {
 // The downstream heads on the embeddings of a finished encoder run
 // (`encoder_dir`: VTE, VTE-MLP or GCPC), or with `skill_pooling` on its
 // mean-pooled LOVE logits; writes `out_dir`/heads.pbtxt naming the encoder.
-absl::StatusOr<HeadsStageReport> RunHeadsStage(const std::string& config_path,
-                                               const std::string& dataset_path,
-                                               const std::string& encoder_dir,
-                                               bool skill_pooling,
-                                               const std::string& out_dir);
+absl::StatusOr<HeadsStageReport> RunHeadsStage(
+    const std::string& config_path, const std::string& dataset_path,
+    const std::string& encoder_dir, bool skill_pooling,
+    const std::string& out_dir, const DistributedOptions& distributed = {});
 
 }  // namespace vte
 
