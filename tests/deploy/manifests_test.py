@@ -355,6 +355,42 @@ class KubernetesTest(DeployTest):
             self.assertIn("ReadWriteMany", pvc["spec"]["accessModes"])
         self.assertEqual(pod["restartPolicy"], "Never")
 
+    def test_indexed_training_job(self):
+        """deploy/k8s/train-job.yaml: rank = completion index, pod 0's stable
+        name as MASTER_ADDR through a headless Service, shared storage."""
+        job = self.k8s[("Job", "vte-train-hopper")]
+        spec = job["spec"]
+        self.assertEqual(spec["completionMode"], "Indexed")
+        self.assertEqual(spec["parallelism"], spec["completions"],
+                         "every rank must run at once: the rendezvous waits for all")
+        pod = spec["template"]["spec"]
+        (c,) = pod["containers"]
+        self.assertEqual(c["image"], self.image)
+        self.assertEqual(c["command"], ["vte-trainer"])
+        self.assertIn("--resume", c["args"])
+        env = {e["name"]: e for e in c["env"]}
+        self.assertEqual(env["RANK"]["valueFrom"]["fieldRef"]["fieldPath"],
+                         "metadata.annotations['batch.kubernetes.io/job-completion-index']")
+        self.assertEqual(int(env["WORLD_SIZE"]["value"]), spec["completions"])
+        service = self.k8s[("Service", pod["subdomain"])]
+        self.assertEqual(service["spec"]["clusterIP"], "None")
+        self.assertTrue(selector_matches(service["spec"]["selector"],
+                                         spec["template"]["metadata"]["labels"]))
+        self.assertEqual(env["MASTER_ADDR"]["value"],
+                         "%s-0.%s" % (job["metadata"]["name"], pod["subdomain"]))
+        port = int(env["MASTER_PORT"]["value"])
+        self.assertIn(port, [p["port"] for p in service["spec"]["ports"]])
+        self.assertIn(port, [p["containerPort"] for p in c["ports"]])
+        self.assertEqual(env["OPENBLAS_NUM_THREADS"]["value"], "1")
+        mounts = [m["mountPath"].rstrip("/") + "/" for m in c["volumeMounts"]
+                  if not m.get("readOnly")]
+        for flag in ("--dataset", "--out", "--love"):
+            self.assertTrue(any(flag_value(c["args"], flag).startswith(m) for m in mounts), flag)
+        self.assertTrue(os.path.isfile(REPO.path(flag_value(c["args"], "--config"))))
+        for v in pod["volumes"]:
+            pvc = self.k8s[("PersistentVolumeClaim", v["persistentVolumeClaim"]["claimName"])]
+            self.assertIn("ReadWriteMany", pvc["spec"]["accessModes"])
+
     def test_kustomization_lists_existing_files(self):
         k = REPO.yaml("deploy/k8s/kustomization.yaml")
         for r in k["resources"]:
@@ -422,6 +458,7 @@ class KubernetesPodSecurityTest(KubernetesManifestTest):
         keys = {key for key, _, _ in self.pods()}
         self.assertIn(("Deployment", "vte-server"), keys)
         self.assertIn(("Job", "vte-embed-hopper"), keys)
+        self.assertIn(("Job", "vte-train-hopper"), keys)
 
     def test_pods_run_as_the_non_root_image_user(self):
         uid, gid = self.image_user()
