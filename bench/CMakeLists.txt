@@ -43,3 +43,5 @@ target_compile_definitions(serving_bench PRIVATE
   VTE_ECHO_SERVER_BINARY="$<TARGET_FILE:echo_server>"
   VTE_TRAINER_BINARY="$<TARGET_FILE:vte-trainer>")
 add_dependencies(serving_bench echo_server vte-server vte-trainer)
+# ddp_bench: data-parallel VTE steps, 1 rank against 2, and the speed-up.
+vte_add_binary(ddp_bench TORCH SOURCES ddp_bench.cc DEPS vte_models vte_dist)

@@ -84,6 +84,7 @@ main() {
   run_bench sac_bench --default_malloc
   run_bench math_bench --n=930 --dim=10 --reps=3 --seed=1
   run_bench iq_learn_bench
+  run_bench ddp_bench --config="${ROOT}/configs/pipeline_hopper.pbtxt" --steps=40 --repeats=5
 
   # (the shipped bundle if models/ has one, else an untrained one of the
   # HalfCheetah pipeline's real sizes; data/halfcheetah.h5 if present)

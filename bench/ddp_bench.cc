@@ -1,0 +1,225 @@
+// ddp_bench: data-parallel VTE training steps on this machine, 1 rank
+// against 2 (processes on a local port, one torch and one OpenBLAS thread
+// each), at a pipeline config's VTE size and batch: samples (trajectories)
+// per second, the seconds per step spent waiting for the gradient
+// all-reduce after the backward pass, and the bytes all-reduced per step.
+// Ends with "speedup N.NNx" (2 ranks over 1) and an estimate for 8 ranks on
+// a 10 Gbit/s network from the measured compute and gradient size.
+//
+//   ddp_bench --config configs/pipeline_hopper.pbtxt [--steps 40]
+//   (ddp_bench --worker ... is one rank, started by the above)
+#include <torch/torch.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
+#include "absl/time/time.h"
+#include "vte/dist/data_parallel.h"
+#include "vte/dist/distributed_options.h"
+#include "vte/dist/process_group.h"
+#include "vte/models/vte.h"
+#include "vte/nn/compute_threads.h"
+#include "vte/util/child_process.h"
+#include "vte/util/cli.h"
+#include "vte/util/proto_text.h"
+#include "vte/v1/pipeline_config.pb.h"
+
+namespace {
+
+struct WorkerResult {
+  double samples_per_second = 0, wait_per_step = 0;
+  int64_t gradient_bytes = 0;
+};
+
+// One rank: `steps` optimiser steps (after 3 warm-up steps) on random
+// features of the config's shape, global batch = batch_trajectories.
+absl::StatusOr<WorkerResult> RunWorker(const vte::v1::PipelineConfig& pc,
+                                       vte::ProcessGroup* group, int steps) {
+  vte::v1::VteConfig config = pc.vte();
+  config.set_input(vte::v1::VteConfig::SKILL_LOGITS);
+  const vte::VteDims dims{11, 3, pc.love().num_skills()};
+  torch::manual_seed(1);
+  vte::Vte model(config, dims);
+  torch::optim::Adam opt(model->parameters(),
+                         torch::optim::AdamOptions(config.lr()));
+  auto dp = vte::DataParallel::Create(group, *model);
+  if (!dp.ok()) return dp.status();
+  const int64_t batch = config.batch_trajectories(),
+                k = config.transitions_per_trajectory(),
+                t = pc.preprocessing().max_steps();
+  const vte::Shard mine =
+      vte::ShardOf(batch, (*dp)->rank(), (*dp)->world_size());
+  const torch::Tensor features =
+      torch::randn({mine.size(), t, model->feature_dim()});
+  const torch::Tensor mask = torch::ones({mine.size(), t}, torch::kBool);
+  const torch::Tensor obs = torch::randn({mine.size(), k, dims.obs_dim});
+  const torch::Tensor act =
+      0.9 * torch::tanh(torch::randn({mine.size(), k, dims.act_dim}));
+  model->train();
+  std::chrono::steady_clock::time_point start;
+  double wait_before = 0;
+  for (int s = 0; s < steps + 3; ++s) {
+    if (s == 3) {
+      if (group != nullptr) {
+        if (auto st = group->Barrier(); !st.ok()) return st;
+      }
+      start = std::chrono::steady_clock::now();
+      wait_before = (*dp)->wait_seconds();
+    }
+    const vte::VteLossTerms l =
+        model->Loss(features, mask, obs, act, true, mine.begin, batch);
+    opt.zero_grad();
+    if (auto st = (*dp)->Backward(
+            l.loss * vte::LossScale(mine.size(), batch, (*dp)->world_size()));
+        !st.ok()) {
+      return st;
+    }
+    opt.step();
+  }
+  const double secs =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
+  return WorkerResult{batch * steps / secs,
+                      ((*dp)->wait_seconds() - wait_before) / steps,
+                      (*dp)->gradient_bytes()};
+}
+
+int Worker(const std::string& config_path, int steps, const std::string& out) {
+  vte::SetComputeThreads(1);
+  auto pc = vte::ReadTextProto<vte::v1::PipelineConfig>(config_path);
+  if (!pc.ok()) {
+    std::cerr << pc.status().message() << "\n";
+    return 2;
+  }
+  auto options = vte::ResolveDistributedOptions({});
+  if (!options.ok()) {
+    std::cerr << options.status().message() << "\n";
+    return 2;
+  }
+  auto group = vte::ProcessGroup::Join(*options, 1);
+  if (!group.ok()) {
+    std::cerr << group.status().message() << "\n";
+    return 1;
+  }
+  auto r =
+      RunWorker(*pc, options->distributed() ? group->get() : nullptr, steps);
+  if (!r.ok()) {
+    std::cerr << r.status().message() << "\n";
+    return 1;
+  }
+  std::ofstream(out) << r->samples_per_second << " " << r->wait_per_step << " "
+                     << r->gradient_bytes << "\n";
+  return 0;
+}
+
+// `world` workers of this binary; rank 0's result.
+absl::StatusOr<WorkerResult> Launch(const std::string& self,
+                                    const std::string& config, int steps,
+                                    int world, int port) {
+  const std::string dir = absl::StrCat("/tmp/ddp_bench_", getpid(), "_", world);
+  std::vector<std::unique_ptr<vte::ChildProcess>> ranks;
+  // one BLAS thread from the start: a pool created and then shrunk spins
+  // and costs a single rank about 10 %
+  setenv("OPENBLAS_NUM_THREADS", "1", 1);
+  setenv("OMP_NUM_THREADS", "1", 1);
+  for (int r = 0; r < world; ++r) {
+    setenv("RANK", absl::StrCat(r).c_str(), 1);
+    setenv("WORLD_SIZE", absl::StrCat(world).c_str(), 1);
+    setenv("MASTER_PORT", absl::StrCat(port).c_str(), 1);
+    auto child = vte::ChildProcess::Spawn(
+        {self, "--worker", "--config", config, "--steps", absl::StrCat(steps),
+         "--out", absl::StrCat(dir, ".", r)},
+        {absl::StrCat(dir, ".", r, ".log"), absl::StrCat(dir, ".", r, ".log")});
+    if (!child.ok()) return child.status();
+    ranks.push_back(std::move(*child));
+  }
+  for (auto& r : ranks) {
+    auto code = r->Wait(absl::Minutes(30));
+    if (!code.ok()) return code.status();
+    if (*code != 0)
+      return absl::InternalError(absl::StrCat("a rank failed: ", r->LogTail()));
+  }
+  std::ifstream in(dir + ".0");
+  WorkerResult w;
+  in >> w.samples_per_second >> w.wait_per_step >> w.gradient_bytes;
+  return w;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string config_path, out;
+  int64_t steps = 40, port = 29731, repeats = 3;
+  bool worker = false;
+  vte::FlagSet flags;
+  flags.String("config", &config_path, "PipelineConfig text proto");
+  flags.Int("steps", &steps, "timed optimiser steps per run");
+  flags.Int("port", &port, "rendezvous port of the 2-rank run");
+  flags.Int("repeats", &repeats,
+            "runs of each world size, alternating; the medians are shown");
+  flags.Bool("worker", &worker, "run as one rank (internal)");
+  flags.String("out", &out, "worker: result file");
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (auto s = flags.Parse(args); !s.ok() || config_path.empty()) {
+    std::cerr << "ddp_bench --config FILE [--steps N]\n" << flags.Usage();
+    return 2;
+  }
+  if (worker) return Worker(config_path, static_cast<int>(steps), out);
+  const std::string self = "/proc/self/exe";
+  char path[4096];
+  const ssize_t n = readlink(self.c_str(), path, sizeof(path) - 1);
+  const std::string exe = n > 0 ? std::string(path, n) : argv[0];
+  // alternate 1 and 2 ranks so that a slow spell of the machine hits both
+  std::vector<WorkerResult> ones, twos;
+  for (int64_t k = 0; k < std::max<int64_t>(1, repeats); ++k) {
+    for (int world : {1, 2}) {
+      auto r = Launch(exe, config_path, static_cast<int>(steps), world,
+                      static_cast<int>(port));
+      if (!r.ok()) {
+        std::cerr << r.status().message() << "\n";
+        return 1;
+      }
+      (world == 1 ? ones : twos).push_back(*r);
+    }
+  }
+  auto median = [](std::vector<WorkerResult> v) {
+    std::sort(v.begin(), v.end(), [](const auto& a, const auto& b) {
+      return a.samples_per_second < b.samples_per_second;
+    });
+    return v[v.size() / 2];
+  };
+  const WorkerResult one_median = median(ones), two_median = median(twos);
+  const WorkerResult* one = &one_median;
+  const WorkerResult* two = &two_median;
+  const double speedup = two->samples_per_second / one->samples_per_second;
+  // 8 ranks: each computes 1/8 of the batch; a ring all-reduce moves
+  // 2 (N - 1) / N of the gradient bytes per rank, here not overlapped
+  const double step1 = 1.0 / one->samples_per_second;  // seconds per sample
+  auto pc = vte::ReadTextProto<vte::v1::PipelineConfig>(config_path);
+  const double batch = pc.ok() ? pc->vte().batch_trajectories() : 16;
+  const double compute8 = step1 * batch / 8;
+  const double comm8 = 2.0 * 7 / 8 * two->gradient_bytes * 8 / 10e9 + 8 * 50e-6;
+  const double speedup8 = (step1 * batch) / (compute8 + comm8);
+  std::printf(
+      "VTE data-parallel steps, %s (global batch %g trajectories, one thread "
+      "per rank; medians of %d runs)\n"
+      "  1 rank : %8.1f trajectories/s\n"
+      "  2 ranks: %8.1f trajectories/s, all-reduce wait %.2f ms per step "
+      "after the backward pass, %.2f MB all-reduced per step\n"
+      "  8 ranks on 10 Gbit/s (estimate: compute / 8 + ring all-reduce %.2f "
+      "ms, not overlapped): speedup %.1fx\n"
+      "speedup %.2fx (goal >= 1.70x)\n",
+      config_path.c_str(), batch, static_cast<int>(ones.size()),
+      one->samples_per_second, two->samples_per_second,
+      1e3 * two->wait_per_step, two->gradient_bytes / 1e6, 1e3 * comm8,
+      speedup8, speedup);
+  return 0;
+}
