@@ -196,14 +196,7 @@ int PickLevels(const Args& args) {
   }
   auto picked = vte::PickLevels(o, out);
   if (!picked.ok()) return Fail(kPickLevels, picked.status(), kExitFailed);
-  absl::PrintF("%-8s %8s %10s %12s %18s %20s\n", "level", "target", "step",
-               "eval (det)", "sampled mean+-std", "band");
-  for (const auto& m : *picked) {
-    absl::PrintF("%-8s %8.1f %10d %12.1f %10.1f +- %5.1f   (%.1f, %.1f)\n",
-                 m.level(), m.target_return(), m.training_steps(),
-                 m.eval_return(), m.sample_return_mean(), m.sample_return_std(),
-                 m.band_low(), m.band_high());
-  }
+  std::cout << FormatPickedLevels(*picked);
   return 0;
 }
 
@@ -260,24 +253,8 @@ int Collect(const Args& args) {
     if (!parsed.ok()) return Fail(kCollect, parsed.status(), kExitBadInput);
     pairs = *parsed;
   }
-  std::vector<LevelPolicy> levels;
-  for (const auto& [name, dir] : pairs) {
-    auto p = ReadLevelPolicy(name, dir);
-    if (!p.ok()) {
-      return Fail(kCollect,
-                  Prefixed(absl::StrCat("--levels ", name, ": "), p.status()),
-                  kExitBadInput);
-    }
-    if (!env.empty() && p->manifest.env_id() != env) {
-      auto id = CanonicalEnvId(env);
-      if (!id.ok() || *id != p->manifest.env_id()) {
-        return Fail(kCollect, absl::InvalidArgumentError(absl::StrCat(
-                                  "--env ", env, " does not match policy ", dir,
-                                  " (", p->manifest.env_id(), ")")));
-      }
-    }
-    levels.push_back(*std::move(p));
-  }
+  auto levels = ReadLevelPolicies(pairs, env);
+  if (!levels.ok()) return Fail(kCollect, levels.status(), kExitBadInput);
   // Collection takes minutes to hours: make sure its result can be written
   // before starting, not after.
   if (auto s = CheckWritableOutput(out); !s.ok())
@@ -289,7 +266,7 @@ int Collect(const Args& args) {
   o.num_envs = num_envs;
   o.creator = Joined(args, "collect");
   SetComputeThreads(1);
-  auto ds = CollectLevels(levels, o);
+  auto ds = CollectLevels(*levels, o);
   if (!ds.ok()) return Fail(kCollect, ds.status(), kExitFailed);
   if (auto s = WriteDataset(out, *ds); !s.ok())
     return Fail(kCollect, s, kExitFailed);

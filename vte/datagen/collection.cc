@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <optional>
 #include <set>
 
 #include "absl/strings/str_cat.h"
@@ -417,6 +418,47 @@ absl::StatusOr<std::vector<PolicyManifest>> PickLevels(
     out.push_back(m);
   }
   return out;
+}
+
+absl::StatusOr<std::vector<LevelPolicy>> ReadLevelPolicies(
+    const std::vector<std::pair<std::string, std::string>>& levels,
+    const std::string& env) {
+  std::optional<std::string> env_id;
+  if (!env.empty()) {
+    VTE_ASSIGN_OR_RETURN(std::string id, CanonicalEnvId(env));
+    env_id = id;
+  }
+  std::vector<LevelPolicy> out;
+  for (const auto& [name, dir] : levels) {
+    auto p = ReadLevelPolicy(name, dir);
+    if (!p.ok()) {
+      return absl::Status(
+          p.status().code(),
+          absl::StrCat("--levels ", name, ": ", p.status().message()));
+    }
+    if (env_id && p->manifest.env_id() != *env_id) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("--env ", env, " does not match policy ", dir, " (",
+                       p->manifest.env_id(), ")"));
+    }
+    out.push_back(*std::move(p));
+  }
+  return out;
+}
+
+std::string FormatPickedLevels(
+    const std::vector<vte::v1::PolicyManifest>& picked) {
+  std::string text =
+      absl::StrFormat("%-8s %8s %10s %12s %18s %20s\n", "level", "target",
+                      "step", "eval (det)", "sampled mean+-std", "band");
+  for (const auto& m : picked) {
+    absl::StrAppendFormat(
+        &text, "%-8s %8.1f %10d %12.1f %10.1f +- %5.1f   (%.1f, %.1f)\n",
+        m.level(), m.target_return(), m.training_steps(), m.eval_return(),
+        m.sample_return_mean(), m.sample_return_std(), m.band_low(),
+        m.band_high());
+  }
+  return text;
 }
 
 }  // namespace vte

@@ -25,6 +25,13 @@ struct LevelPolicy {
 absl::StatusOr<LevelPolicy> ReadLevelPolicy(const std::string& name,
                                             const std::string& dir);
 
+// The policies of `levels` (level name -> policy folder), in that order;
+// with a non-empty `env`, each must be of that task. Errors name the level
+// (and for a task mismatch the folder).
+absl::StatusOr<std::vector<LevelPolicy>> ReadLevelPolicies(
+    const std::vector<std::pair<std::string, std::string>>& levels,
+    const std::string& env);
+
 struct CollectOptions {
   int train_episodes = 300;  // per level, split 0
   int demo_episodes = 10;    // per level, split 1 (held-out demonstrations)
@@ -84,6 +91,11 @@ struct PickOptions {
 // manifest.pbtxt}. Returns the manifests.
 absl::StatusOr<std::vector<vte::v1::PolicyManifest>> PickLevels(
     const PickOptions& options, const std::string& out_dir);
+
+// The table pick-levels prints: level, target, step, deterministic and
+// sampled returns, band.
+std::string FormatPickedLevels(
+    const std::vector<vte::v1::PolicyManifest>& picked);
 
 }  // namespace vte
 
