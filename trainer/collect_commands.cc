@@ -69,24 +69,40 @@ absl::StatusOr<std::vector<std::pair<std::string, double>>> ParseTargets(
   return out;
 }
 
+// The task of a SAC run folder and the paper's level returns for it (empty
+// for a task the paper gives none for).
+struct RunPaperLevels {
+  std::string env_id;
+  std::vector<vte::v1::PaperMeanStd> levels;
+};
+absl::StatusOr<RunPaperLevels> PaperLevelsOfRun(const std::string& run,
+                                                const std::string& paper_path) {
+  VTE_ASSIGN_OR_RETURN(
+      auto config, ReadTextProto<vte::v1::SacConfig>(run + "/config.pbtxt"));
+  RunPaperLevels out;
+  VTE_ASSIGN_OR_RETURN(out.env_id, CanonicalEnvId(config.off_policy().env()));
+  VTE_ASSIGN_OR_RETURN(auto paper, ReadPaperNumbers(paper_path));
+  if (const auto* figures = PaperFiguresFor(paper, out.env_id)) {
+    out.levels.assign(figures->level_returns().begin(),
+                      figures->level_returns().end());
+  }
+  return out;
+}
+
 // Without --targets: the paper's dataset returns of the run's task
 // (paper_path), or, for a task the paper gives none for, 1/4 and 1/2 of the
 // way from a random policy to the run's steadiest best evaluation.
 absl::StatusOr<std::vector<std::pair<std::string, double>>> DefaultTargets(
     const std::string& run, const std::string& paper_path, uint64_t seed) {
-  VTE_ASSIGN_OR_RETURN(
-      auto config, ReadTextProto<vte::v1::SacConfig>(run + "/config.pbtxt"));
-  VTE_ASSIGN_OR_RETURN(const std::string env_id,
-                       CanonicalEnvId(config.off_policy().env()));
-  VTE_ASSIGN_OR_RETURN(auto paper, ReadPaperNumbers(paper_path));
-  const auto* figures = PaperFiguresFor(paper, env_id);
+  VTE_ASSIGN_OR_RETURN(const RunPaperLevels paper,
+                       PaperLevelsOfRun(run, paper_path));
   std::vector<std::pair<std::string, double>> out;
-  if (figures != nullptr && figures->level_returns_size() == 3) {
+  if (paper.levels.size() == 3) {
     const char* kLevels[] = {"low", "medium", "expert"};
     for (int i = 0; i < 3; ++i)
-      out.emplace_back(kLevels[i], figures->level_returns(i).mean());
-    absl::PrintF("targets: the paper's dataset returns of %s (%s)\n", env_id,
-                 paper_path);
+      out.emplace_back(kLevels[i], paper.levels[i].mean());
+    absl::PrintF("targets: the paper's dataset returns of %s (%s)\n",
+                 paper.env_id, paper_path);
     return out;
   }
   VTE_ASSIGN_OR_RETURN(auto derived,
@@ -95,35 +111,29 @@ absl::StatusOr<std::vector<std::pair<std::string, double>>> DefaultTargets(
       "targets of %s (no paper returns): random policy %.1f +- %.1f (100 "
       "episodes), expert = step %d at %.1f +- %.1f; low / medium at 1/4 and "
       "1/2 of the way\n",
-      env_id, derived.random_return, derived.random_std, derived.expert_step,
-      derived.expert_return, derived.expert_std);
+      paper.env_id, derived.random_return, derived.random_std,
+      derived.expert_step, derived.expert_return, derived.expert_std);
   return derived.targets;
 }
-
-}  // namespace
 
 // --band_sd: per level, k x the paper's std of its dataset returns (the
 // run's task must have them).
 absl::StatusOr<std::vector<double>> PaperBandHalfWidths(
     const std::string& run, const std::string& paper_path, double k,
     size_t levels) {
-  VTE_ASSIGN_OR_RETURN(
-      auto config, ReadTextProto<vte::v1::SacConfig>(run + "/config.pbtxt"));
-  VTE_ASSIGN_OR_RETURN(const std::string env_id,
-                       CanonicalEnvId(config.off_policy().env()));
-  VTE_ASSIGN_OR_RETURN(auto paper, ReadPaperNumbers(paper_path));
-  const auto* figures = PaperFiguresFor(paper, env_id);
-  if (figures == nullptr ||
-      static_cast<size_t>(figures->level_returns_size()) != levels) {
+  VTE_ASSIGN_OR_RETURN(const RunPaperLevels paper,
+                       PaperLevelsOfRun(run, paper_path));
+  if (paper.levels.size() != levels) {
     return absl::InvalidArgumentError(
         absl::StrCat("--band_sd: ", paper_path, " has no ", levels,
-                     " level returns of ", env_id));
+                     " level returns of ", paper.env_id));
   }
   std::vector<double> out;
-  for (const auto& level : figures->level_returns())
-    out.push_back(k * level.std());
+  for (const auto& level : paper.levels) out.push_back(k * level.std());
   return out;
 }
+
+}  // namespace
 
 int PickLevels(const Args& args) {
   std::string run, targets, out, paper_path = kPaperNumbersPath;

@@ -2,8 +2,6 @@
 // starts the ranks of a run as child processes of tests/dist/dist_worker on
 // a free local port and reads what each rank reports.
 #include <gtest/gtest.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
 #include <unistd.h>
 
 #include <fstream>
@@ -14,25 +12,13 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
 #include "absl/time/time.h"
+#include "tests/test_util/free_port.h"
 #include "vte/dist/data_parallel.h"
 #include "vte/dist/distributed_options.h"
 #include "vte/util/child_process.h"
 
 namespace vte {
 namespace {
-
-// A port no one listens on now (bound to 0, then released).
-int FreePort() {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a));
-  socklen_t len = sizeof(a);
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-  ::close(fd);
-  return ntohs(a.sin_port);
-}
 
 struct RankResult {
   int exit_code = -1;
@@ -46,7 +32,7 @@ std::vector<RankResult> RunRanks(
     const std::function<std::vector<std::string>(int)>& extra = nullptr) {
   const std::string dir = ::testing::TempDir() + "/distributed_test_" +
                           scenario + "_" + std::to_string(::getpid());
-  const int port = FreePort();
+  const int port = testing::FreePort();
   std::vector<std::unique_ptr<ChildProcess>> ranks;
   for (int r = 0; r < world; ++r) {
     std::vector<std::string> argv = {DIST_WORKER,

@@ -2,8 +2,6 @@
 // train what one process does, rank 0 alone writes the run folder, and a
 // run paused by two ranks finishes on one.
 #include <gtest/gtest.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -16,6 +14,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
 #include "absl/time/time.h"
+#include "tests/test_util/free_port.h"
 #include "tests/trainer/tiny_pipeline.h"
 #include "tests/trainer/trainer_process.h"
 #include "vte/data/trajectory_dataset.h"
@@ -31,18 +30,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using v1::ModelManifest;
-
-int FreePort() {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a));
-  socklen_t len = sizeof(a);
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-  ::close(fd);
-  return ntohs(a.sin_port);
-}
 
 class DistributedStageTest : public ::testing::Test {
  protected:
@@ -81,7 +68,7 @@ class DistributedStageTest : public ::testing::Test {
   // their exit codes.
   std::vector<int> RunRanks(int world, const std::string& out,
                             const std::vector<std::string>& extra = {}) {
-    const int port = FreePort();
+    const int port = testing::FreePort();
     std::vector<std::unique_ptr<ChildProcess>> ranks;
     for (int r = 0; r < world; ++r) {
       std::vector<std::string> argv = VteArgs(out);
@@ -152,7 +139,7 @@ TEST_F(DistributedStageTest, TwoRanksTrainTheHeadsOneRankDoes) {
   const testing::TrainerOutcome one = testing::RunTrainer(absl::StrCat(
       "heads", common, " --vte ", dir_, "/mlp --out ", dir_, "/heads1"));
   ASSERT_EQ(one.rc, 0) << one.output;
-  const int port = FreePort();
+  const int port = testing::FreePort();
   std::vector<std::unique_ptr<ChildProcess>> ranks;
   for (int r = 0; r < 2; ++r) {
     const std::vector<std::string> argv = {VTE_TRAINER_BINARY,
@@ -221,7 +208,7 @@ TEST_F(DistributedStageTest, RanksOnAnotherDatasetAreRefused) {
   TrajectoryDataset other = testing::TinyLevelsDataset();
   other.attrs.creator = "another collection";
   ASSERT_TRUE(WriteDataset(dir_ + "/other.h5", other).ok());
-  const int port = FreePort();
+  const int port = testing::FreePort();
   std::vector<std::unique_ptr<ChildProcess>> ranks;
   for (int r = 0; r < 2; ++r) {
     std::vector<std::string> argv = VteArgs(dir_ + "/mixed");
@@ -256,7 +243,7 @@ TEST_F(DistributedStageTest, TheLaunchScriptRunsTheRanksAndPassesFailuresOn) {
       absl::StrCat(VTE_SOURCE_DIR, "/scripts/train-distributed.sh");
   auto run = [&](const std::string& flags) {
     const std::string cmd = absl::StrCat(
-        "BUILD_DIR=", build, " MASTER_PORT=", FreePort(),
+        "BUILD_DIR=", build, " MASTER_PORT=", testing::FreePort(),
         " VTE_DIST_LOGS=", dir_, "/logs ", script, " 2 vte --dataset ", dir_,
         "/levels.h5 --baseline vte-mlp --quiet ", flags, " > ", dir_,
         "/script.log 2>&1");

@@ -5,22 +5,13 @@
 #include <torch/csrc/distributed/c10d/ProcessGroup.hpp>
 
 #include "absl/strings/str_cat.h"
+#include "vte/dist/exception_message.h"
 #include "vte/util/status_macros.h"
 
 namespace vte {
 namespace {
 
-std::string CurrentExceptionMessage() {
-  try {
-    throw;
-  } catch (const c10::Error& e) {
-    return e.what_without_backtrace();
-  } catch (const std::exception& e) {
-    return e.what();
-  } catch (...) {
-    return "unknown exception";
-  }
-}
+using dist_internal::CurrentExceptionMessage;
 
 constexpr int64_t kFirstBucketBytes = 1 << 20;
 

@@ -12,9 +12,12 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
+#include "vte/dist/exception_message.h"
 
 namespace vte {
 namespace {
+
+using dist_internal::CurrentExceptionMessage;
 
 std::vector<uint8_t> Bytes(const std::string& s) {
   return std::vector<uint8_t>(s.begin(), s.end());
@@ -23,19 +26,6 @@ std::string Text(const std::vector<uint8_t>& b) {
   return std::string(b.begin(), b.end());
 }
 std::string HeartbeatKey(int rank) { return absl::StrCat("heartbeat/", rank); }
-
-// The message of the exception in flight.
-std::string CurrentExceptionMessage() {
-  try {
-    throw;
-  } catch (const c10::Error& e) {
-    return e.what_without_backtrace();
-  } catch (const std::exception& e) {
-    return e.what();
-  } catch (...) {
-    return "unknown exception";
-  }
-}
 
 c10::intrusive_ptr<c10d::TCPStore> ConnectStore(const DistributedOptions& o,
                                                 bool server) {
