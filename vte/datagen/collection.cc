@@ -197,9 +197,10 @@ absl::StatusOr<TrajectoryDataset> CollectLevels(
   return ds;
 }
 
-absl::StatusOr<std::vector<PolicyManifest>> PickLevels(
-    const PickOptions& options, const std::string& out_dir) {
-  namespace fs = std::filesystem;
+namespace {
+
+// The options PickLevels refuses (InvalidArgument naming the field).
+absl::Status ValidatePickOptions(const PickOptions& options) {
   if (options.candidates < 1 || options.sample_episodes < 1) {
     return absl::InvalidArgumentError(
         "candidates and sample_episodes must be at least 1");
@@ -223,21 +224,24 @@ absl::StatusOr<std::vector<PolicyManifest>> PickLevels(
       }
     }
   }
-  const std::string& first_run = options.run_dirs.front();
-  VTE_ASSIGN_OR_RETURN(auto config, ReadTextProto<vte::v1::SacConfig>(
-                                        first_run + "/config.pbtxt"));
-  VTE_ASSIGN_OR_RETURN(std::string env_id,
-                       CanonicalEnvId(config.off_policy().env()));
+  return absl::OkStatus();
+}
 
-  // the evaluated actors of every run, a step logged twice taken from the
-  // first run that has it
-  struct Candidate {
-    int64_t step;
-    double eval, eval_std, sample, sample_std;
-    std::string actor;
-    std::string run;
-    int64_t seed;
-  };
+// An evaluated actor of a SAC run: a level candidate.
+struct Candidate {
+  int64_t step;
+  double eval, eval_std, sample, sample_std;
+  std::string actor;
+  std::string run;
+  int64_t seed;
+};
+
+// The evaluated actors of every run of `options.run_dirs` (all of the task
+// and widths of `config`, the first run's), a step that runs of one seed
+// both logged taken from the first of them.
+absl::StatusOr<std::vector<Candidate>> GatherCandidates(
+    const PickOptions& options, const vte::v1::SacConfig& config) {
+  const std::string& first_run = options.run_dirs.front();
   std::vector<Candidate> candidates;
   std::set<std::pair<int64_t, int64_t>> seen;  // (seed, step)
   for (const std::string& run : options.run_dirs) {
@@ -279,6 +283,57 @@ absl::StatusOr<std::vector<PolicyManifest>> PickLevels(
     return absl::NotFoundError(absl::StrCat(
         "no evaluated actors in ", absl::StrJoin(options.run_dirs, ", ")));
   }
+  return candidates;
+}
+
+// The levels' bands: target +- the given half-widths, or around the
+// measured means (half-width the measured std, clamped); then made disjoint
+// in the order of the measured means.
+std::pair<std::vector<double>, std::vector<double>> LevelBands(
+    const PickOptions& options, const std::vector<double>& target,
+    const std::vector<double>& mean, const std::vector<double>& spread) {
+  const size_t n = target.size();
+  std::vector<size_t> order(n);
+  for (size_t i = 0; i < n; ++i) order[i] = i;
+  std::sort(order.begin(), order.end(),
+            [&](size_t a, size_t b) { return mean[a] < mean[b]; });
+  std::vector<double> lo(n), hi(n);
+  for (size_t i = 0; i < n; ++i) {
+    if (!options.band_half_widths.empty()) {
+      lo[i] = target[i] - options.band_half_widths[i];
+      hi[i] = target[i] + options.band_half_widths[i];
+      continue;
+    }
+    const double scale = std::max(1.0, std::abs(mean[i]));
+    const double half = std::clamp(spread[i], options.min_band_fraction * scale,
+                                   options.max_band_fraction * scale);
+    lo[i] = mean[i] - half;
+    hi[i] = mean[i] + half;
+  }
+  for (size_t k = 0; k + 1 < n; ++k) {
+    const size_t a = order[k], b = order[k + 1];
+    if (hi[a] > lo[b]) {
+      const double mid = 0.5 * (mean[a] + mean[b]);
+      hi[a] = std::min(hi[a], mid);
+      lo[b] = std::max(lo[b], mid);
+    }
+  }
+  return {lo, hi};
+}
+
+}  // namespace
+
+absl::StatusOr<std::vector<PolicyManifest>> PickLevels(
+    const PickOptions& options, const std::string& out_dir) {
+  VTE_RETURN_IF_ERROR(ValidatePickOptions(options));
+  const std::string& first_run = options.run_dirs.front();
+  VTE_ASSIGN_OR_RETURN(auto config, ReadTextProto<vte::v1::SacConfig>(
+                                        first_run + "/config.pbtxt"));
+  VTE_ASSIGN_OR_RETURN(std::string env_id,
+                       CanonicalEnvId(config.off_policy().env()));
+
+  VTE_ASSIGN_OR_RETURN(const std::vector<Candidate> candidates,
+                       GatherCandidates(options, config));
   VTE_ASSIGN_OR_RETURN(auto probe, MakeEnv(env_id));
   const int obs_dim = probe->spec().obs_dim, act_dim = probe->spec().act_dim;
 
@@ -357,36 +412,14 @@ absl::StatusOr<std::vector<PolicyManifest>> PickLevels(
     choices.push_back(best);
   }
 
-  // bands around the measured returns, then made disjoint in return order
-  std::vector<size_t> order(choices.size());
-  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
-    return choices[a].stats.mean_return() < choices[b].stats.mean_return();
-  });
-  std::vector<double> lo(choices.size()), hi(choices.size());
+  std::vector<double> target(choices.size()), mean(choices.size()),
+      spread(choices.size());
   for (size_t i = 0; i < choices.size(); ++i) {
-    if (!options.band_half_widths.empty()) {
-      lo[i] = choices[i].target - options.band_half_widths[i];
-      hi[i] = choices[i].target + options.band_half_widths[i];
-      continue;
-    }
-    const double m = choices[i].stats.mean_return();
-    const double scale = std::max(1.0, std::abs(m));
-    const double half = std::clamp(choices[i].stats.std_return(),
-                                   options.min_band_fraction * scale,
-                                   options.max_band_fraction * scale);
-    lo[i] = m - half;
-    hi[i] = m + half;
+    target[i] = choices[i].target;
+    mean[i] = choices[i].stats.mean_return();
+    spread[i] = choices[i].stats.std_return();
   }
-  for (size_t k = 0; k + 1 < order.size(); ++k) {
-    const size_t a = order[k], b = order[k + 1];
-    if (hi[a] > lo[b]) {
-      const double mid = 0.5 * (choices[a].stats.mean_return() +
-                                choices[b].stats.mean_return());
-      hi[a] = std::min(hi[a], mid);
-      lo[b] = std::max(lo[b], mid);
-    }
-  }
+  const auto [lo, hi] = LevelBands(options, target, mean, spread);
 
   std::vector<PolicyManifest> out;
   for (size_t i = 0; i < choices.size(); ++i) {

@@ -111,6 +111,11 @@ std::vector<LossCurve> VteCurves(const std::string& label) {
   return {loss, mu};
 }
 
+// The rows of a batch that a rank's shard holds.
+std::vector<int> RowsOf(const std::vector<int>& rows, const Shard& shard) {
+  return {rows.begin() + shard.begin, rows.begin() + shard.end};
+}
+
 EpochLoopOptions VteLoopOptions(const PipelineConfig& pc,
                                 const std::string& env_id,
                                 const VteRunOptions& options,
@@ -475,9 +480,7 @@ absl::Status TrainVte(const VteTrainingInputs& in,
       const std::vector<int> rows = BatchRows(order, batch, s);
       const auto global = static_cast<int64_t>(rows.size());
       const Shard mine = ShardOf(global, dp->rank(), dp->world_size());
-      auto [features, mask] = PadFeatures(
-          cache,
-          std::vector<int>(rows.begin() + mine.begin, rows.begin() + mine.end));
+      auto [features, mask] = PadFeatures(cache, RowsOf(rows, mine));
       auto [obs, act] = SampleTransitions(
           ds, rows, config.transitions_per_trajectory(), transform, rng);
       const VteLossTerms t =
