@@ -41,6 +41,8 @@ int Gcpc(const Args& args) {
             "stop after this many epochs in this process (-1: run to the end)");
   flags.Int("epochs", &epochs, "override gcpc.epochs (0: keep)");
   flags.Bool("quiet", &quiet, "no progress line");
+  DistributedFlagSet dist;
+  dist.AddTo(flags);
   flags.Require("out");
   if (int rc = ParseCommandFlags("vte-trainer gcpc",
                                  "--env ENV --out DIR [--no-return] "
@@ -58,7 +60,10 @@ int Gcpc(const Args& args) {
     config_path = absl::StrCat("configs/gcpc_", name, ".pbtxt");
   if (dataset_path.empty()) dataset_path = absl::StrCat("data/", name, ".h5");
 
+  auto distributed = dist.Resolve();
+  if (!distributed.ok()) return Fail(kCommand, distributed.status());
   StageOptions options;
+  options.distributed = *distributed;
   options.out_dir = out_dir;
   options.resume = resume;
   options.stop_after = stop_after;

@@ -18,12 +18,14 @@
 #include "tests/trainer/tiny_pipeline.h"
 #include "tests/trainer/trainer_process.h"
 #include "vte/data/trajectory_dataset.h"
+#include "vte/models/gcpc.h"
 #include "vte/models/heads.h"
 #include "vte/models/vte_training.h"
 #include "vte/util/child_process.h"
 #include "vte/util/csv_writer.h"
 #include "vte/util/file_util.h"
 #include "vte/util/proto_text.h"
+#include "vte/v1/gcpc_config.pb.h"
 
 namespace vte {
 namespace {
@@ -187,6 +189,103 @@ TEST_F(DistributedStageTest, TwoRanksTrainTheHeadsOneRankDoes) {
   }
   std::printf("heads: max |w(1 rank) - w(2 ranks)| = %.3g\n", worst);
   EXPECT_LT(worst, 2e-4);
+}
+
+// GCPC's encoder (the tiny config of the pipeline test, without dropout):
+// the masked-step MSE weighted by each shard's share of the hidden steps.
+TEST_F(DistributedStageTest, TwoRanksTrainTheGcpcEncoderOneRankDoes) {
+  constexpr char kGcpc[] = R"pb(
+    env: "hopper"
+    torch_threads: 1
+    preprocessing {
+      time_stride: 2
+      max_steps: 32
+      standardize_observations: true
+    }
+    gcpc {
+      model_width: 16
+      layers: 1
+      heads: 2
+      ffn_width: 32
+      dropout: 0.0
+      decoder_layers: 1
+      num_slots: 4
+      slot_dim: 2
+      mask_ratio: 0.5
+      lr: 3e-3
+      grad_clip: 1.0
+      batch_trajectories: 8
+      epochs: 3
+      patience: 5
+      seed: 1
+      policy_hidden: 16
+      policy_layers: 2
+      policy_lr: 1e-3
+      policy_steps: 10
+      policy_batch: 32
+    }
+  )pb";
+  ASSERT_TRUE(WriteFileAtomically(dir_ + "/gcpc.pbtxt", kGcpc).ok());
+  const std::string common =
+      absl::StrCat(" --env hopper --config ", dir_, "/gcpc.pbtxt --dataset ",
+                   dir_, "/levels.h5 --quiet");
+  const testing::TrainerOutcome one = testing::RunTrainer(
+      absl::StrCat("gcpc", common, " --out ", dir_, "/gcpc1"));
+  ASSERT_EQ(one.rc, 0) << one.output;
+  const int port = testing::FreePort();
+  std::vector<std::unique_ptr<ChildProcess>> ranks;
+  for (int r = 0; r < 2; ++r) {
+    std::vector<std::string> argv = {VTE_TRAINER_BINARY, "gcpc"};
+    for (absl::string_view a : absl::StrSplit(common, ' ', absl::SkipEmpty()))
+      argv.emplace_back(a);
+    for (const std::string& a :
+         {std::string("--out"), dir_ + "/gcpc2", std::string("--rank"),
+          absl::StrCat(r), std::string("--world_size"), std::string("2"),
+          std::string("--master_port"), absl::StrCat(port)}) {
+      argv.push_back(a);
+    }
+    const std::string log = absl::StrCat(dir_, "/gcpc.rank", r, ".log");
+    auto child = ChildProcess::Spawn(argv, {log, log});
+    ASSERT_TRUE(child.ok()) << child.status();
+    ranks.push_back(std::move(*child));
+  }
+  for (auto& r : ranks) {
+    auto code = r->Wait(absl::Seconds(120));
+    ASSERT_TRUE(code.ok()) << code.status();
+    ASSERT_EQ(*code, 0) << r->LogTail();
+  }
+  auto config = ReadTextProto<v1::GcpcRunConfig>(dir_ + "/gcpc.pbtxt");
+  ASSERT_TRUE(config.ok()) << config.status();
+  const GcpcDims dims{testing::kObs, testing::kAct};
+  auto a = LoadGcpc(dir_ + "/gcpc1/gcpc.pt", config->gcpc(), dims);
+  auto b = LoadGcpc(dir_ + "/gcpc2/gcpc.pt", config->gcpc(), dims);
+  ASSERT_TRUE(a.ok()) << a.status();
+  ASSERT_TRUE(b.ok()) << b.status();
+  const auto pa = (*a)->parameters(), pb = (*b)->parameters();
+  double worst = 0;
+  for (size_t i = 0; i < pa.size(); ++i)
+    worst = std::max(worst, (pa[i] - pb[i]).abs().max().item<double>());
+  std::printf("gcpc: max |w(1 rank) - w(2 ranks)| = %.3g\n", worst);
+  // the encoders compute the same function: the logged training loss (the
+  // global batch's) and the monitor MSE agree to float precision, epoch by
+  // epoch ...
+  auto log1 = CsvWriter::Read(dir_ + "/gcpc1/train.csv");
+  auto log2 = CsvWriter::Read(dir_ + "/gcpc2/train.csv");
+  ASSERT_TRUE(log1.ok() && log2.ok());
+  ASSERT_EQ(log1->rows.size(), log2->rows.size());
+  for (const char* column : {"loss", "monitor_mse"}) {
+    const int c = log1->Column(column);
+    ASSERT_GE(c, 0) << column;
+    for (size_t r = 0; r < log1->rows.size(); ++r) {
+      EXPECT_NEAR(log1->rows[r][c], log2->rows[r][c],
+                  1e-4 * std::abs(log1->rows[r][c]))
+          << column << " epoch " << r + 1;
+    }
+  }
+  // ... while a weight may differ by up to a few Adam steps (lr 3e-3):
+  // Adam normalises each gradient entry, so a near-zero entry whose float
+  // value the other summation order changes can move the other way
+  EXPECT_LT(worst, 1e-2);
 }
 
 TEST_F(DistributedStageTest, ARunPausedOnTwoRanksFinishesOnOne) {

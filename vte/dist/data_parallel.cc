@@ -180,4 +180,14 @@ absl::Status DataParallel::Backward(const torch::Tensor& loss) {
   return absl::OkStatus();
 }
 
+absl::Status DataParallel::SumOverRanks(std::vector<double>& values) {
+  if (group_ == nullptr || values.empty()) return absl::OkStatus();
+  std::vector<at::Tensor> t = {
+      torch::tensor(values, torch::kFloat64).contiguous()};
+  VTE_RETURN_IF_ERROR(group_->AllReduceSum(t));
+  const double* p = t[0].data_ptr<double>();
+  for (size_t i = 0; i < values.size(); ++i) values[i] = p[i];
+  return absl::OkStatus();
+}
+
 }  // namespace vte

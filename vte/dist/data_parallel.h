@@ -65,6 +65,10 @@ class DataParallel {
   // loss.backward() with the gradients averaged over the ranks.
   absl::Status Backward(const torch::Tensor& loss);
 
+  // Sums each value over the ranks in place (float64), e.g. the shares of
+  // an epoch's loss that the log reports. Nothing at world size 1.
+  absl::Status SumOverRanks(std::vector<double>& values);
+
   // Bytes all-reduced per step (all parameters' gradients).
   int64_t gradient_bytes() const { return gradient_bytes_; }
 

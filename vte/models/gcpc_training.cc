@@ -7,6 +7,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
+#include "vte/dist/data_parallel.h"
 #include "vte/models/love_training.h"
 #include "vte/models/task_action_box.h"
 #include "vte/models/training_provenance.h"
@@ -59,6 +60,7 @@ EpochLoopOptions GcpcLoopOptions(const GcpcRunConfig& rc,
       config.keep_checkpoints() > 0 ? config.keep_checkpoints() : 2;
   o.resume = options.resume;
   o.progress = options.progress;
+  o.writer = options.group == nullptr || options.group->is_root();
   o.config = &rc;
   o.logs = {{"train.csv", kColumns}};
   LossCurve curve{"train.csv",
@@ -272,6 +274,8 @@ absl::Status TrainGcpc(const GcpcTrainingInputs& in,
       GcpcLoopOptions(rc, label, options, steps_per_epoch, started), *model,
       opt);
   VTE_RETURN_IF_ERROR(loop.Start());
+  VTE_ASSIGN_OR_RETURN(std::unique_ptr<DataParallel> dp,
+                       DataParallel::Create(options.group, *model));
   int calm_epochs = 0;
   double best = std::numeric_limits<double>::infinity();
   if (loop.resumed()) {
@@ -295,24 +299,38 @@ absl::Status TrainGcpc(const GcpcTrainingInputs& in,
     Shuffle(order, rng);
     double sum_loss = 0;
     for (int64_t s = 0; s < steps_per_epoch; ++s) {
+      // ALGO: every rank packs and masks the global batch, trains on its
+      // shard; the MSE is a mean over hidden steps, so a shard's weight is
+      // its share of them
       const GcpcBatch b =
           PackEpisodes(ds, BatchRows(order, batch, s), pre, stats);
       const auto visible =
           GcpcImpl::SampleVisible(b.batch.mask, config.mask_ratio());
-      const GcpcLossTerms t =
-          model->Loss(b.batch.obs, b.batch.mask, visible, b.returns);
+      const Shard mine = ShardOf(b.batch.batch(), dp->rank(), dp->world_size());
+      const auto rows = [&](const torch::Tensor& x) {
+        return x.narrow(0, mine.begin, mine.size());
+      };
+      const GcpcLossTerms t = model->Loss(rows(b.batch.obs), rows(b.batch.mask),
+                                          rows(visible), rows(b.returns));
+      const torch::Tensor hidden = b.batch.mask & visible.logical_not();
       opt.zero_grad();
-      t.loss.backward();
+      const double scale =
+          LossScale(rows(hidden).sum().item<int64_t>(),
+                    hidden.sum().item<int64_t>(), dp->world_size());
+      VTE_RETURN_IF_ERROR(dp->Backward(t.loss * scale));
       if (config.grad_clip() > 0)
         torch::nn::utils::clip_grad_norm_(model->parameters(),
                                           config.grad_clip());
       opt.step();
       loop.StepDone();
-      sum_loss += t.loss.item<double>();
+      sum_loss += t.loss.item<double>() * scale / dp->world_size();
       loop.Progress(absl::StrFormat("epoch %d | mse %.4g | monitor %.4g",
                                     epoch + 1, t.loss.item<double>(),
                                     last_monitor));
     }
+    std::vector<double> sums = {sum_loss};
+    VTE_RETURN_IF_ERROR(dp->SumOverRanks(sums));
+    sum_loss = sums[0];
 
     // ALGO: early stopping on the monitor set's reconstruction MSE
     double monitor_mse;
@@ -332,6 +350,7 @@ absl::Status TrainGcpc(const GcpcTrainingInputs& in,
     }
     best = std::min(best, monitor_mse);
     if (calm_epochs >= config.patience()) loop.Stop();
+    VTE_RETURN_IF_ERROR(AgreeOnStop(dp->group(), loop));
 
     // bookkeeping: log, plot, checkpoint
     VTE_RETURN_IF_ERROR(loop.Log(
@@ -351,6 +370,7 @@ absl::Status TrainGcpc(const GcpcTrainingInputs& in,
   }
   loop.Finish(loop.Summary());
   if (!loop.finished()) return absl::OkStatus();  // paused: resumable
+  if (!dp->is_root()) return absl::OkStatus();    // rank 0 finishes the run
 
   // final: the conditional policy, weights, embeddings, manifest
   return FinishGcpcRun(in, options, label, model, train_eps, stats, loop);

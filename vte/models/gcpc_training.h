@@ -46,6 +46,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "vte/data/trajectory_dataset.h"
+#include "vte/dist/process_group.h"
 #include "vte/models/gcpc.h"
 #include "vte/models/trajectory_batch.h"
 #include "vte/v1/gcpc_config.pb.h"
@@ -85,6 +86,10 @@ struct GcpcRunOptions {
   int stop_after_epochs = -1;
   bool progress = true;
   std::string command_line;  // provenance
+  // A data-parallel run's group (null: one process): each rank trains the
+  // encoder on its shard of every batch; rank 0 alone writes the run folder
+  // and trains the policy.
+  ProcessGroup* group = nullptr;
 };
 
 // Trains, checkpoints every epoch, and on completion (epochs reached or

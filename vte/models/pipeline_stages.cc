@@ -207,7 +207,11 @@ absl::Status RunGcpcStage(const std::string& env_id,
   }
   in.dataset = &data;
   in.dataset_path = dataset_path;
-  return TrainGcpc(in, EpochRunOptions<GcpcRunOptions>(options));
+  VTE_ASSIGN_OR_RETURN(std::unique_ptr<ProcessGroup> group,
+                       JoinStageGroup(options, in.config, dataset_path));
+  GcpcRunOptions run = EpochRunOptions<GcpcRunOptions>(options);
+  run.group = group.get();
+  return TrainGcpc(in, run);
 }
 
 absl::StatusOr<HeadsStageReport> RunHeadsStage(

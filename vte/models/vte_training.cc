@@ -492,14 +492,22 @@ absl::Status TrainVte(const VteTrainingInputs& in,
           t.loss * LossScale(mine.size(), global, dp->world_size())));
       opt.step();
       loop.StepDone();
-      sum_loss += t.loss.item<double>();
-      sum_bc += t.bc.item<double>();
-      sum_kl += t.kl.item<double>();
+      // the log's epoch means are the global batch's: each rank adds its
+      // share (x 1.0 in one process)
+      const double share =
+          LossScale(mine.size(), global, dp->world_size()) / dp->world_size();
+      sum_loss += t.loss.item<double>() * share;
+      sum_bc += t.bc.item<double>() * share;
+      sum_kl += t.kl.item<double>() * share;
       loop.Progress(absl::StrFormat(
           "epoch %d | loss %.4g bc %.4g kl %.4g | mu change %.3g", epoch + 1,
           t.loss.item<double>(), t.bc.item<double>(), t.kl.item<double>(),
           last_change));
     }
+
+    std::vector<double> sums = {sum_loss, sum_bc, sum_kl};
+    VTE_RETURN_IF_ERROR(dp->SumOverRanks(sums));
+    sum_loss = sums[0], sum_bc = sums[1], sum_kl = sums[2];
 
     // ALGO: early stopping once the monitor set's posterior means stop moving
     VteLossTerms val;
