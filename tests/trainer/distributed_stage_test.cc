@@ -15,6 +15,7 @@
 #include "absl/strings/str_split.h"
 #include "absl/time/time.h"
 #include "tests/test_util/free_port.h"
+#include "tests/test_util/wait_until.h"
 #include "tests/trainer/tiny_pipeline.h"
 #include "tests/trainer/trainer_process.h"
 #include "vte/data/trajectory_dataset.h"
@@ -301,6 +302,51 @@ TEST_F(DistributedStageTest, ARunPausedOnTwoRanksFinishesOnOne) {
       "/levels.h5 --out ", dir_, "/split --baseline vte-mlp --quiet --resume"));
   ASSERT_EQ(rest.rc, 0) << rest.output;
   EXPECT_LT(WeightDistance(dir_ + "/one", dir_ + "/split"), 2e-4);
+}
+
+// A rank killed mid-run: the other stops within the collective timeout
+// with the dead rank named, and the run continues from its last checkpoint
+// on another world size.
+TEST_F(DistributedStageTest, AKilledRankStopsTheRunWhichResumesOnOneRank) {
+  const std::string out = dir_ + "/killed";
+  const int port = testing::FreePort();
+  std::vector<std::unique_ptr<ChildProcess>> ranks;
+  for (int r = 0; r < 2; ++r) {
+    std::vector<std::string> argv = VteArgs(out);
+    for (const std::string& a :
+         {std::string("--epochs"), std::string("400"), std::string("--rank"),
+          absl::StrCat(r), std::string("--world_size"), std::string("2"),
+          std::string("--master_port"), absl::StrCat(port),
+          std::string("--dist_timeout"), std::string("20")}) {
+      argv.push_back(a);
+    }
+    const std::string log = absl::StrCat(out, ".rank", r, ".log");
+    auto child = ChildProcess::Spawn(argv, {log, log});
+    ASSERT_TRUE(child.ok()) << child.status();
+    ranks.push_back(std::move(*child));
+  }
+  // once a checkpoint exists, rank 1 dies without a word
+  ASSERT_TRUE(testing::WaitUntil(
+      [&] {
+        auto log = CsvWriter::Read(out + "/train.csv");
+        return log.ok() && log->rows.size() >= 2;
+      },
+      absl::Seconds(120)))
+      << ranks[0]->LogTail();
+  ranks[1]->Kill();
+  auto code = ranks[0]->Wait(absl::Seconds(60));
+  ASSERT_TRUE(code.ok()) << "rank 0 did not stop: " << code.status();
+  EXPECT_NE(*code, 0);
+  EXPECT_NE(ranks[0]->LogTail().find("rank 1 stopped"), std::string::npos)
+      << ranks[0]->LogTail();
+  EXPECT_FALSE(fs::exists(out + "/vte.pt"));
+  // the rest on one rank, from the last checkpoint
+  const testing::TrainerOutcome rest = testing::RunTrainer(absl::StrCat(
+      "vte --config ", dir_, "/pipeline.pbtxt --dataset ", dir_,
+      "/levels.h5 --out ", out, " --baseline vte-mlp --epochs 400 --resume"));
+  ASSERT_EQ(rest.rc, 0) << rest.output;
+  EXPECT_NE(rest.output.find("resuming"), std::string::npos) << rest.output;
+  EXPECT_TRUE(fs::exists(out + "/vte.pt"));
 }
 
 TEST_F(DistributedStageTest, RanksOnAnotherDatasetAreRefused) {
