@@ -86,10 +86,4 @@ absl::StatusOr<DistributedOptions> ResolveDistributedOptions(
   return o;
 }
 
-std::string DescribeDistributedOptions(const DistributedOptions& o) {
-  if (!o.distributed()) return "single process";
-  return absl::StrCat("rank ", o.rank, " of ", o.world_size, " (master ",
-                      o.master_addr, ":", o.master_port, ")");
-}
-
 }  // namespace vte

@@ -47,9 +47,6 @@ absl::StatusOr<DistributedOptions> ResolveDistributedOptions(
     const DistributedFlags& flags,
     const std::function<const char*(const char*)>& getenv = nullptr);
 
-// "rank 1 of 2 (master 127.0.0.1:29500)", or "single process".
-std::string DescribeDistributedOptions(const DistributedOptions& o);
-
 }  // namespace vte
 
 #endif  // VTE_DIST_DISTRIBUTED_OPTIONS_H_

@@ -1,6 +1,5 @@
 #include "vte/dist/process_group.h"
 
-#include <atomic>
 #include <condition_variable>
 #include <exception>
 #include <mutex>
@@ -167,11 +166,6 @@ absl::StatusOr<std::unique_ptr<ProcessGroup>> ProcessGroup::Join(
 }
 
 c10d::ProcessGroup* ProcessGroup::gloo() const { return impl_->gloo.get(); }
-
-const c10::intrusive_ptr<c10d::ProcessGroup>& ProcessGroup::shared_gloo()
-    const {
-  return impl_->gloo;
-}
 
 absl::Status ProcessGroup::CollectiveError(const std::string& what,
                                            const std::string& cause) {

@@ -18,7 +18,6 @@
 #define VTE_DIST_PROCESS_GROUP_H_
 
 #include <ATen/core/Tensor.h>
-#include <c10/util/intrusive_ptr.h>
 
 #include <chrono>
 #include <cstdint>
@@ -64,10 +63,9 @@ class ProcessGroup {
   // Returns when every rank has called it.
   absl::Status Barrier();
 
-  // The Gloo group (for the DDP reducer); null at world size 1.
+  // The Gloo group (DataParallel's asynchronous all-reduces); null at
+  // world size 1.
   c10d::ProcessGroup* gloo() const;
-  // The same, shared: what c10d's Reducer takes.
-  const c10::intrusive_ptr<c10d::ProcessGroup>& shared_gloo() const;
 
   // A failed collective as Unavailable naming the ranks whose heartbeats
   // stopped (waits two heartbeat intervals to see), or rank 0's store.

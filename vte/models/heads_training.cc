@@ -92,11 +92,9 @@ absl::StatusOr<HeadTrainingResult> Fit(
     torch::NoGradGuard no_grad;
     const auto out = head->Standardized(x_val);
     const double vl = loss(out, y_val).item<double>();
-    if (group != nullptr && group->world_size() > 1) {
-      std::vector<at::Tensor> total = {torch::full({1}, sum, torch::kFloat64)};
-      VTE_RETURN_IF_ERROR(group->AllReduceSum(total));
-      sum = total[0].item<double>();
-    }
+    std::vector<double> total = {sum};
+    VTE_RETURN_IF_ERROR(dp->SumOverRanks(total));
+    sum = total[0];
     r.train_loss.push_back(sum / n);
     r.val_loss.push_back(vl);
     r.val_metric.push_back(metric(out, y_val));

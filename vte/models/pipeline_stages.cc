@@ -75,17 +75,17 @@ RunOptions EpochRunOptions(const StageOptions& options) {
 }
 
 // The data-parallel group of a stage run, joined with the digest of what it
-// trains (the config as resolved, the dataset file); null for one process.
+// trains: the config as resolved (overrides applied) and the data file;
+// null for one process.
 absl::StatusOr<std::unique_ptr<ProcessGroup>> JoinStageGroup(
-    const StageOptions& options, const google::protobuf::Message& config,
-    const std::string& dataset_path) {
-  if (!options.distributed.distributed()) return nullptr;
+    const DistributedOptions& distributed,
+    const google::protobuf::Message& config, const std::string& data_path) {
+  if (!distributed.distributed()) return nullptr;
   std::string text;
   google::protobuf::TextFormat::PrintToString(config, &text);
-  VTE_ASSIGN_OR_RETURN(const uint64_t data_digest, FileFnv1a64(dataset_path));
-  const uint64_t digest =
-      Fnv1a64(absl::StrCat(text, "\n", data_digest, "\n", options.epochs));
-  return ProcessGroup::Join(options.distributed, digest);
+  VTE_ASSIGN_OR_RETURN(const uint64_t data_digest, FileFnv1a64(data_path));
+  return ProcessGroup::Join(distributed,
+                            Fnv1a64(absl::StrCat(text, "\n", data_digest)));
 }
 
 // `love_path` may name love.pt or the LOVE run folder holding it.
@@ -176,8 +176,9 @@ absl::Status RunVteStage(const std::string& config_path,
     VTE_RETURN_IF_ERROR(
         UseFrozenLove(love_path, config_path, dataset_path, &in));
   }
-  VTE_ASSIGN_OR_RETURN(std::unique_ptr<ProcessGroup> group,
-                       JoinStageGroup(options, in.config, dataset_path));
+  VTE_ASSIGN_OR_RETURN(
+      std::unique_ptr<ProcessGroup> group,
+      JoinStageGroup(options.distributed, in.config, dataset_path));
   VteRunOptions run = EpochRunOptions<VteRunOptions>(options);
   run.group = group.get();
   return TrainVte(in, run);
@@ -207,8 +208,9 @@ absl::Status RunGcpcStage(const std::string& env_id,
   }
   in.dataset = &data;
   in.dataset_path = dataset_path;
-  VTE_ASSIGN_OR_RETURN(std::unique_ptr<ProcessGroup> group,
-                       JoinStageGroup(options, in.config, dataset_path));
+  VTE_ASSIGN_OR_RETURN(
+      std::unique_ptr<ProcessGroup> group,
+      JoinStageGroup(options.distributed, in.config, dataset_path));
   GcpcRunOptions run = EpochRunOptions<GcpcRunOptions>(options);
   run.group = group.get();
   return TrainGcpc(in, run);
@@ -238,11 +240,9 @@ absl::StatusOr<HeadsStageReport> RunHeadsStage(
     if (e.kind == kind) encoder_title = e.title;
   HeadsStageReport out;
   out.title = absl::StrCat(in.data.attrs.env_id, " ", encoder_title);
-  StageOptions group_options;
-  group_options.distributed = distributed;
   VTE_ASSIGN_OR_RETURN(
       std::unique_ptr<ProcessGroup> group,
-      JoinStageGroup(group_options, in.config.heads(), table_path));
+      JoinStageGroup(distributed, in.config.heads(), table_path));
   VTE_ASSIGN_OR_RETURN(
       out.report, RunHeads(table, in.data.attrs.level_names, in.config.heads(),
                            out_dir, out.title, group.get()));
