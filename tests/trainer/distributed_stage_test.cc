@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -43,13 +44,7 @@ class DistributedStageTest : public ::testing::Test {
              "vte_distributed_stage_test_", getpid(), "_",
              ::testing::UnitTest::GetInstance()->current_test_info()->name()))
             .string();
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-    ASSERT_TRUE(
-        WriteDataset(dir_ + "/levels.h5", testing::TinyLevelsDataset()).ok());
-    ASSERT_TRUE(WriteFileAtomically(dir_ + "/pipeline.pbtxt",
-                                    testing::TinyPipelineConfig())
-                    .ok());
+    ASSERT_NO_FATAL_FAILURE(testing::MakeTinyPipelineFolder(dir_));
   }
   void TearDown() override { fs::remove_all(dir_); }
 
@@ -67,34 +62,54 @@ class DistributedStageTest : public ::testing::Test {
             "--quiet"};
   }
 
-  // `world` ranks of `vte-trainer vte` (plus `extra` flags) into `out`;
-  // their exit codes.
-  std::vector<int> RunRanks(int world, const std::string& out,
-                            const std::vector<std::string>& extra = {}) {
+  // `world` ranks of `vte-trainer <argv_of(rank)>`, each told its rank,
+  // the world size and a free port, logging to <log_prefix>.rank<r>.log.
+  static std::vector<std::unique_ptr<ChildProcess>> SpawnRanks(
+      int world, const std::string& log_prefix,
+      const std::function<std::vector<std::string>(int)>& argv_of) {
     const int port = testing::FreePort();
     std::vector<std::unique_ptr<ChildProcess>> ranks;
     for (int r = 0; r < world; ++r) {
-      std::vector<std::string> argv = VteArgs(out);
+      std::vector<std::string> argv = argv_of(r);
       for (const std::string& a :
            {std::string("--rank"), absl::StrCat(r), std::string("--world_size"),
             absl::StrCat(world), std::string("--master_port"),
             absl::StrCat(port)}) {
         argv.push_back(a);
       }
-      argv.insert(argv.end(), extra.begin(), extra.end());
-      const std::string log = absl::StrCat(out, ".rank", r, ".log");
+      const std::string log = absl::StrCat(log_prefix, ".rank", r, ".log");
       auto child = ChildProcess::Spawn(argv, {log, log});
       EXPECT_TRUE(child.ok()) << child.status();
-      ranks.push_back(std::move(*child));
+      if (child.ok()) ranks.push_back(std::move(*child));
     }
+    return ranks;
+  }
+
+  // Waits for every rank; their exit codes (-1: still running after
+  // `timeout`), with the log of any that failed.
+  static std::vector<int> WaitForRanks(
+      std::vector<std::unique_ptr<ChildProcess>>& ranks,
+      absl::Duration timeout = absl::Seconds(240)) {
     std::vector<int> codes;
     for (auto& r : ranks) {
-      auto code = r->Wait(absl::Seconds(240));
+      auto code = r->Wait(timeout);
       EXPECT_TRUE(code.ok()) << code.status();
       if (code.ok() && *code != 0) ADD_FAILURE() << r->LogTail();
       codes.push_back(code.ok() ? *code : -1);
     }
     return codes;
+  }
+
+  // `world` ranks of `vte-trainer vte` (plus `extra` flags) into `out`;
+  // their exit codes.
+  std::vector<int> RunRanks(int world, const std::string& out,
+                            const std::vector<std::string>& extra = {}) {
+    auto ranks = SpawnRanks(world, out, [&](int) {
+      std::vector<std::string> argv = VteArgs(out);
+      argv.insert(argv.end(), extra.begin(), extra.end());
+      return argv;
+    });
+    return WaitForRanks(ranks);
   }
 
   // Largest |a - b| over the two runs' VTE weights.
@@ -142,35 +157,19 @@ TEST_F(DistributedStageTest, TwoRanksTrainTheHeadsOneRankDoes) {
   const testing::TrainerOutcome one = testing::RunTrainer(absl::StrCat(
       "heads", common, " --vte ", dir_, "/mlp --out ", dir_, "/heads1"));
   ASSERT_EQ(one.rc, 0) << one.output;
-  const int port = testing::FreePort();
-  std::vector<std::unique_ptr<ChildProcess>> ranks;
-  for (int r = 0; r < 2; ++r) {
-    const std::vector<std::string> argv = {VTE_TRAINER_BINARY,
-                                           "heads",
-                                           "--config",
-                                           dir_ + "/pipeline.pbtxt",
-                                           "--dataset",
-                                           dir_ + "/levels.h5",
-                                           "--vte",
-                                           dir_ + "/mlp",
-                                           "--out",
-                                           dir_ + "/heads2",
-                                           "--rank",
-                                           absl::StrCat(r),
-                                           "--world_size",
-                                           "2",
-                                           "--master_port",
-                                           absl::StrCat(port)};
-    const std::string log = absl::StrCat(dir_, "/heads.rank", r, ".log");
-    auto child = ChildProcess::Spawn(argv, {log, log});
-    ASSERT_TRUE(child.ok()) << child.status();
-    ranks.push_back(std::move(*child));
-  }
-  for (auto& r : ranks) {
-    auto code = r->Wait(absl::Seconds(120));
-    ASSERT_TRUE(code.ok()) << code.status();
-    ASSERT_EQ(*code, 0) << r->LogTail();
-  }
+  auto ranks = SpawnRanks(2, dir_ + "/heads", [&](int) {
+    return std::vector<std::string>{VTE_TRAINER_BINARY,
+                                    "heads",
+                                    "--config",
+                                    dir_ + "/pipeline.pbtxt",
+                                    "--dataset",
+                                    dir_ + "/levels.h5",
+                                    "--vte",
+                                    dir_ + "/mlp",
+                                    "--out",
+                                    dir_ + "/heads2"};
+  });
+  ASSERT_EQ(WaitForRanks(ranks, absl::Seconds(120)), (std::vector<int>{0, 0}));
   auto m = ReadTextProto<ModelManifest>(dir_ + "/heads1/heads.pbtxt");
   ASSERT_TRUE(m.ok()) << m.status();
   const std::vector<int64_t> hidden(m->heads().hidden().begin(),
@@ -233,28 +232,15 @@ TEST_F(DistributedStageTest, TwoRanksTrainTheGcpcEncoderOneRankDoes) {
   const testing::TrainerOutcome one = testing::RunTrainer(
       absl::StrCat("gcpc", common, " --out ", dir_, "/gcpc1"));
   ASSERT_EQ(one.rc, 0) << one.output;
-  const int port = testing::FreePort();
-  std::vector<std::unique_ptr<ChildProcess>> ranks;
-  for (int r = 0; r < 2; ++r) {
+  auto ranks = SpawnRanks(2, dir_ + "/gcpc", [&](int) {
     std::vector<std::string> argv = {VTE_TRAINER_BINARY, "gcpc"};
     for (absl::string_view a : absl::StrSplit(common, ' ', absl::SkipEmpty()))
       argv.emplace_back(a);
-    for (const std::string& a :
-         {std::string("--out"), dir_ + "/gcpc2", std::string("--rank"),
-          absl::StrCat(r), std::string("--world_size"), std::string("2"),
-          std::string("--master_port"), absl::StrCat(port)}) {
-      argv.push_back(a);
-    }
-    const std::string log = absl::StrCat(dir_, "/gcpc.rank", r, ".log");
-    auto child = ChildProcess::Spawn(argv, {log, log});
-    ASSERT_TRUE(child.ok()) << child.status();
-    ranks.push_back(std::move(*child));
-  }
-  for (auto& r : ranks) {
-    auto code = r->Wait(absl::Seconds(120));
-    ASSERT_TRUE(code.ok()) << code.status();
-    ASSERT_EQ(*code, 0) << r->LogTail();
-  }
+    argv.push_back("--out");
+    argv.push_back(dir_ + "/gcpc2");
+    return argv;
+  });
+  ASSERT_EQ(WaitForRanks(ranks, absl::Seconds(120)), (std::vector<int>{0, 0}));
   auto config = ReadTextProto<v1::GcpcRunConfig>(dir_ + "/gcpc.pbtxt");
   ASSERT_TRUE(config.ok()) << config.status();
   const GcpcDims dims{testing::kObs, testing::kAct};
@@ -309,22 +295,13 @@ TEST_F(DistributedStageTest, ARunPausedOnTwoRanksFinishesOnOne) {
 // on another world size.
 TEST_F(DistributedStageTest, AKilledRankStopsTheRunWhichResumesOnOneRank) {
   const std::string out = dir_ + "/killed";
-  const int port = testing::FreePort();
-  std::vector<std::unique_ptr<ChildProcess>> ranks;
-  for (int r = 0; r < 2; ++r) {
+  auto ranks = SpawnRanks(2, out, [&](int) {
     std::vector<std::string> argv = VteArgs(out);
-    for (const std::string& a :
-         {std::string("--epochs"), std::string("400"), std::string("--rank"),
-          absl::StrCat(r), std::string("--world_size"), std::string("2"),
-          std::string("--master_port"), absl::StrCat(port),
-          std::string("--dist_timeout"), std::string("20")}) {
+    for (const char* a : {"--epochs", "400", "--dist_timeout", "20"})
       argv.push_back(a);
-    }
-    const std::string log = absl::StrCat(out, ".rank", r, ".log");
-    auto child = ChildProcess::Spawn(argv, {log, log});
-    ASSERT_TRUE(child.ok()) << child.status();
-    ranks.push_back(std::move(*child));
-  }
+    return argv;
+  });
+  ASSERT_EQ(ranks.size(), 2u);
   // once a checkpoint exists, rank 1 dies without a word
   ASSERT_TRUE(testing::WaitUntil(
       [&] {
@@ -353,21 +330,12 @@ TEST_F(DistributedStageTest, RanksOnAnotherDatasetAreRefused) {
   TrajectoryDataset other = testing::TinyLevelsDataset();
   other.attrs.creator = "another collection";
   ASSERT_TRUE(WriteDataset(dir_ + "/other.h5", other).ok());
-  const int port = testing::FreePort();
-  std::vector<std::unique_ptr<ChildProcess>> ranks;
-  for (int r = 0; r < 2; ++r) {
+  auto ranks = SpawnRanks(2, dir_ + "/mixed", [&](int r) {
     std::vector<std::string> argv = VteArgs(dir_ + "/mixed");
     argv[5] = r == 0 ? dir_ + "/levels.h5" : dir_ + "/other.h5";
-    for (const std::string& a :
-         {std::string("--rank"), absl::StrCat(r), std::string("--world_size"),
-          std::string("2"), std::string("--master_port"), absl::StrCat(port)}) {
-      argv.push_back(a);
-    }
-    const std::string log = absl::StrCat(dir_, "/mixed.rank", r, ".log");
-    auto child = ChildProcess::Spawn(argv, {log, log});
-    ASSERT_TRUE(child.ok()) << child.status();
-    ranks.push_back(std::move(*child));
-  }
+    return argv;
+  });
+  ASSERT_EQ(ranks.size(), 2u);
   for (auto& r : ranks) {
     auto code = r->Wait(absl::Seconds(60));
     ASSERT_TRUE(code.ok()) << code.status();

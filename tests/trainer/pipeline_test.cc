@@ -48,13 +48,7 @@ class PipelineTest : public ::testing::Test {
     dir_ = (fs::temp_directory_path() /
             absl::StrCat("vte_pipeline_test_", getpid()))
                .string();
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-    ASSERT_TRUE(
-        WriteDataset(dir_ + "/levels.h5", testing::TinyLevelsDataset()).ok());
-    ASSERT_TRUE(WriteFileAtomically(dir_ + "/pipeline.pbtxt",
-                                    testing::TinyPipelineConfig())
-                    .ok());
+    ASSERT_NO_FATAL_FAILURE(testing::MakeTinyPipelineFolder(dir_));
     first_ = RunTrainer(Flags(""));
   }
   static void TearDownTestSuite() { fs::remove_all(dir_); }

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -14,6 +15,7 @@
 #include <vector>
 
 #include "vte/data/trajectory_dataset.h"
+#include "vte/util/file_util.h"
 
 namespace vte::testing {
 
@@ -79,6 +81,16 @@ inline std::string TinyPipelineConfig() {
   text << in.rdbuf();
   EXPECT_FALSE(text.str().empty()) << "tests/testdata/tiny_pipeline.pbtxt";
   return text.str();
+}
+
+// A fresh folder `dir` holding levels.h5 (TinyLevelsDataset) and
+// pipeline.pbtxt (TinyPipelineConfig): what a trainer test runs on.
+inline void MakeTinyPipelineFolder(const std::string& dir) {
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  ASSERT_TRUE(WriteDataset(dir + "/levels.h5", TinyLevelsDataset()).ok());
+  ASSERT_TRUE(
+      WriteFileAtomically(dir + "/pipeline.pbtxt", TinyPipelineConfig()).ok());
 }
 
 }  // namespace vte::testing
