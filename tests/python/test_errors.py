@@ -1,6 +1,7 @@
 """Failures as typed exceptions carrying the server's code and message, and
 the input errors the client raises (ValueError) before sending."""
 import shutil
+import socket
 import subprocess
 
 import grpc
@@ -102,11 +103,17 @@ def test_what_the_model_lacks_raises_failed_precondition(client):
     assert raised.value.code == grpc.StatusCode.FAILED_PRECONDITION
 
 
-def test_deadline_exceeded(server):
+def test_deadline_exceeded():
+    # a listener that completes TCP but never speaks HTTP/2 cannot answer in
+    # time however fast the machine is (a real server can beat a 1 ms deadline)
     obs, act = trajectory(200, seed=26)
-    with vte_client.Client(server.target, timeout=1e-6) as hasty:
-        with pytest.raises(vte_client.DeadlineExceededError) as raised:
-            hasty.embed("hopper", obs, act)
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as mute:
+        mute.bind(("127.0.0.1", 0))
+        mute.listen(8)
+        target = "127.0.0.1:%d" % mute.getsockname()[1]
+        with vte_client.Client(target, timeout=0.3) as hasty:
+            with pytest.raises(vte_client.DeadlineExceededError) as raised:
+                hasty.embed("hopper", obs, act)
     assert raised.value.code == grpc.StatusCode.DEADLINE_EXCEEDED
 
 
