@@ -11,5 +11,11 @@ target_precompile_headers(vte_torch_pch PRIVATE <torch/torch.h>)
 
 vte_add_library(vte_nn TORCH
   SOURCES compute_threads.cc mlp.cc squashed_gaussian_actor.cc twin_critic.cc
-          module_archive.cc transformer.cc
+          module_archive.cc transformer.cc flat_adam.cc
+          adam_kernel.cc
   DEPS vte_util)
+
+# The Adam kernel vectorises only with -fno-math-errno (std::sqrt) and -O3;
+# it includes no torch, so it skips the shared PCH (whose flags differ).
+set_source_files_properties(adam_kernel.cc PROPERTIES
+  COMPILE_OPTIONS "-O3;-fno-math-errno" SKIP_PRECOMPILE_HEADERS ON)
