@@ -1,15 +1,117 @@
 #include "vte/nn/squashed_gaussian_actor.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "vte/nn/mlp.h"
 
 namespace vte {
 namespace {
 const double kLogSqrt2Pi = 0.5 * std::log(2.0 * M_PI);
+
+using torch::autograd::AutogradContext;
+using torch::autograd::variable_list;
+
+// softplus as torch computes it (linear above 20)
+inline float Softplus(float x) {
+  return x > 20.0f ? x : std::log1p(std::exp(x));
 }
+
+// The reparameterised sample and its log density in one pass, forward and
+// backward, instead of some twenty small tensor operations each way (a
+// visible share of a SAC update at small batches). From the network output
+// [..., 2A] = [mean, raw log std] and the noise eps [..., A]:
+//   log_std = clamp(raw, -5, 2), u = mean + exp(log_std) eps, a = tanh(u),
+//   log_prob = sum_j -eps^2 / 2 - log_std - log sqrt(2 pi)
+//                    - 2 (log 2 - u - softplus(-2u))          [..., 1]
+// Gradients (eps is a constant): d a / d u = 1 - a^2, d log_prob / d u = 2a,
+// d u / d log_std = exp(log_std) eps, d log_prob / d log_std = -1 directly,
+// and the clamp passes the gradient only inside [-5, 2].
+class SquashedSample : public torch::autograd::Function<SquashedSample> {
+ public:
+  static variable_list forward(AutogradContext* ctx, const torch::Tensor& out,
+                               const torch::Tensor& eps) {
+    const int64_t acts = eps.size(-1);
+    const int64_t rows = eps.numel() / std::max<int64_t>(1, acts);
+    const torch::Tensor o = out.reshape({rows, 2 * acts}).contiguous();
+    const torch::Tensor e = eps.reshape({rows, acts}).contiguous();
+    auto action = torch::empty({rows, acts}, out.options());
+    auto log_prob = torch::empty({rows, 1}, out.options());
+    // for the backward: std * eps, and 1 where the clamp passes gradients
+    auto slope = torch::empty({rows, acts}, out.options());
+    auto inside = torch::empty({rows, acts}, out.options());
+    const float* op = o.data_ptr<float>();
+    const float* ep = e.data_ptr<float>();
+    float* ap = action.data_ptr<float>();
+    float* lp = log_prob.data_ptr<float>();
+    float* sp = slope.data_ptr<float>();
+    float* ip = inside.data_ptr<float>();
+    const float lo = SquashedGaussianActorImpl::kLogStdMin,
+                hi = SquashedGaussianActorImpl::kLogStdMax;
+    const float log2 = static_cast<float>(std::log(2.0)),
+                c = static_cast<float>(kLogSqrt2Pi);
+    for (int64_t r = 0; r < rows; ++r) {
+      float sum = 0.0f;
+      for (int64_t j = 0; j < acts; ++j) {
+        const float raw = op[r * 2 * acts + acts + j];
+        const float log_std = std::min(std::max(raw, lo), hi);
+        const float noise = ep[r * acts + j];
+        const float std_eps = std::exp(log_std) * noise;
+        const float u = op[r * 2 * acts + j] + std_eps;
+        ap[r * acts + j] = std::tanh(u);
+        sp[r * acts + j] = std_eps;
+        ip[r * acts + j] = (raw >= lo && raw <= hi) ? 1.0f : 0.0f;
+        sum += -0.5f * noise * noise - log_std - c -
+               2.0f * (log2 - u - Softplus(-2.0f * u));
+      }
+      lp[r] = sum;
+    }
+    ctx->save_for_backward({action, slope, inside});
+    std::vector<int64_t> shape(eps.sizes().begin(), eps.sizes().end());
+    auto action_out = action.view(shape);
+    shape.back() = 1;
+    return {action_out, log_prob.view(shape)};
+  }
+
+  static variable_list backward(AutogradContext* ctx, variable_list grads) {
+    const variable_list saved = ctx->get_saved_variables();
+    const torch::Tensor& a = saved[0];
+    const torch::Tensor& slope = saved[1];
+    const torch::Tensor& inside = saved[2];
+    const int64_t rows = a.size(0), acts = a.size(1);
+    torch::Tensor ga = grads[0].defined()
+                           ? grads[0].reshape({rows, acts}).contiguous()
+                           : torch::zeros({rows, acts});
+    torch::Tensor gl = grads[1].defined()
+                           ? grads[1].reshape({rows, 1}).contiguous()
+                           : torch::zeros({rows, 1});
+    auto grad_out = torch::empty({rows, 2 * acts}, a.options());
+    const float* app = a.data_ptr<float>();
+    const float* sp = slope.data_ptr<float>();
+    const float* ip = inside.data_ptr<float>();
+    const float* gap = ga.data_ptr<float>();
+    const float* glp = gl.data_ptr<float>();
+    float* gp = grad_out.data_ptr<float>();
+    for (int64_t r = 0; r < rows; ++r) {
+      for (int64_t j = 0; j < acts; ++j) {
+        const float aj = app[r * acts + j];
+        const float gu = gap[r * acts + j] * (1.0f - aj * aj) + glp[r] * 2 * aj;
+        gp[r * 2 * acts + j] = gu;
+        gp[r * 2 * acts + acts + j] =
+            ip[r * acts + j] * (gu * sp[r * acts + j] - glp[r]);
+      }
+    }
+    std::vector<int64_t> shape(grads[0].defined() ? grads[0].sizes().vec()
+                                                  : grads[1].sizes().vec());
+    shape.back() = 2 * acts;
+    return {grad_out.view(shape), torch::Tensor()};
+  }
+};
+
+}  // namespace
 
 SquashedGaussianActorImpl::SquashedGaussianActorImpl(
     int64_t in_dim, int64_t act_dim, const std::vector<int64_t>& hidden)
@@ -26,17 +128,15 @@ std::pair<torch::Tensor, torch::Tensor> SquashedGaussianActorImpl::MeanLogStd(
 
 ActorOutput SquashedGaussianActorImpl::forward(
     const torch::Tensor& x, c10::optional<at::Generator> gen) {
-  auto [mean, log_std] = MeanLogStd(x);
-  auto std = log_std.exp();
-  auto eps = at::randn(mean.sizes(), gen, mean.options());
-  auto u = mean + std * eps;
-  auto action = torch::tanh(u);
-  // log N(u; mean, std) - sum log(1 - tanh(u)^2), the latter in the stable
-  // form 2 (log 2 - u - softplus(-2u))
-  auto log_normal = -0.5 * eps.pow(2) - log_std - kLogSqrt2Pi;
-  auto log_det = 2.0 * (std::log(2.0) - u - torch::softplus(-2.0 * u));
-  auto log_prob = (log_normal - log_det).sum(-1, /*keepdim=*/true);
+  auto out = net_->forward(x);
+  std::vector<int64_t> noise_shape(out.sizes().begin(), out.sizes().end());
+  noise_shape.back() = act_dim_;
+  auto eps = at::randn(noise_shape, gen, out.options());
+  std::vector<torch::Tensor> sample = SquashedSample::apply(out, eps);
+  auto action = sample[0];
+  auto log_prob = sample[1];
   if (!unit_box()) log_prob = log_prob - log_scale_sum_;
+  auto mean = out.narrow(-1, 0, act_dim_);
   return {ToBox(action), log_prob, ToBox(torch::tanh(mean))};
 }
 
