@@ -66,9 +66,9 @@ IqLearn::IqLearn(int obs_dim, int cond_dim, int act_dim,
   HardUpdate(*critic_target_, *critic_);
   for (auto& p : critic_target_->parameters()) p.set_requires_grad(false);
   actor_params_ = actor_->parameters();
-  actor_opt_ = std::make_unique<torch::optim::Adam>(
+  actor_opt_ = std::make_unique<FlatAdam>(
       actor_params_, torch::optim::AdamOptions(hyper.actor_lr));
-  critic_opt_ = std::make_unique<torch::optim::Adam>(
+  critic_opt_ = std::make_unique<FlatAdam>(
       critic_->parameters(), torch::optim::AdamOptions(hyper.critic_lr));
 }
 

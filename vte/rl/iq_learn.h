@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "absl/status/status.h"
+#include "vte/nn/flat_adam.h"
 #include "vte/nn/squashed_gaussian_actor.h"
 #include "vte/nn/twin_critic.h"
 #include "vte/rl/off_policy_config.h"
@@ -101,7 +102,7 @@ class IqLearn {
   SquashedGaussianActor actor_;
   TwinCritic critic_;
   TwinCritic critic_target_;
-  std::unique_ptr<torch::optim::Adam> actor_opt_, critic_opt_;
+  std::unique_ptr<FlatAdam> actor_opt_, critic_opt_;
   std::vector<torch::Tensor> actor_params_;
   torch::Tensor is_expert_;  // [policy B + expert B, 1], cached per shape
   int64_t updates_ = 0;

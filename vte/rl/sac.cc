@@ -32,13 +32,13 @@ Sac::Sac(int obs_dim, int act_dim, const SacHyper& hyper)
       torch::full({1}, std::log(hyper.init_alpha)).set_requires_grad(true);
   actor_params_ = actor_->parameters();
   critic_params_ = critic_->parameters();
-  actor_opt_ = std::make_unique<torch::optim::Adam>(
+  actor_opt_ = std::make_unique<FlatAdam>(
       actor_params_, torch::optim::AdamOptions(hyper.actor_lr));
-  critic_opt_ = std::make_unique<torch::optim::Adam>(
+  critic_opt_ = std::make_unique<FlatAdam>(
       critic_params_, torch::optim::AdamOptions(hyper.critic_lr));
-  alpha_opt_ = std::make_unique<torch::optim::Adam>(
-      std::vector<torch::Tensor>{log_alpha_},
-      torch::optim::AdamOptions(hyper.alpha_lr));
+  alpha_opt_ =
+      std::make_unique<FlatAdam>(std::vector<torch::Tensor>{log_alpha_},
+                                 torch::optim::AdamOptions(hyper.alpha_lr));
 }
 
 double Sac::alpha() const { return log_alpha_.exp().item<double>(); }
@@ -78,11 +78,10 @@ SacUpdateMetrics Sac::Update(const ReplayBatch& b, at::Generator& gen) {
       m.entropy = -log_pi.mean().item<double>();
 
       // ALGO: temperature toward the target entropy
+      // (the gradient of mean(-exp(log alpha) (log pi + target)) in closed
+      // form: no graph for one scalar)
       if (hyper_.autotune_alpha) {
-        auto alpha_loss =
-            (-log_alpha_.exp() * (log_pi + target_entropy_)).mean();
-        alpha_opt_->zero_grad();
-        alpha_loss.backward();
+        log_alpha_.mutable_grad().fill_(-a * (-m.entropy + target_entropy_));
         alpha_opt_->step();
       }
     }
@@ -102,12 +101,12 @@ ActorStep SacActorStep(SquashedGaussianActor& actor, TwinCritic& critic,
   auto pi = actor->forward(obs, gen);
   auto q_pi = critic->MinQ(obs, pi.action);
   auto actor_loss = (alpha * pi.log_prob - q_pi).mean();
-  // gradients for the actor only: the critic's weight gradients are never
-  // formed (autograd::grad prunes them)
-  auto grads = torch::autograd::grad({actor_loss}, actor_params);
-  for (size_t i = 0; i < actor_params.size(); ++i) {
-    actor_params[i].mutable_grad() = grads[i];
-  }
+  // gradients for the actor only: with `inputs` the engine never forms the
+  // critic's weight gradients, and accumulates into the actor's .grad (a
+  // FlatAdam's flat buffer) in place
+  optimizer.zero_grad();
+  actor_loss.backward({}, /*retain_graph=*/false, /*create_graph=*/false,
+                      actor_params);
   optimizer.step();
   return {actor_loss.item<double>(), pi.log_prob.detach()};
 }

@@ -10,6 +10,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "vte/nn/flat_adam.h"
 #include "vte/nn/squashed_gaussian_actor.h"
 #include "vte/nn/twin_critic.h"
 #include "vte/rl/off_policy_config.h"
@@ -68,7 +69,7 @@ class Sac {
   TwinCritic critic_;
   TwinCritic critic_target_;
   torch::Tensor log_alpha_;
-  std::unique_ptr<torch::optim::Adam> actor_opt_, critic_opt_, alpha_opt_;
+  std::unique_ptr<FlatAdam> actor_opt_, critic_opt_, alpha_opt_;
   std::vector<torch::Tensor> actor_params_, critic_params_;
   int64_t updates_ = 0;
 };
