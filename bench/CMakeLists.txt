@@ -8,7 +8,9 @@ vte_add_library(vte_bench_data SOURCES synthetic_dataset.cc
 # env_bench: LocomotionEnv::Step versus a bare MuJoCo loop.
 vte_add_binary(env_bench SOURCES env_bench.cc DEPS vte_env vte_util)
 # sac_bench: SAC updates/s and FLOP rate against a plain matmul.
-vte_add_binary(sac_bench TORCH SOURCES sac_bench.cc DEPS vte_rl)
+vte_add_binary(sac_bench TORCH SOURCES sac_bench.cc python_peer.cc
+  DEPS vte_rl vte_util)
+target_compile_definitions(sac_bench PRIVATE VTE_SOURCE_ROOT="${PROJECT_SOURCE_DIR}")
 # love_bench: seconds per epoch of the LOVE skill extractor for a config.
 vte_add_binary(love_bench TORCH SOURCES love_bench.cc
   DEPS vte_models vte_bench_data)
@@ -18,7 +20,9 @@ vte_add_binary(vte_bench TORCH SOURCES vte_bench.cc
 # math_bench: exact t-SNE, PCA and W2 on report-sized embedding sets.
 vte_add_binary(math_bench SOURCES math_bench.cc DEPS vte_math)
 # iq_learn_bench: ms per conditional IQ-Learn update at the configs' sizes.
-vte_add_binary(iq_learn_bench TORCH SOURCES iq_learn_bench.cc DEPS vte_rl)
+vte_add_binary(iq_learn_bench TORCH SOURCES iq_learn_bench.cc python_peer.cc
+  DEPS vte_rl vte_util)
+target_compile_definitions(iq_learn_bench PRIVATE VTE_SOURCE_ROOT="${PROJECT_SOURCE_DIR}")
 # echo_server: a bare vte.v1 Act/Embed gRPC server answering zeros at once,
 # the floor serving_bench compares vte-server with.
 vte_add_binary(echo_server SOURCES echo_server.cc

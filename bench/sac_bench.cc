@@ -1,7 +1,10 @@
 // SAC gradient updates per second (2 x 256 hidden, Hopper and Walker2d sizes,
 // batches 256 / 128 / 64) and the FLOP rate they achieve, beside a plain
-// single-core matmul of the same layer sizes in the same run (the sgemm
-// limit). One torch and one OpenBLAS thread, as the training jobs run.
+// single-core matmul of the same layer sizes (the sgemm limit) and beside
+// the same update written in plain PyTorch (bench/off_policy_pytorch_peer.py,
+// CleanRL's SAC, run right after each case), with the goal ratio: 1.5x at
+// batch 256, 2x at 64. One torch and one OpenBLAS thread, as the training
+// jobs run.
 #include <torch/torch.h>
 
 #include <algorithm>
@@ -10,6 +13,7 @@
 #include <vector>
 
 #include "absl/time/clock.h"
+#include "bench/python_peer.h"
 #include "vte/nn/compute_threads.h"
 #include "vte/rl/sac.h"
 #include "vte/train/replay_buffer.h"
@@ -53,7 +57,12 @@ double MatmulGflops(int b, int h) {
   return MedianOf(rates);
 }
 
-void Run(const char* name, int obs, int act, int batch) {
+// The goal ratio to the PyTorch peer at this batch (0: none).
+double GoalRatio(int batch) {
+  return batch == 256 ? 1.5 : batch == 64 ? 2.0 : 0.0;
+}
+
+void Run(const char* name, int obs, int act, int batch, bool with_peer) {
   SacHyper hyper;
   hyper.hidden_width = 256;
   torch::manual_seed(0);
@@ -69,19 +78,28 @@ void Run(const char* name, int obs, int act, int batch) {
   }
   at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(2);
   for (int i = 0; i < 50; ++i) sac.Update(buffer.Sample(batch, rng), gen);
-  std::vector<double> rates;
-  for (int r = 0; r < 5; ++r) {
-    const int iters = batch >= 256 ? 200 : 400;
-    const absl::Time t0 = absl::Now();
-    for (int i = 0; i < iters; ++i) sac.Update(buffer.Sample(batch, rng), gen);
-    rates.push_back(iters / absl::ToDoubleSeconds(absl::Now() - t0));
-  }
-  const double ups = MedianOf(rates);
+  auto measure = [&] {
+    std::vector<double> rates;
+    for (int r = 0; r < 5; ++r) {
+      const int iters = batch >= 256 ? 200 : 400;
+      const absl::Time t0 = absl::Now();
+      for (int i = 0; i < iters; ++i)
+        sac.Update(buffer.Sample(batch, rng), gen);
+      rates.push_back(iters / absl::ToDoubleSeconds(absl::Now() - t0));
+    }
+    return MedianOf(rates);
+  };
+  const PeerComparison c = CompareWithPeer("sac", {name, obs, act, batch},
+                                           "wall", with_peer ? 3 : 0, measure);
+  if (!c.why.empty()) std::fprintf(stderr, "%s\n", c.why.c_str());
+  const double ups = c.ours;
   const double gflops = ups * UpdateFlops(batch, obs, act, 256) / 1e9;
   const double limit = MatmulGflops(batch, 256);
-  std::printf("| %-8s | %5d | %8.1f | %7.2f | %7.1f | %7.1f | %5.0f%% |\n",
+  std::printf("| %-8s | %5d | %8.1f | %7.2f | %7.1f | %7.1f | %5.0f%% | %s\n",
               name, batch, ups, 1000.0 / ups, gflops, limit,
-              100.0 * gflops / limit);
+              100.0 * gflops / limit,
+              PeerCells(c, with_peer, GoalRatio(batch)).c_str());
+  std::fflush(stdout);
 }
 
 }  // namespace
@@ -91,19 +109,22 @@ int main(int argc, char** argv) {
   vte::SetComputeThreads(1);
   // as vte-trainer runs (malloc_tuning.h); --default_malloc measures glibc's
   // defaults, which page-fault the update's buffers back in every update
-  const bool tuned =
-      !(argc > 1 && std::strcmp(argv[1], "--default_malloc") == 0);
+  bool tuned = true, with_peer = true;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--default_malloc") == 0) tuned = false;
+    if (std::strcmp(argv[i], "--no_peer") == 0) with_peer = false;
+  }
   if (tuned) vte::KeepFreedMemoryForReuse();
   std::printf("threads: %s; malloc: %s\n\n",
               vte::DescribeComputeThreads().c_str(),
               tuned ? "freed memory kept for reuse" : "glibc defaults");
   std::printf(
       "| env      | batch | updates/s | ms/update | GFLOP/s | sgemm GFLOP/s | "
-      "of sgemm |\n");
-  std::printf("|---|---|---|---|---|---|---|\n");
+      "of sgemm | PyTorch updates/s | ratio |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|\n");
   for (int batch : {256, 128, 64}) {
-    vte::Run("Hopper", 11, 3, batch);
-    vte::Run("Walker2d", 17, 6, batch);
+    vte::Run("Hopper", 11, 3, batch, with_peer);
+    vte::Run("Walker2d", 17, 6, batch, with_peer);
   }
   return 0;
 }
