@@ -5,6 +5,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "vte/nn/gru_inference.h"
 #include "vte/nn/module_archive.h"
 #include "vte/util/status_macros.h"
 
@@ -289,16 +290,22 @@ LoveImpl::Encoded LoveImpl::Encode(const TrajectoryBatch& b, bool batch_stats) {
   auto flip = [&](const torch::Tensor& x) {
     return x.gather(1, reverse.unsqueeze(-1).expand_as(x));
   };
+  // Without gradients (Extract, evaluation) a fused inference GRU; with
+  // them ATen's, for its backward.
   const std::vector<torch::Tensor> w = skill_gru_->all_weights();
-  auto h0 = torch::zeros({1, b.batch(), h});
-  auto fwd = std::get<0>(torch::gru(combined, h0, {w[0], w[1], w[2], w[3]},
-                                    /*has_biases=*/true, /*num_layers=*/1,
-                                    /*dropout=*/0.0, /*train=*/false,
-                                    /*bidirectional=*/false,
-                                    /*batch_first=*/true));
-  auto bwd =
-      flip(std::get<0>(torch::gru(flip(combined), h0, {w[4], w[5], w[6], w[7]},
-                                  true, 1, 0.0, false, false, true)));
+  auto direction = [&](const torch::Tensor& x, size_t first) {
+    if (!torch::GradMode::is_enabled()) {
+      return GruForwardInference(x, w[first], w[first + 1], w[first + 2],
+                                 w[first + 3]);
+    }
+    return std::get<0>(torch::gru(
+        x, torch::zeros({1, b.batch(), h}),
+        {w[first], w[first + 1], w[first + 2], w[first + 3]},
+        /*has_biases=*/true, /*num_layers=*/1, /*dropout=*/0.0,
+        /*train=*/false, /*bidirectional=*/false, /*batch_first=*/true));
+  };
+  auto fwd = direction(combined, 0);
+  auto bwd = flip(direction(flip(combined), 4));
   e.skill_embedding = skill_feat_->forward(
       torch::cat({ShiftRight(fwd), bwd}, -1));  // [B, T, H]
 
