@@ -26,8 +26,9 @@ torch::Tensor MaskedSelfAttentionImpl::forward(const torch::Tensor& x,
   // leak
   auto key_valid = mask.view({b, 1, t, 1});
   v = v.masked_fill(key_valid.logical_not(), 0.0);
-  auto scores =
-      torch::matmul(q, k.transpose(-2, -1)) / std::sqrt(static_cast<double>(d));
+  // the scale on q ([B, H, T, D]), not on the T x T scores
+  auto scores = torch::matmul(q * (1.0 / std::sqrt(static_cast<double>(d))),
+                              k.transpose(-2, -1));
   scores = scores.masked_fill(mask.view({b, 1, 1, t}).logical_not(),
                               -std::numeric_limits<float>::infinity());
   auto weights = attn_dropout_->forward(torch::softmax(scores, -1));
