@@ -49,3 +49,7 @@ target_compile_definitions(serving_bench PRIVATE
 add_dependencies(serving_bench echo_server vte-server vte-trainer)
 # ddp_bench: data-parallel VTE steps, 1 rank against 2, and the speed-up.
 vte_add_binary(ddp_bench TORCH SOURCES ddp_bench.cc DEPS vte_models vte_dist)
+# embed_bench: Embed of each shipped VTE bundle, batched and single, beside
+# the sgemm limit of its dominant layer.
+vte_add_binary(embed_bench TORCH SOURCES embed_bench.cc DEPS vte_bundle vte_util)
+target_compile_definitions(embed_bench PRIVATE VTE_SOURCE_ROOT="${PROJECT_SOURCE_DIR}")
