@@ -9,6 +9,11 @@
 # with the project's default flags if it has no CMakeCache.txt yet. JOBS is
 # the build parallelism (default: nproc).
 #
+# sac_bench and iq_learn_bench set the same update in plain PyTorch beside
+# ours (bench/off_policy_pytorch_peer.py); it needs Debian's python3-torch
+# (`apt-get install python3-torch`), without which the column says
+# "unavailable".
+#
 # To add a benchmark, add one `run_bench <target> [args...]` line to main().
 set -euo pipefail
 
@@ -22,7 +27,7 @@ LIST=0
 MATCHED=0
 NAMES=()
 
-usage() { sed -n '2,12s/^# \{0,1\}//p' "${BASH_SOURCE[0]}"; }
+usage() { sed -n '2,17s/^# \{0,1\}//p' "${BASH_SOURCE[0]}"; }
 
 # run_bench TARGET [ARGS...]: builds the CMake target TARGET (an executable in
 # bench/) and runs it with ARGS, unless --only names another benchmark.
@@ -81,10 +86,11 @@ main() {
   # --- the benchmarks, one line each -----------------------------------------
   run_bench env_bench --steps=20000 --reps=5 --seed=1
   run_bench sac_bench
-  run_bench sac_bench --default_malloc
+  run_bench sac_bench --default_malloc --no_peer
   run_bench math_bench --n=930 --dim=10 --reps=3 --seed=1
   run_bench iq_learn_bench
   run_bench ddp_bench --config="${ROOT}/configs/pipeline_hopper.pbtxt" --steps=40 --repeats=5
+  run_bench embed_bench --names=hopper,walker2d,halfcheetah --steps=1000 --batch=64
 
   # (the shipped bundle if models/ has one, else an untrained one of the
   # HalfCheetah pipeline's real sizes; data/halfcheetah.h5 if present)
