@@ -3,3 +3,5 @@ vte_add_test(module_archive_test TORCH SOURCES module_archive_test.cc LIBS vte_r
 vte_add_test(squashed_gaussian_actor_test TORCH SOURCES squashed_gaussian_actor_test.cc LIBS vte_nn LABELS unit)
 vte_add_test(flat_adam_test TORCH SOURCES flat_adam_test.cc LIBS vte_nn LABELS unit)
 vte_add_test(gru_inference_test TORCH SOURCES gru_inference_test.cc LIBS vte_nn LABELS unit)
+vte_add_test(linear_recurrence_test TORCH SOURCES linear_recurrence_test.cc LIBS vte_nn LABELS unit)
+vte_add_test(gru_training_test TORCH SOURCES gru_training_test.cc LIBS vte_nn LABELS unit)

@@ -6,6 +6,8 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "vte/nn/gru_inference.h"
+#include "vte/nn/gru_training.h"
+#include "vte/nn/linear_recurrence.h"
 #include "vte/nn/module_archive.h"
 #include "vte/util/status_macros.h"
 
@@ -236,7 +238,7 @@ LoveImpl::LoveImpl(int64_t obs_dim, int64_t act_dim,
 }
 
 LoveImpl::Encoded LoveImpl::Encode(const TrajectoryBatch& b, bool batch_stats) {
-  const int64_t h = config_.hidden(), steps = b.steps();
+  const int64_t steps = b.steps();
   const int64_t k = config_.boundary_kernel();
   auto maskf = b.mask.to(torch::kFloat);  // [B, T]
   Encoded e;
@@ -282,27 +284,22 @@ LoveImpl::Encoded LoveImpl::Encode(const TrajectoryBatch& b, bool batch_stats) {
   e.boundary_logits = x.transpose(1, 2);  // [B, T, 2]
 
   // skill posterior: the bidirectional GRU over combine(a_t, x_t), each
-  // direction one fused call; the backward one runs on every row reversed
-  // within its length, so it starts at the row's own last valid step. (The
-  // same result as a packed sequence, whose CPU backward in libtorch 1.13 is
-  // ~30x slower than the fused padded one.)
+  // direction one padded call; the backward one runs on every row reversed
+  // within its length, so it starts at the row's own last valid step (the
+  // result of a packed sequence, whose CPU backward in libtorch 1.13 is ~30x
+  // slower).
   const torch::Tensor reverse = ReverseWithinLength(Lengths(b), steps);
   auto flip = [&](const torch::Tensor& x) {
     return x.gather(1, reverse.unsqueeze(-1).expand_as(x));
   };
-  // Without gradients (Extract, evaluation) a fused inference GRU; with
-  // them ATen's, for its backward.
+  // without gradients (Extract, evaluation) the fused inference forward,
+  // with them the fused autograd function (vte/nn/gru_inference.h,
+  // gru_training.h)
   const std::vector<torch::Tensor> w = skill_gru_->all_weights();
   auto direction = [&](const torch::Tensor& x, size_t first) {
-    if (!torch::GradMode::is_enabled()) {
-      return GruForwardInference(x, w[first], w[first + 1], w[first + 2],
-                                 w[first + 3]);
-    }
-    return std::get<0>(torch::gru(
-        x, torch::zeros({1, b.batch(), h}),
-        {w[first], w[first + 1], w[first + 2], w[first + 3]},
-        /*has_biases=*/true, /*num_layers=*/1, /*dropout=*/0.0,
-        /*train=*/false, /*bidirectional=*/false, /*batch_first=*/true));
+    const auto run = torch::GradMode::is_enabled() ? &GruForwardTraining
+                                                   : &GruForwardInference;
+    return run(x, w[first], w[first + 1], w[first + 2], w[first + 3]);
   };
   auto fwd = direction(combined, 0);
   auto bwd = flip(direction(flip(combined), 4));
@@ -408,18 +405,9 @@ LoveImpl::Pass LoveImpl::Run(const TrajectoryBatch& b,
   auto z = e.skill_embedding + (quantized - e.skill_embedding).detach();
 
   // ALGO: abstract state = z at reads, the previous abstract state at copies
-  std::vector<torch::Tensor> abstract_steps;
-  abstract_steps.reserve(steps);
-  auto abstract = torch::zeros({batch, h});
-  // (unbind, not select per step: select's backward writes a full-size
-  // zero tensor for every step, O(T^2) memory traffic)
-  const std::vector<torch::Tensor> read_z = (read.unsqueeze(-1) * z).unbind(1);
-  const std::vector<torch::Tensor> copy_t = copy.unsqueeze(-1).unbind(1);
-  for (int64_t t = 0; t < steps; ++t) {
-    abstract = read_z[t] + copy_t[t] * abstract;
-    abstract_steps.push_back(abstract);
-  }
-  auto abstract_feat = abstract_feat_(torch::stack(abstract_steps, 1));
+  // (one fused recurrence forward and backward, vte/nn/linear_recurrence.h)
+  auto abstract_feat =
+      abstract_feat_(LinearRecurrence(read.unsqueeze(-1) * z, copy));
 
   // ALGO: state abstraction q(s | z, x), then the action decoder
   auto state_in = torch::cat({e.enc_obs, abstract_feat}, -1);

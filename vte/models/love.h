@@ -27,8 +27,8 @@
 //    padding; we mask it out of every loss, statistic and output: BatchNorm
 //    statistics are taken over valid steps only, the GRU's backward
 //    direction runs on each trajectory reversed within its length (so it
-//    starts at the trajectory's own last valid step, as with packing, at the
-//    cost of the fused padded GRU) and the conv stack is causal.
+//    starts at the trajectory's own last valid step, as with packing) and
+//    the conv stack is causal.
 //  - Forced reads: C forces reads at its first init_size + 1 positions and
 //    its last init_size positions (which include context/padding steps); we
 //    force a read at the first and at the last valid step of each
