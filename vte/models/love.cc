@@ -5,8 +5,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
-#include "vte/nn/gru_inference.h"
-#include "vte/nn/gru_training.h"
+#include "vte/nn/fused_gru.h"
 #include "vte/nn/linear_recurrence.h"
 #include "vte/nn/module_archive.h"
 #include "vte/util/status_macros.h"
@@ -293,8 +292,7 @@ LoveImpl::Encoded LoveImpl::Encode(const TrajectoryBatch& b, bool batch_stats) {
     return x.gather(1, reverse.unsqueeze(-1).expand_as(x));
   };
   // without gradients (Extract, evaluation) the fused inference forward,
-  // with them the fused autograd function (vte/nn/gru_inference.h,
-  // gru_training.h)
+  // with them the fused autograd function (vte/nn/fused_gru.h)
   const std::vector<torch::Tensor> w = skill_gru_->all_weights();
   auto direction = [&](const torch::Tensor& x, size_t first) {
     const auto run = torch::GradMode::is_enabled() ? &GruForwardTraining

@@ -12,7 +12,7 @@ target_precompile_headers(vte_torch_pch PRIVATE <torch/torch.h>)
 vte_add_library(vte_nn TORCH
   SOURCES compute_threads.cc mlp.cc squashed_gaussian_actor.cc twin_critic.cc
           module_archive.cc transformer.cc flat_adam.cc
-          adam_kernel.cc gru_inference.cc gru_training.cc linear_recurrence.cc
+          adam_kernel.cc fused_gru.cc linear_recurrence.cc
   DEPS vte_util)
 
 # The Adam kernel vectorises only with -fno-math-errno (std::sqrt) and -O3;
