@@ -19,6 +19,7 @@
 #include "vte/data/trajectory_dataset.h"
 #include "vte/models/love_training.h"
 #include "vte/util/cli.h"
+#include "vte/util/malloc_tuning.h"
 
 int main(int argc, char** argv) {
   std::string config_path;
@@ -36,6 +37,7 @@ int main(int argc, char** argv) {
     std::cerr << "love_bench --config FILE [--steps N]\n" << flags.Usage();
     return 2;
   }
+  vte::KeepFreedMemoryForReuse();  // as vte-trainer runs
   auto input = vte::bench::LoadTrainingBenchInput(config_path, trajectories,
                                                   short_fraction);
   if (!input.ok()) {

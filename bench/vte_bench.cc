@@ -23,6 +23,7 @@
 #include "vte/models/love.h"
 #include "vte/models/vte_training.h"
 #include "vte/util/cli.h"
+#include "vte/util/malloc_tuning.h"
 #include "vte/util/csv_writer.h"
 
 namespace {
@@ -47,6 +48,7 @@ int main(int argc, char** argv) {
               << flags.Usage();
     return 2;
   }
+  vte::KeepFreedMemoryForReuse();  // as vte-trainer runs
   auto input = vte::bench::LoadTrainingBenchInput(config_path, trajectories,
                                                   short_fraction);
   if (!input.ok()) {
