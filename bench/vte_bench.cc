@@ -23,8 +23,8 @@
 #include "vte/models/love.h"
 #include "vte/models/vte_training.h"
 #include "vte/util/cli.h"
-#include "vte/util/malloc_tuning.h"
 #include "vte/util/csv_writer.h"
+#include "vte/util/malloc_tuning.h"
 
 namespace {
 double Cpu() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }

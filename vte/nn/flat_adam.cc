@@ -102,6 +102,7 @@ void FlatAdam::Rebind() {
 void FlatAdam::BindState() {
   const bool amsgrad =
       static_cast<const AdamOptions&>(param_groups_[0].options()).amsgrad();
+  states_.assign(params_.size(), nullptr);
   for (size_t i = 0; i < params_.size(); ++i) {
     const torch::Tensor& p = params_[i];
     auto state = std::make_unique<AdamParamState>();
@@ -110,6 +111,7 @@ void FlatAdam::BindState() {
     state->exp_avg_sq(SliceOf(exp_avg_sq_, offsets_[i], p));
     if (amsgrad)
       state->max_exp_avg_sq(SliceOf(max_exp_avg_sq_, offsets_[i], p));
+    states_[i] = state.get();
     state_[StateKey(p)] = std::move(state);
   }
 }
@@ -140,9 +142,7 @@ torch::Tensor FlatAdam::step(LossClosure closure) {
   FusedAdamPass(param_.numel(), c, param_.data_ptr<float>(),
                 grad_.data_ptr<float>(), exp_avg_.data_ptr<float>(),
                 exp_avg_sq_.data_ptr<float>(), vmax);
-  for (const torch::Tensor& param : params_) {
-    static_cast<AdamParamState&>(*state_.at(StateKey(param))).step(steps_);
-  }
+  for (AdamParamState* state : states_) state->step(steps_);
   return loss;
 }
 

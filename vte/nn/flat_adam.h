@@ -54,6 +54,8 @@ class FlatAdam : public torch::optim::Adam {
 
   std::vector<torch::Tensor> params_;
   std::vector<int64_t> offsets_;
+  // each parameter's entry of state_ (owned there), for the step counts
+  std::vector<torch::optim::AdamParamState*> states_;
   torch::Tensor param_, grad_, exp_avg_, exp_avg_sq_, max_exp_avg_sq_;
   int64_t steps_ = 0;
 };
