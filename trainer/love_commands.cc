@@ -24,6 +24,8 @@ int Love(const Args& args) {
             "stop after this many steps in this process (-1: run to the end)");
   flags.Int("epochs", &epochs, "override love.epochs (0: keep)");
   flags.Bool("quiet", &quiet, "no progress line");
+  DistributedFlagSet dist;
+  dist.AddTo(flags);
   flags.Require("config", "dataset", "out");
   if (int rc = ParseCommandFlags(
           "vte-trainer love",
@@ -31,7 +33,10 @@ int Love(const Args& args) {
       rc >= 0) {
     return rc;
   }
+  auto distributed = dist.Resolve();
+  if (!distributed.ok()) return Fail("love", distributed.status());
   StageOptions options;
+  options.distributed = *distributed;
   options.out_dir = out_dir;
   options.resume = resume;
   options.stop_after = stop_after;
@@ -39,7 +44,7 @@ int Love(const Args& args) {
   options.progress = !quiet;
   auto result = RunLoveStage(config_path, dataset_path, options);
   if (!result.ok()) return Fail("love", result.status());
-  PrintLoveSummary(*result);
+  if (distributed->rank == 0) PrintLoveSummary(*result);
   return 0;
 }
 

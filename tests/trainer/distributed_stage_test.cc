@@ -1,6 +1,7 @@
-// `vte-trainer vte` data-parallel: two ranks (processes on a local port)
-// train what one process does, rank 0 alone writes the run folder, and a
-// run paused by two ranks finishes on one.
+// `vte-trainer vte`, `love`, `gcpc` and `heads` data-parallel: two ranks
+// (processes on a local port) train what one process does, rank 0 alone
+// writes the run folder, a run paused by two ranks finishes on one, and a
+// killed rank is named by the other.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -22,6 +23,7 @@
 #include "vte/data/trajectory_dataset.h"
 #include "vte/models/gcpc.h"
 #include "vte/models/heads.h"
+#include "vte/models/love_training.h"
 #include "vte/models/vte_training.h"
 #include "vte/util/child_process.h"
 #include "vte/util/csv_writer.h"
@@ -144,6 +146,53 @@ TEST_F(DistributedStageTest, TwoRanksTrainTheVteOneRankDoes) {
   auto log2 = CsvWriter::Read(dir_ + "/two/train.csv");
   ASSERT_TRUE(log1.ok() && log2.ok());
   EXPECT_EQ(log1->rows.size(), log2->rows.size());
+}
+
+// LOVE's batch statistics are the global batch's on every rank
+// (LoveShard): 2 ranks train the extractor one process does, through the
+// same hard boundary and skill choices, and rank 0 alone writes the run.
+TEST_F(DistributedStageTest, TwoRanksTrainTheLoveOneRankDoes) {
+  const std::string common = absl::StrCat(
+      "love --config ", dir_, "/pipeline.pbtxt --dataset ", dir_,
+      "/levels.h5 --quiet");
+  const testing::TrainerOutcome one =
+      testing::RunTrainer(absl::StrCat(common, " --out ", dir_, "/love1"));
+  ASSERT_EQ(one.rc, 0) << one.output;
+  auto ranks = SpawnRanks(2, dir_ + "/love", [&](int) {
+    std::vector<std::string> argv = {VTE_TRAINER_BINARY};
+    for (absl::string_view a : absl::StrSplit(common, ' ', absl::SkipEmpty()))
+      argv.emplace_back(a);
+    argv.push_back("--out");
+    argv.push_back(dir_ + "/love2");
+    return argv;
+  });
+  ASSERT_EQ(WaitForRanks(ranks, absl::Seconds(120)), (std::vector<int>{0, 0}));
+  auto a = LoadTrainedLove(dir_ + "/love1");
+  auto b = LoadTrainedLove(dir_ + "/love2");
+  ASSERT_TRUE(a.ok()) << a.status();
+  ASSERT_TRUE(b.ok()) << b.status();
+  EXPECT_EQ(a->manifest.metrics().at("love_best_step"),
+            b->manifest.metrics().at("love_best_step"));
+  const auto pa = a->love->parameters(), pb = b->love->parameters();
+  double worst = 0;
+  for (size_t i = 0; i < pa.size(); ++i)
+    worst = std::max(worst, (pa[i] - pb[i]).abs().max().item<double>());
+  std::printf("love: max |w(1 rank) - w(2 ranks)| = %.3g\n", worst);
+  EXPECT_LT(worst, 1e-4);
+  // one train.csv (rank 0's) with the global batch's terms, step by step
+  auto log1 = CsvWriter::Read(dir_ + "/love1/train.csv");
+  auto log2 = CsvWriter::Read(dir_ + "/love2/train.csv");
+  ASSERT_TRUE(log1.ok() && log2.ok());
+  ASSERT_EQ(log1->rows.size(), log2->rows.size());
+  for (const char* column : {"loss", "recon", "infocost", "segments"}) {
+    const int c = log1->Column(column);
+    ASSERT_GE(c, 0) << column;
+    for (size_t r = 0; r < log1->rows.size(); ++r) {
+      EXPECT_NEAR(log1->rows[r][c], log2->rows[r][c],
+                  1e-3 * std::max(1.0, std::abs(log1->rows[r][c])))
+          << column << " row " << r + 1;
+    }
+  }
 }
 
 // The heads on one VTE-MLP run's embeddings: 2 ranks give 1 rank's heads.
@@ -324,6 +373,66 @@ TEST_F(DistributedStageTest, AKilledRankStopsTheRunWhichResumesOnOneRank) {
   ASSERT_EQ(rest.rc, 0) << rest.output;
   EXPECT_NE(rest.output.find("resuming"), std::string::npos) << rest.output;
   EXPECT_TRUE(fs::exists(out + "/vte.pt"));
+}
+
+TEST_F(DistributedStageTest, ALoveRunPausedOnTwoRanksFinishesOnOne) {
+  const std::string common = absl::StrCat(
+      "love --config ", dir_, "/pipeline.pbtxt --dataset ", dir_,
+      "/levels.h5 --quiet");
+  ASSERT_EQ(
+      testing::RunTrainer(absl::StrCat(common, " --out ", dir_, "/one")).rc,
+      0);
+  auto ranks = SpawnRanks(2, dir_ + "/split", [&](int) {
+    std::vector<std::string> argv = {VTE_TRAINER_BINARY};
+    for (absl::string_view a : absl::StrSplit(common, ' ', absl::SkipEmpty()))
+      argv.emplace_back(a);
+    for (const std::string& a :
+         {std::string("--out"), dir_ + "/split", std::string("--stop_after"),
+          std::string("7")}) {
+      argv.push_back(a);
+    }
+    return argv;
+  });
+  ASSERT_EQ(WaitForRanks(ranks, absl::Seconds(120)), (std::vector<int>{0, 0}));
+  const testing::TrainerOutcome rest = testing::RunTrainer(
+      absl::StrCat(common, " --out ", dir_, "/split --resume"));
+  ASSERT_EQ(rest.rc, 0) << rest.output;
+  auto a = LoadTrainedLove(dir_ + "/one");
+  auto b = LoadTrainedLove(dir_ + "/split");
+  ASSERT_TRUE(a.ok() && b.ok());
+  const auto pa = a->love->parameters(), pb = b->love->parameters();
+  double worst = 0;
+  for (size_t i = 0; i < pa.size(); ++i)
+    worst = std::max(worst, (pa[i] - pb[i]).abs().max().item<double>());
+  EXPECT_LT(worst, 1e-4);
+}
+
+// LOVE's collectives run inside its forward pass too (the batch
+// statistics): a rank killed there is named as well.
+TEST_F(DistributedStageTest, AKilledLoveRankIsNamedByTheOther) {
+  const std::string out = dir_ + "/love_killed";
+  auto ranks = SpawnRanks(2, out, [&](int) {
+    return std::vector<std::string>{
+        VTE_TRAINER_BINARY, "love",  "--config",
+        dir_ + "/pipeline.pbtxt", "--dataset", dir_ + "/levels.h5",
+        "--out",            out,     "--epochs",
+        "2000",             "--dist_timeout", "20",
+        "--quiet"};
+  });
+  ASSERT_EQ(ranks.size(), 2u);
+  ASSERT_TRUE(testing::WaitUntil(
+      [&] {
+        auto log = CsvWriter::Read(out + "/train.csv");
+        return log.ok() && log->rows.size() >= 2;
+      },
+      absl::Seconds(120)))
+      << ranks[0]->LogTail();
+  ranks[1]->Kill();
+  auto code = ranks[0]->Wait(absl::Seconds(60));
+  ASSERT_TRUE(code.ok()) << "rank 0 did not stop: " << code.status();
+  EXPECT_NE(*code, 0);
+  EXPECT_NE(ranks[0]->LogTail().find("rank 1 stopped"), std::string::npos)
+      << ranks[0]->LogTail();
 }
 
 TEST_F(DistributedStageTest, RanksOnAnotherDatasetAreRefused) {

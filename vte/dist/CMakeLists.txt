@@ -3,4 +3,5 @@
 # averaging for one module.
 vte_add_library(vte_dist TORCH
   SOURCES distributed_options.cc process_group.cc data_parallel.cc
+          all_reduce_with_grad.cc
   DEPS vte_util gloo)

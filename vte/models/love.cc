@@ -39,17 +39,28 @@ torch::Tensor ConcreteLogDensity(const torch::Tensor& log_alpha,
   return e.sum(-1) - 2.0 * torch::logsumexp(e, -1);
 }
 
-// Noise of shape [B, T, inner...] drawn row by row over each row's valid
-// steps only (padding gets `fill`), so its values do not depend on padding.
-torch::Tensor RowNoise(const std::vector<int64_t>& lengths, int64_t steps,
+// The rows noise is drawn for: every row of the global batch (lengths),
+// of which the batch holds `count` from `begin`.
+struct NoiseRows {
+  const std::vector<int64_t>& lengths;
+  int64_t begin;
+  int64_t count;
+};
+
+// Noise of shape [count, T, inner...] drawn row by row over each row's valid
+// steps only (padding gets `fill`), so its values do not depend on padding;
+// the rows outside the batch are drawn too (and dropped), so a shard sees
+// the global batch's noise.
+torch::Tensor RowNoise(const NoiseRows& rows, int64_t steps,
                        std::vector<int64_t> inner, bool normal, double fill,
                        at::Generator& gen) {
-  std::vector<int64_t> shape = {static_cast<int64_t>(lengths.size()), steps};
+  std::vector<int64_t> shape = {rows.count, steps};
   shape.insert(shape.end(), inner.begin(), inner.end());
   auto out = torch::full(shape, fill);
-  for (size_t b = 0; b < lengths.size(); ++b) {
-    if (lengths[b] <= 0) continue;
-    std::vector<int64_t> row = {lengths[b]};
+  for (size_t b = 0; b < rows.lengths.size(); ++b) {
+    const int64_t len = rows.lengths[b];
+    if (len <= 0) continue;
+    std::vector<int64_t> row = {len};
     row.insert(row.end(), inner.begin(), inner.end());
     auto draw = torch::empty(row);
     if (normal) {
@@ -57,7 +68,8 @@ torch::Tensor RowNoise(const std::vector<int64_t>& lengths, int64_t steps,
     } else {
       draw.uniform_(kGumbelMargin, 1.0 - kGumbelMargin, gen);
     }
-    out[static_cast<int64_t>(b)].narrow(0, 0, lengths[b]).copy_(draw);
+    const int64_t mine = static_cast<int64_t>(b) - rows.begin;
+    if (mine >= 0 && mine < rows.count) out[mine].narrow(0, 0, len).copy_(draw);
   }
   return out;
 }
@@ -66,6 +78,13 @@ std::vector<int64_t> Lengths(const TrajectoryBatch& b) {
   auto l = b.lengths.to(torch::kInt64).contiguous();
   return std::vector<int64_t>(l.data_ptr<int64_t>(),
                               l.data_ptr<int64_t>() + l.numel());
+}
+
+// The valid steps of a shard's global batch.
+double GlobalSteps(const LoveShard& shard) {
+  double n = 0;
+  for (int64_t len : shard.global_lengths) n += static_cast<double>(len);
+  return n;
 }
 
 // [B, T] int64 time indices that reverse each row within its length
@@ -236,7 +255,8 @@ LoveImpl::LoveImpl(int64_t obs_dim, int64_t act_dim,
   prior_boundary_ = register_module("prior_boundary", torch::nn::Linear(h, 2));
 }
 
-LoveImpl::Encoded LoveImpl::Encode(const TrajectoryBatch& b, bool batch_stats) {
+LoveImpl::Encoded LoveImpl::Encode(const TrajectoryBatch& b, bool batch_stats,
+                                   const LoveShard* shard) {
   const int64_t steps = b.steps();
   const int64_t k = config_.boundary_kernel();
   auto maskf = b.mask.to(torch::kFloat);  // [B, T]
@@ -253,15 +273,19 @@ LoveImpl::Encoded LoveImpl::Encode(const TrajectoryBatch& b, bool batch_stats) {
   // steps
   auto x = combined_prev.transpose(1, 2);  // [B, H, T]
   auto m = maskf.unsqueeze(1);             // [B, 1, T]
-  const double valid = maskf.sum().item<double>();
+  // (a shard's statistics are the global batch's)
+  const double valid =
+      shard != nullptr ? GlobalSteps(*shard) : maskf.sum().item<double>();
+  auto batch_sum = [&](const torch::Tensor& t) {
+    auto local = t.sum(torch::IntArrayRef{0, 2});
+    return shard != nullptr ? shard->sum(local) : local;
+  };
   for (size_t i = 0; i < boundary_convs_.size(); ++i) {
     x = boundary_convs_[i](F::pad(x, F::PadFuncOptions({k - 1, 0})));
     torch::Tensor mean, var;
     if (batch_stats && valid > 0) {
-      mean = (x * m).sum(torch::IntArrayRef{0, 2}) / valid;
-      var = ((x - mean.view({1, -1, 1})).pow(2) * m)
-                .sum(torch::IntArrayRef{0, 2}) /
-            valid;
+      mean = batch_sum(x * m) / valid;
+      var = batch_sum((x - mean.view({1, -1, 1})).pow(2) * m) / valid;
       torch::NoGradGuard no_grad;
       bn_mean_[i]
           .mul_(1 - kBatchNormMomentum)
@@ -313,20 +337,36 @@ LoveImpl::Encoded LoveImpl::Encode(const TrajectoryBatch& b, bool batch_stats) {
 
 LoveImpl::Pass LoveImpl::Run(const TrajectoryBatch& b,
                              double gumbel_temperature, double infocost_coef,
-                             at::Generator& gen, bool with_loss_terms) {
+                             at::Generator& gen, bool with_loss_terms,
+                             const LoveShard* shard) {
   const bool sample = is_training();
   const int64_t batch = b.batch(), steps = b.steps(), h = config_.hidden();
   const int64_t skills = config_.num_skills(), s = config_.state_size();
   const std::vector<int64_t> lengths = Lengths(b);
+  if (shard != nullptr) {
+    TORCH_CHECK(shard->begin >= 0 &&
+                    shard->begin + batch <=
+                        static_cast<int64_t>(shard->global_lengths.size()) &&
+                    std::equal(lengths.begin(), lengths.end(),
+                               shard->global_lengths.begin() + shard->begin),
+                "LoveShard does not describe the batch's rows");
+  }
+  // the counts the terms are divided by: the global batch's for a shard
   auto maskf = b.mask.to(torch::kFloat);
-  const double valid = std::max(1.0, maskf.sum().item<double>());
-  const double rows = std::max<int64_t>(1, batch);
-  Encoded e = Encode(b, /*batch_stats=*/sample);
+  const double valid = std::max(
+      1.0, shard != nullptr ? GlobalSteps(*shard) : maskf.sum().item<double>());
+  const double rows = static_cast<double>(std::max<int64_t>(
+      1, shard != nullptr ? static_cast<int64_t>(shard->global_lengths.size())
+                          : batch));
+  const NoiseRows noise_rows =
+      shard != nullptr ? NoiseRows{shard->global_lengths, shard->begin, batch}
+                       : NoiseRows{lengths, 0, batch};
+  Encoded e = Encode(b, /*batch_stats=*/sample, shard);
 
   // ALGO: boundary sample, hard one-hot with straight-through gradients
   auto log_sample = e.boundary_logits;
   if (sample) {
-    auto u = RowNoise(lengths, steps, {2}, /*normal=*/false, 0.5, gen);
+    auto u = RowNoise(noise_rows, steps, {2}, /*normal=*/false, 0.5, gen);
     log_sample = log_sample - torch::log(-torch::log(u));
   }
   log_sample = log_sample / gumbel_temperature;
@@ -392,7 +432,7 @@ LoveImpl::Pass LoveImpl::Run(const TrajectoryBatch& b,
   auto q = log_q.exp();
   torch::Tensor index;
   if (sample) {
-    auto u = RowNoise(lengths, steps, {}, /*normal=*/false, 0.5, gen);
+    auto u = RowNoise(noise_rows, steps, {}, /*normal=*/false, 0.5, gen);
     index =
         (q.detach().cumsum(-1) < u.unsqueeze(-1)).sum(-1).clamp_max(skills - 1);
   } else {
@@ -413,8 +453,8 @@ LoveImpl::Pass LoveImpl::Run(const TrajectoryBatch& b,
   auto state_std = torch::sigmoid(state_std_(state_in)) + kStdFloor;
   auto state = state_mean;
   if (sample)
-    state = state + state_std * RowNoise(lengths, steps, {s}, /*normal=*/true,
-                                         0.0, gen);
+    state = state + state_std * RowNoise(noise_rows, steps, {s},
+                                         /*normal=*/true, 0.0, gen);
   auto state_feat = state_feat_(state);
   auto action_recon = action_decoder_->forward(state_feat);
 
@@ -427,6 +467,23 @@ LoveImpl::Pass LoveImpl::Run(const TrajectoryBatch& b,
   pass.out.skills = index * b.mask.to(torch::kInt64);
   pass.out.action_recon = action_recon * mask3;
   if (!with_loss_terms) return pass;
+
+  // the skill mass of the reads and the counts InfoCost and KL(m) divide
+  // by, summed over a shard's global batch (gradients flow to every rank)
+  auto free_steps = maskf * (1.0 - forced);
+  auto read_q = read.unsqueeze(-1) * q;  // [B, T, L]
+  auto skill_mass = read_q.sum(torch::IntArrayRef{0, 1});
+  double read_count = 0, free_count = 0;
+  if (shard != nullptr) {
+    auto counts = torch::stack({read.detach().sum(), free_steps.sum()});
+    auto global = shard->sum(torch::cat({skill_mass, counts}));
+    skill_mass = global.narrow(0, 0, skills);
+    read_count = global[skills].item<double>();
+    free_count = global[skills + 1].item<double>();
+  } else {
+    read_count = read.sum().item<double>();
+    free_count = free_steps.sum().item<double>();
+  }
 
   // ALGO: reconstruction (MSE over action dimensions)
   auto recon = ((action_recon - b.act).pow(2).mean(-1) * maskf).sum() / valid;
@@ -441,9 +498,7 @@ LoveImpl::Pass LoveImpl::Run(const TrajectoryBatch& b,
   auto kl_m_step =
       ConcreteLogDensity(e.boundary_logits, log_sample, gumbel_temperature) -
       ConcreteLogDensity(prior_logits, log_sample, gumbel_temperature);
-  auto free_steps = maskf * (1.0 - forced);
-  auto kl_m = (kl_m_step * free_steps).sum() /
-              std::max(1.0, free_steps.sum().item<double>());
+  auto kl_m = (kl_m_step * free_steps).sum() / std::max(1.0, free_count);
 
   // ALGO: KL(s) against the learned Normal prior, summed over dimensions
   auto prior_std = torch::sigmoid(prior_state_std_) + kStdFloor;
@@ -461,11 +516,14 @@ LoveImpl::Pass LoveImpl::Run(const TrajectoryBatch& b,
   auto kl_z = (kl_z_step * read.detach()).sum() / valid;
 
   // ALGO: InfoCost = -E[sum_t m_t log p_z(z_t)], p_z the marginal over reads
-  auto read_q = read.unsqueeze(-1) * q;  // [B, T, L]
-  auto marginal = read_q.sum(torch::IntArrayRef{0, 1}) /
-                  std::max(1.0, read.sum().item<double>());
-  auto infocost =
-      -(read_q * torch::log(marginal.clamp_min(1e-12))).sum() / rows;
+  // (a shard's marginal is the global batch's, and so is its InfoCost: its
+  // share is 1 / world_size of it)
+  auto marginal = skill_mass / std::max(1.0, read_count);
+  auto log_marginal = torch::log(marginal.clamp_min(1e-12));
+  auto infocost = shard != nullptr
+                      ? -(skill_mass * log_marginal).sum() /
+                            (rows * shard->world_size)
+                      : -(read_q * log_marginal).sum() / rows;
 
   // ALGO: VQ loss: codebook towards the embedding plus commitment
   auto vq_step = (quantized - e.skill_embedding.detach()).pow(2).mean(-1) +
@@ -489,14 +547,15 @@ LoveImpl::Pass LoveImpl::Run(const TrajectoryBatch& b,
 }
 
 LoveLoss LoveImpl::Loss(const TrajectoryBatch& b, double gumbel_temperature,
-                        double infocost_coef, at::Generator& gen) {
+                        double infocost_coef, at::Generator& gen,
+                        const LoveShard* shard) {
   if (b.batch() == 0 || b.steps() == 0) {
     LoveLoss empty;
     empty.total = torch::zeros({}, torch::requires_grad());
     return empty;
   }
-  Pass pass =
-      Run(b, gumbel_temperature, infocost_coef, gen, /*with_loss_terms=*/true);
+  Pass pass = Run(b, gumbel_temperature, infocost_coef, gen,
+                  /*with_loss_terms=*/true, shard);
   LoveLoss loss = pass.terms;
   loss.total = pass.total;
   return loss;
@@ -505,7 +564,9 @@ LoveLoss LoveImpl::Loss(const TrajectoryBatch& b, double gumbel_temperature,
 LoveForward LoveImpl::Forward(const TrajectoryBatch& b,
                               double gumbel_temperature, at::Generator& gen) {
   if (b.batch() == 0 || b.steps() == 0) return {};
-  return Run(b, gumbel_temperature, 0.0, gen, /*with_loss_terms=*/false).out;
+  return Run(b, gumbel_temperature, 0.0, gen, /*with_loss_terms=*/false,
+             nullptr)
+      .out;
 }
 
 SkillLogits LoveImpl::Extract(const TrajectoryBatch& b) {
@@ -517,7 +578,7 @@ SkillLogits LoveImpl::Extract(const TrajectoryBatch& b) {
     out.boundary_logits = torch::zeros({b.batch(), b.steps(), 2});
     return out;
   }
-  Encoded e = Encode(b, /*batch_stats=*/false);
+  Encoded e = Encode(b, /*batch_stats=*/false, nullptr);
   auto mask3 = b.mask.to(torch::kFloat).unsqueeze(-1);
   auto near_read = torch::tensor({kNearCertain, -kNearCertain}, torch::kFloat);
   auto forced = ForcedReadSteps(Lengths(b), b.steps());

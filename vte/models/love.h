@@ -66,6 +66,7 @@
 
 #include <torch/torch.h>
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -108,6 +109,25 @@ struct LoveForward {
   torch::Tensor action_recon;  // decoded actions [B, T, act_dim]
 };
 
+// A batch that is one rank's share of a global batch in data-parallel
+// training (vte/dist/data_parallel.h). Loss then takes every statistic that
+// spans the batch over the global one: BatchNorm's mean and variance, the
+// skill marginal of InfoCost and every count a term is divided by; and it
+// draws the noise of every global row (in order, from the same generator on
+// every rank) and keeps its own rows'. Each term it returns, `total`
+// included, is then this rank's share: the shares summed over the ranks are
+// the global batch's terms, equal to one process's up to the order of float
+// sums, so a rank backpropagates world_size x total for DataParallel's
+// average to be the global batch's gradient.
+struct LoveShard {
+  std::vector<int64_t> global_lengths;  // preprocessed length of every row
+  int64_t begin = 0;    // where this batch's rows start among them
+  int world_size = 1;
+  // Sums a float tensor over the ranks, differentiably
+  // (vte/dist/all_reduce_with_grad.h); throws when the collective fails.
+  std::function<torch::Tensor(const torch::Tensor&)> sum;
+};
+
 // Checks every field the module and the training loop read; InvalidArgument
 // naming the field.
 absl::Status ValidateLoveConfig(const vte::v1::LoveConfig& c);
@@ -123,9 +143,11 @@ class LoveImpl : public torch::nn::Module {
   // BatchNorm uses (and updates) batch statistics over valid steps; in eval
   // mode every choice is the most probable one and BatchNorm uses its
   // running statistics. Noise is drawn from `gen`, row by row over each
-  // row's valid steps only, so extra padding changes nothing.
+  // row's valid steps only, so extra padding changes nothing. With `shard`,
+  // `b` is its rows of a global batch (see LoveShard; training mode only).
   LoveLoss Loss(const TrajectoryBatch& b, double gumbel_temperature,
-                double infocost_coef, at::Generator& gen);
+                double infocost_coef, at::Generator& gen,
+                const LoveShard* shard = nullptr);
 
   // One pass without the loss (same sampling rules as Loss).
   LoveForward Forward(const TrajectoryBatch& b, double gumbel_temperature,
@@ -149,9 +171,11 @@ class LoveImpl : public torch::nn::Module {
     torch::Tensor skill_embedding;  // [B, T, H] before quantisation
     torch::Tensor skill_logits;     // [B, T, L]
   };
-  Encoded Encode(const TrajectoryBatch& b, bool batch_stats);
+  Encoded Encode(const TrajectoryBatch& b, bool batch_stats,
+                 const LoveShard* shard);
   Pass Run(const TrajectoryBatch& b, double gumbel_temperature,
-           double infocost_coef, at::Generator& gen, bool with_loss_terms);
+           double infocost_coef, at::Generator& gen, bool with_loss_terms,
+           const LoveShard* shard);
 
   int64_t obs_dim_;
   int64_t act_dim_;

@@ -7,6 +7,9 @@
 #include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "vte/dist/all_reduce_with_grad.h"
+#include "vte/dist/data_parallel.h"
+#include "vte/dist/exception_message.h"
 #include "vte/env/tasks.h"
 #include "vte/math/clustering.h"
 #include "vte/models/trajectory_batch.h"
@@ -157,6 +160,7 @@ EpochLoopOptions LoveLoopOptions(const PipelineConfig& config,
   o.keep_checkpoints = kKeepCheckpoints;
   o.resume = options.resume;
   o.progress = options.progress;
+  o.writer = options.group == nullptr || options.group->is_root();
   o.model_file = "model.pt";
   o.model_key = "love";
   o.config = &config;
@@ -432,6 +436,69 @@ absl::Status ValidateLoveStage(const PipelineConfig& c) {
   return absl::OkStatus();
 }
 
+// Every batch of an epoch must give each rank a trajectory (a rank without
+// rows would skip the collectives of the others).
+absl::Status CheckShardsHoldRows(int n_train, int batch_size, int world) {
+  const int last = n_train % batch_size;
+  const int smallest = n_train < batch_size ? n_train
+                       : last > 0           ? std::min(last, batch_size)
+                                            : batch_size;
+  if (smallest >= world) return absl::OkStatus();
+  return absl::InvalidArgumentError(absl::StrCat(
+      "LOVE on ", world, " ranks needs at least ", world,
+      " trajectories in every batch: love.batch_size ", batch_size, " and ",
+      n_train, " training trajectories leave ", smallest,
+      " in the smallest batch of an epoch"));
+}
+
+// One batch's loss on this rank's shard of the global batch `views`: the
+// terms summed over the ranks (the global batch's on every rank), the total
+// to backpropagate in `total`.
+absl::StatusOr<LoveLoss> ShardLoss(Love& love, DataParallel& dp,
+                                   const std::vector<TrajectoryView>& views,
+                                   int obs_dim, int act_dim,
+                                   const vte::v1::SequencePreprocessing& pre,
+                                   const vte::v1::Standardization& stats,
+                                   double temperature, double coef,
+                                   at::Generator& gen) {
+  if (dp.world_size() == 1) {
+    return love->Loss(PackTrajectories(views, obs_dim, act_dim, pre, &stats),
+                      temperature, coef, gen);
+  }
+  const Shard mine = ShardOf(static_cast<int64_t>(views.size()), dp.rank(),
+                             dp.world_size());
+  LoveShard shard;
+  for (const TrajectoryView& v : views)
+    shard.global_lengths.push_back(PreprocessedLength(v.steps, pre));
+  shard.begin = mine.begin;
+  shard.world_size = dp.world_size();
+  shard.sum = SumOverRanksWithGrad(dp.group());
+  const std::vector<TrajectoryView> rows(views.begin() + mine.begin,
+                                         views.begin() + mine.end);
+  LoveLoss loss;
+  try {
+    loss = love->Loss(PackTrajectories(rows, obs_dim, act_dim, pre, &stats),
+                      temperature, coef, gen, &shard);
+  } catch (...) {
+    return dp.group()->CollectiveError("LOVE's batch statistics",
+                                       dist_internal::CurrentExceptionMessage());
+  }
+  std::vector<double> terms = {loss.recon,    loss.kl_z, loss.kl_s,
+                               loss.kl_m,     loss.infocost, loss.vq,
+                               loss.neg_elbo, loss.segments,
+                               loss.total.item<double>()};
+  VTE_RETURN_IF_ERROR(dp.SumOverRanks(terms));
+  LoveLoss global = loss;
+  global.recon = terms[0], global.kl_z = terms[1], global.kl_s = terms[2];
+  global.kl_m = terms[3], global.infocost = terms[4], global.vq = terms[5];
+  global.neg_elbo = terms[6], global.segments = terms[7];
+  // the global total's value, the share's gradient x world (DataParallel
+  // averages the ranks' gradients)
+  global.total = loss.total * static_cast<double>(dp.world_size()) +
+                 (terms[8] - dp.world_size() * loss.total.item<double>());
+  return global;
+}
+
 absl::StatusOr<LoveTrainingResult> TrainLove(const TrajectoryDataset& data,
                                              const PipelineConfig& config,
                                              const LoveRunOptions& options) {
@@ -478,10 +545,14 @@ absl::StatusOr<LoveTrainingResult> TrainLove(const TrajectoryDataset& data,
       LoveLoopOptions(config, env_id, options, steps_per_epoch), *love, opt,
       gen);
   VTE_RETURN_IF_ERROR(loop.Start());
+  VTE_ASSIGN_OR_RETURN(std::unique_ptr<DataParallel> dp,
+                       DataParallel::Create(options.group, *love));
+  VTE_RETURN_IF_ERROR(
+      CheckShardsHoldRows(n_train, lc.batch_size(), dp->world_size()));
   LoveRunState run(lc);
   if (loop.resumed()) {
     run.Restore(loop.state());
-    if (run.best_step >= 0) {
+    if (run.best_step >= 0 && dp->is_root()) {
       VTE_RETURN_IF_ERROR(
           selected.Restore(loop.resumed_from(), run.best, run.best_step));
     }
@@ -500,18 +571,19 @@ absl::StatusOr<LoveTrainingResult> TrainLove(const TrajectoryDataset& data,
     std::vector<TrajectoryView> views;
     for (int i : BatchRows(order, lc.batch_size(), loop.step_in_epoch()))
       views.push_back(train_views[i]);
-    TrajectoryBatch batch =
-        PackTrajectories(views, obs_dim, act_dim, pre, &stats);
 
     // ALGO: one Adam (amsgrad) step at the annealed temperature, clipped
+    // (each rank on its shard, the gradient the global batch's)
     const double temperature = Temperature(lc, loop.step());
     opt.zero_grad();
-    LoveLoss loss = love->Loss(batch, temperature, run.coef, gen);
+    VTE_ASSIGN_OR_RETURN(LoveLoss loss,
+                         ShardLoss(love, *dp, views, obs_dim, act_dim, pre,
+                                   stats, temperature, run.coef, gen));
     if (!std::isfinite(loss.total.item<double>())) {
       return absl::InternalError(
           absl::StrCat("LOVE loss is not finite at step ", loop.step()));
     }
-    loss.total.backward();
+    VTE_RETURN_IF_ERROR(dp->Backward(loss.total));
     if (lc.grad_clip() > 0)
       torch::nn::utils::clip_grad_norm_(love->parameters(), lc.grad_clip());
     opt.step();
@@ -544,9 +616,12 @@ absl::StatusOr<LoveTrainingResult> TrainLove(const TrajectoryDataset& data,
       if (selection < run.best || run.best_step < 0) {
         run.best = selection;
         run.best_step = loop.step();
-        VTE_RETURN_IF_ERROR(selected.Select(love, run.best, run.best_step));
+        if (dp->is_root()) {
+          VTE_RETURN_IF_ERROR(selected.Select(love, run.best, run.best_step));
+        }
       }
       if (by_clustering && error <= lc.stop_clustering_error()) loop.Stop();
+      VTE_RETURN_IF_ERROR(AgreeOnStop(dp->group(), loop));
       last_eval = error;
       const double step = static_cast<double>(loop.step());
       VTE_RETURN_IF_ERROR(loop.Log(

@@ -27,6 +27,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "vte/data/trajectory_dataset.h"
+#include "vte/dist/process_group.h"
 #include "vte/models/love.h"
 #include "vte/v1/model_manifest.pb.h"
 #include "vte/v1/pipeline_config.pb.h"
@@ -42,6 +43,11 @@ struct LoveRunOptions {
   bool progress = true;
   // Recorded in the manifest's provenance (and digested) when set.
   std::string dataset_path;
+  // A data-parallel run's group (null: one process). Each rank trains on
+  // its shard of every batch with the global batch's statistics (LoveShard);
+  // every batch must then hold at least one trajectory per rank. Rank 0
+  // alone writes the run folder; every rank resumes from it.
+  ProcessGroup* group = nullptr;
 };
 
 struct LoveTrainingResult {
@@ -91,6 +97,7 @@ double HeldoutClusteringError(Love& love, const TrajectoryDataset& data,
 absl::Status ValidateLoveStage(const vte::v1::PipelineConfig& config);
 
 // Trains (or, with options.resume, continues) the extractor on `data`.
+// A collective that fails is Unavailable naming the ranks that stopped.
 // Refuses an out_dir that already holds checkpoints unless resuming. The
 // model selection keeps the lowest held-out clustering error (ties: the
 // earlier step); without level labels, the lowest held-out negative ELBO.

@@ -144,6 +144,10 @@ absl::StatusOr<LoveTrainingResult> RunLoveStage(const std::string& config_path,
   run.stop_after_steps = options.stop_after;
   run.progress = options.progress;
   run.dataset_path = dataset_path;
+  VTE_ASSIGN_OR_RETURN(
+      std::unique_ptr<ProcessGroup> group,
+      JoinStageGroup(options.distributed, in.config, dataset_path));
+  run.group = group.get();
   return TrainLove(in.data, in.config, run);
 }
 
