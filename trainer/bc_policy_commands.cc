@@ -13,13 +13,28 @@
 #include "vte/data/trajectory_dataset.h"
 #include "vte/nn/compute_threads.h"
 #include "vte/rl/conditioning_table.h"
+#include "vte/dist/process_group.h"
 #include "vte/util/cli.h"
+#include "vte/util/file_util.h"
+#include "vte/util/status_macros.h"
 #include "vte/util/version_folders.h"
 
 namespace vte::trainer {
 namespace {
 
 constexpr char kCommand[] = "bc-policy";
+
+// What every rank of a data-parallel run must agree on: the bundle, the
+// dataset and the training flags.
+absl::StatusOr<uint64_t> RunDigest(const BcPolicyExportOptions& o,
+                                   const std::string& conditioning) {
+  VTE_ASSIGN_OR_RETURN(const uint64_t data, FileFnv1a64(o.dataset_path));
+  VTE_ASSIGN_OR_RETURN(const std::string manifest,
+                       ReadFile(o.bundle_dir + "/manifest.pbtxt"));
+  return Fnv1a64(absl::StrCat(manifest, "\n", data, " ", o.policy.steps, " ",
+                              o.policy.seed, " ", o.policy.select_every, " ",
+                              o.validation_demos_per_level, " ", conditioning));
+}
 
 }  // namespace
 
@@ -52,6 +67,8 @@ int BcPolicy(const Args& args) {
   flags.String("conditioning", &conditioning,
                "\"embedding\" (a new bundle version) or \"one_hot_level\" "
                "(Known-Abl: a run folder in --work_dir, no export)");
+  DistributedFlagSet dist;
+  dist.AddTo(flags);
   flags.Require("bundle", "dataset", "work_dir");
   if (int rc = ParseCommandFlags(
           "vte-trainer bc-policy",
@@ -89,9 +106,23 @@ int BcPolicy(const Args& args) {
   o.policy.progress = true;
   o.command_line =
       absl::StrCat("vte-trainer bc-policy ", absl::StrJoin(args, " "));
+  auto distributed = dist.Resolve();
+  if (!distributed.ok()) return Fail(kCommand, distributed.status());
+  std::unique_ptr<ProcessGroup> group;
+  if (distributed->distributed()) {
+    auto digest = RunDigest(o, conditioning);
+    if (!digest.ok()) return Fail(kCommand, digest.status(), kExitBadInput);
+    auto joined = ProcessGroup::Join(*distributed, *digest);
+    if (!joined.ok()) return Fail(kCommand, joined.status(), kExitFailed);
+    group = std::move(*joined);
+    o.policy.group = group.get();
+    o.policy.progress = group->is_root();
+  }
+  const bool root = group == nullptr || group->is_root();
   if (*kind == v1::ModelManifest::ONE_HOT_LEVEL) {
     if (auto s = TrainKnownLevelBcPolicy(o, *ds); !s.ok())
       return Fail(kCommand, s, kExitFailed);
+    if (!root) return 0;
     std::cout << "wrote the Known-Abl policy run " << o.work_dir
               << "; evaluate it with vte-trainer imitation-eval --run "
               << o.work_dir << " --dataset " << dataset_path << " --out DIR\n";
@@ -99,6 +130,7 @@ int BcPolicy(const Args& args) {
   }
   auto version = ExportBcPolicy(o, *ds);
   if (!version.ok()) return Fail(kCommand, version.status(), kExitFailed);
+  if (!root) return 0;
   std::cout << "exported version " << *version << " under " << o.models_root
             << "\n";
   return 0;

@@ -82,9 +82,11 @@ void Record(Love& love, Outcome& out) {
   for (const auto& b : love->buffers()) out.buffers.push_back(b.clone());
 }
 
-// Rank `rank` of 2 on its shard of `views`.
+// Rank `rank` of 2 on its shard of `views`, with `love` made beforehand (the
+// initialisation draws from torch's global generator, which the threads
+// share).
 void RunRank(int rank, int port, const std::vector<TrajectoryView>& views,
-             Outcome& out) {
+             Love love, Outcome& out) {
   DistributedOptions o;
   o.rank = rank;
   o.world_size = 2;
@@ -95,7 +97,6 @@ void RunRank(int rank, int port, const std::vector<TrajectoryView>& views,
     out.error = group.status().ToString();
     return;
   }
-  Love love = FreshLove();
   auto dp = DataParallel::Create(group->get(), *love);
   if (!dp.ok()) {
     out.error = dp.status().ToString();
@@ -137,8 +138,9 @@ TEST(DistributedLoveTest, TwoShardsGiveTheGlobalBatchsLossGradientAndStats) {
 
   const int port = testing::FreePort();
   std::vector<Outcome> ranks(2);
-  std::thread r1([&] { RunRank(1, port, views, ranks[1]); });
-  RunRank(0, port, views, ranks[0]);
+  Love love0 = FreshLove(), love1 = FreshLove();
+  std::thread r1([&] { RunRank(1, port, views, love1, ranks[1]); });
+  RunRank(0, port, views, love0, ranks[0]);
   r1.join();
   ASSERT_EQ(ranks[0].error, "");
   ASSERT_EQ(ranks[1].error, "");

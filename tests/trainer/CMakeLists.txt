@@ -13,6 +13,6 @@ add_test(NAME trainer_import
 set_tests_properties(trainer_import PROPERTIES LABELS integration TIMEOUT 300
   SKIP_RETURN_CODE 77 ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
 vte_add_test(distributed_stage_test TORCH SOURCES distributed_stage_test.cc
-  LIBS vte_models vte_data LABELS integration TIMEOUT 600)
+  LIBS vte_models vte_data vte_bundle_fixture LABELS integration TIMEOUT 600)
 target_compile_definitions(distributed_stage_test PRIVATE VTE_TRAINER_BINARY="$<TARGET_FILE:vte-trainer>")
 add_dependencies(distributed_stage_test vte-trainer)

@@ -16,6 +16,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
 #include "absl/time/time.h"
+#include "tests/bundle/bundle_fixture.h"
 #include "tests/test_util/free_port.h"
 #include "tests/test_util/wait_until.h"
 #include "tests/trainer/tiny_pipeline.h"
@@ -24,6 +25,7 @@
 #include "vte/models/gcpc.h"
 #include "vte/models/heads.h"
 #include "vte/models/love_training.h"
+#include "vte/rl/sac.h"
 #include "vte/models/vte_training.h"
 #include "vte/util/child_process.h"
 #include "vte/util/csv_writer.h"
@@ -193,6 +195,49 @@ TEST_F(DistributedStageTest, TwoRanksTrainTheLoveOneRankDoes) {
           << column << " row " << r + 1;
     }
   }
+}
+
+// bc-policy: 2 ranks clone the policy 1 rank does, and rank 0 alone
+// exports it (one new version).
+TEST_F(DistributedStageTest, TwoRanksCloneThePolicyOneRankDoes) {
+  testing::TinyDims dims;
+  dims.obs = testing::kObs;
+  dims.act = testing::kAct;
+  int64_t version = 0;
+  testing::MakeAndExportBundle(ModelManifest::VTE, false, dir_ + "/models",
+                               "hopper", &version, dims);
+  auto argv_for = [&](const std::string& name) {
+    return std::vector<std::string>{
+        VTE_TRAINER_BINARY, "bc-policy",
+        "--bundle",         absl::StrCat(dir_, "/models/hopper/", version),
+        "--dataset",        dir_ + "/levels.h5",
+        "--out_root",       dir_ + "/" + name,
+        "--work_dir",       dir_ + "/" + name + "_work",
+        "--steps",          "150"};
+  };
+  auto one = SpawnRanks(1, dir_ + "/bc1", [&](int) { return argv_for("one"); });
+  ASSERT_EQ(WaitForRanks(one, absl::Seconds(120)), (std::vector<int>{0}));
+  auto two = SpawnRanks(2, dir_ + "/bc2", [&](int) { return argv_for("two"); });
+  ASSERT_EQ(WaitForRanks(two, absl::Seconds(120)), (std::vector<int>{0, 0}));
+  // rank 0's version, nothing from rank 1
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir_ + "/two/hopper"),
+                          fs::directory_iterator{}),
+            1);
+  EXPECT_NE(two[0]->LogTail().find("exported version"), std::string::npos);
+  EXPECT_EQ(two[1]->LogTail().find("exported version"), std::string::npos);
+  // the default policy: 2 x 256 on (x, the 3-dim embedding)
+  auto a = LoadActor(dir_ + "/one_work/policy.pt", dims.obs + dims.emb,
+                     dims.act, 2, 256);
+  auto b = LoadActor(dir_ + "/two_work/policy.pt", dims.obs + dims.emb,
+                     dims.act, 2, 256);
+  ASSERT_TRUE(a.ok()) << a.status();
+  ASSERT_TRUE(b.ok()) << b.status();
+  const auto pa = (*a)->parameters(), pb = (*b)->parameters();
+  double worst = 0;
+  for (size_t i = 0; i < pa.size(); ++i)
+    worst = std::max(worst, (pa[i] - pb[i]).abs().max().item<double>());
+  std::printf("bc-policy: max |w(1 rank) - w(2 ranks)| = %.3g\n", worst);
+  EXPECT_LT(worst, 2e-4);
 }
 
 // The heads on one VTE-MLP run's embeddings: 2 ranks give 1 rank's heads.

@@ -4,6 +4,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "vte/dist/data_parallel.h"
 #include "vte/nn/mlp.h"
 #include "vte/plot/plot.h"
 #include "vte/train/obs_standardizer.h"
@@ -87,9 +88,20 @@ absl::StatusOr<SquashedGaussianActor> TrainBcPolicy(
   SquashedGaussianActor policy(od + c_dim, ad, Hidden(o.layers, o.hidden));
   policy->SetActionBox(o.action_low, o.action_high);
   torch::optim::Adam opt(policy->parameters(), torch::optim::AdamOptions(o.lr));
+  VTE_ASSIGN_OR_RETURN(std::unique_ptr<DataParallel> dp,
+                       DataParallel::Create(o.group, *policy));
+  const Shard mine = ShardOf(o.batch, dp->rank(), dp->world_size());
+  if (mine.size() == 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("a batch of ", o.batch, " steps leaves rank ", dp->rank(),
+                     " of ", dp->world_size(), " without rows"));
+  }
+  const double loss_scale = LossScale(mine.size(), o.batch, dp->world_size());
   Rng rng(o.seed ^ 0xB0B0'B0B0'B0B0'B0B0ULL);
+  const bool writes = !o.out_dir.empty() && dp->is_root();
+  const int64_t select_every = dp->is_root() ? o.select_every : 0;
   std::unique_ptr<CsvWriter> csv;
-  if (!o.out_dir.empty()) {
+  if (writes) {
     VTE_RETURN_IF_ERROR(MakeDirectories(o.out_dir));
     // retrained from scratch after any interruption
     if (FileExists(o.out_dir + "/policy.csv"))
@@ -99,7 +111,7 @@ absl::StatusOr<SquashedGaussianActor> TrainBcPolicy(
         csv, CsvWriter::Open(o.out_dir + "/policy.csv", {"step", "nll"}));
   }
   std::unique_ptr<CsvWriter> selection_csv;
-  if (!o.out_dir.empty() && o.select_every > 0) {
+  if (writes && select_every > 0) {
     const std::string path = o.out_dir + "/policy_selection.csv";
     if (FileExists(path))
       VTE_RETURN_IF_ERROR(CsvWriter::TruncateAfter(path, 0));
@@ -126,35 +138,43 @@ absl::StatusOr<SquashedGaussianActor> TrainBcPolicy(
   const float* cond = conditioning.data_ptr<float>();
   ProgressLine progress(o.label + " policy", o.steps);
   double window = 0;
-  auto x = torch::empty({o.batch, od + c_dim});
-  auto a = torch::empty({o.batch, ad});
+  auto x = torch::empty({mine.size(), od + c_dim});
+  auto a = torch::empty({mine.size(), ad});
   for (int64_t step = 1; step <= o.steps; ++step) {
+    // ALGO: every rank draws the global batch and keeps its shard's rows
     float* px = x.data_ptr<float>();
     float* pa = a.data_ptr<float>();
     for (int64_t i = 0; i < o.batch; ++i) {
       const auto [ep, t] = steps[rng.UniformInt(steps.size())];
-      float* row = px + i * (od + c_dim);
+      if (i < mine.begin || i >= mine.end) continue;
+      const int64_t k = i - mine.begin;
+      float* row = px + k * (od + c_dim);
       standardize.Apply(ds.EpisodeObservations(ep).subspan(t * od, od), row);
       std::memcpy(row + od, cond + ep * c_dim, c_dim * sizeof(float));
-      std::memcpy(pa + i * ad, ds.EpisodeActions(ep).data() + t * ad,
+      std::memcpy(pa + k * ad, ds.EpisodeActions(ep).data() + t * ad,
                   ad * sizeof(float));
     }
     // ALGO: behaviour cloning, maximise log pi(a_t | x_t, c)
     auto loss = -policy->LogProb(x, a).mean();
     opt.zero_grad();
-    loss.backward();
+    VTE_RETURN_IF_ERROR(dp->Backward(loss * loss_scale));
     opt.step();
-    window += loss.item<double>();
-    if (csv && (step % kLogEvery == 0 || step == o.steps)) {
+    // the log's means are the global batch's: each rank adds its share
+    window += loss.item<double>() * loss_scale / dp->world_size();
+    if (step % kLogEvery == 0 || step == o.steps) {
+      std::vector<double> sum = {window};
+      VTE_RETURN_IF_ERROR(dp->SumOverRanks(sum));
       const int64_t in_window = (step - 1) % kLogEvery + 1;
-      VTE_RETURN_IF_ERROR(
-          csv->Append({static_cast<double>(step),
-                       window / static_cast<double>(in_window)}));
+      if (csv) {
+        VTE_RETURN_IF_ERROR(
+            csv->Append({static_cast<double>(step),
+                         sum[0] / static_cast<double>(in_window)}));
+      }
+      window = 0;
     }
-    if (step % kLogEvery == 0) window = 0;
-    if (o.select_every > 0 && (step % o.select_every == 0 || step == o.steps))
+    if (select_every > 0 && (step % select_every == 0 || step == o.steps))
       VTE_RETURN_IF_ERROR(select(step));
-    if (o.progress) {
+    if (o.progress && dp->is_root()) {
       progress.Update(
           step,
           best.step < 0
@@ -165,12 +185,12 @@ absl::StatusOr<SquashedGaussianActor> TrainBcPolicy(
   }
   if (!best_weights.empty()) Restore(policy, best_weights);
   if (selection != nullptr) *selection = best;
-  if (o.progress) {
+  if (o.progress && dp->is_root()) {
     progress.Finish(best.step < 0
                         ? std::string("done")
                         : absl::StrFormat("done, kept step %d", best.step));
   }
-  if (!o.out_dir.empty()) WriteCurve(o.out_dir, o.label);
+  if (writes) WriteCurve(o.out_dir, o.label);
   policy->eval();
   return policy;
 }

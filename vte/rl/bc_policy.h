@@ -16,6 +16,7 @@
 
 #include "absl/status/statusor.h"
 #include "vte/data/trajectory_dataset.h"
+#include "vte/dist/process_group.h"
 #include "vte/nn/squashed_gaussian_actor.h"
 #include "vte/v1/model_manifest.pb.h"
 
@@ -43,6 +44,11 @@ struct BcPolicyOptions {
   // returned. Rows (step, score) go to out_dir/policy_selection.csv.
   int64_t select_every = 0;
   std::function<absl::StatusOr<double>(SquashedGaussianActor&)> score;
+  // A data-parallel run's group (null: one process): every rank draws the
+  // same global batches and trains on its shard of each, the gradients
+  // averaged (vte/dist/data_parallel.h). Rank 0 alone writes out_dir and
+  // runs the model selection; the other ranks return the last weights.
+  ProcessGroup* group = nullptr;
 };
 
 // What model selection chose (both -1 without it).

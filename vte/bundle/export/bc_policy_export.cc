@@ -152,6 +152,7 @@ absl::StatusOr<int64_t> ExportBcPolicy(const BcPolicyExportOptions& o,
       SquashedGaussianActor policy,
       TrainSelectedBcPolicy(o, ds, z, ObservationStats(old), &selection));
   const double seconds = absl::ToDoubleSeconds(absl::Now() - start);
+  if (po.group != nullptr && !po.group->is_root()) return 0;  // rank 0 writes
   const std::string policy_path = o.work_dir + "/policy.pt";
   VTE_RETURN_IF_ERROR(SaveActor(policy, policy_path));
 
@@ -185,11 +186,13 @@ absl::Status TrainKnownLevelBcPolicy(const BcPolicyExportOptions& o,
   VTE_ASSIGN_OR_RETURN(const ConditioningTable table,
                        OneHotLevelConditioning(ds));
   const BcPolicyOptions& po = o.policy;
-  VTE_RETURN_IF_ERROR(MakeDirectories(o.work_dir));
+  const bool root = po.group == nullptr || po.group->is_root();
+  if (root) VTE_RETURN_IF_ERROR(MakeDirectories(o.work_dir));
   VTE_ASSIGN_OR_RETURN(
       SquashedGaussianActor policy,
       TrainSelectedBcPolicy(o, ds, AsTensor(table),
                             ObservationStats(bundle->manifest()), nullptr));
+  if (!root) return absl::OkStatus();
   VTE_RETURN_IF_ERROR(SaveActor(policy, o.work_dir + "/policy.pt"));
   VTE_RETURN_IF_ERROR(
       WriteConditioningCsv(o.work_dir + "/conditioning.csv", ds, table));

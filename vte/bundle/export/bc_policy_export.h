@@ -35,7 +35,9 @@ struct BcPolicyExportOptions {
 };
 
 // Trains on the split-0 episodes of `ds` (which must be the bundle's
-// environment); returns the new version number.
+// environment); returns the new version number. Data-parallel (a group in
+// options.policy): every rank trains, rank 0 alone writes and exports, the
+// others return 0.
 absl::StatusOr<int64_t> ExportBcPolicy(const BcPolicyExportOptions& options,
                                        const TrajectoryDataset& ds);
 
@@ -44,7 +46,8 @@ absl::StatusOr<int64_t> ExportBcPolicy(const BcPolicyExportOptions& options,
 // statistics, so both policies see the same inputs). Act is given
 // embeddings, so this policy cannot be served; it is written as a policy
 // run folder, work_dir/{run.pbtxt, conditioning.csv, policy.pt}, which
-// `vte-trainer imitation-eval --run` evaluates as it does an IQ-Learn run.
+// `vte-trainer imitation-eval --run` evaluates as it does an IQ-Learn run
+// (by rank 0 alone in a data-parallel run).
 absl::Status TrainKnownLevelBcPolicy(const BcPolicyExportOptions& options,
                                      const TrajectoryDataset& ds);
 
