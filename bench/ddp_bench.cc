@@ -4,9 +4,12 @@
 // per second, the seconds per step spent waiting for the gradient
 // all-reduce after the backward pass, and the bytes all-reduced per step.
 // Ends with "speedup N.NNx" (2 ranks over 1) and an estimate for 8 ranks on
-// a 10 Gbit/s network from the measured compute and gradient size.
+// a 10 Gbit/s network from the measured compute and gradient size. With a
+// SacConfig (--stage sac), SAC updates instead (Sac::ShareAcross: each rank
+// computes half of every global batch), in updates per second.
 //
 //   ddp_bench --config configs/pipeline_hopper.pbtxt [--steps 40]
+//   ddp_bench --stage sac --config configs/sac_hopper.pbtxt [--steps 400]
 //   (ddp_bench --worker ... is one rank, started by the above)
 #include <torch/torch.h>
 #include <unistd.h>
@@ -25,11 +28,16 @@
 #include "vte/dist/data_parallel.h"
 #include "vte/dist/distributed_options.h"
 #include "vte/dist/process_group.h"
+#include "vte/env/tasks.h"
 #include "vte/models/vte.h"
 #include "vte/nn/compute_threads.h"
+#include "vte/rl/sac.h"
+#include "vte/rl/sac_training.h"
 #include "vte/util/child_process.h"
 #include "vte/util/cli.h"
+#include "vte/util/malloc_tuning.h"
 #include "vte/util/proto_text.h"
+#include "vte/util/random.h"
 #include "vte/v1/pipeline_config.pb.h"
 
 namespace {
@@ -92,16 +100,84 @@ absl::StatusOr<WorkerResult> RunWorker(const vte::v1::PipelineConfig& pc,
                       (*dp)->gradient_bytes()};
 }
 
-int Worker(const std::string& config_path, int steps, const std::string& out) {
-  vte::SetComputeThreads(1);
-  auto pc = vte::ReadTextProto<vte::v1::PipelineConfig>(config_path);
-  if (!pc.ok()) {
-    std::cerr << pc.status().message() << "\n";
-    return 2;
+// One rank of SAC: `steps` updates (after 20 warm-up ones) on a replay
+// buffer of random transitions of the task's shape, the same on every rank.
+absl::StatusOr<WorkerResult> RunSacWorker(const vte::v1::SacConfig& config,
+                                          vte::ProcessGroup* group, int steps) {
+  auto env = vte::MakeEnv(config.off_policy().env());
+  if (!env.ok()) return env.status();
+  const int obs = (*env)->spec().obs_dim, act = (*env)->spec().act_dim;
+  torch::manual_seed(1);
+  vte::Sac sac(obs, act, vte::SacHyper::FromConfig(config));
+  if (auto s = sac.ShareAcross(group); !s.ok()) return s;
+  vte::ReplayBuffer buffer(20000, obs, act);
+  vte::Rng rng(1);
+  std::vector<float> o(obs), a(act), n(obs);
+  for (int i = 0; i < 20000; ++i) {
+    for (auto& x : o) x = static_cast<float>(rng.Normal());
+    for (auto& x : a) x = static_cast<float>(rng.Uniform(-1, 1));
+    for (auto& x : n) x = static_cast<float>(rng.Normal());
+    buffer.Add(o, a, static_cast<float>(rng.Normal()), n, rng.Uniform() < 0.01);
   }
+  at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(2);
+  const int batch = config.off_policy().batch_size();
+  std::chrono::steady_clock::time_point start;
+  double wait_before = 0;
+  for (int s = 0; s < steps + 20; ++s) {
+    if (s == 20) {
+      if (group != nullptr) {
+        if (auto st = group->Barrier(); !st.ok()) return st;
+      }
+      start = std::chrono::steady_clock::now();
+      wait_before = sac.gradient_wait_seconds();
+    }
+    if (auto m = sac.Update(buffer.Sample(batch, rng), gen); !m.ok())
+      return m.status();
+  }
+  const double secs =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
+  int64_t bytes = 0;
+  for (const auto& p : sac.actor()->parameters()) bytes += p.numel() * 4;
+  for (const auto& p : sac.critic()->parameters()) bytes += p.numel() * 4;
+  return WorkerResult{
+      steps / secs, (sac.gradient_wait_seconds() - wait_before) / steps, bytes};
+}
+
+int Worker(const std::string& stage, const std::string& config_path, int steps,
+           int batch, const std::string& out) {
+  vte::SetComputeThreads(1);
+  vte::KeepFreedMemoryForReuse();  // as vte-trainer runs
   auto options = vte::ResolveDistributedOptions({});
   if (!options.ok()) {
     std::cerr << options.status().message() << "\n";
+    return 2;
+  }
+  if (stage == "sac") {
+    auto config = vte::ReadSacConfig(config_path);
+    if (!config.ok()) {
+      std::cerr << config.status().message() << "\n";
+      return 2;
+    }
+    if (batch > 0) config->mutable_off_policy()->set_batch_size(batch);
+    auto group = vte::ProcessGroup::Join(*options, 1);
+    if (!group.ok()) {
+      std::cerr << group.status().message() << "\n";
+      return 1;
+    }
+    auto r = RunSacWorker(
+        *config, options->distributed() ? group->get() : nullptr, steps);
+    if (!r.ok()) {
+      std::cerr << r.status().message() << "\n";
+      return 1;
+    }
+    std::ofstream(out) << r->samples_per_second << " " << r->wait_per_step
+                       << " " << r->gradient_bytes << "\n";
+    return 0;
+  }
+  auto pc = vte::ReadTextProto<vte::v1::PipelineConfig>(config_path);
+  if (!pc.ok()) {
+    std::cerr << pc.status().message() << "\n";
     return 2;
   }
   auto group = vte::ProcessGroup::Join(*options, 1);
@@ -122,8 +198,9 @@ int Worker(const std::string& config_path, int steps, const std::string& out) {
 
 // `world` workers of this binary; rank 0's result.
 absl::StatusOr<WorkerResult> Launch(const std::string& self,
+                                    const std::string& stage,
                                     const std::string& config, int steps,
-                                    int world, int port) {
+                                    int batch, int world, int port) {
   const std::string dir = absl::StrCat("/tmp/ddp_bench_", getpid(), "_", world);
   std::vector<std::unique_ptr<vte::ChildProcess>> ranks;
   // one BLAS thread from the start: a pool created and then shrunk spins
@@ -135,8 +212,9 @@ absl::StatusOr<WorkerResult> Launch(const std::string& self,
     setenv("WORLD_SIZE", absl::StrCat(world).c_str(), 1);
     setenv("MASTER_PORT", absl::StrCat(port).c_str(), 1);
     auto child = vte::ChildProcess::Spawn(
-        {self, "--worker", "--config", config, "--steps", absl::StrCat(steps),
-         "--out", absl::StrCat(dir, ".", r)},
+        {self, "--worker", "--stage", stage, "--config", config, "--steps",
+         absl::StrCat(steps), "--batch", absl::StrCat(batch), "--out",
+         absl::StrCat(dir, ".", r)},
         {absl::StrCat(dir, ".", r, ".log"), absl::StrCat(dir, ".", r, ".log")});
     if (!child.ok()) return child.status();
     ranks.push_back(std::move(*child));
@@ -156,13 +234,17 @@ absl::StatusOr<WorkerResult> Launch(const std::string& self,
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string config_path, out;
-  int64_t steps = 40, port = 29731, repeats = 3;
+  std::string config_path, out, stage = "vte";
+  int64_t steps = 0, port = 29731, repeats = 3, batch = 0;
   bool worker = false;
   vte::FlagSet flags;
-  flags.String("config", &config_path, "PipelineConfig text proto");
-  flags.Int("steps", &steps, "timed optimiser steps per run");
+  flags.String("stage", &stage, "\"vte\" or \"sac\"");
+  flags.String("config", &config_path,
+               "PipelineConfig (vte) or SacConfig (sac) text proto");
+  flags.Int("steps", &steps,
+            "timed optimiser steps per run (0: 40 for vte, 400 for sac)");
   flags.Int("port", &port, "rendezvous port of the 2-rank run");
+  flags.Int("batch", &batch, "sac: override the config's batch_size (0: keep)");
   flags.Int("repeats", &repeats,
             "runs of each world size, alternating; the medians are shown");
   flags.Bool("worker", &worker, "run as one rank (internal)");
@@ -172,7 +254,15 @@ int main(int argc, char** argv) {
     std::cerr << "ddp_bench --config FILE [--steps N]\n" << flags.Usage();
     return 2;
   }
-  if (worker) return Worker(config_path, static_cast<int>(steps), out);
+  if (stage != "vte" && stage != "sac") {
+    std::cerr << "--stage must be vte or sac, got " << stage << "\n";
+    return 2;
+  }
+  if (steps <= 0) steps = stage == "sac" ? 400 : 40;
+  if (worker) {
+    return Worker(stage, config_path, static_cast<int>(steps),
+                  static_cast<int>(batch), out);
+  }
   const std::string self = "/proc/self/exe";
   char path[4096];
   const ssize_t n = readlink(self.c_str(), path, sizeof(path) - 1);
@@ -181,8 +271,8 @@ int main(int argc, char** argv) {
   std::vector<WorkerResult> ones, twos;
   for (int64_t k = 0; k < std::max<int64_t>(1, repeats); ++k) {
     for (int world : {1, 2}) {
-      auto r = Launch(exe, config_path, static_cast<int>(steps), world,
-                      static_cast<int>(port));
+      auto r = Launch(exe, stage, config_path, static_cast<int>(steps),
+                      static_cast<int>(batch), world, static_cast<int>(port));
       if (!r.ok()) {
         std::cerr << r.status().message() << "\n";
         return 1;
@@ -200,14 +290,28 @@ int main(int argc, char** argv) {
   const WorkerResult* one = &one_median;
   const WorkerResult* two = &two_median;
   const double speedup = two->samples_per_second / one->samples_per_second;
+  if (stage == "sac") {
+    std::printf(
+        "SAC data-parallel updates, %s, batch %d (one thread per rank; "
+        "medians of %d runs)\n"
+        "  1 rank : %8.1f updates/s\n"
+        "  2 ranks: %8.1f updates/s, %.2f MB all-reduced per update, "
+        "gradient all-reduce wait %.2f ms per update\n"
+        "speedup %.2fx\n",
+        config_path.c_str(), static_cast<int>(batch > 0 ? batch : 256),
+        static_cast<int>(ones.size()), one->samples_per_second,
+        two->samples_per_second, two->gradient_bytes / 1e6,
+        1e3 * two->wait_per_step, speedup);
+    return 0;
+  }
   // 8 ranks: each computes 1/8 of the batch; a ring all-reduce moves
   // 2 (N - 1) / N of the gradient bytes per rank, here not overlapped
   const double step1 = 1.0 / one->samples_per_second;  // seconds per sample
   auto pc = vte::ReadTextProto<vte::v1::PipelineConfig>(config_path);
-  const double batch = pc.ok() ? pc->vte().batch_trajectories() : 16;
-  const double compute8 = step1 * batch / 8;
+  const double vte_batch = pc.ok() ? pc->vte().batch_trajectories() : 16;
+  const double compute8 = step1 * vte_batch / 8;
   const double comm8 = 2.0 * 7 / 8 * two->gradient_bytes * 8 / 10e9 + 8 * 50e-6;
-  const double speedup8 = (step1 * batch) / (compute8 + comm8);
+  const double speedup8 = (step1 * vte_batch) / (compute8 + comm8);
   std::printf(
       "VTE data-parallel steps, %s (global batch %g trajectories, one thread "
       "per rank; medians of %d runs)\n"
@@ -217,7 +321,7 @@ int main(int argc, char** argv) {
       "  8 ranks on 10 Gbit/s (estimate: compute / 8 + ring all-reduce %.2f "
       "ms, not overlapped): speedup %.1fx\n"
       "speedup %.2fx (goal >= 1.70x)\n",
-      config_path.c_str(), batch, static_cast<int>(ones.size()),
+      config_path.c_str(), vte_batch, static_cast<int>(ones.size()),
       one->samples_per_second, two->samples_per_second,
       1e3 * two->wait_per_step, two->gradient_bytes / 1e6, 1e3 * comm8,
       speedup8, speedup);

@@ -77,14 +77,16 @@ void Run(const char* name, int obs, int act, int batch, bool with_peer) {
     buffer.Add(o, a, static_cast<float>(rng.Normal()), n, rng.Uniform() < 0.01);
   }
   at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(2);
-  for (int i = 0; i < 50; ++i) sac.Update(buffer.Sample(batch, rng), gen);
+  // one process: an update cannot fail
+  for (int i = 0; i < 50; ++i)
+    sac.Update(buffer.Sample(batch, rng), gen).status().IgnoreError();
   auto measure = [&] {
     std::vector<double> rates;
     for (int r = 0; r < 5; ++r) {
       const int iters = batch >= 256 ? 200 : 400;
       const absl::Time t0 = absl::Now();
       for (int i = 0; i < iters; ++i)
-        sac.Update(buffer.Sample(batch, rng), gen);
+        sac.Update(buffer.Sample(batch, rng), gen).status().IgnoreError();
       rates.push_back(iters / absl::ToDoubleSeconds(absl::Now() - t0));
     }
     return MedianOf(rates);

@@ -1,10 +1,14 @@
 // vte-trainer sac: train a SAC data policy.
 #include <iostream>
 
+#include "absl/strings/str_cat.h"
+#include "google/protobuf/text_format.h"
 #include "trainer/commands.h"
 #include "trainer/common.h"
+#include "vte/dist/process_group.h"
 #include "vte/rl/sac_training.h"
 #include "vte/util/cli.h"
+#include "vte/util/file_util.h"
 
 namespace vte::trainer {
 
@@ -27,6 +31,8 @@ int Sac(const Args& args) {
                "sac` prints)");
   flags.Int("total_steps", &total_steps,
             "override the config's total_steps (0: keep)");
+  DistributedFlagSet dist;
+  dist.AddTo(flags);
   flags.Require("config", "out");
   if (int rc = ParseCommandFlags(
           "vte-trainer sac", "--config FILE --out DIR [--resume]", args, flags);
@@ -37,7 +43,21 @@ int Sac(const Args& args) {
   if (!config.ok()) return Fail("sac", config.status(), kExitBadInput);
   if (total_steps > 0)
     config->mutable_off_policy()->set_total_steps(total_steps);
+  auto distributed = dist.Resolve();
+  if (!distributed.ok()) return Fail("sac", distributed.status());
+  // the ranks must train the same config (as resolved) from the same start
+  std::unique_ptr<ProcessGroup> group;
+  if (distributed->distributed()) {
+    std::string text;
+    google::protobuf::TextFormat::PrintToString(*config, &text);
+    auto joined = ProcessGroup::Join(
+        *distributed, Fnv1a64(absl::StrCat(text, "\n", warm_start)));
+    if (!joined.ok()) return Fail("sac", joined.status(), kExitFailed);
+    group = std::move(*joined);
+  }
   SacRunOptions options;
+  options.group = group.get();
+  options.progress = group == nullptr || group->is_root();
   options.out_dir = out_dir;
   options.resume = resume;
   options.stop_after_steps = stop_after;

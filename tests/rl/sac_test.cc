@@ -88,9 +88,10 @@ TEST(SacTest, UpdateIsFiniteWhenEveryTransitionTerminates) {
   at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(1);
   for (int i = 0; i < 20; ++i) {
     auto m = sac.Update(b, gen);
-    EXPECT_TRUE(std::isfinite(m.critic_loss));
-    EXPECT_TRUE(std::isfinite(m.actor_loss));
-    EXPECT_TRUE(std::isfinite(m.alpha));
+    ASSERT_TRUE(m.ok()) << m.status();
+    EXPECT_TRUE(std::isfinite(m->critic_loss));
+    EXPECT_TRUE(std::isfinite(m->actor_loss));
+    EXPECT_TRUE(std::isfinite(m->alpha));
   }
   for (auto& p : sac.actor()->parameters())
     EXPECT_TRUE(torch::isfinite(p).all().item<bool>());
@@ -110,7 +111,7 @@ TEST(SacTest, TerminalTransitionsDoNotBootstrap) {
   b.next_obs = torch::randn({64, 3});
   b.terminated = torch::ones({64, 1});
   at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(1);
-  for (int i = 0; i < 600; ++i) sac.Update(b, gen);
+  for (int i = 0; i < 600; ++i) ASSERT_TRUE(sac.Update(b, gen).ok());
   auto q = sac.critic()->forward(b.obs, b.actions);
   EXPECT_NEAR(q.mean().item<double>(), 5.0, 0.3);
 }
@@ -132,7 +133,11 @@ TEST(SacTest, EntropyCoefficientMovesTowardItsTarget) {
   EXPECT_DOUBLE_EQ(sac.alpha(), 1.0);
   EXPECT_DOUBLE_EQ(sac.target_entropy(), -3.0);
   SacUpdateMetrics m;
-  for (int i = 0; i < 50; ++i) m = sac.Update(b, gen);
+  for (int i = 0; i < 50; ++i) {
+    auto step = sac.Update(b, gen);
+    ASSERT_TRUE(step.ok()) << step.status();
+    m = *step;
+  }
   EXPECT_GT(m.entropy, sac.target_entropy());
   EXPECT_LT(sac.alpha(), 0.7);
 }

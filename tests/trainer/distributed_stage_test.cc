@@ -25,8 +25,9 @@
 #include "vte/models/gcpc.h"
 #include "vte/models/heads.h"
 #include "vte/models/love_training.h"
-#include "vte/rl/sac.h"
 #include "vte/models/vte_training.h"
+#include "vte/rl/sac.h"
+#include "vte/rl/sac_training.h"
 #include "vte/util/child_process.h"
 #include "vte/util/csv_writer.h"
 #include "vte/util/file_util.h"
@@ -154,9 +155,9 @@ TEST_F(DistributedStageTest, TwoRanksTrainTheVteOneRankDoes) {
 // (LoveShard): 2 ranks train the extractor one process does, through the
 // same hard boundary and skill choices, and rank 0 alone writes the run.
 TEST_F(DistributedStageTest, TwoRanksTrainTheLoveOneRankDoes) {
-  const std::string common = absl::StrCat(
-      "love --config ", dir_, "/pipeline.pbtxt --dataset ", dir_,
-      "/levels.h5 --quiet");
+  const std::string common =
+      absl::StrCat("love --config ", dir_, "/pipeline.pbtxt --dataset ", dir_,
+                   "/levels.h5 --quiet");
   const testing::TrainerOutcome one =
       testing::RunTrainer(absl::StrCat(common, " --out ", dir_, "/love1"));
   ASSERT_EQ(one.rc, 0) << one.output;
@@ -238,6 +239,84 @@ TEST_F(DistributedStageTest, TwoRanksCloneThePolicyOneRankDoes) {
     worst = std::max(worst, (pa[i] - pb[i]).abs().max().item<double>());
   std::printf("bc-policy: max |w(1 rank) - w(2 ranks)| = %.3g\n", worst);
   EXPECT_LT(worst, 2e-4);
+}
+
+// SAC data-parallel: each rank steps its own copy of the environment (the
+// same seeds and actions) and computes half of every update; after 400
+// updates on 600 Hopper steps both ranks hold what one process trains.
+TEST_F(DistributedStageTest, TwoRanksTrainTheSacAgentOneRankDoes) {
+  constexpr char kSac[] = R"pb(
+    off_policy {
+      env: "hopper"
+      seed: 3
+      total_steps: 600
+      learning_starts: 200
+      hidden_width: 32
+      hidden_layers: 2
+      batch_size: 32
+      actor_lr: 1e-3
+      critic_lr: 1e-3
+      gamma: 0.99
+      tau: 0.005
+      buffer_capacity: 2000
+      updates_per_step: 1
+      eval_every: 300
+      checkpoint_every: 300
+      keep_checkpoints: 2
+      torch_threads: 1
+    }
+    alpha_lr: 1e-3
+    policy_frequency: 1
+    autotune_alpha: true
+    init_alpha: 1.0
+    target_entropy_scale: 1.0
+    eval_episodes: 2
+  )pb";
+  ASSERT_TRUE(WriteFileAtomically(dir_ + "/sac.pbtxt", kSac).ok());
+  auto argv_for = [&](const std::string& out) {
+    return std::vector<std::string>{VTE_TRAINER_BINARY,  "sac",   "--config",
+                                    dir_ + "/sac.pbtxt", "--out", out};
+  };
+  auto one = SpawnRanks(1, dir_ + "/sac1",
+                        [&](int) { return argv_for(dir_ + "/sac_one"); });
+  ASSERT_EQ(WaitForRanks(one, absl::Seconds(120)), (std::vector<int>{0}));
+  auto two = SpawnRanks(2, dir_ + "/sac2",
+                        [&](int) { return argv_for(dir_ + "/sac_two"); });
+  ASSERT_EQ(WaitForRanks(two, absl::Seconds(120)), (std::vector<int>{0, 0}));
+  auto config = ReadSacConfig(dir_ + "/sac.pbtxt");
+  ASSERT_TRUE(config.ok()) << config.status();
+  const SacHyper hyper = SacHyper::FromConfig(*config);
+  double worst = 0;
+  std::vector<std::vector<torch::Tensor>> weights;
+  for (const std::string& out : {dir_ + "/sac_one", dir_ + "/sac_two"}) {
+    auto latest = LatestValidCheckpoint(out);
+    ASSERT_TRUE(latest.ok()) << latest.status();
+    EXPECT_NE(fs::path(*latest).filename().string().find("600"),
+              std::string::npos)
+        << *latest;
+    Sac sac(11, 3, hyper);
+    ASSERT_TRUE(sac.Load(*latest + "/agent.pt").ok());
+    EXPECT_EQ(sac.updates(), 400);
+    std::vector<torch::Tensor> w = sac.actor()->parameters();
+    for (const auto& p : sac.critic()->parameters()) w.push_back(p);
+    weights.push_back(w);
+  }
+  for (size_t i = 0; i < weights[0].size(); ++i) {
+    worst = std::max(
+        worst, (weights[0][i] - weights[1][i]).abs().max().item<double>());
+  }
+  std::printf("sac: max |w(1 rank) - w(2 ranks)| = %.3g\n", worst);
+  EXPECT_LT(worst, 1e-5);
+  // rank 0's evaluations only, the same returns
+  auto log1 = CsvWriter::Read(dir_ + "/sac_one/eval.csv");
+  auto log2 = CsvWriter::Read(dir_ + "/sac_two/eval.csv");
+  ASSERT_TRUE(log1.ok() && log2.ok());
+  ASSERT_EQ(log1->rows.size(), 2u);
+  ASSERT_EQ(log2->rows.size(), 2u);
+  const int ret = log1->Column("eval_return_mean");
+  for (size_t r = 0; r < 2; ++r)
+    EXPECT_NEAR(log1->rows[r][ret], log2->rows[r][ret],
+                1e-2 * std::abs(log1->rows[r][ret]) + 1e-3);
 }
 
 // The heads on one VTE-MLP run's embeddings: 2 ranks give 1 rank's heads.
@@ -421,12 +500,11 @@ TEST_F(DistributedStageTest, AKilledRankStopsTheRunWhichResumesOnOneRank) {
 }
 
 TEST_F(DistributedStageTest, ALoveRunPausedOnTwoRanksFinishesOnOne) {
-  const std::string common = absl::StrCat(
-      "love --config ", dir_, "/pipeline.pbtxt --dataset ", dir_,
-      "/levels.h5 --quiet");
+  const std::string common =
+      absl::StrCat("love --config ", dir_, "/pipeline.pbtxt --dataset ", dir_,
+                   "/levels.h5 --quiet");
   ASSERT_EQ(
-      testing::RunTrainer(absl::StrCat(common, " --out ", dir_, "/one")).rc,
-      0);
+      testing::RunTrainer(absl::StrCat(common, " --out ", dir_, "/one")).rc, 0);
   auto ranks = SpawnRanks(2, dir_ + "/split", [&](int) {
     std::vector<std::string> argv = {VTE_TRAINER_BINARY};
     for (absl::string_view a : absl::StrSplit(common, ' ', absl::SkipEmpty()))
@@ -457,12 +535,19 @@ TEST_F(DistributedStageTest, ALoveRunPausedOnTwoRanksFinishesOnOne) {
 TEST_F(DistributedStageTest, AKilledLoveRankIsNamedByTheOther) {
   const std::string out = dir_ + "/love_killed";
   auto ranks = SpawnRanks(2, out, [&](int) {
-    return std::vector<std::string>{
-        VTE_TRAINER_BINARY, "love",  "--config",
-        dir_ + "/pipeline.pbtxt", "--dataset", dir_ + "/levels.h5",
-        "--out",            out,     "--epochs",
-        "2000",             "--dist_timeout", "20",
-        "--quiet"};
+    return std::vector<std::string>{VTE_TRAINER_BINARY,
+                                    "love",
+                                    "--config",
+                                    dir_ + "/pipeline.pbtxt",
+                                    "--dataset",
+                                    dir_ + "/levels.h5",
+                                    "--out",
+                                    out,
+                                    "--epochs",
+                                    "2000",
+                                    "--dist_timeout",
+                                    "20",
+                                    "--quiet"};
   });
   ASSERT_EQ(ranks.size(), 2u);
   ASSERT_TRUE(testing::WaitUntil(

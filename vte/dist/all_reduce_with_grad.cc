@@ -10,11 +10,11 @@ namespace vte {
 namespace {
 
 // Sums a copy of `x` over the ranks; throws with the group's message.
-at::Tensor SumCopy(ProcessGroup& group, const at::Tensor& x,
-                   const char* what) {
+at::Tensor SumCopy(ProcessGroup& group, const at::Tensor& x, const char* what) {
   std::vector<at::Tensor> one = {x.detach().contiguous().clone()};
   if (absl::Status s = group.AllReduceSum(one); !s.ok()) {
-    throw std::runtime_error(std::string(what) + ": " + std::string(s.message()));
+    throw std::runtime_error(std::string(what) + ": " +
+                             std::string(s.message()));
   }
   return one[0];
 }
@@ -49,7 +49,8 @@ at::Tensor AllReduceSumWithGrad(ProcessGroup* group, const at::Tensor& x) {
 
 std::function<at::Tensor(const at::Tensor&)> SumOverRanksWithGrad(
     ProcessGroup* group) {
-  return [group](const at::Tensor& x) { return AllReduceSumWithGrad(group, x); };
+  return
+      [group](const at::Tensor& x) { return AllReduceSumWithGrad(group, x); };
 }
 
 }  // namespace vte

@@ -127,9 +127,17 @@ void DataParallel::Launch(Bucket& b) {
   b.launched = true;
 }
 
-absl::Status DataParallel::Backward(const torch::Tensor& loss) {
+absl::Status DataParallel::Backward(const torch::Tensor& loss,
+                                    const std::vector<at::Tensor>& inputs) {
+  auto backward = [&] {
+    if (inputs.empty()) {
+      loss.backward();
+    } else {
+      loss.backward({}, /*retain_graph=*/false, /*create_graph=*/false, inputs);
+    }
+  };
   if (group_ == nullptr) {
-    loss.backward();
+    backward();
     return absl::OkStatus();
   }
   for (auto& b : buckets_) {
@@ -139,7 +147,7 @@ absl::Status DataParallel::Backward(const torch::Tensor& loss) {
     b->work.reset();
   }
   try {
-    loss.backward();
+    backward();
     // parameters without a gradient this step count as zeros, in the same
     // bucket order on every rank
     for (auto& b : buckets_) {
@@ -153,7 +161,7 @@ absl::Status DataParallel::Backward(const torch::Tensor& loss) {
       Launch(*b);
     }
     const auto t0 = std::chrono::steady_clock::now();
-    for (auto& b : buckets_) b->work->wait(group_->options().timeout);
+    for (auto& b : buckets_) WaitForWork(*b->work, group_->options().timeout);
     wait_seconds_ +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
             .count();

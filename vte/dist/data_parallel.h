@@ -62,8 +62,11 @@ class DataParallel {
   bool is_root() const { return rank() == 0; }
   ProcessGroup* group() const { return group_; }
 
-  // loss.backward() with the gradients averaged over the ranks.
-  absl::Status Backward(const torch::Tensor& loss);
+  // loss.backward() with the gradients averaged over the ranks. With
+  // `inputs` (e.g. the module's parameters, to skip others' gradients),
+  // only their gradients are formed, as loss.backward(inputs) does.
+  absl::Status Backward(const torch::Tensor& loss,
+                        const std::vector<at::Tensor>& inputs = {});
 
   // Sums each value over the ranks in place (float64), e.g. the shares of
   // an epoch's loss that the log reports. Nothing at world size 1.

@@ -203,7 +203,7 @@ absl::Status ProcessGroup::AllReduceSum(std::vector<at::Tensor>& tensors) {
   try {
     c10d::AllreduceOptions ao;
     ao.timeout = options_.timeout;
-    impl_->gloo->allreduce(tensors, ao)->wait(options_.timeout);
+    WaitForWork(*impl_->gloo->allreduce(tensors, ao), options_.timeout);
   } catch (...) {
     return CollectiveError("all-reduce", CurrentExceptionMessage());
   }
@@ -219,7 +219,7 @@ absl::Status ProcessGroup::Broadcast(std::vector<at::Tensor>& tensors,
       c10d::BroadcastOptions bo;
       bo.rootRank = root;
       bo.timeout = options_.timeout;
-      impl_->gloo->broadcast(one, bo)->wait(options_.timeout);
+      WaitForWork(*impl_->gloo->broadcast(one, bo), options_.timeout);
     }
   } catch (...) {
     return CollectiveError("broadcast", CurrentExceptionMessage());
@@ -232,11 +232,20 @@ absl::Status ProcessGroup::Barrier() {
   try {
     c10d::BarrierOptions bo;
     bo.timeout = options_.timeout;
-    impl_->gloo->barrier(bo)->wait(options_.timeout);
+    WaitForWork(*impl_->gloo->barrier(bo), options_.timeout);
   } catch (...) {
     return CollectiveError("barrier", CurrentExceptionMessage());
   }
   return absl::OkStatus();
+}
+
+void WaitForWork(c10d::Work& work, std::chrono::milliseconds timeout) {
+  constexpr auto kPoll = std::chrono::milliseconds(20);
+  const auto until =
+      std::chrono::steady_clock::now() + std::min(kPoll, timeout);
+  while (!work.isCompleted() && std::chrono::steady_clock::now() < until)
+    std::this_thread::yield();
+  work.wait(timeout);  // the result, or its error
 }
 
 }  // namespace vte

@@ -31,6 +31,7 @@
 
 namespace c10d {
 class ProcessGroup;
+class Work;
 }  // namespace c10d
 
 namespace vte {
@@ -84,6 +85,13 @@ class ProcessGroup {
   DistributedOptions options_;
   std::unique_ptr<Impl> impl_;
 };
+
+// Waits for a collective the way its latency is lowest here: polling it
+// (yielding the core) for a short while before blocking in work.wait. A
+// blocked thread lets its virtual CPU halt, and waking it costs about a
+// millisecond on the virtual machines measured (docs/distributed.md), more
+// than a small all-reduce itself. Throws what work.wait throws.
+void WaitForWork(c10d::Work& work, std::chrono::milliseconds timeout);
 
 }  // namespace vte
 

@@ -128,10 +128,14 @@ std::pair<torch::Tensor, torch::Tensor> SquashedGaussianActorImpl::MeanLogStd(
 
 ActorOutput SquashedGaussianActorImpl::forward(
     const torch::Tensor& x, c10::optional<at::Generator> gen) {
-  auto out = net_->forward(x);
-  std::vector<int64_t> noise_shape(out.sizes().begin(), out.sizes().end());
+  std::vector<int64_t> noise_shape(x.sizes().begin(), x.sizes().end());
   noise_shape.back() = act_dim_;
-  auto eps = at::randn(noise_shape, gen, out.options());
+  return ForwardWithNoise(x, at::randn(noise_shape, gen, x.options()));
+}
+
+ActorOutput SquashedGaussianActorImpl::ForwardWithNoise(
+    const torch::Tensor& x, const torch::Tensor& eps) {
+  auto out = net_->forward(x);
   std::vector<torch::Tensor> sample = SquashedSample::apply(out, eps);
   auto action = sample[0];
   auto log_prob = sample[1];

@@ -34,6 +34,11 @@ class SquashedGaussianActorImpl : public torch::nn::Module {
   // from `gen` (nullopt = the default generator).
   ActorOutput forward(const torch::Tensor& x,
                       c10::optional<at::Generator> gen = c10::nullopt);
+  // The same with the standard normal noise given ([B, act]), e.g. one
+  // rank's rows of a global batch's draw; forward(x, gen) is this with
+  // at::randn({B, act}, gen).
+  ActorOutput ForwardWithNoise(const torch::Tensor& x,
+                               const torch::Tensor& eps);
   // tanh(mean): the deterministic action only, cheaper.
   torch::Tensor Deterministic(const torch::Tensor& x);
   // The same for inference (serving): up to kRowByRowMaxRows rows through

@@ -43,48 +43,105 @@ Sac::Sac(int obs_dim, int act_dim, const SacHyper& hyper)
 
 double Sac::alpha() const { return log_alpha_.exp().item<double>(); }
 
-SacUpdateMetrics Sac::Update(const ReplayBatch& b, at::Generator& gen) {
+namespace {
+
+// loss.backward() (only into `inputs` when given), averaged over the ranks
+// by `dp` when there is one.
+absl::Status Backward(DataParallel* dp, const torch::Tensor& loss,
+                      const std::vector<torch::Tensor>& inputs) {
+  if (dp != nullptr) return dp->Backward(loss, inputs);
+  if (inputs.empty()) {
+    loss.backward();
+  } else {
+    loss.backward({}, /*retain_graph=*/false, /*create_graph=*/false, inputs);
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::Status Sac::ShareAcross(ProcessGroup* group) {
+  if (group == nullptr || group->world_size() == 1) return absl::OkStatus();
+  VTE_ASSIGN_OR_RETURN(actor_dp_, DataParallel::Create(group, *actor_));
+  VTE_ASSIGN_OR_RETURN(critic_dp_, DataParallel::Create(group, *critic_));
+  torch::NoGradGuard no_grad;
+  std::vector<at::Tensor> rest = critic_target_->parameters();
+  rest.push_back(log_alpha_);
+  return group->Broadcast(rest, 0);
+}
+
+absl::StatusOr<SacUpdateMetrics> Sac::Update(const ReplayBatch& b,
+                                             at::Generator& gen) {
   SacUpdateMetrics m;
   const double alpha = std::exp(log_alpha_.item<double>());
+  // a rank's rows of the global batch (all of them in one process); noise is
+  // drawn for every row, alike on every rank
+  const int world = world_size();
+  const int64_t global = b.obs.size(0), act_dim = actor_->act_dim();
+  const Shard mine = ShardOf(global, world == 1 ? 0 : actor_dp_->rank(), world);
+  auto rows = [&](const torch::Tensor& t) {
+    return world == 1 ? t : t.narrow(0, mine.begin, mine.size());
+  };
+  auto scaled = [&](const torch::Tensor& loss) {
+    return world == 1 ? loss : loss * LossScale(mine.size(), global, world);
+  };
+  const double share = LossScale(mine.size(), global, world) / world;
+  const torch::Tensor obs = rows(b.obs), next_obs = rows(b.next_obs);
 
   // ALGO: soft Bellman target, y = r + gamma (1 - d) (min Q'(x', a') - alpha
   // log pi(a'|x'))
   torch::Tensor target;
   {
     torch::NoGradGuard no_grad;
-    auto next = actor_->forward(b.next_obs, gen);
+    auto next = actor_->ForwardWithNoise(
+        next_obs, rows(torch::randn({global, act_dim}, gen)));
     auto next_q =
-        critic_target_->MinQ(b.next_obs, next.action) - alpha * next.log_prob;
-    target = b.rewards + hyper_.gamma * (1.0 - b.terminated) * next_q;
+        critic_target_->MinQ(next_obs, next.action) - alpha * next.log_prob;
+    target =
+        rows(b.rewards) + hyper_.gamma * (1.0 - rows(b.terminated)) * next_q;
   }
 
   // ALGO: both critics regress on the target (one batched forward)
-  auto q = critic_->forward(b.obs, b.actions);  // [2, B, 1]
+  auto q = critic_->forward(obs, rows(b.actions));  // [2, B, 1]
   auto critic_loss = (q - target.unsqueeze(0)).pow(2).mean({1, 2}).sum();
   critic_opt_->zero_grad();
-  critic_loss.backward();
+  VTE_RETURN_IF_ERROR(Backward(critic_dp_.get(), scaled(critic_loss), {}));
   critic_opt_->step();
-  m.critic_loss = critic_loss.item<double>();
-  m.q_mean = q.mean().item<double>();
+  // the global batch's metrics: each rank's share, summed
+  std::vector<double> metrics = {critic_loss.item<double>() * share,
+                                 q.mean().item<double>() * share, 0.0, 0.0};
 
   // ALGO: delayed policy updates: minimise E[alpha log pi - min Q]
-  if (updates_ % hyper_.policy_frequency == 0) {
-    for (int k = 0; k < hyper_.policy_frequency; ++k) {
-      const double a = std::exp(log_alpha_.item<double>());
-      const ActorStep step = SacActorStep(actor_, critic_, *actor_opt_,
-                                          actor_params_, b.obs, a, gen);
-      m.actor_loss = step.loss;
-      const torch::Tensor& log_pi = step.log_prob;
-      m.entropy = -log_pi.mean().item<double>();
+  const bool actor_runs = updates_ % hyper_.policy_frequency == 0;
+  for (int k = 0; actor_runs && k < hyper_.policy_frequency; ++k) {
+    const double a = std::exp(log_alpha_.item<double>());
+    const ActorObjective step = SacActorObjective(
+        actor_, critic_, obs, rows(torch::randn({global, act_dim}, gen)), a);
+    actor_opt_->zero_grad();
+    VTE_RETURN_IF_ERROR(
+        Backward(actor_dp_.get(), scaled(step.loss), actor_params_));
+    actor_opt_->step();
+    // (the critic's shares ride along with the first step's)
+    metrics[2] = step.loss.item<double>() * share;
+    metrics[3] = -step.log_prob.mean().item<double>() * share;
+    if (world > 1) VTE_RETURN_IF_ERROR(actor_dp_->SumOverRanks(metrics));
+    if (k == 0) m.critic_loss = metrics[0], m.q_mean = metrics[1];
+    metrics[0] = metrics[1] = 0.0;
+    m.actor_loss = metrics[2];
+    m.entropy = metrics[3];
 
-      // ALGO: temperature toward the target entropy
-      // (the gradient of mean(-exp(log alpha) (log pi + target)) in closed
-      // form: no graph for one scalar)
-      if (hyper_.autotune_alpha) {
-        log_alpha_.mutable_grad().fill_(-a * (-m.entropy + target_entropy_));
-        alpha_opt_->step();
-      }
+    // ALGO: temperature toward the target entropy
+    // (the gradient of mean(-exp(log alpha) (log pi + target)) in closed
+    // form: no graph for one scalar)
+    if (hyper_.autotune_alpha) {
+      log_alpha_.mutable_grad().fill_(-a * (-m.entropy + target_entropy_));
+      alpha_opt_->step();
     }
+  }
+  if (!actor_runs) {
+    if (world > 1) VTE_RETURN_IF_ERROR(critic_dp_->SumOverRanks(metrics));
+    m.critic_loss = metrics[0];
+    m.q_mean = metrics[1];
   }
 
   PolyakUpdate(*critic_target_, *critic_, hyper_.tau);
@@ -93,22 +150,30 @@ SacUpdateMetrics Sac::Update(const ReplayBatch& b, at::Generator& gen) {
   return m;
 }
 
+ActorObjective SacActorObjective(SquashedGaussianActor& actor,
+                                 TwinCritic& critic, const torch::Tensor& obs,
+                                 const torch::Tensor& eps, double alpha) {
+  auto pi = actor->ForwardWithNoise(obs, eps);
+  auto q_pi = critic->MinQ(obs, pi.action);
+  return {(alpha * pi.log_prob - q_pi).mean(), pi.log_prob};
+}
+
 ActorStep SacActorStep(SquashedGaussianActor& actor, TwinCritic& critic,
                        torch::optim::Optimizer& optimizer,
                        const std::vector<torch::Tensor>& actor_params,
                        const torch::Tensor& obs, double alpha,
                        at::Generator& gen) {
-  auto pi = actor->forward(obs, gen);
-  auto q_pi = critic->MinQ(obs, pi.action);
-  auto actor_loss = (alpha * pi.log_prob - q_pi).mean();
+  const ActorObjective o = SacActorObjective(
+      actor, critic, obs, torch::randn({obs.size(0), actor->act_dim()}, gen),
+      alpha);
   // gradients for the actor only: with `inputs` the engine never forms the
   // critic's weight gradients, and accumulates into the actor's .grad (a
   // FlatAdam's flat buffer) in place
   optimizer.zero_grad();
-  actor_loss.backward({}, /*retain_graph=*/false, /*create_graph=*/false,
-                      actor_params);
+  o.loss.backward({}, /*retain_graph=*/false, /*create_graph=*/false,
+                  actor_params);
   optimizer.step();
-  return {actor_loss.item<double>(), pi.log_prob.detach()};
+  return {o.loss.item<double>(), o.log_prob.detach()};
 }
 
 torch::Tensor Sac::Act(const torch::Tensor& obs, bool deterministic,

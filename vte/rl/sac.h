@@ -10,6 +10,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "vte/dist/data_parallel.h"
 #include "vte/nn/flat_adam.h"
 #include "vte/nn/squashed_gaussian_actor.h"
 #include "vte/nn/twin_critic.h"
@@ -43,8 +44,32 @@ class Sac {
 
   // One critic update on `batch`; every `policy_frequency`-th call also runs
   // `policy_frequency` actor (and temperature) updates. Then Polyak-averages
-  // the target critics.
-  SacUpdateMetrics Update(const ReplayBatch& batch, at::Generator& gen);
+  // the target critics. Data-parallel (ShareAcross): `batch` is the global
+  // batch, the same on every rank; a rank computes its shard of it and the
+  // metrics are the global batch's. Errors: a failed collective
+  // (Unavailable naming the ranks that stopped); none in one process.
+  absl::StatusOr<SacUpdateMetrics> Update(const ReplayBatch& batch,
+                                          at::Generator& gen);
+
+  // Data-parallel updates over `group` (vte/dist): every rank holds the same
+  // replay buffer and generator states (the same environment steps, seeds
+  // and actions), draws the same global batches and noise, and computes its
+  // shard of each update; the gradients are averaged, so the networks and
+  // the temperature stay identical on every rank and equal, up to float
+  // sums in another order, to one process's. Broadcasts rank 0's networks
+  // and temperature first: call it after Load and before the first Update.
+  // Nothing at world size 1.
+  absl::Status ShareAcross(ProcessGroup* group);
+  int world_size() const {
+    return actor_dp_ == nullptr ? 1 : actor_dp_->world_size();
+  }
+  // Seconds spent waiting for the gradient all-reduces after the backward
+  // passes, over all updates (0 in one process).
+  double gradient_wait_seconds() const {
+    return actor_dp_ == nullptr
+               ? 0.0
+               : actor_dp_->wait_seconds() + critic_dp_->wait_seconds();
+  }
 
   // Actions for a batch of observations: sampled (exploration, collection)
   // or the tanh of the mean (evaluation).
@@ -72,12 +97,24 @@ class Sac {
   std::unique_ptr<FlatAdam> actor_opt_, critic_opt_, alpha_opt_;
   std::vector<torch::Tensor> actor_params_, critic_params_;
   int64_t updates_ = 0;
+  std::unique_ptr<DataParallel> actor_dp_, critic_dp_;  // null: one process
 };
 
-// ALGO: the SAC policy step, one Adam step on E[alpha log pi(a|x) - min Q(x,
-// a)] with a ~ pi(.|x) reparameterised. Only the actor's gradients are
-// formed (the critic is differentiated through, not updated). Returns the
-// loss and the detached log pi of the sampled actions.
+// ALGO: the SAC policy objective E[alpha log pi(a|x) - min Q(x, a)] with a
+// the reparameterised sample of noise `eps` [B, act]; and the log pi of the
+// sampled actions.
+struct ActorObjective {
+  torch::Tensor loss;
+  torch::Tensor log_prob;  // [B, 1]
+};
+ActorObjective SacActorObjective(SquashedGaussianActor& actor,
+                                 TwinCritic& critic, const torch::Tensor& obs,
+                                 const torch::Tensor& eps, double alpha);
+
+// The SAC policy step, one Adam step on the objective with noise drawn from
+// `gen`. Only the actor's gradients are formed (the critic is
+// differentiated through, not updated). Returns the loss and the detached
+// log pi of the sampled actions.
 struct ActorStep {
   double loss = 0.0;
   torch::Tensor log_prob;  // [B, 1], detached

@@ -67,6 +67,17 @@ void WriteLearningCurve(const std::string& out_dir, const std::string& env_id) {
       .IgnoreError();
 }
 
+// A new run folder's config.pbtxt, and eval.csv cut back to `step` (-1:
+// nothing to keep).
+absl::Status StartRunFolder(const std::string& out, const SacConfig& config,
+                            int64_t step) {
+  std::string text;
+  google::protobuf::TextFormat::PrintToString(config, &text);
+  VTE_RETURN_IF_ERROR(WriteFileAtomically(out + "/config.pbtxt", text));
+  if (step < 0) return absl::OkStatus();
+  return CsvWriter::TruncateAfter(out + "/eval.csv", static_cast<double>(step));
+}
+
 }  // namespace
 
 absl::Status ValidateSacConfig(const SacConfig& c) {
@@ -102,8 +113,12 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
                         ? config.off_policy().torch_threads()
                         : 1);
   const std::string& out = options.out_dir;
-  VTE_RETURN_IF_ERROR(MakeDirectories(out + "/actors"));
-  VTE_RETURN_IF_ERROR(MakeDirectories(out + "/checkpoints"));
+  // rank 0 of a data-parallel run alone writes
+  const bool writer = options.group == nullptr || options.group->is_root();
+  if (writer) {
+    VTE_RETURN_IF_ERROR(MakeDirectories(out + "/actors"));
+    VTE_RETURN_IF_ERROR(MakeDirectories(out + "/checkpoints"));
+  }
 
   VTE_ASSIGN_OR_RETURN(std::unique_ptr<LocomotionEnv> env,
                        MakeEnv(config.off_policy().env()));
@@ -134,10 +149,12 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
       origin_step = ckpt.update_origin_step();
       origin_count = ckpt.update_origin_count();
     }
-    VTE_RETURN_IF_ERROR(CsvWriter::TruncateAfter(
-        out + "/eval.csv", static_cast<double>(run.step)));
-    std::fprintf(stderr, "resuming %s from step %lld (%s)\n", spec.id.c_str(),
-                 static_cast<long long>(run.step), latest->c_str());
+    if (writer) {
+      VTE_RETURN_IF_ERROR(CsvWriter::TruncateAfter(
+          out + "/eval.csv", static_cast<double>(run.step)));
+      std::fprintf(stderr, "resuming %s from step %lld (%s)\n", spec.id.c_str(),
+                   static_cast<long long>(run.step), latest->c_str());
+    }
   } else if (!options.warm_start_dir.empty()) {
     TrainingCheckpoint ckpt;
     VTE_RETURN_IF_ERROR(ReadVerifiedCheckpoint(options.warm_start_dir, &ckpt));
@@ -146,24 +163,22 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
     origin_step = run.step + config.off_policy().learning_starts();
     origin_count = sac.updates();
     env->Reset(config.off_policy().seed() + static_cast<uint64_t>(run.step));
-    std::string text;
-    google::protobuf::TextFormat::PrintToString(config, &text);
-    VTE_RETURN_IF_ERROR(WriteFileAtomically(out + "/config.pbtxt", text));
-    VTE_RETURN_IF_ERROR(CsvWriter::TruncateAfter(
-        out + "/eval.csv", static_cast<double>(run.step)));
-    std::fprintf(stderr,
-                 "warm start of %s from milestone %s at step %lld (empty "
-                 "replay buffer)\n",
-                 spec.id.c_str(), options.warm_start_dir.c_str(),
-                 static_cast<long long>(run.step));
+    if (writer) VTE_RETURN_IF_ERROR(StartRunFolder(out, config, run.step));
+    if (writer)
+      std::fprintf(stderr,
+                   "warm start of %s from milestone %s at step %lld (empty "
+                   "replay buffer)\n",
+                   spec.id.c_str(), options.warm_start_dir.c_str(),
+                   static_cast<long long>(run.step));
   } else {
     env->Reset(config.off_policy().seed());
-    std::string text;
-    google::protobuf::TextFormat::PrintToString(config, &text);
-    VTE_RETURN_IF_ERROR(WriteFileAtomically(out + "/config.pbtxt", text));
+    if (writer) VTE_RETURN_IF_ERROR(StartRunFolder(out, config, -1));
   }
-  VTE_ASSIGN_OR_RETURN(auto csv,
-                       CsvWriter::Open(out + "/eval.csv", kEvalColumns));
+  VTE_RETURN_IF_ERROR(sac.ShareAcross(options.group));
+  std::unique_ptr<CsvWriter> csv;
+  if (writer) {
+    VTE_ASSIGN_OR_RETURN(csv, CsvWriter::Open(out + "/eval.csv", kEvalColumns));
+  }
 
   const int64_t stop_at =
       options.stop_after_steps >= 0
@@ -213,15 +228,17 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
                            std::floor((run.step - origin_step) *
                                       config.off_policy().updates_per_step()));
       while (sac.updates() < due) {
-        last_metrics = sac.Update(
-            buffer.Sample(config.off_policy().batch_size(), rng), gen);
+        VTE_ASSIGN_OR_RETURN(
+            last_metrics,
+            sac.Update(buffer.Sample(config.off_policy().batch_size(), rng),
+                       gen));
       }
     }
 
     // bookkeeping: evaluation, actor snapshot, log, plot
     const double wall =
         run.wall_before + absl::ToDoubleSeconds(absl::Now() - started);
-    if (run.step % config.off_policy().eval_every() == 0) {
+    if (writer && run.step % config.off_policy().eval_every() == 0) {
       auto det = RunEpisodes(
           spec.id, config.eval_episodes(), kEvalSeedBase,
           [&](const torch::Tensor& o) { return sac.Act(o, true, gen); });
@@ -250,8 +267,8 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
     }
 
     // bookkeeping: atomic checkpoint (a .tmp folder renamed when complete)
-    if (run.step % config.off_policy().checkpoint_every() == 0 ||
-        run.step == config.off_policy().total_steps()) {
+    if (writer && (run.step % config.off_policy().checkpoint_every() == 0 ||
+                   run.step == config.off_policy().total_steps())) {
       TrainingCheckpoint ckpt = CaptureRunState(run, rng, gen, *env, wall);
       ckpt.set_update_origin_step(origin_step);
       ckpt.set_update_origin_count(origin_count);
@@ -263,7 +280,7 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
       VTE_RETURN_IF_ERROR(WriteMilestone(final_dir, out + "/milestone", ckpt));
     }
 
-    if (options.progress) {
+    if (options.progress && writer) {
       progress.Update(
           run.step,
           absl::StrFormat("eval %.1f | train ep %.1f | alpha %.3g | %lld eps",
@@ -271,7 +288,7 @@ absl::Status TrainSac(const SacConfig& config, const SacRunOptions& options) {
                           static_cast<long long>(run.episodes)));
     }
   }
-  if (options.progress)
+  if (options.progress && writer)
     progress.Finish(absl::StrFormat("eval %.1f", run.last_eval));
   return absl::OkStatus();
 }

@@ -18,6 +18,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "vte/dist/process_group.h"
 #include "vte/v1/sac_config.pb.h"
 
 namespace vte {
@@ -34,6 +35,12 @@ struct SacRunOptions {
   // that is refilled by the current policy for learning_starts steps before
   // updates resume. Not bit-exact with an uninterrupted run, by design.
   std::string warm_start_dir;
+  // A data-parallel run's group (null: one process): every rank steps its
+  // own copy of the environment with the same seeds and actions, so the
+  // replay buffers stay identical, and computes its shard of every update
+  // (Sac::ShareAcross). Rank 0 alone evaluates and writes out_dir; every
+  // rank resumes from it.
+  ProcessGroup* group = nullptr;
 };
 
 // Reads and validates a config file (every field checked, named on error).
