@@ -90,6 +90,8 @@ main() {
   run_bench math_bench --n=930 --dim=10 --reps=3 --seed=1
   run_bench iq_learn_bench
   run_bench ddp_bench --config="${ROOT}/configs/pipeline_hopper.pbtxt" --steps=40 --repeats=5
+  run_bench ddp_bench --stage=sac --config="${ROOT}/configs/sac_hopper.pbtxt" --repeats=3
+  run_bench ddp_bench --stage=sac --config="${ROOT}/configs/sac_hopper.pbtxt" --repeats=3 --batch=1024
   run_bench embed_bench --names=hopper,walker2d,halfcheetah --steps=1000 --batch=64
 
   # (the shipped bundle if models/ has one, else an untrained one of the
