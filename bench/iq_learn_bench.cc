@@ -63,7 +63,7 @@ void Run(const char* name, int obs, int act, int batch, bool with_peer) {
   auto update = [&] {
     const ReplayBatch& p = online.Sample(batch, rng);
     const ReplayBatch& e = expert.Sample(batch, rng);
-    iq.Update(p, e, gen);
+    iq.Update(p, e, gen).status().IgnoreError();  // one process: no error
   };
   for (int i = 0; i < 50; ++i) update();
   std::vector<double> wall_ms, cpu_ms;

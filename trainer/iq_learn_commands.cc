@@ -9,6 +9,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
+#include "google/protobuf/text_format.h"
 #include "trainer/commands.h"
 #include "trainer/common.h"
 #include "vte/bundle/bundle_policy.h"
@@ -16,6 +17,7 @@
 #include "vte/bundle/policy_conditioning.h"
 #include "vte/bundle/torch_bundle.h"
 #include "vte/data/trajectory_dataset.h"
+#include "vte/dist/process_group.h"
 #include "vte/env/tasks.h"
 #include "vte/eval/bundle_evaluation.h"
 #include "vte/eval/imitation_subject.h"
@@ -67,6 +69,8 @@ int IqLearn(const Args& args) {
   flags.Int("total_steps", &total_steps,
             "override the config's total_steps (0: keep)");
   flags.Bool("quiet", &quiet, "no progress line");
+  DistributedFlagSet dist;
+  dist.AddTo(flags);
   flags.Require("config", "bundle", "dataset", "out");
   const std::string cmd = "iq-learn";
   if (int rc = ParseCommandFlags(
@@ -109,12 +113,32 @@ int IqLearn(const Args& args) {
     if (!table.ok()) return Fail(cmd, table.status(), kExitBadInput);
     in.conditioning = std::move(*table);
   }
+  auto distributed = dist.Resolve();
+  if (!distributed.ok()) return Fail(cmd, distributed.status());
+  std::unique_ptr<ProcessGroup> group;
+  if (distributed->distributed()) {
+    // the ranks must train the same config, bundle and data
+    std::string text;
+    google::protobuf::TextFormat::PrintToString(*config, &text);
+    auto data_digest = FileFnv1a64(dataset_path);
+    if (!data_digest.ok())
+      return Fail(cmd, data_digest.status(), kExitBadInput);
+    auto manifest = ReadFile(bundle_dir + "/manifest.pbtxt");
+    if (!manifest.ok()) return Fail(cmd, manifest.status(), kExitBadInput);
+    auto joined = ProcessGroup::Join(
+        *distributed,
+        Fnv1a64(absl::StrCat(text, "\n", *data_digest, "\n", *manifest, "\n",
+                             conditioning, "\n", warm_start)));
+    if (!joined.ok()) return Fail(cmd, joined.status(), kExitFailed);
+    group = std::move(*joined);
+  }
   IqLearnRunOptions options;
   options.out_dir = out_dir;
   options.resume = resume;
   options.warm_start_dir = warm_start;
   options.stop_after_steps = stop_after;
   options.progress = !quiet;
+  options.group = group.get();
   if (auto s = TrainIqLearn(*config, in, options); !s.ok())
     return Fail(cmd, s, kExitFailed);
   return 0;

@@ -148,7 +148,9 @@ TEST(IqLearnTest, UpdatesStayFiniteAndRankTheExpertAboveThePolicy) {
       // the expert always pushes +0.7, the policy data is uniform
       const ReplayBatch p = RandomBatch(32, 6, 2, 2, 2.0);
       const ReplayBatch e = RandomBatch(32, 6, 2, 2, 0.7);
-      m = iq.Update(p, e, gen);
+      auto step = iq.Update(p, e, gen);
+      ASSERT_TRUE(step.ok()) << step.status();
+      m = *step;
       ASSERT_TRUE(std::isfinite(m.critic_loss)) << i;
       ASSERT_TRUE(std::isfinite(m.actor_loss)) << i;
     }

@@ -26,12 +26,16 @@
 #include "vte/models/heads.h"
 #include "vte/models/love_training.h"
 #include "vte/models/vte_training.h"
+#include "vte/rl/iq_learn.h"
+#include "vte/rl/iq_learn_training.h"
 #include "vte/rl/sac.h"
 #include "vte/rl/sac_training.h"
+#include "vte/train/checkpoint_folder.h"
 #include "vte/util/child_process.h"
 #include "vte/util/csv_writer.h"
 #include "vte/util/file_util.h"
 #include "vte/util/proto_text.h"
+#include "vte/v1/checkpoint.pb.h"
 #include "vte/v1/gcpc_config.pb.h"
 
 namespace vte {
@@ -39,6 +43,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using v1::ModelManifest;
+using v1::TrainingCheckpoint;
 
 class DistributedStageTest : public ::testing::Test {
  protected:
@@ -317,6 +322,93 @@ TEST_F(DistributedStageTest, TwoRanksTrainTheSacAgentOneRankDoes) {
   for (size_t r = 0; r < 2; ++r)
     EXPECT_NEAR(log1->rows[r][ret], log2->rows[r][ret],
                 1e-2 * std::abs(log1->rows[r][ret]) + 1e-3);
+}
+
+// Conditional IQ-Learn (Known-Abl conditioning) shares its updates as SAC
+// does: 2 ranks end where 1 rank does, rank 0 alone evaluating.
+TEST_F(DistributedStageTest, TwoRanksTrainTheIqLearnAgentOneRankDoes) {
+  constexpr char kIq[] = R"pb(
+    off_policy {
+      env: "hopper"
+      seed: 3
+      total_steps: 600
+      learning_starts: 200
+      hidden_width: 32
+      hidden_layers: 2
+      batch_size: 32
+      actor_lr: 1e-3
+      critic_lr: 1e-3
+      gamma: 0.99
+      tau: 0.005
+      buffer_capacity: 2000
+      updates_per_step: 1
+      eval_every: 300
+      checkpoint_every: 300
+      keep_checkpoints: 2
+      torch_threads: 1
+    }
+    temperature: 0.01
+    critic_loss: V0
+    regularizer_alpha: 0.5
+    actor_update_frequency: 1
+    expert_episodes: ALL_EPISODES
+    eval_episodes_per_demo: 1
+  )pb";
+  ASSERT_TRUE(WriteFileAtomically(dir_ + "/iq.pbtxt", kIq).ok());
+  testing::TinyDims dims;
+  dims.obs = testing::kObs;
+  dims.act = testing::kAct;
+  int64_t version = 0;
+  testing::MakeAndExportBundle(ModelManifest::VTE, false, dir_ + "/models",
+                               "hopper", &version, dims);
+  auto argv_for = [&](const std::string& out) {
+    return std::vector<std::string>{
+        VTE_TRAINER_BINARY,
+        "iq-learn",
+        "--config",
+        dir_ + "/iq.pbtxt",
+        "--bundle",
+        absl::StrCat(dir_, "/models/hopper/", version),
+        "--dataset",
+        dir_ + "/levels.h5",
+        "--conditioning",
+        "one_hot_level",
+        "--quiet",
+        "--out",
+        out};
+  };
+  auto one = SpawnRanks(1, dir_ + "/iq1",
+                        [&](int) { return argv_for(dir_ + "/iq_one"); });
+  ASSERT_EQ(WaitForRanks(one, absl::Seconds(180)), (std::vector<int>{0}));
+  auto two = SpawnRanks(2, dir_ + "/iq2",
+                        [&](int) { return argv_for(dir_ + "/iq_two"); });
+  ASSERT_EQ(WaitForRanks(two, absl::Seconds(180)), (std::vector<int>{0, 0}));
+  auto config = ReadIqLearnConfig(dir_ + "/iq.pbtxt");
+  ASSERT_TRUE(config.ok()) << config.status();
+  std::vector<std::vector<torch::Tensor>> weights;
+  for (const std::string& out : {dir_ + "/iq_one", dir_ + "/iq_two"}) {
+    TrainingCheckpoint ckpt;
+    auto latest = NewestValidCheckpoint(out, &ckpt);
+    ASSERT_TRUE(latest.ok()) << latest.status();
+    EXPECT_EQ(ckpt.step(), 600);
+    IqLearn iq(testing::kObs, 3, testing::kAct,
+               IqLearnHyper::FromConfig(*config));
+    ASSERT_TRUE(iq.Load(*latest + "/agent.pt").ok());
+    std::vector<torch::Tensor> w = iq.actor()->parameters();
+    for (const auto& p : iq.critic()->parameters()) w.push_back(p);
+    weights.push_back(w);
+  }
+  double worst = 0;
+  for (size_t i = 0; i < weights[0].size(); ++i) {
+    worst = std::max(
+        worst, (weights[0][i] - weights[1][i]).abs().max().item<double>());
+  }
+  std::printf("iq-learn: max |w(1 rank) - w(2 ranks)| = %.3g\n", worst);
+  EXPECT_LT(worst, 1e-5);
+  auto log1 = CsvWriter::Read(dir_ + "/iq_one/eval.csv");
+  auto log2 = CsvWriter::Read(dir_ + "/iq_two/eval.csv");
+  ASSERT_TRUE(log1.ok() && log2.ok());
+  EXPECT_EQ(log1->rows.size(), log2->rows.size());
 }
 
 // The heads on one VTE-MLP run's embeddings: 2 ranks give 1 rank's heads.

@@ -17,6 +17,8 @@
 #include <vector>
 
 #include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "vte/dist/data_parallel.h"
 #include "vte/nn/flat_adam.h"
 #include "vte/nn/squashed_gaussian_actor.h"
 #include "vte/nn/twin_critic.h"
@@ -45,11 +47,19 @@ struct IqLossTerms {
 // [2, N, 1] for both (each term is then averaged over the two); v = V(s) and
 // next_v = V'(s') (from the target critic) are [N, 1]; terminated [N, 1] is 1
 // where the MDP ended (no bootstrap).
+// With `global` the N rows are one rank's shard of a larger batch, and every
+// mean divides by the global batch's counts: the terms are this rank's
+// shares, which summed over the ranks are the global batch's terms.
+struct IqBatchCounts {
+  double rows = 0;         // policy + expert rows of the global batch
+  double expert_rows = 0;  // its expert rows
+};
 IqLossTerms IqCriticLoss(const torch::Tensor& q, const torch::Tensor& v,
                          const torch::Tensor& next_v,
                          const torch::Tensor& terminated,
                          const torch::Tensor& is_expert, IqValueTerm value_term,
-                         double gamma, double regularizer_alpha);
+                         double gamma, double regularizer_alpha,
+                         const IqBatchCounts* global = nullptr);
 
 struct IqLearnHyper : OffPolicyHyper {
   IqLearnHyper() { actor_lr = critic_lr = 3e-5; }
@@ -77,8 +87,23 @@ class IqLearn {
   // One critic update on the online batch and the expert batch together
   // (both with `cond`), an actor update on their states every
   // `actor_update_frequency`-th call, then the target critic's Polyak step.
-  IqUpdateMetrics Update(const ReplayBatch& policy, const ReplayBatch& expert,
-                         at::Generator& gen);
+  // Data-parallel (ShareAcross): both batches are the global ones, the same
+  // on every rank; a rank computes its shard of each and the metrics are the
+  // global batch's. Errors: a failed collective (Unavailable naming the
+  // ranks that stopped); none in one process.
+  absl::StatusOr<IqUpdateMetrics> Update(const ReplayBatch& policy,
+                                         const ReplayBatch& expert,
+                                         at::Generator& gen);
+
+  // Data-parallel updates over `group`, as Sac::ShareAcross: every rank
+  // holds the same buffers and generator states and computes its shard of
+  // every update, the gradients averaged. Broadcasts rank 0's networks
+  // first: call it after Load and before the first Update. Nothing at
+  // world size 1.
+  absl::Status ShareAcross(ProcessGroup* group);
+  int world_size() const {
+    return actor_dp_ == nullptr ? 1 : actor_dp_->world_size();
+  }
 
   // Actions for observations [N, obs_dim] under conditioning [N, cond_dim]:
   // sampled, or the tanh of the mean.
@@ -106,6 +131,7 @@ class IqLearn {
   std::vector<torch::Tensor> actor_params_;
   torch::Tensor is_expert_;  // [policy B + expert B, 1], cached per shape
   int64_t updates_ = 0;
+  std::unique_ptr<DataParallel> actor_dp_, critic_dp_;  // null: one process
 };
 
 }  // namespace vte

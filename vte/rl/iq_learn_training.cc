@@ -219,7 +219,7 @@ absl::Status WriteFreshRunFiles(const IqLearnConfig& config,
 absl::StatusOr<OpenedRun> OpenRun(const IqLearnConfig& config,
                                   const IqLearnInputs& in,
                                   const IqLearnRunOptions& options,
-                                  IqLearnRunInfo info) {
+                                  IqLearnRunInfo info, bool writer) {
   const TrajectoryDataset& ds = *in.dataset;
   const std::string& out = options.out_dir;
   OpenedRun opened;
@@ -235,9 +235,16 @@ absl::StatusOr<OpenedRun> OpenRun(const IqLearnConfig& config,
     opened.start = RunStart::kWarmStart;
     opened.from = options.warm_start_dir;
     VTE_RETURN_IF_ERROR(ReadVerifiedCheckpoint(opened.from, &opened.ckpt));
-    VTE_RETURN_IF_ERROR(CopyMilestoneRunFiles(opened.from, opened.run_files));
+    if (writer) {
+      VTE_RETURN_IF_ERROR(CopyMilestoneRunFiles(opened.from, opened.run_files));
+    }
   }
-  if (opened.continues_earlier_run()) {
+  if (!writer) {
+    // rank 0 has written the run files: this rank reads them
+    VTE_ASSIGN_OR_RETURN(const IqLearnRunInfo stored, ReadIqLearnRunInfo(out));
+    info.set_conditioning(stored.conditioning());
+    info.set_cond_dim(stored.cond_dim());
+  } else if (opened.continues_earlier_run()) {
     VTE_ASSIGN_OR_RETURN(const IqLearnRunInfo stored, ReadIqLearnRunInfo(out));
     info.set_conditioning(stored.conditioning());
     info.set_cond_dim(stored.cond_dim());
@@ -372,6 +379,7 @@ class IqLearnLoop {
               ReplayBuffer expert, ConditionedDemonstrations demos)
       : config_(config),
         options_(options),
+        writer_(options.group == nullptr || options.group->is_root()),
         out_(options.out_dir),
         standardize_(standardize),
         env_(std::move(env)),
@@ -412,6 +420,7 @@ class IqLearnLoop {
 
   const IqLearnConfig& config_;
   const IqLearnRunOptions& options_;
+  const bool writer_;  // rank 0 (or the only process) writes out_dir
   const std::string& out_;
   const ObsStandardizer& standardize_;
   std::unique_ptr<LocomotionEnv> env_;
@@ -479,6 +488,7 @@ absl::Status IqLearnLoop::Start(const OpenedRun& opened) {
     return absl::DataLossError(
         absl::StrCat(opened.from, ": episode_demo ", demo_, " out of range"));
   }
+  if (!writer_) return absl::OkStatus();
   VTE_RETURN_IF_ERROR(CsvWriter::TruncateAfter(out_ + "/eval.csv",
                                                static_cast<double>(run_.step)));
   const bool warm = opened.start == RunStart::kWarmStart;
@@ -492,8 +502,12 @@ absl::Status IqLearnLoop::Start(const OpenedRun& opened) {
 absl::Status IqLearnLoop::Run() {
   const IqLearnConfig& config = config_;
   const int obs_dim = spec_.obs_dim, act_dim = spec_.act_dim;
-  VTE_ASSIGN_OR_RETURN(
-      auto csv, CsvWriter::Open(out_ + "/eval.csv", EvalColumns(levels_)));
+  VTE_RETURN_IF_ERROR(iq_->ShareAcross(options_.group));
+  std::unique_ptr<CsvWriter> csv;
+  if (writer_) {
+    VTE_ASSIGN_OR_RETURN(
+        csv, CsvWriter::Open(out_ + "/eval.csv", EvalColumns(levels_)));
+  }
   const int64_t stop_at =
       options_.stop_after_steps >= 0
           ? std::min<int64_t>(config.off_policy().total_steps(),
@@ -554,7 +568,7 @@ absl::Status IqLearnLoop::Run() {
         const ReplayBatch& eb =
             expert_.Sample(config.off_policy().batch_size(), rng_);
         const double c0 = ThreadCpuSeconds();
-        last_metrics_ = iq_->Update(pb, eb, gen_);
+        VTE_ASSIGN_OR_RETURN(last_metrics_, iq_->Update(pb, eb, gen_));
         update_cpu_ += ThreadCpuSeconds() - c0;
         ++updates_timed_;
       }
@@ -563,15 +577,13 @@ absl::Status IqLearnLoop::Run() {
     // bookkeeping: imitation evaluation, checkpoint, progress line
     const double wall =
         run_.wall_before + absl::ToDoubleSeconds(absl::Now() - started_);
-    if (run_.step % config.off_policy().eval_every() == 0 ||
-        run_.step == config.off_policy().total_steps()) {
+    const bool last = run_.step == config.off_policy().total_steps();
+    if (writer_ && (run_.step % config.off_policy().eval_every() == 0 || last))
       VTE_RETURN_IF_ERROR(Evaluate(wall, *csv));
-    }
-    if (run_.step % config.off_policy().checkpoint_every() == 0 ||
-        run_.step == config.off_policy().total_steps()) {
+    if (writer_ &&
+        (run_.step % config.off_policy().checkpoint_every() == 0 || last))
       VTE_RETURN_IF_ERROR(Checkpoint(wall));
-    }
-    if (options_.progress) {
+    if (options_.progress && writer_) {
       progress.Update(
           run_.step,
           absl::StrFormat("error %.1f%% | train ep %.1f | Q exp %.3g "
@@ -581,10 +593,10 @@ absl::Status IqLearnLoop::Run() {
                           static_cast<long long>(run_.episodes)));
     }
   }
-  if (run_.step >= config.off_policy().total_steps()) {
+  if (writer_ && run_.step >= config.off_policy().total_steps()) {
     VTE_RETURN_IF_ERROR(SaveActor(iq_->actor(), out_ + "/policy.pt"));
   }
-  if (options_.progress)
+  if (options_.progress && writer_)
     progress.Finish(absl::StrFormat("error %.1f%%", 100.0 * run_.last_eval));
   return absl::OkStatus();
 }
@@ -708,8 +720,11 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
                         : 1);
   KeepFreedMemoryForReuse();
   const std::string& out = options.out_dir;
-  VTE_RETURN_IF_ERROR(MakeDirectories(out + "/actors"));
-  VTE_RETURN_IF_ERROR(MakeDirectories(out + "/checkpoints"));
+  const bool writer = options.group == nullptr || options.group->is_root();
+  if (writer) {
+    VTE_RETURN_IF_ERROR(MakeDirectories(out + "/actors"));
+    VTE_RETURN_IF_ERROR(MakeDirectories(out + "/checkpoints"));
+  }
 
   VTE_ASSIGN_OR_RETURN(std::unique_ptr<LocomotionEnv> env,
                        MakeEnv(config.off_policy().env()));
@@ -741,8 +756,20 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
   info.set_hidden_width(config.off_policy().hidden_width());
   info.set_hidden_layers(config.off_policy().hidden_layers());
 
-  VTE_ASSIGN_OR_RETURN(const OpenedRun opened,
-                       OpenRun(config, in, options, std::move(info)));
+  // rank 0 opens the run folder first; the others then read what it wrote
+  absl::StatusOr<OpenedRun> opened_or = absl::UnknownError("not opened");
+  if (writer) {
+    opened_or = OpenRun(config, in, options, info, /*writer=*/true);
+    if (!opened_or.ok()) return opened_or.status();
+  }
+  if (options.group != nullptr) {
+    VTE_RETURN_IF_ERROR(options.group->Barrier());
+    if (!writer) {
+      opened_or = OpenRun(config, in, options, info, /*writer=*/false);
+      if (!opened_or.ok()) return opened_or.status();
+    }
+  }
+  const OpenedRun& opened = *opened_or;
   VTE_ASSIGN_OR_RETURN(ReplayBuffer expert,
                        BuildExpertBuffer(config.expert_episodes(), ds,
                                          opened.cond, standardize));

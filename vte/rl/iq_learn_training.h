@@ -34,6 +34,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "vte/data/trajectory_dataset.h"
+#include "vte/dist/process_group.h"
 #include "vte/rl/conditioning_table.h"
 #include "vte/rollout/imitation_evaluation.h"
 #include "vte/v1/iq_learn_config.pb.h"
@@ -66,6 +67,12 @@ struct IqLearnRunOptions {
   // total_steps.
   int64_t stop_after_steps = -1;
   bool progress = true;
+  // A data-parallel run's group (null: one process), as SAC's: every rank
+  // steps its own copy of the environment with the same seeds and actions
+  // and computes its shard of every update (IqLearn::ShareAcross). Rank 0
+  // alone writes out_dir (the others read its run files after it has
+  // written them) and evaluates.
+  ProcessGroup* group = nullptr;
 };
 
 // Reads and validates a config file (every field checked, named on error).
