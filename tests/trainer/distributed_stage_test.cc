@@ -45,6 +45,49 @@ namespace fs = std::filesystem;
 using v1::ModelManifest;
 using v1::TrainingCheckpoint;
 
+// Largest |a - b| over two lists of tensors of the same shapes.
+double MaxDistance(const std::vector<torch::Tensor>& a,
+                   const std::vector<torch::Tensor>& b) {
+  EXPECT_EQ(a.size(), b.size());
+  double worst = 0;
+  for (size_t i = 0; i < std::min(a.size(), b.size()); ++i)
+    worst = std::max(worst, (a[i] - b[i]).abs().max().item<double>());
+  return worst;
+}
+
+// The trainer binary and `command_line` split at spaces.
+std::vector<std::string> TrainerArgv(const std::string& command_line) {
+  std::vector<std::string> argv = {VTE_TRAINER_BINARY};
+  for (absl::string_view a :
+       absl::StrSplit(command_line, ' ', absl::SkipEmpty()))
+    argv.emplace_back(a);
+  return argv;
+}
+
+// The off-policy part of the tiny SAC and IQ-Learn configs: 600 Hopper
+// steps, 400 updates of batch 32.
+constexpr char kTinyOffPolicy[] = R"pb(
+  off_policy {
+    env: "hopper"
+    seed: 3
+    total_steps: 600
+    learning_starts: 200
+    hidden_width: 32
+    hidden_layers: 2
+    batch_size: 32
+    actor_lr: 1e-3
+    critic_lr: 1e-3
+    gamma: 0.99
+    tau: 0.005
+    buffer_capacity: 2000
+    updates_per_step: 1
+    eval_every: 300
+    checkpoint_every: 300
+    keep_checkpoints: 2
+    torch_threads: 1
+  }
+)pb";
+
 class DistributedStageTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -128,11 +171,7 @@ class DistributedStageTest : public ::testing::Test {
     EXPECT_TRUE(ra.ok()) << ra.status();
     EXPECT_TRUE(rb.ok()) << rb.status();
     if (!ra.ok() || !rb.ok()) return 1e9;
-    const auto pa = ra->model->parameters(), pb = rb->model->parameters();
-    double worst = 0;
-    for (size_t i = 0; i < pa.size(); ++i)
-      worst = std::max(worst, (pa[i] - pb[i]).abs().max().item<double>());
-    return worst;
+    return MaxDistance(ra->model->parameters(), rb->model->parameters());
   }
 
   std::string dir_;
@@ -167,9 +206,7 @@ TEST_F(DistributedStageTest, TwoRanksTrainTheLoveOneRankDoes) {
       testing::RunTrainer(absl::StrCat(common, " --out ", dir_, "/love1"));
   ASSERT_EQ(one.rc, 0) << one.output;
   auto ranks = SpawnRanks(2, dir_ + "/love", [&](int) {
-    std::vector<std::string> argv = {VTE_TRAINER_BINARY};
-    for (absl::string_view a : absl::StrSplit(common, ' ', absl::SkipEmpty()))
-      argv.emplace_back(a);
+    std::vector<std::string> argv = TrainerArgv(common);
     argv.push_back("--out");
     argv.push_back(dir_ + "/love2");
     return argv;
@@ -181,10 +218,8 @@ TEST_F(DistributedStageTest, TwoRanksTrainTheLoveOneRankDoes) {
   ASSERT_TRUE(b.ok()) << b.status();
   EXPECT_EQ(a->manifest.metrics().at("love_best_step"),
             b->manifest.metrics().at("love_best_step"));
-  const auto pa = a->love->parameters(), pb = b->love->parameters();
-  double worst = 0;
-  for (size_t i = 0; i < pa.size(); ++i)
-    worst = std::max(worst, (pa[i] - pb[i]).abs().max().item<double>());
+  const double worst =
+      MaxDistance(a->love->parameters(), b->love->parameters());
   std::printf("love: max |w(1 rank) - w(2 ranks)| = %.3g\n", worst);
   EXPECT_LT(worst, 1e-4);
   // one train.csv (rank 0's) with the global batch's terms, step by step
@@ -238,10 +273,7 @@ TEST_F(DistributedStageTest, TwoRanksCloneThePolicyOneRankDoes) {
                      dims.act, 2, 256);
   ASSERT_TRUE(a.ok()) << a.status();
   ASSERT_TRUE(b.ok()) << b.status();
-  const auto pa = (*a)->parameters(), pb = (*b)->parameters();
-  double worst = 0;
-  for (size_t i = 0; i < pa.size(); ++i)
-    worst = std::max(worst, (pa[i] - pb[i]).abs().max().item<double>());
+  const double worst = MaxDistance((*a)->parameters(), (*b)->parameters());
   std::printf("bc-policy: max |w(1 rank) - w(2 ranks)| = %.3g\n", worst);
   EXPECT_LT(worst, 2e-4);
 }
@@ -250,33 +282,14 @@ TEST_F(DistributedStageTest, TwoRanksCloneThePolicyOneRankDoes) {
 // same seeds and actions) and computes half of every update; after 400
 // updates on 600 Hopper steps both ranks hold what one process trains.
 TEST_F(DistributedStageTest, TwoRanksTrainTheSacAgentOneRankDoes) {
-  constexpr char kSac[] = R"pb(
-    off_policy {
-      env: "hopper"
-      seed: 3
-      total_steps: 600
-      learning_starts: 200
-      hidden_width: 32
-      hidden_layers: 2
-      batch_size: 32
-      actor_lr: 1e-3
-      critic_lr: 1e-3
-      gamma: 0.99
-      tau: 0.005
-      buffer_capacity: 2000
-      updates_per_step: 1
-      eval_every: 300
-      checkpoint_every: 300
-      keep_checkpoints: 2
-      torch_threads: 1
-    }
+  const std::string kSac = absl::StrCat(kTinyOffPolicy, R"pb(
     alpha_lr: 1e-3
     policy_frequency: 1
     autotune_alpha: true
     init_alpha: 1.0
     target_entropy_scale: 1.0
     eval_episodes: 2
-  )pb";
+  )pb");
   ASSERT_TRUE(WriteFileAtomically(dir_ + "/sac.pbtxt", kSac).ok());
   auto argv_for = [&](const std::string& out) {
     return std::vector<std::string>{VTE_TRAINER_BINARY,  "sac",   "--config",
@@ -291,7 +304,6 @@ TEST_F(DistributedStageTest, TwoRanksTrainTheSacAgentOneRankDoes) {
   auto config = ReadSacConfig(dir_ + "/sac.pbtxt");
   ASSERT_TRUE(config.ok()) << config.status();
   const SacHyper hyper = SacHyper::FromConfig(*config);
-  double worst = 0;
   std::vector<std::vector<torch::Tensor>> weights;
   for (const std::string& out : {dir_ + "/sac_one", dir_ + "/sac_two"}) {
     auto latest = LatestValidCheckpoint(out);
@@ -306,10 +318,7 @@ TEST_F(DistributedStageTest, TwoRanksTrainTheSacAgentOneRankDoes) {
     for (const auto& p : sac.critic()->parameters()) w.push_back(p);
     weights.push_back(w);
   }
-  for (size_t i = 0; i < weights[0].size(); ++i) {
-    worst = std::max(
-        worst, (weights[0][i] - weights[1][i]).abs().max().item<double>());
-  }
+  const double worst = MaxDistance(weights[0], weights[1]);
   std::printf("sac: max |w(1 rank) - w(2 ranks)| = %.3g\n", worst);
   EXPECT_LT(worst, 1e-5);
   // rank 0's evaluations only, the same returns
@@ -327,33 +336,14 @@ TEST_F(DistributedStageTest, TwoRanksTrainTheSacAgentOneRankDoes) {
 // Conditional IQ-Learn (Known-Abl conditioning) shares its updates as SAC
 // does: 2 ranks end where 1 rank does, rank 0 alone evaluating.
 TEST_F(DistributedStageTest, TwoRanksTrainTheIqLearnAgentOneRankDoes) {
-  constexpr char kIq[] = R"pb(
-    off_policy {
-      env: "hopper"
-      seed: 3
-      total_steps: 600
-      learning_starts: 200
-      hidden_width: 32
-      hidden_layers: 2
-      batch_size: 32
-      actor_lr: 1e-3
-      critic_lr: 1e-3
-      gamma: 0.99
-      tau: 0.005
-      buffer_capacity: 2000
-      updates_per_step: 1
-      eval_every: 300
-      checkpoint_every: 300
-      keep_checkpoints: 2
-      torch_threads: 1
-    }
+  const std::string kIq = absl::StrCat(kTinyOffPolicy, R"pb(
     temperature: 0.01
     critic_loss: V0
     regularizer_alpha: 0.5
     actor_update_frequency: 1
     expert_episodes: ALL_EPISODES
     eval_episodes_per_demo: 1
-  )pb";
+  )pb");
   ASSERT_TRUE(WriteFileAtomically(dir_ + "/iq.pbtxt", kIq).ok());
   testing::TinyDims dims;
   dims.obs = testing::kObs;
@@ -398,11 +388,7 @@ TEST_F(DistributedStageTest, TwoRanksTrainTheIqLearnAgentOneRankDoes) {
     for (const auto& p : iq.critic()->parameters()) w.push_back(p);
     weights.push_back(w);
   }
-  double worst = 0;
-  for (size_t i = 0; i < weights[0].size(); ++i) {
-    worst = std::max(
-        worst, (weights[0][i] - weights[1][i]).abs().max().item<double>());
-  }
+  const double worst = MaxDistance(weights[0], weights[1]);
   std::printf("iq-learn: max |w(1 rank) - w(2 ranks)| = %.3g\n", worst);
   EXPECT_LT(worst, 1e-5);
   auto log1 = CsvWriter::Read(dir_ + "/iq_one/eval.csv");
@@ -448,9 +434,8 @@ TEST_F(DistributedStageTest, TwoRanksTrainTheHeadsOneRankDoes) {
     auto b = LoadHead(dir_ + "/heads2/" + role + ".pt", m->embedding_dim(),
                       hidden, classes);
     ASSERT_TRUE(a.ok() && b.ok()) << role;
-    const auto pa = (*a)->parameters(), pb = (*b)->parameters();
-    for (size_t i = 0; i < pa.size(); ++i)
-      worst = std::max(worst, (pa[i] - pb[i]).abs().max().item<double>());
+    worst =
+        std::max(worst, MaxDistance((*a)->parameters(), (*b)->parameters()));
   }
   std::printf("heads: max |w(1 rank) - w(2 ranks)| = %.3g\n", worst);
   EXPECT_LT(worst, 2e-4);
@@ -513,10 +498,7 @@ TEST_F(DistributedStageTest, TwoRanksTrainTheGcpcEncoderOneRankDoes) {
   auto b = LoadGcpc(dir_ + "/gcpc2/gcpc.pt", config->gcpc(), dims);
   ASSERT_TRUE(a.ok()) << a.status();
   ASSERT_TRUE(b.ok()) << b.status();
-  const auto pa = (*a)->parameters(), pb = (*b)->parameters();
-  double worst = 0;
-  for (size_t i = 0; i < pa.size(); ++i)
-    worst = std::max(worst, (pa[i] - pb[i]).abs().max().item<double>());
+  const double worst = MaxDistance((*a)->parameters(), (*b)->parameters());
   std::printf("gcpc: max |w(1 rank) - w(2 ranks)| = %.3g\n", worst);
   // the encoders compute the same function: the logged training loss (the
   // global batch's) and the monitor MSE agree to float precision, epoch by
@@ -598,9 +580,7 @@ TEST_F(DistributedStageTest, ALoveRunPausedOnTwoRanksFinishesOnOne) {
   ASSERT_EQ(
       testing::RunTrainer(absl::StrCat(common, " --out ", dir_, "/one")).rc, 0);
   auto ranks = SpawnRanks(2, dir_ + "/split", [&](int) {
-    std::vector<std::string> argv = {VTE_TRAINER_BINARY};
-    for (absl::string_view a : absl::StrSplit(common, ' ', absl::SkipEmpty()))
-      argv.emplace_back(a);
+    std::vector<std::string> argv = TrainerArgv(common);
     for (const std::string& a :
          {std::string("--out"), dir_ + "/split", std::string("--stop_after"),
           std::string("7")}) {
@@ -615,10 +595,8 @@ TEST_F(DistributedStageTest, ALoveRunPausedOnTwoRanksFinishesOnOne) {
   auto a = LoadTrainedLove(dir_ + "/one");
   auto b = LoadTrainedLove(dir_ + "/split");
   ASSERT_TRUE(a.ok() && b.ok());
-  const auto pa = a->love->parameters(), pb = b->love->parameters();
-  double worst = 0;
-  for (size_t i = 0; i < pa.size(); ++i)
-    worst = std::max(worst, (pa[i] - pb[i]).abs().max().item<double>());
+  const double worst =
+      MaxDistance(a->love->parameters(), b->love->parameters());
   EXPECT_LT(worst, 1e-4);
 }
 
