@@ -6,7 +6,10 @@
 // Two figures per bundle:
 //   batched: 64 trajectories x 1000 steps per call, one worker (one torch
 //            and one OpenBLAS thread): the share of the FLOP limit reached;
-//   single:  one 1000-step trajectory per call, one call at a time: p50.
+//   single:  one 1000-step trajectory per call, one call at a time: p50,
+//            as a server worker runs it with the other core idle (it may
+//            borrow it, vte/util/spare_cores.h), beside the same call kept
+//            to one core.
 //
 //   embed_bench [--models models] [--names hopper,walker2d,halfcheetah]
 //               [--steps 1000] [--batch 64] [--calls 40]
@@ -26,6 +29,7 @@
 #include "vte/util/cli.h"
 #include "vte/util/malloc_tuning.h"
 #include "vte/util/random.h"
+#include "vte/util/spare_cores.h"
 #include "vte/util/version_folders.h"
 
 namespace vte {
@@ -156,12 +160,24 @@ int BenchOne(const Options& o, const std::string& name) {
     }
     return absl::ToDoubleSeconds(absl::Now() - t0);
   };
-  embed(1);
-  std::vector<double> single;
-  for (int64_t c = 0; c < o.calls; ++c) single.push_back(embed(1));
+  // single calls as a server worker runs them: holding a core, and with the
+  // other one idle to borrow (vte/util/spare_cores.h), alternating with
+  // calls that may not borrow
+  std::vector<double> single, single_alone;
+  {
+    vte::SpareCores::Busy worker;
+    embed(1);
+    for (int64_t c = 0; c < o.calls; ++c) {
+      vte::SpareCores::Enable(2);
+      single.push_back(embed(1));
+      vte::SpareCores::Enable(0);
+      single_alone.push_back(embed(1));
+    }
+  }
   std::vector<double> batched;
   for (int r = 0; r < 5; ++r) batched.push_back(embed(o.batch));
-  const double single_s = Median(single), batched_s = Median(batched);
+  const double single_s = Median(single), batched_s = Median(batched),
+               alone_s = Median(single_alone);
   // the limit: the faster of the dominant shape per trajectory and stacked
   // over the batch (the stricter yardstick)
   const double limit_single =
@@ -185,12 +201,22 @@ int BenchOne(const Options& o, const std::string& name) {
                o.batch, o.steps, 1e3 * batched_s, o.batch / batched_s,
                rate_batched, limit_batched,
                100.0 * rate_batched / limit_batched);
-  absl::PrintF("| 1 x %d steps (p50) | %.1f | %.1f | %.1f | %.1f | %.0f%% |\n",
-               o.steps, 1e3 * single_s, 1.0 / single_s, rate_single,
-               limit_single, 100.0 * rate_single / limit_single);
+  absl::PrintF(
+      "| 1 x %d steps (p50), one core | %.1f | %.1f | %.1f | %.1f | "
+      "%.0f%% |\n",
+      o.steps, 1e3 * alone_s, 1.0 / alone_s, flops / alone_s / 1e9,
+      limit_single, 100.0 * flops / alone_s / 1e9 / limit_single);
+  absl::PrintF(
+      "| 1 x %d steps (p50), an idle core to borrow | %.1f | %.1f | "
+      "%.1f | %.1f | %.0f%% |\n",
+      o.steps, 1e3 * single_s, 1.0 / single_s, rate_single, limit_single,
+      100.0 * rate_single / limit_single);
   absl::PrintF("batched: %.0f %% of the FLOP limit (goal >= 50 %%)\n",
                100.0 * rate_batched / limit_batched);
-  absl::PrintF("single: p50 %.1f ms (goal <= 8 ms)\n\n", 1e3 * single_s);
+  absl::PrintF(
+      "single: p50 %.1f ms (goal <= 8 ms; %.1f ms on one core, "
+      "%.2fx)\n\n",
+      1e3 * single_s, 1e3 * alone_s, alone_s / single_s);
   return 0;
 }
 

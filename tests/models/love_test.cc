@@ -20,6 +20,7 @@
 #include "vte/util/file_util.h"
 #include "vte/util/proto_text.h"
 #include "vte/util/random.h"
+#include "vte/util/spare_cores.h"
 
 namespace vte {
 namespace {
@@ -315,6 +316,23 @@ TEST_F(LoveTest, LossFallsOnTwoSeparableBehaviours) {
   };
   EXPECT_LT(mean(recon, 110, 120), 0.4 * mean(recon, 0, 10));
   EXPECT_LT(mean(total, 110, 120), 0.6 * mean(total, 0, 10));
+}
+
+// Extract's boundary and skill branches on two threads when a core is
+// spare (as a lone serving call) give exactly the one-thread outputs.
+TEST_F(LoveTest, ExtractIsTheSameWithACoreToSpare) {
+  love_->eval();
+  const TrajectoryBatch b = Pack(data_, {0, 1, 2, 3});
+  const SkillLogits one = love_->Extract(b);
+  SpareCores::Enable(2);
+  SkillLogits two;
+  {
+    SpareCores::Busy worker;
+    two = love_->Extract(b);
+  }
+  SpareCores::Enable(0);
+  EXPECT_TRUE(torch::equal(one.skill_logits, two.skill_logits));
+  EXPECT_TRUE(torch::equal(one.boundary_logits, two.boundary_logits));
 }
 
 TEST_F(LoveTest, SaveLoadAndRerunGiveIdenticalOutputs) {

@@ -8,6 +8,7 @@
 #include "vte/nn/fused_gru.h"
 #include "vte/nn/linear_recurrence.h"
 #include "vte/nn/module_archive.h"
+#include "vte/util/spare_cores.h"
 #include "vte/util/status_macros.h"
 
 namespace vte {
@@ -270,63 +271,83 @@ LoveImpl::Encoded LoveImpl::Encode(const TrajectoryBatch& b, bool batch_stats,
       combine_(torch::cat({ShiftRight(enc_act), e.enc_obs}, -1));
 
   // boundary posterior over combine(a_{t-1}, x_t): causal, BatchNorm over valid
-  // steps
-  auto x = combined_prev.transpose(1, 2);  // [B, H, T]
-  auto m = maskf.unsqueeze(1);             // [B, 1, T]
-  // (a shard's statistics are the global batch's)
-  const double valid =
-      shard != nullptr ? GlobalSteps(*shard) : maskf.sum().item<double>();
-  auto batch_sum = [&](const torch::Tensor& t) {
-    auto local = t.sum(torch::IntArrayRef{0, 2});
-    return shard != nullptr ? shard->sum(local) : local;
-  };
-  for (size_t i = 0; i < boundary_convs_.size(); ++i) {
-    x = boundary_convs_[i](F::pad(x, F::PadFuncOptions({k - 1, 0})));
-    torch::Tensor mean, var;
-    if (batch_stats && valid > 0) {
-      mean = batch_sum(x * m) / valid;
-      var = batch_sum((x - mean.view({1, -1, 1})).pow(2) * m) / valid;
-      torch::NoGradGuard no_grad;
-      bn_mean_[i]
-          .mul_(1 - kBatchNormMomentum)
-          .add_(mean.detach() * kBatchNormMomentum);
-      const double unbias = valid > 1 ? valid / (valid - 1) : 1.0;
-      bn_var_[i]
-          .mul_(1 - kBatchNormMomentum)
-          .add_(var.detach() * (unbias * kBatchNormMomentum));
-    } else {
-      mean = bn_mean_[i];
-      var = bn_var_[i];
+  // steps (a shard's statistics are the global batch's)
+  auto boundary_branch = [&] {
+    auto x = combined_prev.transpose(1, 2);  // [B, H, T]
+    auto m = maskf.unsqueeze(1);             // [B, 1, T]
+    const double valid =
+        shard != nullptr ? GlobalSteps(*shard) : maskf.sum().item<double>();
+    auto batch_sum = [&](const torch::Tensor& t) {
+      auto local = t.sum(torch::IntArrayRef{0, 2});
+      return shard != nullptr ? shard->sum(local) : local;
+    };
+    for (size_t i = 0; i < boundary_convs_.size(); ++i) {
+      x = boundary_convs_[i](F::pad(x, F::PadFuncOptions({k - 1, 0})));
+      torch::Tensor mean, var;
+      if (batch_stats && valid > 0) {
+        mean = batch_sum(x * m) / valid;
+        var = batch_sum((x - mean.view({1, -1, 1})).pow(2) * m) / valid;
+        torch::NoGradGuard no_grad;
+        bn_mean_[i]
+            .mul_(1 - kBatchNormMomentum)
+            .add_(mean.detach() * kBatchNormMomentum);
+        const double unbias = valid > 1 ? valid / (valid - 1) : 1.0;
+        bn_var_[i]
+            .mul_(1 - kBatchNormMomentum)
+            .add_(var.detach() * (unbias * kBatchNormMomentum));
+      } else {
+        mean = bn_mean_[i];
+        var = bn_var_[i];
+      }
+      x = (x - mean.view({1, -1, 1})) *
+          torch::rsqrt(var.view({1, -1, 1}) + kBatchNormEps);
+      x = F::elu(x * bn_weight_[i].view({1, -1, 1}) +
+                 bn_bias_[i].view({1, -1, 1}));
     }
-    x = (x - mean.view({1, -1, 1})) *
-        torch::rsqrt(var.view({1, -1, 1}) + kBatchNormEps);
-    x = F::elu(x * bn_weight_[i].view({1, -1, 1}) +
-               bn_bias_[i].view({1, -1, 1}));
-  }
-  x = boundary_out_(F::pad(x, F::PadFuncOptions({2, 0})));
-  e.boundary_logits = x.transpose(1, 2);  // [B, T, 2]
+    x = boundary_out_(F::pad(x, F::PadFuncOptions({2, 0})));
+    e.boundary_logits = x.transpose(1, 2);  // [B, T, 2]
+  };
 
-  // skill posterior: the bidirectional GRU over combine(a_t, x_t), each
-  // direction one padded call; the backward one runs on every row reversed
-  // within its length, so it starts at the row's own last valid step (the
-  // result of a packed sequence, whose CPU backward in libtorch 1.13 is ~30x
-  // slower).
-  const torch::Tensor reverse = ReverseWithinLength(Lengths(b), steps);
-  auto flip = [&](const torch::Tensor& x) {
-    return x.gather(1, reverse.unsqueeze(-1).expand_as(x));
+  auto skill_branch = [&] {
+    // skill posterior: the bidirectional GRU over combine(a_t, x_t), each
+    // direction one padded call; the backward one runs on every row reversed
+    // within its length, so it starts at the row's own last valid step (the
+    // result of a packed sequence, whose CPU backward in libtorch 1.13 is ~30x
+    // slower).
+    const torch::Tensor reverse = ReverseWithinLength(Lengths(b), steps);
+    auto flip = [&](const torch::Tensor& x) {
+      return x.gather(1, reverse.unsqueeze(-1).expand_as(x));
+    };
+    // without gradients (Extract, evaluation) the fused inference forward,
+    // with them the fused autograd function (vte/nn/fused_gru.h)
+    const std::vector<torch::Tensor> w = skill_gru_->all_weights();
+    auto direction = [&](const torch::Tensor& x, size_t first) {
+      const auto run = torch::GradMode::is_enabled() ? &GruForwardTraining
+                                                     : &GruForwardInference;
+      return run(x, w[first], w[first + 1], w[first + 2], w[first + 3]);
+    };
+    auto fwd = direction(combined, 0);
+    auto bwd = flip(direction(flip(combined), 4));
+    e.skill_embedding = skill_feat_->forward(
+        torch::cat({ShiftRight(fwd), bwd}, -1));  // [B, T, H]
   };
-  // without gradients (Extract, evaluation) the fused inference forward,
-  // with them the fused autograd function (vte/nn/fused_gru.h)
-  const std::vector<torch::Tensor> w = skill_gru_->all_weights();
-  auto direction = [&](const torch::Tensor& x, size_t first) {
-    const auto run = torch::GradMode::is_enabled() ? &GruForwardTraining
-                                                   : &GruForwardInference;
-    return run(x, w[first], w[first + 1], w[first + 2], w[first + 3]);
-  };
-  auto fwd = direction(combined, 0);
-  auto bwd = flip(direction(flip(combined), 4));
-  e.skill_embedding = skill_feat_->forward(
-      torch::cat({ShiftRight(fwd), bwd}, -1));  // [B, T, H]
+  // without gradients or statistics to update (Extract, evaluation) the two
+  // run side by side when the process has a core to spare
+  // (vte/util/spare_cores.h)
+  if (torch::GradMode::is_enabled() || batch_stats) {
+    boundary_branch();
+    skill_branch();
+  } else {
+    // (OpenMP's thread count is per thread: the helper takes the caller's)
+    const int threads = at::get_num_threads();
+    SpareCores::RunConcurrently(
+        [&] {
+          at::set_num_threads(threads);
+          torch::NoGradGuard no_grad;
+          boundary_branch();
+        },
+        skill_branch);
+  }
 
   // skill logit = -squared distance to each code
   auto d = e.skill_embedding.pow(2).sum(-1, true) + codebook_.pow(2).sum(-1) -
@@ -520,10 +541,9 @@ LoveImpl::Pass LoveImpl::Run(const TrajectoryBatch& b,
   // share is 1 / world_size of it)
   auto marginal = skill_mass / std::max(1.0, read_count);
   auto log_marginal = torch::log(marginal.clamp_min(1e-12));
-  auto infocost = shard != nullptr
-                      ? -(skill_mass * log_marginal).sum() /
-                            (rows * shard->world_size)
-                      : -(read_q * log_marginal).sum() / rows;
+  auto infocost = shard != nullptr ? -(skill_mass * log_marginal).sum() /
+                                         (rows * shard->world_size)
+                                   : -(read_q * log_marginal).sum() / rows;
 
   // ALGO: VQ loss: codebook towards the embedding plus commitment
   auto vq_step = (quantized - e.skill_embedding.detach()).pow(2).mean(-1) +

@@ -4,6 +4,7 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
+#include "vte/util/spare_cores.h"
 
 namespace vte::serving {
 
@@ -119,7 +120,12 @@ void InferencePool::WorkerMain() {
         runnable.push_back(task.get());
       }
     }
-    if (!runnable.empty()) runnable.front()->Run(runnable);
+    if (!runnable.empty()) {
+      // a running call holds a core; a lone one may borrow the other
+      // (vte/util/spare_cores.h)
+      SpareCores::Busy busy;
+      runnable.front()->Run(runnable);
+    }
   }
 }
 

@@ -24,6 +24,7 @@
 #include "vte/serving/tls_certificate_reloader.h"
 #include "vte/util/cli.h"
 #include "vte/util/file_util.h"
+#include "vte/util/spare_cores.h"
 
 namespace vte::serving {
 namespace {
@@ -83,6 +84,10 @@ absl::StatusOr<std::unique_ptr<VteServer>> VteServer::Start(Options options) {
   pool.max_queue_delay = MaxQueueDelay(config);
   pool.metrics = s.metrics_.get();
   s.pool_ = std::make_unique<InferencePool>(pool);
+  // the CPU the operator gave the workers: a lone call may borrow an idle
+  // worker's core for an independent branch of its work
+  SpareCores::Enable(config.worker_threads() *
+                     std::max(1, config.torch_threads_per_worker()));
 
   VteServiceImpl::Options service;
   service.config = config;

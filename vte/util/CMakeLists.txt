@@ -15,6 +15,7 @@ configure_file(build_info.cc.in ${CMAKE_CURRENT_BINARY_DIR}/build_info.cc @ONLY)
 vte_add_library(vte_util
   SOURCES ${CMAKE_CURRENT_BINARY_DIR}/build_info.cc cli.cc file_util.cc
           version_folders.cc progress.cc csv_writer.cc malloc_tuning.cc
+          spare_cores.cc
           child_process.cc http_get.cc
   DEPS absl::status absl::statusor absl::strings absl::str_format absl::span
        absl::time vte_proto)
