@@ -165,6 +165,27 @@ class DistributedStageTest : public ::testing::Test {
     return WaitForRanks(ranks);
   }
 
+  // Once out/train.csv has two rows, kills rank 1 of `ranks` without a word
+  // and expects rank 0 to stop within a minute, failing, naming it.
+  static void KillRankOneAndExpectItNamed(
+      std::vector<std::unique_ptr<ChildProcess>>& ranks,
+      const std::string& out) {
+    ASSERT_EQ(ranks.size(), 2u);
+    ASSERT_TRUE(testing::WaitUntil(
+        [&] {
+          auto log = CsvWriter::Read(out + "/train.csv");
+          return log.ok() && log->rows.size() >= 2;
+        },
+        absl::Seconds(120)))
+        << ranks[0]->LogTail();
+    ranks[1]->Kill();
+    auto code = ranks[0]->Wait(absl::Seconds(60));
+    ASSERT_TRUE(code.ok()) << "rank 0 did not stop: " << code.status();
+    EXPECT_NE(*code, 0);
+    EXPECT_NE(ranks[0]->LogTail().find("rank 1 stopped"), std::string::npos)
+        << ranks[0]->LogTail();
+  }
+
   // Largest |a - b| over the two runs' VTE weights.
   static double WeightDistance(const std::string& a, const std::string& b) {
     auto ra = LoadVteRun(a), rb = LoadVteRun(b);
@@ -548,21 +569,8 @@ TEST_F(DistributedStageTest, AKilledRankStopsTheRunWhichResumesOnOneRank) {
       argv.push_back(a);
     return argv;
   });
-  ASSERT_EQ(ranks.size(), 2u);
   // once a checkpoint exists, rank 1 dies without a word
-  ASSERT_TRUE(testing::WaitUntil(
-      [&] {
-        auto log = CsvWriter::Read(out + "/train.csv");
-        return log.ok() && log->rows.size() >= 2;
-      },
-      absl::Seconds(120)))
-      << ranks[0]->LogTail();
-  ranks[1]->Kill();
-  auto code = ranks[0]->Wait(absl::Seconds(60));
-  ASSERT_TRUE(code.ok()) << "rank 0 did not stop: " << code.status();
-  EXPECT_NE(*code, 0);
-  EXPECT_NE(ranks[0]->LogTail().find("rank 1 stopped"), std::string::npos)
-      << ranks[0]->LogTail();
+  ASSERT_NO_FATAL_FAILURE(KillRankOneAndExpectItNamed(ranks, out));
   EXPECT_FALSE(fs::exists(out + "/vte.pt"));
   // the rest on one rank, from the last checkpoint
   const testing::TrainerOutcome rest = testing::RunTrainer(absl::StrCat(
@@ -619,20 +627,8 @@ TEST_F(DistributedStageTest, AKilledLoveRankIsNamedByTheOther) {
                                     "20",
                                     "--quiet"};
   });
-  ASSERT_EQ(ranks.size(), 2u);
-  ASSERT_TRUE(testing::WaitUntil(
-      [&] {
-        auto log = CsvWriter::Read(out + "/train.csv");
-        return log.ok() && log->rows.size() >= 2;
-      },
-      absl::Seconds(120)))
-      << ranks[0]->LogTail();
-  ranks[1]->Kill();
-  auto code = ranks[0]->Wait(absl::Seconds(60));
-  ASSERT_TRUE(code.ok()) << "rank 0 did not stop: " << code.status();
-  EXPECT_NE(*code, 0);
-  EXPECT_NE(ranks[0]->LogTail().find("rank 1 stopped"), std::string::npos)
-      << ranks[0]->LogTail();
+  // once a checkpoint exists, rank 1 dies without a word
+  ASSERT_NO_FATAL_FAILURE(KillRankOneAndExpectItNamed(ranks, out));
 }
 
 TEST_F(DistributedStageTest, RanksOnAnotherDatasetAreRefused) {
