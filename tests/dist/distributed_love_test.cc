@@ -46,8 +46,8 @@ v1::LoveConfig Config() {
 
 // What one rank (or the single process) computed.
 struct Outcome {
-  LoveLoss loss;           // terms: this rank's shares
-  double total = 0;        // loss.total's value
+  LoveLoss loss;     // terms: this rank's shares
+  double total = 0;  // loss.total's value
   std::vector<at::Tensor> grads, buffers;
   std::string error;
 };
@@ -168,8 +168,8 @@ TEST(DistributedLoveTest, TwoShardsGiveTheGlobalBatchsLossGradientAndStats) {
     ASSERT_EQ(r->grads.size(), one.grads.size());
     double worst = 0, scale = 0;
     for (size_t i = 0; i < one.grads.size(); ++i) {
-      worst = std::max(
-          worst, (r->grads[i] - one.grads[i]).abs().max().item<double>());
+      worst = std::max(worst,
+                       (r->grads[i] - one.grads[i]).abs().max().item<double>());
       scale = std::max(scale, one.grads[i].abs().max().item<double>());
     }
     EXPECT_LT(worst, 1e-5 * scale) << "largest gradient " << scale;

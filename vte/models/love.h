@@ -121,7 +121,7 @@ struct LoveForward {
 // average to be the global batch's gradient.
 struct LoveShard {
   std::vector<int64_t> global_lengths;  // preprocessed length of every row
-  int64_t begin = 0;    // where this batch's rows start among them
+  int64_t begin = 0;  // where this batch's rows start among them
   int world_size = 1;
   // Sums a float tensor over the ranks, differentiably
   // (vte/dist/all_reduce_with_grad.h); throws when the collective fails.

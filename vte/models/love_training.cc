@@ -444,11 +444,11 @@ absl::Status CheckShardsHoldRows(int n_train, int batch_size, int world) {
                        : last > 0           ? std::min(last, batch_size)
                                             : batch_size;
   if (smallest >= world) return absl::OkStatus();
-  return absl::InvalidArgumentError(absl::StrCat(
-      "LOVE on ", world, " ranks needs at least ", world,
-      " trajectories in every batch: love.batch_size ", batch_size, " and ",
-      n_train, " training trajectories leave ", smallest,
-      " in the smallest batch of an epoch"));
+  return absl::InvalidArgumentError(
+      absl::StrCat("LOVE on ", world, " ranks needs at least ", world,
+                   " trajectories in every batch: love.batch_size ", batch_size,
+                   " and ", n_train, " training trajectories leave ", smallest,
+                   " in the smallest batch of an epoch"));
 }
 
 // One batch's loss on this rank's shard of the global batch `views`: the
@@ -465,8 +465,8 @@ absl::StatusOr<LoveLoss> ShardLoss(Love& love, DataParallel& dp,
     return love->Loss(PackTrajectories(views, obs_dim, act_dim, pre, &stats),
                       temperature, coef, gen);
   }
-  const Shard mine = ShardOf(static_cast<int64_t>(views.size()), dp.rank(),
-                             dp.world_size());
+  const Shard mine =
+      ShardOf(static_cast<int64_t>(views.size()), dp.rank(), dp.world_size());
   LoveShard shard;
   for (const TrajectoryView& v : views)
     shard.global_lengths.push_back(PreprocessedLength(v.steps, pre));
@@ -480,13 +480,13 @@ absl::StatusOr<LoveLoss> ShardLoss(Love& love, DataParallel& dp,
     loss = love->Loss(PackTrajectories(rows, obs_dim, act_dim, pre, &stats),
                       temperature, coef, gen, &shard);
   } catch (...) {
-    return dp.group()->CollectiveError("LOVE's batch statistics",
-                                       dist_internal::CurrentExceptionMessage());
+    return dp.group()->CollectiveError(
+        "LOVE's batch statistics", dist_internal::CurrentExceptionMessage());
   }
-  std::vector<double> terms = {loss.recon,    loss.kl_z, loss.kl_s,
-                               loss.kl_m,     loss.infocost, loss.vq,
-                               loss.neg_elbo, loss.segments,
-                               loss.total.item<double>()};
+  std::vector<double> terms = {
+      loss.recon,    loss.kl_z,     loss.kl_s,
+      loss.kl_m,     loss.infocost, loss.vq,
+      loss.neg_elbo, loss.segments, loss.total.item<double>()};
   VTE_RETURN_IF_ERROR(dp.SumOverRanks(terms));
   LoveLoss global = loss;
   global.recon = terms[0], global.kl_z = terms[1], global.kl_s = terms[2];
@@ -576,9 +576,9 @@ absl::StatusOr<LoveTrainingResult> TrainLove(const TrajectoryDataset& data,
     // (each rank on its shard, the gradient the global batch's)
     const double temperature = Temperature(lc, loop.step());
     opt.zero_grad();
-    VTE_ASSIGN_OR_RETURN(LoveLoss loss,
-                         ShardLoss(love, *dp, views, obs_dim, act_dim, pre,
-                                   stats, temperature, run.coef, gen));
+    VTE_ASSIGN_OR_RETURN(
+        LoveLoss loss, ShardLoss(love, *dp, views, obs_dim, act_dim, pre, stats,
+                                 temperature, run.coef, gen));
     if (!std::isfinite(loss.total.item<double>())) {
       return absl::InternalError(
           absl::StrCat("LOVE loss is not finite at step ", loop.step()));
