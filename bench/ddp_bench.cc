@@ -137,11 +137,9 @@ absl::StatusOr<WorkerResult> RunSacWorker(const vte::v1::SacConfig& config,
   const double secs =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
           .count();
-  int64_t bytes = 0;
-  for (const auto& p : sac.actor()->parameters()) bytes += p.numel() * 4;
-  for (const auto& p : sac.critic()->parameters()) bytes += p.numel() * 4;
-  return WorkerResult{
-      steps / secs, (sac.gradient_wait_seconds() - wait_before) / steps, bytes};
+  return WorkerResult{steps / secs,
+                      (sac.gradient_wait_seconds() - wait_before) / steps,
+                      sac.gradient_bytes()};
 }
 
 int Worker(const std::string& stage, const std::string& config_path, int steps,

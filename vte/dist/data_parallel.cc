@@ -15,6 +15,19 @@ using dist_internal::CurrentExceptionMessage;
 
 constexpr int64_t kFirstBucketBytes = 1 << 20;
 
+// The parameters that take gradients, and their bytes.
+std::vector<at::Tensor> TrainedParameters(torch::nn::Module& module,
+                                          int64_t* bytes) {
+  std::vector<at::Tensor> params;
+  *bytes = 0;
+  for (const auto& p : module.parameters()) {
+    if (!p.requires_grad()) continue;
+    params.push_back(p);
+    *bytes += p.numel() * static_cast<int64_t>(p.element_size());
+  }
+  return params;
+}
+
 }  // namespace
 
 struct DataParallel::Bucket {
@@ -50,19 +63,18 @@ DataParallel::~DataParallel() {
   for (size_t i = 0; i < hooks_.size(); ++i) params_[i].remove_hook(hooks_[i]);
 }
 
+std::unique_ptr<DataParallel> DataParallel::Local(torch::nn::Module& module) {
+  int64_t bytes = 0;
+  TrainedParameters(module, &bytes);
+  return std::make_unique<DataParallel>(Passkey{}, nullptr,
+                                        std::vector<at::Tensor>{}, bytes);
+}
+
 absl::StatusOr<std::unique_ptr<DataParallel>> DataParallel::Create(
     ProcessGroup* group, torch::nn::Module& module, int64_t bucket_bytes) {
-  std::vector<at::Tensor> params;
+  if (group == nullptr || group->world_size() == 1) return Local(module);
   int64_t bytes = 0;
-  for (const auto& p : module.parameters()) {
-    if (!p.requires_grad()) continue;
-    params.push_back(p);
-    bytes += p.numel() * static_cast<int64_t>(p.element_size());
-  }
-  if (group == nullptr || group->world_size() == 1) {
-    return std::make_unique<DataParallel>(Passkey{}, nullptr,
-                                          std::vector<at::Tensor>{}, bytes);
-  }
+  std::vector<at::Tensor> params = TrainedParameters(module, &bytes);
   // ALGO: every rank starts from rank 0's weights (and buffers: statistics)
   {
     torch::NoGradGuard no_grad;

@@ -53,6 +53,8 @@ class DataParallel {
   static absl::StatusOr<std::unique_ptr<DataParallel>> Create(
       ProcessGroup* group, torch::nn::Module& module,
       int64_t bucket_bytes = 25 << 20);
+  // One process: Backward is loss.backward(inputs), nothing is shared.
+  static std::unique_ptr<DataParallel> Local(torch::nn::Module& module);
   ~DataParallel();
 
   int rank() const { return group_ == nullptr ? 0 : group_->rank(); }

@@ -83,6 +83,8 @@ IqLearn::IqLearn(int obs_dim, int cond_dim, int act_dim,
       actor_params_, torch::optim::AdamOptions(hyper.actor_lr));
   critic_opt_ = std::make_unique<FlatAdam>(
       critic_->parameters(), torch::optim::AdamOptions(hyper.critic_lr));
+  actor_dp_ = DataParallel::Local(*actor_);
+  critic_dp_ = DataParallel::Local(*critic_);
 }
 
 absl::Status IqLearn::ShareAcross(ProcessGroup* group) {
@@ -101,13 +103,12 @@ absl::StatusOr<IqUpdateMetrics> IqLearn::Update(const ReplayBatch& p,
   // a rank's rows of each global batch (all of them in one process); noise
   // is drawn for every row, alike on every rank
   const int world = world_size();
-  const int rank = world == 1 ? 0 : actor_dp_->rank();
+  const int rank = actor_dp_->rank();
   const int64_t gp = p.obs.size(0), ge = e.obs.size(0), gn = gp + ge;
   const Shard sp = ShardOf(gp, rank, world), se = ShardOf(ge, rank, world);
   auto mine = [&](const torch::Tensor& policy, const torch::Tensor& expert) {
-    return world == 1 ? torch::cat({policy, expert})
-                      : torch::cat({policy.narrow(0, sp.begin, sp.size()),
-                                    expert.narrow(0, se.begin, se.size())});
+    return torch::cat({policy.narrow(0, sp.begin, sp.size()),
+                       expert.narrow(0, se.begin, se.size())});
   };
   // rows [offset, offset + gn) of a global draw laid out [policy, expert]
   auto noise_rows = [&](const torch::Tensor& g, int64_t offset) {
@@ -118,6 +119,7 @@ absl::StatusOr<IqUpdateMetrics> IqLearn::Update(const ReplayBatch& p,
     is_expert_ = torch::cat({torch::zeros({np, 1}), torch::ones({n - np, 1})});
   }
   const IqBatchCounts counts{static_cast<double>(gn), static_cast<double>(ge)};
+  // (one process keeps the plain means)
   const IqBatchCounts* global = world == 1 ? nullptr : &counts;
   // the critic's and the actor's inputs: observation and conditioning
   const torch::Tensor cond = mine(p.cond, e.cond);
@@ -135,8 +137,7 @@ absl::StatusOr<IqUpdateMetrics> IqLearn::Update(const ReplayBatch& p,
   {
     torch::NoGradGuard no_grad;
     const torch::Tensor g = torch::randn({2 * gn, act_dim}, gen);
-    const torch::Tensor eps =
-        world == 1 ? g : torch::cat({noise_rows(g, 0), noise_rows(g, gn)});
+    const torch::Tensor eps = torch::cat({noise_rows(g, 0), noise_rows(g, gn)});
     const ActorOutput pi =
         actor_->ForwardWithNoise(torch::cat({x, next_x}), eps);
     a_now = pi.action.narrow(0, 0, n);
@@ -155,11 +156,8 @@ absl::StatusOr<IqUpdateMetrics> IqLearn::Update(const ReplayBatch& p,
       IqCriticLoss(q, v, next_v, terminated, is_expert_, hyper_.value_term,
                    hyper_.gamma, hyper_.regularizer_alpha, global);
   critic_opt_->zero_grad();
-  if (critic_dp_ == nullptr) {
-    loss.total.backward();
-  } else {
-    VTE_RETURN_IF_ERROR(critic_dp_->Backward(loss.total * world));
-  }
+  VTE_RETURN_IF_ERROR(
+      critic_dp_->Backward(loss.total * static_cast<double>(world)));
   critic_opt_->step();
   // the metrics: a shard's shares of the global batch's, summed below
   std::vector<double> metrics = {loss.total.item<double>(),
@@ -176,8 +174,8 @@ absl::StatusOr<IqUpdateMetrics> IqLearn::Update(const ReplayBatch& p,
     torch::NoGradGuard no_grad;
     const torch::Tensor q_mean = q.detach().mean(0);  // [n, 1]
     const torch::Tensor r = q_mean - hyper_.gamma * (1.0 - terminated) * next_v;
-    const double policy_rows = std::max<int64_t>(1, world == 1 ? np : gp),
-                 expert_rows = std::max<int64_t>(1, world == 1 ? n - np : ge);
+    const double policy_rows = std::max<int64_t>(1, gp),
+                 expert_rows = std::max<int64_t>(1, ge);
     metrics[4] = q_mean.narrow(0, 0, np).sum().item<double>() / policy_rows;
     metrics[5] =
         q_mean.narrow(0, np, n - np).sum().item<double>() / expert_rows;
@@ -187,24 +185,18 @@ absl::StatusOr<IqUpdateMetrics> IqLearn::Update(const ReplayBatch& p,
 
   // ALGO: SAC actor step at the fixed temperature on policy and expert states
   if (updates_ % hyper_.actor_update_frequency == 0) {
-    const torch::Tensor g = torch::randn({gn, act_dim}, gen);
     const ActorObjective step = SacActorObjective(
-        actor_, critic_, x, world == 1 ? g : noise_rows(g, 0), temp);
+        actor_, critic_, x, noise_rows(torch::randn({gn, act_dim}, gen), 0),
+        temp);
+    const double scale = LossScale(n, gn, world);
     actor_opt_->zero_grad();
-    if (actor_dp_ == nullptr) {
-      step.loss.backward({}, /*retain_graph=*/false, /*create_graph=*/false,
-                         actor_params_);
-    } else {
-      const double scale = LossScale(n, gn, world);
-      VTE_RETURN_IF_ERROR(
-          actor_dp_->Backward(step.loss * scale, actor_params_));
-    }
+    VTE_RETURN_IF_ERROR(actor_dp_->Backward(step.loss * scale, actor_params_));
     actor_opt_->step();
-    const double share = LossScale(n, gn, world) / world;
+    const double share = scale / world;
     metrics[8] = step.loss.item<double>() * share;
     metrics[9] = -step.log_prob.mean().item<double>() * share;
   }
-  if (world > 1) VTE_RETURN_IF_ERROR(critic_dp_->SumOverRanks(metrics));
+  VTE_RETURN_IF_ERROR(critic_dp_->SumOverRanks(metrics));
   m.critic_loss = metrics[0];
   m.expert_term = metrics[1];
   m.value_term = metrics[2];

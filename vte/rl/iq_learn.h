@@ -101,9 +101,7 @@ class IqLearn {
   // first: call it after Load and before the first Update. Nothing at
   // world size 1.
   absl::Status ShareAcross(ProcessGroup* group);
-  int world_size() const {
-    return actor_dp_ == nullptr ? 1 : actor_dp_->world_size();
-  }
+  int world_size() const { return actor_dp_->world_size(); }
 
   // Actions for observations [N, obs_dim] under conditioning [N, cond_dim]:
   // sampled, or the tanh of the mean.
@@ -131,7 +129,8 @@ class IqLearn {
   std::vector<torch::Tensor> actor_params_;
   torch::Tensor is_expert_;  // [policy B + expert B, 1], cached per shape
   int64_t updates_ = 0;
-  std::unique_ptr<DataParallel> actor_dp_, critic_dp_;  // null: one process
+  // the gradients' reducers (local until ShareAcross)
+  std::unique_ptr<DataParallel> actor_dp_, critic_dp_;
 };
 
 }  // namespace vte

@@ -39,26 +39,11 @@ Sac::Sac(int obs_dim, int act_dim, const SacHyper& hyper)
   alpha_opt_ =
       std::make_unique<FlatAdam>(std::vector<torch::Tensor>{log_alpha_},
                                  torch::optim::AdamOptions(hyper.alpha_lr));
+  actor_dp_ = DataParallel::Local(*actor_);
+  critic_dp_ = DataParallel::Local(*critic_);
 }
 
 double Sac::alpha() const { return log_alpha_.exp().item<double>(); }
-
-namespace {
-
-// loss.backward() (only into `inputs` when given), averaged over the ranks
-// by `dp` when there is one.
-absl::Status Backward(DataParallel* dp, const torch::Tensor& loss,
-                      const std::vector<torch::Tensor>& inputs) {
-  if (dp != nullptr) return dp->Backward(loss, inputs);
-  if (inputs.empty()) {
-    loss.backward();
-  } else {
-    loss.backward({}, /*retain_graph=*/false, /*create_graph=*/false, inputs);
-  }
-  return absl::OkStatus();
-}
-
-}  // namespace
 
 absl::Status Sac::ShareAcross(ProcessGroup* group) {
   if (group == nullptr || group->world_size() == 1) return absl::OkStatus();
@@ -78,14 +63,13 @@ absl::StatusOr<SacUpdateMetrics> Sac::Update(const ReplayBatch& b,
   // drawn for every row, alike on every rank
   const int world = world_size();
   const int64_t global = b.obs.size(0), act_dim = actor_->act_dim();
-  const Shard mine = ShardOf(global, world == 1 ? 0 : actor_dp_->rank(), world);
+  const Shard mine = ShardOf(global, actor_dp_->rank(), world);
   auto rows = [&](const torch::Tensor& t) {
-    return world == 1 ? t : t.narrow(0, mine.begin, mine.size());
+    return t.narrow(0, mine.begin, mine.size());
   };
-  auto scaled = [&](const torch::Tensor& loss) {
-    return world == 1 ? loss : loss * LossScale(mine.size(), global, world);
-  };
-  const double share = LossScale(mine.size(), global, world) / world;
+  // a shard's mean loss x scale averages to the global batch's gradient
+  const double scale = LossScale(mine.size(), global, world);
+  const double share = scale / world;
   const torch::Tensor obs = rows(b.obs), next_obs = rows(b.next_obs);
 
   // ALGO: soft Bellman target, y = r + gamma (1 - d) (min Q'(x', a') - alpha
@@ -105,7 +89,7 @@ absl::StatusOr<SacUpdateMetrics> Sac::Update(const ReplayBatch& b,
   auto q = critic_->forward(obs, rows(b.actions));  // [2, B, 1]
   auto critic_loss = (q - target.unsqueeze(0)).pow(2).mean({1, 2}).sum();
   critic_opt_->zero_grad();
-  VTE_RETURN_IF_ERROR(Backward(critic_dp_.get(), scaled(critic_loss), {}));
+  VTE_RETURN_IF_ERROR(critic_dp_->Backward(critic_loss * scale));
   critic_opt_->step();
   // the global batch's metrics: each rank's share, summed
   std::vector<double> metrics = {critic_loss.item<double>() * share,
@@ -117,14 +101,16 @@ absl::StatusOr<SacUpdateMetrics> Sac::Update(const ReplayBatch& b,
     const double a = std::exp(log_alpha_.item<double>());
     const ActorObjective step = SacActorObjective(
         actor_, critic_, obs, rows(torch::randn({global, act_dim}, gen)), a);
+    // gradients for the actor only: with `inputs` the engine never forms
+    // the critics' weight gradients, and accumulates into the actor's .grad
+    // (a FlatAdam's flat buffer) in place
     actor_opt_->zero_grad();
-    VTE_RETURN_IF_ERROR(
-        Backward(actor_dp_.get(), scaled(step.loss), actor_params_));
+    VTE_RETURN_IF_ERROR(actor_dp_->Backward(step.loss * scale, actor_params_));
     actor_opt_->step();
     // (the critic's shares ride along with the first step's)
     metrics[2] = step.loss.item<double>() * share;
     metrics[3] = -step.log_prob.mean().item<double>() * share;
-    if (world > 1) VTE_RETURN_IF_ERROR(actor_dp_->SumOverRanks(metrics));
+    VTE_RETURN_IF_ERROR(actor_dp_->SumOverRanks(metrics));
     if (k == 0) m.critic_loss = metrics[0], m.q_mean = metrics[1];
     metrics[0] = metrics[1] = 0.0;
     m.actor_loss = metrics[2];
@@ -139,7 +125,7 @@ absl::StatusOr<SacUpdateMetrics> Sac::Update(const ReplayBatch& b,
     }
   }
   if (!actor_runs) {
-    if (world > 1) VTE_RETURN_IF_ERROR(critic_dp_->SumOverRanks(metrics));
+    VTE_RETURN_IF_ERROR(critic_dp_->SumOverRanks(metrics));
     m.critic_loss = metrics[0];
     m.q_mean = metrics[1];
   }
@@ -156,24 +142,6 @@ ActorObjective SacActorObjective(SquashedGaussianActor& actor,
   auto pi = actor->ForwardWithNoise(obs, eps);
   auto q_pi = critic->MinQ(obs, pi.action);
   return {(alpha * pi.log_prob - q_pi).mean(), pi.log_prob};
-}
-
-ActorStep SacActorStep(SquashedGaussianActor& actor, TwinCritic& critic,
-                       torch::optim::Optimizer& optimizer,
-                       const std::vector<torch::Tensor>& actor_params,
-                       const torch::Tensor& obs, double alpha,
-                       at::Generator& gen) {
-  const ActorObjective o = SacActorObjective(
-      actor, critic, obs, torch::randn({obs.size(0), actor->act_dim()}, gen),
-      alpha);
-  // gradients for the actor only: with `inputs` the engine never forms the
-  // critic's weight gradients, and accumulates into the actor's .grad (a
-  // FlatAdam's flat buffer) in place
-  optimizer.zero_grad();
-  o.loss.backward({}, /*retain_graph=*/false, /*create_graph=*/false,
-                  actor_params);
-  optimizer.step();
-  return {o.loss.item<double>(), o.log_prob.detach()};
 }
 
 torch::Tensor Sac::Act(const torch::Tensor& obs, bool deterministic,

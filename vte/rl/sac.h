@@ -60,15 +60,16 @@ class Sac {
   // and temperature first: call it after Load and before the first Update.
   // Nothing at world size 1.
   absl::Status ShareAcross(ProcessGroup* group);
-  int world_size() const {
-    return actor_dp_ == nullptr ? 1 : actor_dp_->world_size();
-  }
+  int world_size() const { return actor_dp_->world_size(); }
   // Seconds spent waiting for the gradient all-reduces after the backward
   // passes, over all updates (0 in one process).
   double gradient_wait_seconds() const {
-    return actor_dp_ == nullptr
-               ? 0.0
-               : actor_dp_->wait_seconds() + critic_dp_->wait_seconds();
+    return actor_dp_->wait_seconds() + critic_dp_->wait_seconds();
+  }
+  // Bytes of the actor's and the critics' gradients (all-reduced per update
+  // when shared).
+  int64_t gradient_bytes() const {
+    return actor_dp_->gradient_bytes() + critic_dp_->gradient_bytes();
   }
 
   // Actions for a batch of observations: sampled (exploration, collection)
@@ -97,7 +98,8 @@ class Sac {
   std::unique_ptr<FlatAdam> actor_opt_, critic_opt_, alpha_opt_;
   std::vector<torch::Tensor> actor_params_, critic_params_;
   int64_t updates_ = 0;
-  std::unique_ptr<DataParallel> actor_dp_, critic_dp_;  // null: one process
+  // the gradients' reducers (local until ShareAcross)
+  std::unique_ptr<DataParallel> actor_dp_, critic_dp_;
 };
 
 // ALGO: the SAC policy objective E[alpha log pi(a|x) - min Q(x, a)] with a
@@ -110,20 +112,6 @@ struct ActorObjective {
 ActorObjective SacActorObjective(SquashedGaussianActor& actor,
                                  TwinCritic& critic, const torch::Tensor& obs,
                                  const torch::Tensor& eps, double alpha);
-
-// The SAC policy step, one Adam step on the objective with noise drawn from
-// `gen`. Only the actor's gradients are formed (the critic is
-// differentiated through, not updated). Returns the loss and the detached
-// log pi of the sampled actions.
-struct ActorStep {
-  double loss = 0.0;
-  torch::Tensor log_prob;  // [B, 1], detached
-};
-ActorStep SacActorStep(SquashedGaussianActor& actor, TwinCritic& critic,
-                       torch::optim::Optimizer& optimizer,
-                       const std::vector<torch::Tensor>& actor_params,
-                       const torch::Tensor& obs, double alpha,
-                       at::Generator& gen);
 
 // Saves / loads only the actor (the shipped policy checkpoints).
 absl::Status SaveActor(SquashedGaussianActor& actor, const std::string& path);
