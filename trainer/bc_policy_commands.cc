@@ -15,26 +15,12 @@
 #include "vte/nn/compute_threads.h"
 #include "vte/rl/conditioning_table.h"
 #include "vte/util/cli.h"
-#include "vte/util/file_util.h"
-#include "vte/util/status_macros.h"
 #include "vte/util/version_folders.h"
 
 namespace vte::trainer {
 namespace {
 
 constexpr char kCommand[] = "bc-policy";
-
-// What every rank of a data-parallel run must agree on: the bundle, the
-// dataset and the training flags.
-absl::StatusOr<uint64_t> RunDigest(const BcPolicyExportOptions& o,
-                                   const std::string& conditioning) {
-  VTE_ASSIGN_OR_RETURN(const uint64_t data, FileFnv1a64(o.dataset_path));
-  VTE_ASSIGN_OR_RETURN(const std::string manifest,
-                       ReadFile(o.bundle_dir + "/manifest.pbtxt"));
-  return Fnv1a64(absl::StrCat(manifest, "\n", data, " ", o.policy.steps, " ",
-                              o.policy.seed, " ", o.policy.select_every, " ",
-                              o.validation_demos_per_level, " ", conditioning));
-}
 
 }  // namespace
 
@@ -108,17 +94,15 @@ int BcPolicy(const Args& args) {
       absl::StrCat("vte-trainer bc-policy ", absl::StrJoin(args, " "));
   auto distributed = dist.Resolve();
   if (!distributed.ok()) return Fail(kCommand, distributed.status());
-  std::unique_ptr<ProcessGroup> group;
-  if (distributed->distributed()) {
-    auto digest = RunDigest(o, conditioning);
-    if (!digest.ok()) return Fail(kCommand, digest.status(), kExitBadInput);
-    auto joined = ProcessGroup::Join(*distributed, *digest);
-    if (!joined.ok()) return Fail(kCommand, joined.status(), kExitFailed);
-    group = std::move(*joined);
-    o.policy.group = group.get();
-    o.policy.progress = group->is_root();
-  }
-  const bool root = group == nullptr || group->is_root();
+  // the ranks must clone from the same bundle, data and flags
+  auto group = JoinRun(*distributed, nullptr,
+                       {dataset_path, o.bundle_dir + "/manifest.pbtxt"},
+                       {absl::StrCat(steps, " ", seed, " ", select_every, " ",
+                                     validation_demos, " ", conditioning)});
+  if (!group.ok()) return Fail(kCommand, group.status());
+  const bool root = *group == nullptr || (*group)->is_root();
+  o.policy.group = group->get();
+  o.policy.progress = root;
   if (*kind == v1::ModelManifest::ONE_HOT_LEVEL) {
     if (auto s = TrainKnownLevelBcPolicy(o, *ds); !s.ok())
       return Fail(kCommand, s, kExitFailed);

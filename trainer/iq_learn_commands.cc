@@ -9,7 +9,6 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
-#include "google/protobuf/text_format.h"
 #include "trainer/commands.h"
 #include "trainer/common.h"
 #include "vte/bundle/bundle_policy.h"
@@ -115,30 +114,18 @@ int IqLearn(const Args& args) {
   }
   auto distributed = dist.Resolve();
   if (!distributed.ok()) return Fail(cmd, distributed.status());
-  std::unique_ptr<ProcessGroup> group;
-  if (distributed->distributed()) {
-    // the ranks must train the same config, bundle and data
-    std::string text;
-    google::protobuf::TextFormat::PrintToString(*config, &text);
-    auto data_digest = FileFnv1a64(dataset_path);
-    if (!data_digest.ok())
-      return Fail(cmd, data_digest.status(), kExitBadInput);
-    auto manifest = ReadFile(bundle_dir + "/manifest.pbtxt");
-    if (!manifest.ok()) return Fail(cmd, manifest.status(), kExitBadInput);
-    auto joined = ProcessGroup::Join(
-        *distributed,
-        Fnv1a64(absl::StrCat(text, "\n", *data_digest, "\n", *manifest, "\n",
-                             conditioning, "\n", warm_start)));
-    if (!joined.ok()) return Fail(cmd, joined.status(), kExitFailed);
-    group = std::move(*joined);
-  }
+  // the ranks must train the same config, bundle and data
+  auto group = JoinRun(*distributed, &*config,
+                       {dataset_path, bundle_dir + "/manifest.pbtxt"},
+                       {conditioning, warm_start});
+  if (!group.ok()) return Fail(cmd, group.status());
   IqLearnRunOptions options;
   options.out_dir = out_dir;
   options.resume = resume;
   options.warm_start_dir = warm_start;
   options.stop_after_steps = stop_after;
   options.progress = !quiet;
-  options.group = group.get();
+  options.group = group->get();
   if (auto s = TrainIqLearn(*config, in, options); !s.ok())
     return Fail(cmd, s, kExitFailed);
   return 0;

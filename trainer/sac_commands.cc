@@ -1,14 +1,11 @@
 // vte-trainer sac: train a SAC data policy.
 #include <iostream>
 
-#include "absl/strings/str_cat.h"
-#include "google/protobuf/text_format.h"
 #include "trainer/commands.h"
 #include "trainer/common.h"
 #include "vte/dist/process_group.h"
 #include "vte/rl/sac_training.h"
 #include "vte/util/cli.h"
-#include "vte/util/file_util.h"
 
 namespace vte::trainer {
 
@@ -46,18 +43,11 @@ int Sac(const Args& args) {
   auto distributed = dist.Resolve();
   if (!distributed.ok()) return Fail("sac", distributed.status());
   // the ranks must train the same config (as resolved) from the same start
-  std::unique_ptr<ProcessGroup> group;
-  if (distributed->distributed()) {
-    std::string text;
-    google::protobuf::TextFormat::PrintToString(*config, &text);
-    auto joined = ProcessGroup::Join(
-        *distributed, Fnv1a64(absl::StrCat(text, "\n", warm_start)));
-    if (!joined.ok()) return Fail("sac", joined.status(), kExitFailed);
-    group = std::move(*joined);
-  }
+  auto group = JoinRun(*distributed, &*config, {}, {warm_start});
+  if (!group.ok()) return Fail("sac", group.status());
   SacRunOptions options;
-  options.group = group.get();
-  options.progress = group == nullptr || group->is_root();
+  options.group = group->get();
+  options.progress = *group == nullptr || (*group)->is_root();
   options.out_dir = out_dir;
   options.resume = resume;
   options.stop_after_steps = stop_after;

@@ -11,7 +11,10 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
+#include "google/protobuf/text_format.h"
 #include "vte/dist/exception_message.h"
+#include "vte/util/file_util.h"
+#include "vte/util/status_macros.h"
 
 namespace vte {
 namespace {
@@ -237,6 +240,22 @@ absl::Status ProcessGroup::Barrier() {
     return CollectiveError("barrier", CurrentExceptionMessage());
   }
   return absl::OkStatus();
+}
+
+absl::StatusOr<std::unique_ptr<ProcessGroup>> JoinRun(
+    const DistributedOptions& options, const google::protobuf::Message* config,
+    const std::vector<std::string>& files,
+    const std::vector<std::string>& extras) {
+  if (!options.distributed()) return nullptr;
+  std::string what;
+  if (config != nullptr)
+    google::protobuf::TextFormat::PrintToString(*config, &what);
+  for (const std::string& path : files) {
+    VTE_ASSIGN_OR_RETURN(const uint64_t digest, FileFnv1a64(path));
+    absl::StrAppend(&what, "\n", digest);
+  }
+  for (const std::string& extra : extras) absl::StrAppend(&what, "\n", extra);
+  return ProcessGroup::Join(options, Fnv1a64(what));
 }
 
 void WaitForWork(c10d::Work& work, std::chrono::milliseconds timeout) {

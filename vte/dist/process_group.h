@@ -34,6 +34,10 @@ class ProcessGroup;
 class Work;
 }  // namespace c10d
 
+namespace google::protobuf {
+class Message;
+}  // namespace google::protobuf
+
 namespace vte {
 
 class ProcessGroup {
@@ -85,6 +89,16 @@ class ProcessGroup {
   DistributedOptions options_;
   std::unique_ptr<Impl> impl_;
 };
+
+// Joins the run `options` describes, with a digest of what every rank must
+// train alike: `config`'s text (null: no config), the bytes of each of
+// `files` and each of `extras`. Null at world size 1 (one process: nothing
+// read, no socket). Errors: a file that cannot be read (its path named),
+// Join's (a rank with another digest: FailedPrecondition).
+absl::StatusOr<std::unique_ptr<ProcessGroup>> JoinRun(
+    const DistributedOptions& options, const google::protobuf::Message* config,
+    const std::vector<std::string>& files,
+    const std::vector<std::string>& extras = {});
 
 // Waits for a collective the way its latency is lowest here: polling it
 // (yielding the core) for a short while before blocking in work.wait. A

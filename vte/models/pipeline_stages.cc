@@ -3,7 +3,6 @@
 #include <filesystem>
 
 #include "absl/strings/str_cat.h"
-#include "google/protobuf/text_format.h"
 #include "google/protobuf/util/message_differencer.h"
 #include "vte/data/trajectory_dataset.h"
 #include "vte/dist/process_group.h"
@@ -74,20 +73,6 @@ RunOptions EpochRunOptions(const StageOptions& options) {
   return run;
 }
 
-// The data-parallel group of a stage run, joined with the digest of what it
-// trains: the config as resolved (overrides applied) and the data file;
-// null for one process.
-absl::StatusOr<std::unique_ptr<ProcessGroup>> JoinStageGroup(
-    const DistributedOptions& distributed,
-    const google::protobuf::Message& config, const std::string& data_path) {
-  if (!distributed.distributed()) return nullptr;
-  std::string text;
-  google::protobuf::TextFormat::PrintToString(config, &text);
-  VTE_ASSIGN_OR_RETURN(const uint64_t data_digest, FileFnv1a64(data_path));
-  return ProcessGroup::Join(distributed,
-                            Fnv1a64(absl::StrCat(text, "\n", data_digest)));
-}
-
 // `love_path` may name love.pt or the LOVE run folder holding it.
 std::string LoveRunDir(const std::string& path) {
   std::filesystem::path p(path);
@@ -146,7 +131,7 @@ absl::StatusOr<LoveTrainingResult> RunLoveStage(const std::string& config_path,
   run.dataset_path = dataset_path;
   VTE_ASSIGN_OR_RETURN(
       std::unique_ptr<ProcessGroup> group,
-      JoinStageGroup(options.distributed, in.config, dataset_path));
+      JoinRun(options.distributed, &in.config, {dataset_path}));
   run.group = group.get();
   return TrainLove(in.data, in.config, run);
 }
@@ -182,7 +167,7 @@ absl::Status RunVteStage(const std::string& config_path,
   }
   VTE_ASSIGN_OR_RETURN(
       std::unique_ptr<ProcessGroup> group,
-      JoinStageGroup(options.distributed, in.config, dataset_path));
+      JoinRun(options.distributed, &in.config, {dataset_path}));
   VteRunOptions run = EpochRunOptions<VteRunOptions>(options);
   run.group = group.get();
   return TrainVte(in, run);
@@ -214,7 +199,7 @@ absl::Status RunGcpcStage(const std::string& env_id,
   in.dataset_path = dataset_path;
   VTE_ASSIGN_OR_RETURN(
       std::unique_ptr<ProcessGroup> group,
-      JoinStageGroup(options.distributed, in.config, dataset_path));
+      JoinRun(options.distributed, &in.config, {dataset_path}));
   GcpcRunOptions run = EpochRunOptions<GcpcRunOptions>(options);
   run.group = group.get();
   return TrainGcpc(in, run);
@@ -244,9 +229,8 @@ absl::StatusOr<HeadsStageReport> RunHeadsStage(
     if (e.kind == kind) encoder_title = e.title;
   HeadsStageReport out;
   out.title = absl::StrCat(in.data.attrs.env_id, " ", encoder_title);
-  VTE_ASSIGN_OR_RETURN(
-      std::unique_ptr<ProcessGroup> group,
-      JoinStageGroup(distributed, in.config.heads(), table_path));
+  VTE_ASSIGN_OR_RETURN(std::unique_ptr<ProcessGroup> group,
+                       JoinRun(distributed, &in.config.heads(), {table_path}));
   VTE_ASSIGN_OR_RETURN(
       out.report, RunHeads(table, in.data.attrs.level_names, in.config.heads(),
                            out_dir, out.title, group.get()));
