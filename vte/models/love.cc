@@ -81,10 +81,12 @@ std::vector<int64_t> Lengths(const TrajectoryBatch& b) {
                               l.data_ptr<int64_t>() + l.numel());
 }
 
-// The valid steps of a shard's global batch.
-double GlobalSteps(const LoveShard& shard) {
+// The valid steps the batch statistics and means divide by: the batch's
+// (`maskf` [B, T]), or for a shard its global batch's.
+double CountedSteps(const torch::Tensor& maskf, const LoveShard* shard) {
+  if (shard == nullptr) return maskf.sum().item<double>();
   double n = 0;
-  for (int64_t len : shard.global_lengths) n += static_cast<double>(len);
+  for (int64_t len : shard->global_lengths) n += static_cast<double>(len);
   return n;
 }
 
@@ -275,8 +277,7 @@ LoveImpl::Encoded LoveImpl::Encode(const TrajectoryBatch& b, bool batch_stats,
   auto boundary_branch = [&] {
     auto x = combined_prev.transpose(1, 2);  // [B, H, T]
     auto m = maskf.unsqueeze(1);             // [B, 1, T]
-    const double valid =
-        shard != nullptr ? GlobalSteps(*shard) : maskf.sum().item<double>();
+    const double valid = CountedSteps(maskf, shard);
     auto batch_sum = [&](const torch::Tensor& t) {
       auto local = t.sum(torch::IntArrayRef{0, 2});
       return shard != nullptr ? shard->sum(local) : local;
@@ -374,8 +375,7 @@ LoveImpl::Pass LoveImpl::Run(const TrajectoryBatch& b,
   }
   // the counts the terms are divided by: the global batch's for a shard
   auto maskf = b.mask.to(torch::kFloat);
-  const double valid = std::max(
-      1.0, shard != nullptr ? GlobalSteps(*shard) : maskf.sum().item<double>());
+  const double valid = std::max(1.0, CountedSteps(maskf, shard));
   const double rows = static_cast<double>(std::max<int64_t>(
       1, shard != nullptr ? static_cast<int64_t>(shard->global_lengths.size())
                           : batch));

@@ -439,10 +439,10 @@ absl::Status ValidateLoveStage(const PipelineConfig& c) {
 // Every batch of an epoch must give each rank a trajectory (a rank without
 // rows would skip the collectives of the others).
 absl::Status CheckShardsHoldRows(int n_train, int batch_size, int world) {
+  // the last batch of an epoch holds the remainder (all of them when fewer
+  // than a batch)
   const int last = n_train % batch_size;
-  const int smallest = n_train < batch_size ? n_train
-                       : last > 0           ? std::min(last, batch_size)
-                                            : batch_size;
+  const int smallest = last > 0 ? last : batch_size;
   if (smallest >= world) return absl::OkStatus();
   return absl::InvalidArgumentError(
       absl::StrCat("LOVE on ", world, " ranks needs at least ", world,

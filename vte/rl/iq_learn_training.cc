@@ -239,15 +239,14 @@ absl::StatusOr<OpenedRun> OpenRun(const IqLearnConfig& config,
       VTE_RETURN_IF_ERROR(CopyMilestoneRunFiles(opened.from, opened.run_files));
     }
   }
-  if (!writer) {
-    // rank 0 has written the run files: this rank reads them
-    VTE_ASSIGN_OR_RETURN(const IqLearnRunInfo stored, ReadIqLearnRunInfo(out));
+  IqLearnRunInfo stored;
+  if (!writer || opened.continues_earlier_run()) {
+    // the stored run files: an earlier run's, or those rank 0 has written
+    VTE_ASSIGN_OR_RETURN(stored, ReadIqLearnRunInfo(out));
     info.set_conditioning(stored.conditioning());
     info.set_cond_dim(stored.cond_dim());
-  } else if (opened.continues_earlier_run()) {
-    VTE_ASSIGN_OR_RETURN(const IqLearnRunInfo stored, ReadIqLearnRunInfo(out));
-    info.set_conditioning(stored.conditioning());
-    info.set_cond_dim(stored.cond_dim());
+  }
+  if (writer && opened.continues_earlier_run()) {
     VTE_RETURN_IF_ERROR(CheckRunInfoMatches(stored, info, out));
     VTE_RETURN_IF_ERROR(CheckResumeConfig(config, opened.ckpt.step(), out));
     if (opened.start == RunStart::kResume &&
@@ -256,7 +255,7 @@ absl::StatusOr<OpenedRun> OpenRun(const IqLearnConfig& config,
       VTE_RETURN_IF_ERROR(WriteMilestone(opened.from, out + "/milestone",
                                          opened.ckpt, opened.run_files));
     }
-  } else {
+  } else if (writer) {
     VTE_RETURN_IF_ERROR(
         WriteFreshRunFiles(config, in.conditioning, ds, out, &info));
   }
@@ -756,20 +755,12 @@ absl::Status TrainIqLearn(const IqLearnConfig& config, const IqLearnInputs& in,
   info.set_hidden_width(config.off_policy().hidden_width());
   info.set_hidden_layers(config.off_policy().hidden_layers());
 
-  // rank 0 opens the run folder first; the others then read what it wrote
-  absl::StatusOr<OpenedRun> opened_or = absl::UnknownError("not opened");
-  if (writer) {
-    opened_or = OpenRun(config, in, options, info, /*writer=*/true);
-    if (!opened_or.ok()) return opened_or.status();
-  }
-  if (options.group != nullptr) {
+  // rank 0 opens the run folder first, the others read it once it has
+  if (!writer) VTE_RETURN_IF_ERROR(options.group->Barrier());
+  VTE_ASSIGN_OR_RETURN(const OpenedRun opened,
+                       OpenRun(config, in, options, std::move(info), writer));
+  if (writer && options.group != nullptr)
     VTE_RETURN_IF_ERROR(options.group->Barrier());
-    if (!writer) {
-      opened_or = OpenRun(config, in, options, info, /*writer=*/false);
-      if (!opened_or.ok()) return opened_or.status();
-    }
-  }
-  const OpenedRun& opened = *opened_or;
   VTE_ASSIGN_OR_RETURN(ReplayBuffer expert,
                        BuildExpertBuffer(config.expert_episodes(), ds,
                                          opened.cond, standardize));
