@@ -18,6 +18,7 @@
 #include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -25,6 +26,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
 #include "absl/time/time.h"
+#include "bench/random_transitions.h"
 #include "vte/dist/data_parallel.h"
 #include "vte/dist/distributed_options.h"
 #include "vte/dist/process_group.h"
@@ -38,6 +40,7 @@
 #include "vte/util/malloc_tuning.h"
 #include "vte/util/proto_text.h"
 #include "vte/util/random.h"
+#include "vte/util/status_macros.h"
 #include "vte/v1/pipeline_config.pb.h"
 
 namespace {
@@ -46,6 +49,25 @@ struct WorkerResult {
   double samples_per_second = 0, wait_per_step = 0;
   int64_t gradient_bytes = 0;
 };
+
+// Runs `step` `warmup` + `steps` times; the seconds of the last `steps`,
+// which the ranks start together (`on_start` runs then).
+absl::StatusOr<double> TimedSteps(vte::ProcessGroup* group, int warmup,
+                                  int steps,
+                                  const std::function<absl::Status()>& step,
+                                  const std::function<void()>& on_start) {
+  std::chrono::steady_clock::time_point start;
+  for (int s = 0; s < warmup + steps; ++s) {
+    if (s == warmup) {
+      if (group != nullptr) VTE_RETURN_IF_ERROR(group->Barrier());
+      start = std::chrono::steady_clock::now();
+      on_start();
+    }
+    VTE_RETURN_IF_ERROR(step());
+  }
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+      .count();
+}
 
 // One rank: `steps` optimiser steps (after 3 warm-up steps) on random
 // features of the config's shape, global batch = batch_trajectories.
@@ -72,29 +94,22 @@ absl::StatusOr<WorkerResult> RunWorker(const vte::v1::PipelineConfig& pc,
   const torch::Tensor act =
       0.9 * torch::tanh(torch::randn({mine.size(), k, dims.act_dim}));
   model->train();
-  std::chrono::steady_clock::time_point start;
   double wait_before = 0;
-  for (int s = 0; s < steps + 3; ++s) {
-    if (s == 3) {
-      if (group != nullptr) {
-        if (auto st = group->Barrier(); !st.ok()) return st;
-      }
-      start = std::chrono::steady_clock::now();
-      wait_before = (*dp)->wait_seconds();
-    }
-    const vte::VteLossTerms l =
-        model->Loss(features, mask, obs, act, true, mine.begin, batch);
-    opt.zero_grad();
-    if (auto st = (*dp)->Backward(
-            l.loss * vte::LossScale(mine.size(), batch, (*dp)->world_size()));
-        !st.ok()) {
-      return st;
-    }
-    opt.step();
-  }
-  const double secs =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
-          .count();
+  VTE_ASSIGN_OR_RETURN(
+      const double secs,
+      TimedSteps(
+          group, 3, steps,
+          [&]() -> absl::Status {
+            const vte::VteLossTerms l =
+                model->Loss(features, mask, obs, act, true, mine.begin, batch);
+            opt.zero_grad();
+            VTE_RETURN_IF_ERROR(
+                (*dp)->Backward(l.loss * vte::LossScale(mine.size(), batch,
+                                                        (*dp)->world_size())));
+            opt.step();
+            return absl::OkStatus();
+          },
+          [&] { wait_before = (*dp)->wait_seconds(); }));
   return WorkerResult{batch * steps / secs,
                       ((*dp)->wait_seconds() - wait_before) / steps,
                       (*dp)->gradient_bytes()};
@@ -112,31 +127,16 @@ absl::StatusOr<WorkerResult> RunSacWorker(const vte::v1::SacConfig& config,
   if (auto s = sac.ShareAcross(group); !s.ok()) return s;
   vte::ReplayBuffer buffer(20000, obs, act);
   vte::Rng rng(1);
-  std::vector<float> o(obs), a(act), n(obs);
-  for (int i = 0; i < 20000; ++i) {
-    for (auto& x : o) x = static_cast<float>(rng.Normal());
-    for (auto& x : a) x = static_cast<float>(rng.Uniform(-1, 1));
-    for (auto& x : n) x = static_cast<float>(rng.Normal());
-    buffer.Add(o, a, static_cast<float>(rng.Normal()), n, rng.Uniform() < 0.01);
-  }
+  vte::bench::AddRandomTransitions(buffer, obs, act, 20000, rng);
   at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(2);
   const int batch = config.off_policy().batch_size();
-  std::chrono::steady_clock::time_point start;
   double wait_before = 0;
-  for (int s = 0; s < steps + 20; ++s) {
-    if (s == 20) {
-      if (group != nullptr) {
-        if (auto st = group->Barrier(); !st.ok()) return st;
-      }
-      start = std::chrono::steady_clock::now();
-      wait_before = sac.gradient_wait_seconds();
-    }
-    if (auto m = sac.Update(buffer.Sample(batch, rng), gen); !m.ok())
-      return m.status();
-  }
-  const double secs =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
-          .count();
+  VTE_ASSIGN_OR_RETURN(
+      const double secs,
+      TimedSteps(
+          group, 20, steps,
+          [&] { return sac.Update(buffer.Sample(batch, rng), gen).status(); },
+          [&] { wait_before = sac.gradient_wait_seconds(); }));
   return WorkerResult{steps / secs,
                       (sac.gradient_wait_seconds() - wait_before) / steps,
                       sac.gradient_bytes()};
@@ -146,49 +146,32 @@ int Worker(const std::string& stage, const std::string& config_path, int steps,
            int batch, const std::string& out) {
   vte::SetComputeThreads(1);
   vte::KeepFreedMemoryForReuse();  // as vte-trainer runs
+  auto fail = [](const absl::Status& s, int code) {
+    std::cerr << s.message() << "\n";
+    return code;
+  };
   auto options = vte::ResolveDistributedOptions({});
-  if (!options.ok()) {
-    std::cerr << options.status().message() << "\n";
-    return 2;
-  }
+  if (!options.ok()) return fail(options.status(), 2);
+  // the stage's config, and its rank's run
+  std::function<absl::StatusOr<WorkerResult>(vte::ProcessGroup*)> run;
   if (stage == "sac") {
     auto config = vte::ReadSacConfig(config_path);
-    if (!config.ok()) {
-      std::cerr << config.status().message() << "\n";
-      return 2;
-    }
+    if (!config.ok()) return fail(config.status(), 2);
     if (batch > 0) config->mutable_off_policy()->set_batch_size(batch);
-    auto group = vte::ProcessGroup::Join(*options, 1);
-    if (!group.ok()) {
-      std::cerr << group.status().message() << "\n";
-      return 1;
-    }
-    auto r = RunSacWorker(
-        *config, options->distributed() ? group->get() : nullptr, steps);
-    if (!r.ok()) {
-      std::cerr << r.status().message() << "\n";
-      return 1;
-    }
-    std::ofstream(out) << r->samples_per_second << " " << r->wait_per_step
-                       << " " << r->gradient_bytes << "\n";
-    return 0;
-  }
-  auto pc = vte::ReadTextProto<vte::v1::PipelineConfig>(config_path);
-  if (!pc.ok()) {
-    std::cerr << pc.status().message() << "\n";
-    return 2;
+    run = [c = *config, steps](vte::ProcessGroup* g) {
+      return RunSacWorker(c, g, steps);
+    };
+  } else {
+    auto pc = vte::ReadTextProto<vte::v1::PipelineConfig>(config_path);
+    if (!pc.ok()) return fail(pc.status(), 2);
+    run = [c = *pc, steps](vte::ProcessGroup* g) {
+      return RunWorker(c, g, steps);
+    };
   }
   auto group = vte::ProcessGroup::Join(*options, 1);
-  if (!group.ok()) {
-    std::cerr << group.status().message() << "\n";
-    return 1;
-  }
-  auto r =
-      RunWorker(*pc, options->distributed() ? group->get() : nullptr, steps);
-  if (!r.ok()) {
-    std::cerr << r.status().message() << "\n";
-    return 1;
-  }
+  if (!group.ok()) return fail(group.status(), 1);
+  auto r = run(options->distributed() ? group->get() : nullptr);
+  if (!r.ok()) return fail(r.status(), 1);
   std::ofstream(out) << r->samples_per_second << " " << r->wait_per_step << " "
                      << r->gradient_bytes << "\n";
   return 0;

@@ -14,6 +14,7 @@
 
 #include "absl/time/clock.h"
 #include "bench/python_peer.h"
+#include "bench/random_transitions.h"
 #include "vte/nn/compute_threads.h"
 #include "vte/rl/sac.h"
 #include "vte/train/replay_buffer.h"
@@ -69,13 +70,7 @@ void Run(const char* name, int obs, int act, int batch, bool with_peer) {
   Sac sac(obs, act, hyper);
   ReplayBuffer buffer(10000, obs, act);
   Rng rng(1);
-  std::vector<float> o(obs), a(act), n(obs);
-  for (int i = 0; i < 10000; ++i) {
-    for (auto& x : o) x = static_cast<float>(rng.Normal());
-    for (auto& x : a) x = static_cast<float>(rng.Uniform(-1, 1));
-    for (auto& x : n) x = static_cast<float>(rng.Normal());
-    buffer.Add(o, a, static_cast<float>(rng.Normal()), n, rng.Uniform() < 0.01);
-  }
+  vte::bench::AddRandomTransitions(buffer, obs, act, 10000, rng);
   at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(2);
   // one process: an update cannot fail
   for (int i = 0; i < 50; ++i)
